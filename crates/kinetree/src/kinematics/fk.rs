@@ -1,0 +1,36 @@
+//! Forward kinematics: world placements composed from the root down.
+
+use crate::data::Data;
+use crate::math::{DimError, Real};
+use crate::model::Model;
+
+/// Places every joint: `data.world_from_joint[i] = world_from_parent · placement · M(q)`.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[Real]) -> Result<(), DimError> {
+    model.check_q(q)?;
+    for (i, j) in model.joints.iter().enumerate().skip(1) {
+        let local = j
+            .motion
+            .local_pose(&j.placement, &q[j.idx_q..j.idx_q + j.nq]);
+        data.parent_from_joint[i] = local;
+        data.world_from_joint[i] = data.world_from_joint[j.parent].compose(&local);
+    }
+    Ok(())
+}
+
+/// Places every frame from the joint placements of the last forward kinematics.
+pub fn update_frame_placements(model: &Model, data: &mut Data) {
+    for (f, out) in model.frames.iter().zip(data.world_from_frame.iter_mut()) {
+        *out = data.world_from_joint[f.parent_joint].compose(&f.placement);
+    }
+}
+
+/// [`forward_kinematics`] then [`update_frame_placements`].
+pub fn frames_forward_kinematics(
+    model: &Model,
+    data: &mut Data,
+    q: &[Real],
+) -> Result<(), DimError> {
+    forward_kinematics(model, data, q)?;
+    update_frame_placements(model, data);
+    Ok(())
+}

@@ -1,0 +1,486 @@
+//! Small fixed-size linear algebra: the one place that fixes precision (`Real = f64`).
+//!
+//! `Mat3` is row-major (`m[row][col]`). `Quat` stores `[x, y, z, w]`, Hamilton
+//! convention, as URDF tools and the corpus write it.
+
+use std::ops::{Add, AddAssign, Index, IndexMut, Mul, Neg, Sub, SubAssign};
+
+/// The scalar type used everywhere.
+pub type Real = f64;
+
+/// A 3-vector.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Vec3(pub [Real; 3]);
+
+impl Vec3 {
+    pub const ZERO: Vec3 = Vec3([0.0; 3]);
+    pub const X: Vec3 = Vec3([1.0, 0.0, 0.0]);
+    pub const Y: Vec3 = Vec3([0.0, 1.0, 0.0]);
+    pub const Z: Vec3 = Vec3([0.0, 0.0, 1.0]);
+
+    #[inline(always)]
+    pub const fn new(x: Real, y: Real, z: Real) -> Self {
+        Vec3([x, y, z])
+    }
+    #[inline(always)]
+    pub fn x(self) -> Real {
+        self.0[0]
+    }
+    #[inline(always)]
+    pub fn y(self) -> Real {
+        self.0[1]
+    }
+    #[inline(always)]
+    pub fn z(self) -> Real {
+        self.0[2]
+    }
+    #[inline(always)]
+    pub fn dot(self, o: Vec3) -> Real {
+        self.0[0] * o.0[0] + self.0[1] * o.0[1] + self.0[2] * o.0[2]
+    }
+    #[inline(always)]
+    pub fn cross(self, o: Vec3) -> Vec3 {
+        let [a0, a1, a2] = self.0;
+        let [b0, b1, b2] = o.0;
+        Vec3([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+    }
+    #[inline(always)]
+    pub fn norm_squared(self) -> Real {
+        self.dot(self)
+    }
+    #[inline(always)]
+    pub fn norm(self) -> Real {
+        self.norm_squared().sqrt()
+    }
+    #[inline(always)]
+    pub fn scale(self, s: Real) -> Vec3 {
+        Vec3([self.0[0] * s, self.0[1] * s, self.0[2] * s])
+    }
+    /// The unit vector along `self`, or `None` when it has (nearly) no length.
+    pub fn normalized(self) -> Option<Vec3> {
+        let n = self.norm();
+        if n > 1e-12 && n.is_finite() {
+            Some(self.scale(1.0 / n))
+        } else {
+            None
+        }
+    }
+    pub fn is_finite(self) -> bool {
+        self.0.iter().all(|v| v.is_finite())
+    }
+    pub fn max_abs_diff(self, o: Vec3) -> Real {
+        (0..3)
+            .map(|i| (self.0[i] - o.0[i]).abs())
+            .fold(0.0, Real::max)
+    }
+}
+
+impl Add for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn add(self, o: Vec3) -> Vec3 {
+        Vec3([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
+    }
+}
+impl AddAssign for Vec3 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Vec3) {
+        *self = *self + o;
+    }
+}
+impl Sub for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn sub(self, o: Vec3) -> Vec3 {
+        Vec3([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
+    }
+}
+impl SubAssign for Vec3 {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: Vec3) {
+        *self = *self - o;
+    }
+}
+impl Neg for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn neg(self) -> Vec3 {
+        Vec3([-self.0[0], -self.0[1], -self.0[2]])
+    }
+}
+impl Mul<Real> for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn mul(self, s: Real) -> Vec3 {
+        self.scale(s)
+    }
+}
+impl Index<usize> for Vec3 {
+    type Output = Real;
+    #[inline(always)]
+    fn index(&self, i: usize) -> &Real {
+        &self.0[i]
+    }
+}
+impl IndexMut<usize> for Vec3 {
+    #[inline(always)]
+    fn index_mut(&mut self, i: usize) -> &mut Real {
+        &mut self.0[i]
+    }
+}
+
+/// A 3×3 matrix, row-major.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mat3(pub [[Real; 3]; 3]);
+
+impl Default for Mat3 {
+    fn default() -> Self {
+        Mat3::IDENTITY
+    }
+}
+
+impl Mat3 {
+    pub const IDENTITY: Mat3 = Mat3([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+    pub const ZERO: Mat3 = Mat3([[0.0; 3]; 3]);
+
+    /// The matrix whose columns are `c0, c1, c2`.
+    #[inline(always)]
+    pub fn from_cols(c0: Vec3, c1: Vec3, c2: Vec3) -> Mat3 {
+        Mat3([
+            [c0.0[0], c1.0[0], c2.0[0]],
+            [c0.0[1], c1.0[1], c2.0[1]],
+            [c0.0[2], c1.0[2], c2.0[2]],
+        ])
+    }
+    #[inline(always)]
+    pub fn col(&self, c: usize) -> Vec3 {
+        Vec3([self.0[0][c], self.0[1][c], self.0[2][c]])
+    }
+    #[inline(always)]
+    pub fn transpose(&self) -> Mat3 {
+        let m = &self.0;
+        Mat3([
+            [m[0][0], m[1][0], m[2][0]],
+            [m[0][1], m[1][1], m[2][1]],
+            [m[0][2], m[1][2], m[2][2]],
+        ])
+    }
+    #[inline(always)]
+    pub fn mul_vec(&self, v: Vec3) -> Vec3 {
+        let m = &self.0;
+        let [x, y, z] = v.0;
+        Vec3([
+            m[0][0] * x + m[0][1] * y + m[0][2] * z,
+            m[1][0] * x + m[1][1] * y + m[1][2] * z,
+            m[2][0] * x + m[2][1] * y + m[2][2] * z,
+        ])
+    }
+    /// `selfᵀ · v`, without forming the transpose.
+    #[inline(always)]
+    pub fn tr_mul_vec(&self, v: Vec3) -> Vec3 {
+        let m = &self.0;
+        let [x, y, z] = v.0;
+        Vec3([
+            m[0][0] * x + m[1][0] * y + m[2][0] * z,
+            m[0][1] * x + m[1][1] * y + m[2][1] * z,
+            m[0][2] * x + m[1][2] * y + m[2][2] * z,
+        ])
+    }
+    #[inline(always)]
+    pub fn mul_mat(&self, o: &Mat3) -> Mat3 {
+        let a = &self.0;
+        let b = &o.0;
+        let mut r = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for (j, rj) in r[i].iter_mut().enumerate() {
+                *rj = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+            }
+        }
+        Mat3(r)
+    }
+    /// The skew-symmetric matrix `[v]×` with `[v]× w = v × w`.
+    pub fn skew(v: Vec3) -> Mat3 {
+        let [x, y, z] = v.0;
+        Mat3([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    }
+    pub fn scale(&self, s: Real) -> Mat3 {
+        let mut r = self.0;
+        r.iter_mut().flatten().for_each(|v| *v *= s);
+        Mat3(r)
+    }
+    pub fn add(&self, o: &Mat3) -> Mat3 {
+        let mut r = self.0;
+        for (i, row) in r.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v += o.0[i][j];
+            }
+        }
+        Mat3(r)
+    }
+    pub fn sub(&self, o: &Mat3) -> Mat3 {
+        self.add(&o.scale(-1.0))
+    }
+    pub fn is_finite(&self) -> bool {
+        self.0.iter().flatten().all(|v| v.is_finite())
+    }
+    pub fn max_abs_diff(&self, o: &Mat3) -> Real {
+        let mut d: Real = 0.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                d = d.max((self.0[i][j] - o.0[i][j]).abs());
+            }
+        }
+        d
+    }
+
+    /// Rotation of `angle` radians about the unit vector `axis` (Rodrigues).
+    #[inline]
+    pub fn from_axis_angle(axis: Vec3, angle: Real) -> Mat3 {
+        let (s, c) = angle.sin_cos();
+        Self::from_axis_sin_cos(axis, s, c)
+    }
+    #[inline(always)]
+    pub fn from_axis_sin_cos(axis: Vec3, s: Real, c: Real) -> Mat3 {
+        let [x, y, z] = axis.0;
+        let t = 1.0 - c;
+        Mat3([
+            [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+            [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+            [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+        ])
+    }
+    /// URDF's roll-pitch-yaw: `Rz(yaw) · Ry(pitch) · Rx(roll)`.
+    pub fn from_rpy(roll: Real, pitch: Real, yaw: Real) -> Mat3 {
+        let (sr, cr) = roll.sin_cos();
+        let (sp, cp) = pitch.sin_cos();
+        let (sy, cy) = yaw.sin_cos();
+        Mat3([
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ])
+    }
+    /// The rotation vector (axis × angle, angle in [0, π]) of a rotation matrix.
+    pub fn log(&self) -> Vec3 {
+        Quat::from_rotation(self).log()
+    }
+    /// The rotation `exp([w]×)`.
+    pub fn exp(w: Vec3) -> Mat3 {
+        let angle = w.norm();
+        if angle < 1e-12 {
+            return Mat3::IDENTITY.add(&Mat3::skew(w));
+        }
+        Mat3::from_axis_angle(w.scale(1.0 / angle), angle)
+    }
+}
+
+impl Mul for Mat3 {
+    type Output = Mat3;
+    #[inline(always)]
+    fn mul(self, o: Mat3) -> Mat3 {
+        self.mul_mat(&o)
+    }
+}
+impl Mul<Vec3> for Mat3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn mul(self, v: Vec3) -> Vec3 {
+        self.mul_vec(v)
+    }
+}
+
+/// A unit quaternion `[x, y, z, w]` (Hamilton), for rotations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quat(pub [Real; 4]);
+
+impl Default for Quat {
+    fn default() -> Self {
+        Quat::IDENTITY
+    }
+}
+
+impl Quat {
+    pub const IDENTITY: Quat = Quat([0.0, 0.0, 0.0, 1.0]);
+
+    pub fn new(x: Real, y: Real, z: Real, w: Real) -> Quat {
+        Quat([x, y, z, w])
+    }
+    pub fn norm(&self) -> Real {
+        self.0.iter().map(|v| v * v).sum::<Real>().sqrt()
+    }
+    /// The unit quaternion along `self`, or `None` for a zero or non-finite one.
+    pub fn normalized(&self) -> Option<Quat> {
+        let n = self.norm();
+        if n > 1e-12 && n.is_finite() {
+            let [x, y, z, w] = self.0;
+            Some(Quat([x / n, y / n, z / n, w / n]))
+        } else {
+            None
+        }
+    }
+    pub fn conjugate(&self) -> Quat {
+        let [x, y, z, w] = self.0;
+        Quat([-x, -y, -z, w])
+    }
+    /// Hamilton product `self ⊗ o`.
+    pub fn mul(&self, o: &Quat) -> Quat {
+        let [x1, y1, z1, w1] = self.0;
+        let [x2, y2, z2, w2] = o.0;
+        Quat([
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        ])
+    }
+    /// The rotation matrix of a unit quaternion.
+    #[inline]
+    pub fn to_rotation(&self) -> Mat3 {
+        let [x, y, z, w] = self.0;
+        let (xx, yy, zz) = (x * x, y * y, z * z);
+        let (xy, xz, yz) = (x * y, x * z, y * z);
+        let (wx, wy, wz) = (w * x, w * y, w * z);
+        Mat3([
+            [1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy)],
+            [2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx)],
+            [2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy)],
+        ])
+    }
+    /// The quaternion (with `w ≥ 0`) of a rotation matrix (Shepperd's method).
+    pub fn from_rotation(m: &Mat3) -> Quat {
+        let r = &m.0;
+        let tr = r[0][0] + r[1][1] + r[2][2];
+        let q = if tr > 0.0 {
+            let s = (tr + 1.0).sqrt() * 2.0;
+            Quat([
+                (r[2][1] - r[1][2]) / s,
+                (r[0][2] - r[2][0]) / s,
+                (r[1][0] - r[0][1]) / s,
+                0.25 * s,
+            ])
+        } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
+            let s = (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt() * 2.0;
+            Quat([
+                0.25 * s,
+                (r[0][1] + r[1][0]) / s,
+                (r[0][2] + r[2][0]) / s,
+                (r[2][1] - r[1][2]) / s,
+            ])
+        } else if r[1][1] > r[2][2] {
+            let s = (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt() * 2.0;
+            Quat([
+                (r[0][1] + r[1][0]) / s,
+                0.25 * s,
+                (r[1][2] + r[2][1]) / s,
+                (r[0][2] - r[2][0]) / s,
+            ])
+        } else {
+            let s = (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt() * 2.0;
+            Quat([
+                (r[0][2] + r[2][0]) / s,
+                (r[1][2] + r[2][1]) / s,
+                0.25 * s,
+                (r[1][0] - r[0][1]) / s,
+            ])
+        };
+        let q = q.normalized().unwrap_or(Quat::IDENTITY);
+        if q.0[3] < 0.0 {
+            Quat([-q.0[0], -q.0[1], -q.0[2], -q.0[3]])
+        } else {
+            q
+        }
+    }
+    /// `exp(w / 2)`: the rotation by the rotation vector `w`.
+    pub fn exp(w: Vec3) -> Quat {
+        let angle = w.norm();
+        let half = 0.5 * angle;
+        // sin(half)/angle, with its series near zero.
+        let k = if angle < 1e-8 {
+            0.5 - angle * angle / 48.0
+        } else {
+            half.sin() / angle
+        };
+        Quat([w.0[0] * k, w.0[1] * k, w.0[2] * k, half.cos()])
+    }
+    /// The rotation vector of this unit quaternion, angle in [0, π].
+    pub fn log(&self) -> Vec3 {
+        let [mut x, mut y, mut z, mut w] = self.0;
+        if w < 0.0 {
+            x = -x;
+            y = -y;
+            z = -z;
+            w = -w;
+        }
+        let s = (x * x + y * y + z * z).sqrt();
+        let angle = 2.0 * s.atan2(w);
+        // angle / sin(angle/2), with its series near zero.
+        let k = if s < 1e-8 {
+            2.0 / w.max(1e-300)
+        } else {
+            angle / s
+        };
+        Vec3([x * k, y * k, z * k])
+    }
+    pub fn dot(&self, o: &Quat) -> Real {
+        (0..4).map(|i| self.0[i] * o.0[i]).sum()
+    }
+    /// Spherical linear interpolation along the shorter arc.
+    pub fn slerp(&self, o: &Quat, t: Real) -> Quat {
+        let d = self.conjugate().mul(o);
+        self.mul(&Quat::exp(d.log().scale(t)))
+    }
+}
+
+/// Sizes that do not agree with what a model expects.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DimError {
+    pub what: &'static str,
+    pub expected: usize,
+    pub got: usize,
+}
+
+impl std::fmt::Display for DimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} has {} values, expected {}",
+            self.what, self.got, self.expected
+        )
+    }
+}
+
+impl std::error::Error for DimError {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rpy_matches_composition() {
+        let (r, p, y) = (0.3, -0.7, 1.9);
+        let m = Mat3::from_axis_angle(Vec3::Z, y)
+            * Mat3::from_axis_angle(Vec3::Y, p)
+            * Mat3::from_axis_angle(Vec3::X, r);
+        assert!(m.max_abs_diff(&Mat3::from_rpy(r, p, y)) < 1e-15);
+    }
+
+    #[test]
+    fn quaternion_matrix_round_trip_and_log_exp() {
+        let q = Quat::new(0.1, -0.5, 0.7, 0.4).normalized().unwrap();
+        let back = Quat::from_rotation(&q.to_rotation());
+        assert!((back.dot(&q).abs() - 1.0).abs() < 1e-14);
+        let w = Vec3::new(0.4, -1.1, 2.5);
+        let e = Quat::exp(w);
+        assert!(e.log().max_abs_diff(w) < 1e-13);
+        assert!(Mat3::exp(w).max_abs_diff(&e.to_rotation()) < 1e-14);
+        assert!(Mat3::exp(w).log().max_abs_diff(w) < 1e-12);
+    }
+
+    #[test]
+    fn log_near_pi_and_zero() {
+        let w = Vec3::new(0.0, 0.0, std::f64::consts::PI - 1e-9);
+        assert!(Mat3::exp(w).log().max_abs_diff(w) < 1e-7);
+        let tiny = Vec3::new(1e-10, -2e-10, 3e-10);
+        assert!(Quat::exp(tiny).log().max_abs_diff(tiny) < 1e-20);
+    }
+}

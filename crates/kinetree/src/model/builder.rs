@@ -1,0 +1,657 @@
+//! `ModelBuilder`: links and joints as a file or a user states them, checked
+//! and compiled into a [`Model`] (topological order, fixed joints merged).
+
+use std::collections::HashMap;
+use std::fmt;
+
+use super::compiled::{Frame, FrameKind, Joint, Mimic, Model};
+use super::joint::{JointKind, Motion};
+use crate::math::{Real, Vec3};
+use crate::spatial::{Inertia, Pose};
+
+/// A link as stated: a name and its inertia in the link frame.
+#[derive(Clone, Debug)]
+pub struct LinkSpec {
+    pub name: String,
+    pub inertia: Inertia,
+}
+
+/// Position, velocity and effort limits of a 1-DOF joint (`±∞`: none).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    pub lower: Real,
+    pub upper: Real,
+    pub velocity: Real,
+    pub effort: Real,
+}
+
+impl Default for JointLimits {
+    fn default() -> Self {
+        JointLimits {
+            lower: Real::NEG_INFINITY,
+            upper: Real::INFINITY,
+            velocity: Real::INFINITY,
+            effort: Real::INFINITY,
+        }
+    }
+}
+
+/// `q = multiplier · q[joint] + offset`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MimicSpec {
+    pub joint: String,
+    pub multiplier: Real,
+    pub offset: Real,
+}
+
+/// A joint as stated, between two links.
+#[derive(Clone, Debug)]
+pub struct JointSpec {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent: String,
+    pub child: String,
+    /// `parent_link_from_joint`.
+    pub origin: Pose,
+    /// Axis in the joint frame; normalised at build time.
+    pub axis: Vec3,
+    pub limits: JointLimits,
+    pub mimic: Option<MimicSpec>,
+    pub damping: Real,
+    pub friction: Real,
+}
+
+impl JointSpec {
+    /// A joint with no limits, damping or mimic.
+    pub fn new(
+        name: &str,
+        kind: JointKind,
+        parent: &str,
+        child: &str,
+        origin: Pose,
+        axis: Vec3,
+    ) -> Self {
+        JointSpec {
+            name: name.to_string(),
+            kind,
+            parent: parent.to_string(),
+            child: child.to_string(),
+            origin,
+            axis,
+            limits: JointLimits::default(),
+            mimic: None,
+            damping: 0.0,
+            friction: 0.0,
+        }
+    }
+    pub fn with_limits(mut self, lower: Real, upper: Real) -> Self {
+        self.limits.lower = lower;
+        self.limits.upper = upper;
+        self
+    }
+}
+
+/// Why a model could not be built. `joint` and `link` index the builder's
+/// lists, so that a file parser can point at the line that stated them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BuildError {
+    pub problem: BuildProblem,
+    pub joint: Option<usize>,
+    pub link: Option<usize>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum BuildProblem {
+    NoLinks,
+    DuplicateLink(String),
+    DuplicateJoint(String),
+    UnknownParentLink {
+        joint: String,
+        link: String,
+    },
+    UnknownChildLink {
+        joint: String,
+        link: String,
+    },
+    LinkWithTwoParents {
+        link: String,
+        first: String,
+        second: String,
+    },
+    JointToItself {
+        joint: String,
+    },
+    SeveralRoots(Vec<String>),
+    /// Every link has a parent: the joints form a cycle.
+    NoRoot,
+    /// These links hang in a loop that does not reach the root.
+    Cycle(Vec<String>),
+    ZeroAxis {
+        joint: String,
+    },
+    NonFinite {
+        what: String,
+    },
+    NegativeMass {
+        link: String,
+        mass: Real,
+    },
+    InvertedLimits {
+        joint: String,
+        lower: Real,
+        upper: Real,
+    },
+    UnknownMimicJoint {
+        joint: String,
+        source: String,
+    },
+    MimicNotScalar {
+        joint: String,
+    },
+    MimicCycle {
+        joint: String,
+    },
+}
+
+impl fmt::Display for BuildProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use BuildProblem::*;
+        match self {
+            NoLinks => write!(f, "the model has no links"),
+            DuplicateLink(n) => write!(f, "link name `{n}` is used twice"),
+            DuplicateJoint(n) => write!(f, "joint name `{n}` is used twice"),
+            UnknownParentLink { joint, link } => {
+                write!(f, "joint `{joint}` names parent link `{link}`, which does not exist")
+            }
+            UnknownChildLink { joint, link } => {
+                write!(f, "joint `{joint}` names child link `{link}`, which does not exist")
+            }
+            LinkWithTwoParents { link, first, second } => write!(
+                f,
+                "link `{link}` has two parents: it is the child of joints `{first}` and `{second}`"
+            ),
+            JointToItself { joint } => write!(f, "joint `{joint}` connects a link to itself"),
+            SeveralRoots(names) => write!(
+                f,
+                "the model has several roots (links with no parent joint): {}; expected one",
+                names.join(", ")
+            ),
+            NoRoot => write!(f, "every link has a parent joint: the joints form a cycle"),
+            Cycle(names) => write!(f, "links {} form a cycle", names.join(" → ")),
+            ZeroAxis { joint } => write!(f, "joint `{joint}` has a zero axis"),
+            NonFinite { what } => write!(f, "{what} is not a finite number"),
+            NegativeMass { link, mass } => write!(f, "link `{link}` has negative mass {mass}"),
+            InvertedLimits { joint, lower, upper } => write!(
+                f,
+                "joint `{joint}` has lower limit {lower} above upper limit {upper}"
+            ),
+            UnknownMimicJoint { joint, source } => write!(
+                f,
+                "joint `{joint}` mimics joint `{source}`, which does not exist or does not move"
+            ),
+            MimicNotScalar { joint } => write!(
+                f,
+                "joint `{joint}`: mimic needs a revolute, continuous or prismatic joint on both sides"
+            ),
+            MimicCycle { joint } => write!(f, "joint `{joint}`: mimic relations form a cycle"),
+        }
+    }
+}
+
+impl fmt::Display for BuildError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.problem.fmt(f)
+    }
+}
+
+impl std::error::Error for BuildError {}
+
+/// Collects links and joints, then [`ModelBuilder::build`] checks and compiles them.
+///
+/// ```
+/// use kinetree::model::{ModelBuilder, JointKind};
+/// use kinetree::math::Vec3;
+/// use kinetree::spatial::Pose;
+/// // The textbook planar two-link arm, links of 1 m and 0.5 m, turning about z.
+/// let model = ModelBuilder::new("planar2")
+///     .link("base").link("upper").link("fore").link("tip")
+///     .joint("shoulder", JointKind::Revolute, "base", "upper", Pose::IDENTITY, Vec3::Z)
+///     .joint("elbow", JointKind::Revolute, "upper", "fore", Pose::from_translation(Vec3::X), Vec3::Z)
+///     .joint("tip", JointKind::Fixed, "fore", "tip", Pose::from_translation(Vec3::X * 0.5), Vec3::Z)
+///     .build()
+///     .unwrap();
+/// assert_eq!((model.nq, model.nv), (2, 2));
+/// ```
+#[derive(Clone, Debug, Default)]
+pub struct ModelBuilder {
+    pub name: String,
+    pub links: Vec<LinkSpec>,
+    pub joints: Vec<JointSpec>,
+    /// A joint to put between the world and the root link (e.g. a floating base).
+    pub root_joint: Option<(String, JointKind)>,
+    pub gravity: Option<Vec3>,
+}
+
+impl ModelBuilder {
+    pub fn new(name: &str) -> Self {
+        ModelBuilder {
+            name: name.to_string(),
+            ..Default::default()
+        }
+    }
+
+    /// Adds a massless link.
+    pub fn link(self, name: &str) -> Self {
+        self.link_with_inertia(name, Inertia::ZERO)
+    }
+
+    pub fn link_with_inertia(mut self, name: &str, inertia: Inertia) -> Self {
+        self.links.push(LinkSpec {
+            name: name.to_string(),
+            inertia,
+        });
+        self
+    }
+
+    /// Adds a joint without limits.
+    pub fn joint(
+        mut self,
+        name: &str,
+        kind: JointKind,
+        parent: &str,
+        child: &str,
+        origin: Pose,
+        axis: Vec3,
+    ) -> Self {
+        self.joints
+            .push(JointSpec::new(name, kind, parent, child, origin, axis));
+        self
+    }
+
+    pub fn joint_spec(mut self, spec: JointSpec) -> Self {
+        self.joints.push(spec);
+        self
+    }
+
+    /// Puts a 6-DOF joint named `root_joint` between the world and the root link.
+    pub fn floating_base(mut self) -> Self {
+        self.root_joint = Some(("root_joint".to_string(), JointKind::Floating));
+        self
+    }
+
+    /// Checks the tree and compiles it.
+    pub fn build(&self) -> Result<Model, BuildError> {
+        let err = |problem, joint, link| BuildError {
+            problem,
+            joint,
+            link,
+        };
+        if self.links.is_empty() {
+            return Err(err(BuildProblem::NoLinks, None, None));
+        }
+        let mut link_index: HashMap<&str, usize> = HashMap::new();
+        for (i, l) in self.links.iter().enumerate() {
+            if link_index.insert(&l.name, i).is_some() {
+                return Err(err(
+                    BuildProblem::DuplicateLink(l.name.clone()),
+                    None,
+                    Some(i),
+                ));
+            }
+            let m = &l.inertia;
+            if !(m.mass.is_finite() && m.com.is_finite() && m.inertia_com.is_finite()) {
+                return Err(err(
+                    BuildProblem::NonFinite {
+                        what: format!("the inertia of link `{}`", l.name),
+                    },
+                    None,
+                    Some(i),
+                ));
+            }
+            if m.mass < 0.0 {
+                return Err(err(
+                    BuildProblem::NegativeMass {
+                        link: l.name.clone(),
+                        mass: m.mass,
+                    },
+                    None,
+                    Some(i),
+                ));
+            }
+        }
+        let mut joint_names: HashMap<&str, usize> = HashMap::new();
+        // parent_joint_of[link] = the joint whose child the link is.
+        let mut parent_joint_of: Vec<Option<usize>> = vec![None; self.links.len()];
+        let mut children_of: Vec<Vec<usize>> = vec![Vec::new(); self.links.len()];
+        let mut axes = Vec::with_capacity(self.joints.len());
+        for (i, j) in self.joints.iter().enumerate() {
+            let e = |p| err(p, Some(i), None);
+            if joint_names.insert(&j.name, i).is_some() {
+                return Err(e(BuildProblem::DuplicateJoint(j.name.clone())));
+            }
+            let parent = *link_index.get(j.parent.as_str()).ok_or_else(|| {
+                e(BuildProblem::UnknownParentLink {
+                    joint: j.name.clone(),
+                    link: j.parent.clone(),
+                })
+            })?;
+            let child = *link_index.get(j.child.as_str()).ok_or_else(|| {
+                e(BuildProblem::UnknownChildLink {
+                    joint: j.name.clone(),
+                    link: j.child.clone(),
+                })
+            })?;
+            if parent == child {
+                return Err(e(BuildProblem::JointToItself {
+                    joint: j.name.clone(),
+                }));
+            }
+            if let Some(first) = parent_joint_of[child] {
+                return Err(e(BuildProblem::LinkWithTwoParents {
+                    link: j.child.clone(),
+                    first: self.joints[first].name.clone(),
+                    second: j.name.clone(),
+                }));
+            }
+            if !j.origin.is_finite() || !j.axis.is_finite() {
+                return Err(e(BuildProblem::NonFinite {
+                    what: format!("the origin or axis of joint `{}`", j.name),
+                }));
+            }
+            let l = &j.limits;
+            if l.lower.is_nan() || l.upper.is_nan() || l.velocity.is_nan() || l.effort.is_nan() {
+                return Err(e(BuildProblem::NonFinite {
+                    what: format!("a limit of joint `{}`", j.name),
+                }));
+            }
+            if l.lower > l.upper {
+                return Err(e(BuildProblem::InvertedLimits {
+                    joint: j.name.clone(),
+                    lower: l.lower,
+                    upper: l.upper,
+                }));
+            }
+            let axis = if j.kind.uses_axis() {
+                j.axis.normalized().ok_or_else(|| {
+                    e(BuildProblem::ZeroAxis {
+                        joint: j.name.clone(),
+                    })
+                })?
+            } else {
+                Vec3::X
+            };
+            axes.push(axis);
+            parent_joint_of[child] = Some(i);
+            children_of[parent].push(i);
+        }
+        let roots: Vec<usize> = (0..self.links.len())
+            .filter(|&l| parent_joint_of[l].is_none())
+            .collect();
+        let root = match roots.as_slice() {
+            [] => return Err(err(BuildProblem::NoRoot, None, None)),
+            [r] => *r,
+            many => {
+                return Err(err(
+                    BuildProblem::SeveralRoots(
+                        many.iter().map(|&l| self.links[l].name.clone()).collect(),
+                    ),
+                    None,
+                    Some(many[1]),
+                ))
+            }
+        };
+
+        let mut model = Model {
+            name: self.name.clone(),
+            joints: vec![universe()],
+            frames: Vec::with_capacity(self.links.len() + self.joints.len() + 1),
+            inertias: vec![Inertia::ZERO],
+            nq: 0,
+            nv: 0,
+            lower: Vec::new(),
+            upper: Vec::new(),
+            velocity_limit: Vec::new(),
+            effort_limit: Vec::new(),
+            gravity: self.gravity.unwrap_or(Vec3::new(0.0, 0.0, -9.81)),
+            supports: vec![Vec::new()],
+        };
+        // Joint index in the model of each builder joint (None: fixed).
+        let mut model_joint_of: Vec<Option<usize>> = vec![None; self.joints.len()];
+        // The root link, possibly on a root joint.
+        let mut root_joint = 0;
+        if let Some((name, kind)) = &self.root_joint {
+            if let Some(&ji) = joint_names.get(name.as_str()) {
+                return Err(err(
+                    BuildProblem::DuplicateJoint(name.clone()),
+                    Some(ji),
+                    None,
+                ));
+            }
+            if *kind != JointKind::Fixed {
+                let spec = JointSpec::new(name, *kind, "", "", Pose::IDENTITY, Vec3::Z);
+                root_joint = push_joint(&mut model, &spec, Vec3::Z, 0, Pose::IDENTITY);
+                model.frames.push(Frame {
+                    name: name.clone(),
+                    kind: FrameKind::Joint,
+                    parent_joint: root_joint,
+                    parent_frame: 0,
+                    placement: Pose::IDENTITY,
+                });
+            }
+        }
+        // Depth-first from the root, children in the order they were stated, so
+        // that joints are numbered as Pinocchio numbers them.
+        let mut visited = vec![false; self.links.len()];
+        let mut stack = vec![(root, Visit::Root)];
+        while let Some((link, visit)) = stack.pop() {
+            visited[link] = true;
+            let (joint, joint_from_link, parent_frame) = match visit {
+                Visit::Root => (root_joint, Pose::IDENTITY, (root_joint != 0).then_some(0)),
+                Visit::Child {
+                    spec: ji,
+                    parent_frame,
+                } => {
+                    let spec = &self.joints[ji];
+                    let pf = &model.frames[parent_frame];
+                    let (pj, joint_from_origin) =
+                        (pf.parent_joint, pf.placement.compose(&spec.origin));
+                    if spec.kind == JointKind::Fixed {
+                        model.frames.push(Frame {
+                            name: spec.name.clone(),
+                            kind: FrameKind::FixedJoint,
+                            parent_joint: pj,
+                            parent_frame,
+                            placement: joint_from_origin,
+                        });
+                        (pj, joint_from_origin, Some(model.frames.len() - 1))
+                    } else {
+                        let id = push_joint(&mut model, spec, axes[ji], pj, joint_from_origin);
+                        model_joint_of[ji] = Some(id);
+                        model.frames.push(Frame {
+                            name: spec.name.clone(),
+                            kind: FrameKind::Joint,
+                            parent_joint: id,
+                            parent_frame,
+                            placement: Pose::IDENTITY,
+                        });
+                        (id, Pose::IDENTITY, Some(model.frames.len() - 1))
+                    }
+                }
+            };
+            let frame_id = model.frames.len();
+            model.frames.push(Frame {
+                name: self.links[link].name.clone(),
+                kind: FrameKind::Body,
+                parent_joint: joint,
+                parent_frame: parent_frame.unwrap_or(frame_id),
+                placement: joint_from_link,
+            });
+            let body = self.links[link].inertia.transformed(&joint_from_link);
+            model.inertias[joint] = model.inertias[joint].combined(&body);
+            // Reversed, so that the first child stated is visited first.
+            for &ji in children_of[link].iter().rev() {
+                let child = link_index[self.joints[ji].child.as_str()];
+                stack.push((
+                    child,
+                    Visit::Child {
+                        spec: ji,
+                        parent_frame: frame_id,
+                    },
+                ));
+            }
+        }
+        if let Some(l) = visited.iter().position(|v| !v) {
+            let mut names = vec![self.links[l].name.clone()];
+            let mut cur = l;
+            while let Some(j) = parent_joint_of[cur] {
+                cur = link_index[self.joints[j].parent.as_str()];
+                if names.contains(&self.links[cur].name) {
+                    break;
+                }
+                names.push(self.links[cur].name.clone());
+            }
+            return Err(err(BuildProblem::Cycle(names), parent_joint_of[l], Some(l)));
+        }
+        // Mimic relations, resolved to a joint that is not itself a mimic.
+        for (ji, spec) in self.joints.iter().enumerate() {
+            let Some(mimic) = &spec.mimic else { continue };
+            let e = |p| err(p, Some(ji), None);
+            let scalar = |k: JointKind| k.nq() == 1 && k.nv() == 1;
+            let Some(target) = model_joint_of[ji] else {
+                return Err(e(BuildProblem::MimicNotScalar {
+                    joint: spec.name.clone(),
+                }));
+            };
+            let (mut mult, mut off) = (mimic.multiplier, mimic.offset);
+            if !mult.is_finite() || !off.is_finite() {
+                return Err(e(BuildProblem::NonFinite {
+                    what: format!("the mimic multiplier or offset of joint `{}`", spec.name),
+                }));
+            }
+            let mut source_name = mimic.joint.clone();
+            let mut steps = 0;
+            let source = loop {
+                let Some(&si) = joint_names.get(source_name.as_str()) else {
+                    return Err(e(BuildProblem::UnknownMimicJoint {
+                        joint: spec.name.clone(),
+                        source: source_name,
+                    }));
+                };
+                let Some(source) = model_joint_of[si] else {
+                    return Err(e(BuildProblem::UnknownMimicJoint {
+                        joint: spec.name.clone(),
+                        source: source_name,
+                    }));
+                };
+                if !scalar(spec.kind) || !scalar(self.joints[si].kind) {
+                    return Err(e(BuildProblem::MimicNotScalar {
+                        joint: spec.name.clone(),
+                    }));
+                }
+                steps += 1;
+                if si == ji || steps > self.joints.len() {
+                    return Err(e(BuildProblem::MimicCycle {
+                        joint: spec.name.clone(),
+                    }));
+                }
+                match &self.joints[si].mimic {
+                    None => break source,
+                    Some(next) => {
+                        off += mult * next.offset;
+                        mult *= next.multiplier;
+                        source_name = next.joint.clone();
+                    }
+                }
+            };
+            model.joints[target].mimic = Some(Mimic {
+                source,
+                multiplier: mult,
+                offset: off,
+            });
+        }
+        // Supports: ancestors and self, root first.
+        for j in 1..model.joints.len() {
+            let mut s = model.supports[model.joints[j].parent].clone();
+            s.push(j);
+            model.supports.push(s);
+        }
+        Ok(model)
+    }
+}
+
+/// How the depth-first walk reached a link.
+enum Visit {
+    Root,
+    /// Through builder joint `spec`, from the body frame `parent_frame`.
+    Child {
+        spec: usize,
+        parent_frame: usize,
+    },
+}
+
+fn universe() -> Joint {
+    Joint {
+        name: "universe".to_string(),
+        kind: JointKind::Fixed,
+        axis: Vec3::Z,
+        parent: 0,
+        placement: Pose::IDENTITY,
+        idx_q: 0,
+        nq: 0,
+        idx_v: 0,
+        nv: 0,
+        mimic: None,
+        damping: 0.0,
+        friction: 0.0,
+        motion: Motion::Universe,
+    }
+}
+
+fn push_joint(
+    model: &mut Model,
+    spec: &JointSpec,
+    axis: Vec3,
+    parent: usize,
+    placement: Pose,
+) -> usize {
+    let kind = spec.kind;
+    let (nq, nv) = (kind.nq(), kind.nv());
+    let joint = Joint {
+        name: spec.name.clone(),
+        kind,
+        axis,
+        parent,
+        placement,
+        idx_q: model.nq,
+        nq,
+        idx_v: model.nv,
+        nv,
+        mimic: None,
+        damping: spec.damping,
+        friction: spec.friction,
+        motion: Motion::new(kind, axis),
+    };
+    model.nq += nq;
+    model.nv += nv;
+    let limits = &spec.limits;
+    let bounded = matches!(kind, JointKind::Revolute | JointKind::Prismatic);
+    for _ in 0..nq {
+        model.lower.push(if bounded {
+            limits.lower
+        } else {
+            Real::NEG_INFINITY
+        });
+        model.upper.push(if bounded {
+            limits.upper
+        } else {
+            Real::INFINITY
+        });
+    }
+    for _ in 0..nv {
+        model.velocity_limit.push(limits.velocity);
+        model.effort_limit.push(limits.effort);
+    }
+    model.joints.push(joint);
+    model.inertias.push(Inertia::ZERO);
+    model.joints.len() - 1
+}

@@ -1,0 +1,221 @@
+//! The compiled, immutable model: joints in topological order, frames, inertias.
+
+use super::joint::{JointKind, Motion};
+use crate::math::{DimError, Real, Vec3};
+use crate::spatial::{Inertia, Pose};
+
+/// Index of a joint in [`Model::joints`]; 0 is the universe (the world).
+pub type JointId = usize;
+/// Index of a frame in [`Model::frames`].
+pub type FrameId = usize;
+
+/// A joint with at least one degree of freedom (fixed joints become frames).
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    /// Unit axis in the joint frame (revolute, prismatic) or the plane's normal (planar).
+    pub axis: Vec3,
+    /// The parent joint; always lower than this joint's index.
+    pub parent: JointId,
+    /// `parent_joint_from_joint`: the joint frame in its parent's frame at `q = 0`.
+    pub placement: Pose,
+    /// First index of this joint in `q`, and its size.
+    pub idx_q: usize,
+    pub nq: usize,
+    /// First index of this joint in `v` (and in every velocity-sized vector), and its size.
+    pub idx_v: usize,
+    pub nv: usize,
+    /// For a mimic joint: `q = multiplier · q[source] + offset`.
+    pub mimic: Option<Mimic>,
+    /// Viscous damping (N·m·s/rad or N·s/m) and dry friction (N·m or N), from URDF `<dynamics>`.
+    pub damping: Real,
+    pub friction: Real,
+    pub(crate) motion: Motion,
+}
+
+/// A joint whose value follows another joint's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mimic {
+    /// The joint followed (never itself a mimic: chains are resolved at build time).
+    pub source: JointId,
+    pub multiplier: Real,
+    pub offset: Real,
+}
+
+/// What a frame stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameKind {
+    /// A link (body) of the source file.
+    Body,
+    /// The frame of a moving joint.
+    Joint,
+    /// A fixed joint, merged into its parent body.
+    FixedJoint,
+    /// A frame added by the user (a tool tip, a marker).
+    Operational,
+}
+
+/// A named frame rigidly attached to a joint.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub name: String,
+    pub kind: FrameKind,
+    /// The joint that carries the frame.
+    pub parent_joint: JointId,
+    /// The frame this one hangs from in the source tree (itself for the root link).
+    pub parent_frame: FrameId,
+    /// `joint_from_frame`.
+    pub placement: Pose,
+}
+
+/// An articulated body, fixed after building. Algorithms take `&Model` and a
+/// reusable [`crate::Data`].
+///
+/// Architecture invariant: `joints[0]` is the universe; every joint's parent
+/// has a lower index; `idx_q`/`idx_v` grow in joint order.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub name: String,
+    pub joints: Vec<Joint>,
+    pub frames: Vec<Frame>,
+    /// Lumped inertia of each joint's body (its link and every link fixed to it), in the joint frame.
+    pub inertias: Vec<Inertia>,
+    /// Configuration size.
+    pub nq: usize,
+    /// Velocity size.
+    pub nv: usize,
+    /// Position limits, per entry of `q` (`±∞` where there is none).
+    pub lower: Vec<Real>,
+    pub upper: Vec<Real>,
+    /// Velocity and effort limits, per entry of `v` (`∞` where there is none).
+    pub velocity_limit: Vec<Real>,
+    pub effort_limit: Vec<Real>,
+    /// Gravity in world axes (m/s²).
+    pub gravity: Vec3,
+    /// For each joint, its ancestors and itself, root first (universe excluded).
+    pub(crate) supports: Vec<Vec<JointId>>,
+}
+
+impl Model {
+    /// Number of joints including the universe.
+    pub fn njoints(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Degrees of freedom: `nv` less those of mimic joints, which follow others.
+    pub fn dof(&self) -> usize {
+        self.nv
+            - self
+                .joints
+                .iter()
+                .filter(|j| j.mimic.is_some())
+                .map(|j| j.nv)
+                .sum::<usize>()
+    }
+
+    pub fn total_mass(&self) -> Real {
+        self.inertias.iter().map(|i| i.mass).sum()
+    }
+
+    pub fn joint_id(&self, name: &str) -> Option<JointId> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// The frame named `name`, links first, then joints, then the others.
+    pub fn frame_id(&self, name: &str) -> Option<FrameId> {
+        let find = |kind: FrameKind| {
+            self.frames
+                .iter()
+                .position(|f| f.kind == kind && f.name == name)
+        };
+        find(FrameKind::Body)
+            .or_else(|| find(FrameKind::Operational))
+            .or_else(|| find(FrameKind::Joint))
+            .or_else(|| find(FrameKind::FixedJoint))
+    }
+
+    /// The ancestors of `joint` and the joint itself, root first.
+    pub fn support(&self, joint: JointId) -> &[JointId] {
+        &self.supports[joint]
+    }
+
+    /// How many joints lie between a frame and the world.
+    pub fn frame_depth(&self, frame: FrameId) -> usize {
+        self.supports[self.frames[frame].parent_joint].len()
+    }
+
+    /// The body frame with the most joints between it and the world (the
+    /// first such when tied): the "end effector" of benchmarks.
+    pub fn deepest_body_frame(&self) -> Option<FrameId> {
+        let mut best: Option<(FrameId, usize)> = None;
+        for (i, f) in self.frames.iter().enumerate() {
+            if f.kind != FrameKind::Body {
+                continue;
+            }
+            let d = self.frame_depth(i);
+            if best.is_none_or(|(_, bd)| d > bd) {
+                best = Some((i, d));
+            }
+        }
+        best.map(|(i, _)| i)
+    }
+
+    /// Names of the entries of `v`, as the reference files' `v_labels`: a
+    /// 1-DOF joint's name, or `name:k` for each entry of a multi-DOF joint.
+    pub fn v_labels(&self) -> Vec<String> {
+        let mut out = Vec::with_capacity(self.nv);
+        for j in &self.joints[1..] {
+            if j.nv == 1 {
+                out.push(j.name.clone());
+            } else {
+                out.extend((0..j.nv).map(|k| format!("{}:{k}", j.name)));
+            }
+        }
+        out
+    }
+
+    /// Adds a user frame rigidly attached to the frame `parent`, at
+    /// `parent_from_new`; returns its id.
+    pub fn add_operational_frame(
+        &mut self,
+        name: &str,
+        parent: FrameId,
+        parent_from_new: Pose,
+    ) -> Option<FrameId> {
+        let p = self.frames.get(parent)?;
+        let frame = Frame {
+            name: name.to_string(),
+            kind: FrameKind::Operational,
+            parent_joint: p.parent_joint,
+            parent_frame: parent,
+            placement: p.placement.compose(&parent_from_new),
+        };
+        self.frames.push(frame);
+        Some(self.frames.len() - 1)
+    }
+
+    pub(crate) fn check_q(&self, q: &[Real]) -> Result<(), DimError> {
+        if q.len() == self.nq {
+            Ok(())
+        } else {
+            Err(DimError {
+                what: "q",
+                expected: self.nq,
+                got: q.len(),
+            })
+        }
+    }
+
+    pub(crate) fn check_v(&self, what: &'static str, v: &[Real]) -> Result<(), DimError> {
+        if v.len() == self.nv {
+            Ok(())
+        } else {
+            Err(DimError {
+                what,
+                expected: self.nv,
+                got: v.len(),
+            })
+        }
+    }
+}

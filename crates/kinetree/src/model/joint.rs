@@ -1,0 +1,381 @@
+//! Joint kinds: their configuration (`nq`) and velocity (`nv`) sizes, their
+//! transform as a function of `q`, their motion subspace, and the
+//! configuration-space operations (integrate, difference) on their slice of `q`.
+
+use crate::math::{Mat3, Quat, Real, Vec3};
+use crate::spatial::Pose;
+
+/// What a joint allows, as a user names it (URDF's types plus spherical).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum JointKind {
+    /// Rotation about an axis, within limits. q: angle (rad).
+    Revolute,
+    /// Rotation about an axis without limits. q: angle (rad), not wrapped.
+    Continuous,
+    /// Translation along an axis. q: distance (m).
+    Prismatic,
+    /// Free rotation. q: unit quaternion `[x, y, z, w]`; v: angular velocity in the child frame.
+    Spherical,
+    /// Motion in the plane normal to the axis. q: `[x, y, θ]`; v: `[vx, vy, ω]` in the child frame.
+    Planar,
+    /// Six degrees of freedom. q: `[x, y, z, qx, qy, qz, qw]`;
+    /// v: `[linear, angular]`, both in the child frame.
+    Floating,
+    /// No motion: merged into its parent body at build time.
+    Fixed,
+}
+
+impl JointKind {
+    /// The name used by URDF and by kinetree's JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+            JointKind::Spherical => "spherical",
+            JointKind::Planar => "planar",
+            JointKind::Floating => "floating",
+            JointKind::Fixed => "fixed",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<JointKind> {
+        Some(match s {
+            "revolute" => JointKind::Revolute,
+            "continuous" => JointKind::Continuous,
+            "prismatic" => JointKind::Prismatic,
+            "spherical" | "ball" => JointKind::Spherical,
+            "planar" => JointKind::Planar,
+            "floating" | "free" => JointKind::Floating,
+            "fixed" => JointKind::Fixed,
+            _ => return None,
+        })
+    }
+    /// Configuration size.
+    pub fn nq(self) -> usize {
+        match self {
+            JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => 1,
+            JointKind::Spherical => 4,
+            JointKind::Planar => 3,
+            JointKind::Floating => 7,
+            JointKind::Fixed => 0,
+        }
+    }
+    /// Velocity size (degrees of freedom).
+    pub fn nv(self) -> usize {
+        match self {
+            JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => 1,
+            JointKind::Spherical | JointKind::Planar => 3,
+            JointKind::Floating => 6,
+            JointKind::Fixed => 0,
+        }
+    }
+    /// Whether the joint's axis matters.
+    pub fn uses_axis(self) -> bool {
+        matches!(
+            self,
+            JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic | JointKind::Planar
+        )
+    }
+}
+
+/// The joint's motion, specialised so that the hot loops do the least work.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Motion {
+    /// The world (joint 0).
+    Universe,
+    RevoluteX,
+    RevoluteY,
+    RevoluteZ,
+    Revolute(Vec3),
+    Prismatic(Vec3),
+    Spherical,
+    /// Translation along `u` and `w`, rotation about `n = u × w`.
+    Planar {
+        u: Vec3,
+        w: Vec3,
+        n: Vec3,
+    },
+    Floating,
+}
+
+impl Motion {
+    pub(crate) fn new(kind: JointKind, axis: Vec3) -> Motion {
+        match kind {
+            JointKind::Revolute | JointKind::Continuous => {
+                if axis == Vec3::X {
+                    Motion::RevoluteX
+                } else if axis == Vec3::Y {
+                    Motion::RevoluteY
+                } else if axis == Vec3::Z {
+                    Motion::RevoluteZ
+                } else {
+                    Motion::Revolute(axis)
+                }
+            }
+            JointKind::Prismatic => Motion::Prismatic(axis),
+            JointKind::Spherical => Motion::Spherical,
+            JointKind::Planar => {
+                let n = axis;
+                // Any in-plane unit vector: the world axis least aligned with n.
+                let helper = if n.x().abs() < 0.9 { Vec3::X } else { Vec3::Y };
+                let u = (helper - n.scale(helper.dot(n)))
+                    .normalized()
+                    .unwrap_or(Vec3::X);
+                let w = n.cross(u);
+                Motion::Planar { u, w, n }
+            }
+            JointKind::Floating => Motion::Floating,
+            JointKind::Fixed => Motion::Universe,
+        }
+    }
+
+    /// `parent_from_child = placement · M(q)` for this joint's slice of `q`.
+    #[inline(always)]
+    pub(crate) fn local_pose(&self, placement: &Pose, q: &[Real]) -> Pose {
+        let r = &placement.rotation;
+        match *self {
+            Motion::Universe => *placement,
+            // Right-multiplying by an axis rotation only mixes two columns.
+            Motion::RevoluteX => {
+                let (s, c) = q[0].sin_cos();
+                let (c0, c1, c2) = (r.col(0), r.col(1), r.col(2));
+                Pose::new(
+                    Mat3::from_cols(c0, c1 * c + c2 * s, c2 * c - c1 * s),
+                    placement.translation,
+                )
+            }
+            Motion::RevoluteY => {
+                let (s, c) = q[0].sin_cos();
+                let (c0, c1, c2) = (r.col(0), r.col(1), r.col(2));
+                Pose::new(
+                    Mat3::from_cols(c0 * c - c2 * s, c1, c0 * s + c2 * c),
+                    placement.translation,
+                )
+            }
+            Motion::RevoluteZ => {
+                let (s, c) = q[0].sin_cos();
+                let (c0, c1, c2) = (r.col(0), r.col(1), r.col(2));
+                Pose::new(
+                    Mat3::from_cols(c0 * c + c1 * s, c1 * c - c0 * s, c2),
+                    placement.translation,
+                )
+            }
+            Motion::Revolute(axis) => {
+                let (s, c) = q[0].sin_cos();
+                Pose::new(
+                    r.mul_mat(&Mat3::from_axis_sin_cos(axis, s, c)),
+                    placement.translation,
+                )
+            }
+            Motion::Prismatic(axis) => {
+                Pose::new(*r, placement.translation + r.mul_vec(axis.scale(q[0])))
+            }
+            _ => placement.compose(&self.joint_pose(q)),
+        }
+    }
+
+    /// `M(q)`: the child frame in the joint's own frame.
+    pub(crate) fn joint_pose(&self, q: &[Real]) -> Pose {
+        match *self {
+            Motion::Universe => Pose::IDENTITY,
+            Motion::RevoluteX => Pose::new(Mat3::from_axis_angle(Vec3::X, q[0]), Vec3::ZERO),
+            Motion::RevoluteY => Pose::new(Mat3::from_axis_angle(Vec3::Y, q[0]), Vec3::ZERO),
+            Motion::RevoluteZ => Pose::new(Mat3::from_axis_angle(Vec3::Z, q[0]), Vec3::ZERO),
+            Motion::Revolute(axis) => Pose::new(Mat3::from_axis_angle(axis, q[0]), Vec3::ZERO),
+            Motion::Prismatic(axis) => Pose::from_translation(axis.scale(q[0])),
+            Motion::Spherical => Pose::new(quat_at(q, 0).to_rotation(), Vec3::ZERO),
+            Motion::Planar { u, w, n } => Pose::new(
+                Mat3::from_axis_angle(n, q[2]),
+                u.scale(q[0]) + w.scale(q[1]),
+            ),
+            Motion::Floating => Pose::new(quat_at(q, 3).to_rotation(), Vec3::new(q[0], q[1], q[2])),
+        }
+    }
+
+    /// Column `k` of the motion subspace: `(linear, angular)` velocity of the
+    /// child frame per unit of `v[k]`, in the child frame's axes, at its origin.
+    #[inline(always)]
+    pub(crate) fn motion_column(&self, k: usize) -> (Vec3, Vec3) {
+        match *self {
+            Motion::Universe => (Vec3::ZERO, Vec3::ZERO),
+            Motion::RevoluteX => (Vec3::ZERO, Vec3::X),
+            Motion::RevoluteY => (Vec3::ZERO, Vec3::Y),
+            Motion::RevoluteZ => (Vec3::ZERO, Vec3::Z),
+            Motion::Revolute(axis) => (Vec3::ZERO, axis),
+            Motion::Prismatic(axis) => (axis, Vec3::ZERO),
+            Motion::Spherical => (Vec3::ZERO, unit(k)),
+            Motion::Planar { u, w, n } => match k {
+                0 => (u, Vec3::ZERO),
+                1 => (w, Vec3::ZERO),
+                _ => (Vec3::ZERO, n),
+            },
+            Motion::Floating => {
+                if k < 3 {
+                    (unit(k), Vec3::ZERO)
+                } else {
+                    (Vec3::ZERO, unit(k - 3))
+                }
+            }
+        }
+    }
+
+    /// `q_out = q ⊕ v` on this joint's slices.
+    pub(crate) fn integrate(&self, kind: JointKind, q: &[Real], v: &[Real], out: &mut [Real]) {
+        match *self {
+            Motion::Universe => {}
+            Motion::Spherical => {
+                let r = quat_at(q, 0).mul(&Quat::exp(Vec3::new(v[0], v[1], v[2])));
+                put_quat(out, 0, &r.normalized().unwrap_or(Quat::IDENTITY));
+            }
+            Motion::Floating => {
+                let m = Motion::Floating.joint_pose(q);
+                let step = Pose::exp(Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
+                let r = m.compose(&step);
+                out[..3].copy_from_slice(&r.translation.0);
+                // Compose quaternions directly so no precision is lost through matrices.
+                let qr = quat_at(q, 3)
+                    .mul(&Quat::exp(Vec3::new(v[3], v[4], v[5])))
+                    .normalized()
+                    .unwrap_or(Quat::IDENTITY);
+                put_quat(out, 3, &qr);
+            }
+            Motion::Planar { .. } => {
+                let (s0, c0) = q[2].sin_cos();
+                let (dx, dy) = se2_exp_translation(v[0], v[1], v[2]);
+                out[0] = q[0] + c0 * dx - s0 * dy;
+                out[1] = q[1] + s0 * dx + c0 * dy;
+                out[2] = q[2] + v[2];
+            }
+            _ => {
+                let _ = kind;
+                out[0] = q[0] + v[0];
+            }
+        }
+    }
+
+    /// `v_out = q1 ⊖ q0`: the velocity that moves `q0` to `q1` in unit time.
+    pub(crate) fn difference(&self, kind: JointKind, q0: &[Real], q1: &[Real], out: &mut [Real]) {
+        match *self {
+            Motion::Universe => {}
+            Motion::Spherical => {
+                let d = quat_at(q0, 0).conjugate().mul(&quat_at(q1, 0)).log();
+                out[..3].copy_from_slice(&d.0);
+            }
+            Motion::Floating => {
+                let m0 = Motion::Floating.joint_pose(q0);
+                let m1 = Motion::Floating.joint_pose(q1);
+                let (v, w) = m0.inverse_compose(&m1).log();
+                out[..3].copy_from_slice(&v.0);
+                out[3..6].copy_from_slice(&w.0);
+            }
+            Motion::Planar { .. } => {
+                let dth = wrap_angle(q1[2] - q0[2]);
+                let (s0, c0) = q0[2].sin_cos();
+                let (ex, ey) = (q1[0] - q0[0], q1[1] - q0[1]);
+                let (bx, by) = (c0 * ex + s0 * ey, -s0 * ex + c0 * ey);
+                let (vx, vy) = se2_log_translation(bx, by, dth);
+                out[0] = vx;
+                out[1] = vy;
+                out[2] = dth;
+            }
+            _ => {
+                let d = q1[0] - q0[0];
+                out[0] = if kind == JointKind::Continuous {
+                    wrap_angle(d)
+                } else {
+                    d
+                };
+            }
+        }
+    }
+}
+
+fn unit(k: usize) -> Vec3 {
+    let mut v = Vec3::ZERO;
+    v.0[k.min(2)] = 1.0;
+    v
+}
+
+/// The quaternion stored as `[x, y, z, w]` at `q[at..at + 4]`.
+#[inline(always)]
+pub(crate) fn quat_at(q: &[Real], at: usize) -> Quat {
+    Quat([q[at], q[at + 1], q[at + 2], q[at + 3]])
+}
+
+pub(crate) fn put_quat(q: &mut [Real], at: usize, r: &Quat) {
+    q[at..at + 4].copy_from_slice(&r.0);
+}
+
+/// An angle mapped to (-π, π].
+pub fn wrap_angle(a: Real) -> Real {
+    use std::f64::consts::{PI, TAU};
+    let r = (a + PI).rem_euclid(TAU) - PI;
+    if r <= -PI {
+        r + TAU
+    } else {
+        r
+    }
+}
+
+/// Translation part of the SE(2) exponential of a body twist `(vx, vy, ω)`.
+fn se2_exp_translation(vx: Real, vy: Real, w: Real) -> (Real, Real) {
+    let (a, b) = if w.abs() < 1e-8 {
+        (1.0 - w * w / 6.0, w / 2.0)
+    } else {
+        (w.sin() / w, (1.0 - w.cos()) / w)
+    };
+    (a * vx - b * vy, b * vx + a * vy)
+}
+
+/// Inverse of [`se2_exp_translation`] for a given `ω`.
+fn se2_log_translation(dx: Real, dy: Real, w: Real) -> (Real, Real) {
+    let (a, b) = if w.abs() < 1e-8 {
+        (1.0 - w * w / 6.0, w / 2.0)
+    } else {
+        (w.sin() / w, (1.0 - w.cos()) / w)
+    };
+    let det = a * a + b * b;
+    ((a * dx + b * dy) / det, (-b * dx + a * dy) / det)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specialised_revolute_equals_generic() {
+        let placement = Pose::from_xyz_rpy(Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.4, -0.5, 0.6));
+        for (special, axis) in [
+            (Motion::RevoluteX, Vec3::X),
+            (Motion::RevoluteY, Vec3::Y),
+            (Motion::RevoluteZ, Vec3::Z),
+        ] {
+            let a = special.local_pose(&placement, &[0.77]);
+            let b = placement.compose(&Motion::Revolute(axis).joint_pose(&[0.77]));
+            assert!(a.rotation.max_abs_diff(&b.rotation) < 1e-15);
+        }
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        use std::f64::consts::PI;
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
+        assert!((wrap_angle(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn planar_difference_inverts_integrate() {
+        let m = Motion::new(JointKind::Planar, Vec3::Z);
+        let q = [0.3, -0.2, 1.0];
+        let v = [0.5, 0.7, -1.3];
+        let mut q1 = [0.0; 3];
+        m.integrate(JointKind::Planar, &q, &v, &mut q1);
+        let mut d = [0.0; 3];
+        m.difference(JointKind::Planar, &q, &q1, &mut d);
+        for k in 0..3 {
+            assert!((d[k] - v[k]).abs() < 1e-12, "{d:?}");
+        }
+    }
+}

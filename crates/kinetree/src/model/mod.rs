@@ -1,0 +1,14 @@
+//! The model: joint kinds, the builder, the compiled tree, configuration space
+//! and the built-in models.
+
+mod builder;
+pub mod builtin;
+mod compiled;
+pub mod configuration;
+mod joint;
+
+pub use builder::{
+    BuildError, BuildProblem, JointLimits, JointSpec, LinkSpec, MimicSpec, ModelBuilder,
+};
+pub use compiled::{Frame, FrameId, FrameKind, Joint, JointId, Mimic, Model};
+pub use joint::{wrap_angle, JointKind};

@@ -1,0 +1,86 @@
+//! Rigid-body inertia: mass, center of mass and rotational inertia.
+
+use crate::math::{Mat3, Real, Vec3};
+use crate::spatial::Pose;
+
+/// The inertia of a rigid body, expressed in some body frame `b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertia {
+    /// Mass (kg).
+    pub mass: Real,
+    /// Center of mass in frame `b` (m).
+    pub com: Vec3,
+    /// Rotational inertia about the center of mass, in the axes of `b` (kg·m²).
+    pub inertia_com: Mat3,
+}
+
+impl Default for Inertia {
+    fn default() -> Self {
+        Inertia::ZERO
+    }
+}
+
+impl Inertia {
+    pub const ZERO: Inertia = Inertia {
+        mass: 0.0,
+        com: Vec3::ZERO,
+        inertia_com: Mat3::ZERO,
+    };
+
+    pub fn new(mass: Real, com: Vec3, inertia_com: Mat3) -> Inertia {
+        Inertia {
+            mass,
+            com,
+            inertia_com,
+        }
+    }
+
+    /// The same body, expressed in frame `a`, given `a_from_b`.
+    pub fn transformed(&self, a_from_b: &Pose) -> Inertia {
+        let r = &a_from_b.rotation;
+        Inertia {
+            mass: self.mass,
+            com: a_from_b.transform_point(self.com),
+            inertia_com: r.mul_mat(&self.inertia_com).mul_mat(&r.transpose()),
+        }
+    }
+
+    /// The inertia of two bodies rigidly joined (both in the same frame).
+    pub fn combined(&self, o: &Inertia) -> Inertia {
+        let m = self.mass + o.mass;
+        if m <= 0.0 {
+            return Inertia::ZERO;
+        }
+        let com = (self.com.scale(self.mass) + o.com.scale(o.mass)).scale(1.0 / m);
+        // Parallel-axis theorem for each part about the new center.
+        let shift = |i: &Inertia| {
+            let d = i.com - com;
+            let dd = Mat3::IDENTITY.scale(d.dot(d));
+            let outer = Mat3::from_cols(d.scale(d.0[0]), d.scale(d.0[1]), d.scale(d.0[2]));
+            i.inertia_com.add(&dd.sub(&outer).scale(i.mass))
+        };
+        Inertia {
+            mass: m,
+            com,
+            inertia_com: shift(self).add(&shift(o)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn combining_two_points_gives_the_textbook_dumbbell() {
+        let a = Inertia::new(1.0, Vec3::new(-1.0, 0.0, 0.0), Mat3::ZERO);
+        let b = Inertia::new(1.0, Vec3::new(1.0, 0.0, 0.0), Mat3::ZERO);
+        let c = a.combined(&b);
+        assert_eq!(c.mass, 2.0);
+        assert!(c.com.norm() < 1e-15);
+        // About y and z: 2 · 1 · 1²; about x: 0.
+        assert!((c.inertia_com.0[1][1] - 2.0).abs() < 1e-15);
+        assert!((c.inertia_com.0[2][2] - 2.0).abs() < 1e-15);
+        assert!(c.inertia_com.0[0][0].abs() < 1e-15);
+    }
+}
