@@ -1,1 +1,13 @@
+//! File formats for kinetree: parse from `&str`, build a [`kinetree::Model`],
+//! and the JSON conventions the `kinetree` command speaks.
+//!
+//! **Does**: URDF (every element that affects kinematics and dynamics), with
+//! errors and warnings that name the line. **Does not**: open files; the
+//! caller reads them, so that errors can also name the file.
 
+pub mod diagnostics;
+pub mod json;
+pub mod urdf;
+
+pub use diagnostics::{ParseError, Position, Warning};
+pub use urdf::{parse_urdf, Loaded, UrdfOptions};

@@ -230,6 +230,10 @@ pub struct ModelBuilder {
     /// A joint to put between the world and the root link (e.g. a floating base).
     pub root_joint: Option<(String, JointKind)>,
     pub gravity: Option<Vec3>,
+    /// Visit a link's child joints by name (byte order), as urdfdom and
+    /// Pinocchio do, instead of in the order stated. URDF readers set it so
+    /// that joint and velocity order match those tools.
+    pub children_by_name: bool,
 }
 
 impl ModelBuilder {
@@ -383,6 +387,16 @@ impl ModelBuilder {
             axes.push(axis);
             parent_joint_of[child] = Some(i);
             children_of[parent].push(i);
+        }
+        if self.children_by_name {
+            for c in &mut children_of {
+                c.sort_by(|&a, &b| {
+                    self.joints[a]
+                        .name
+                        .as_bytes()
+                        .cmp(self.joints[b].name.as_bytes())
+                });
+            }
         }
         let roots: Vec<usize> = (0..self.links.len())
             .filter(|&l| parent_joint_of[l].is_none())

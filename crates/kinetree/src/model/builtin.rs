@@ -307,6 +307,7 @@ mod tests {
         let p = planar2();
         assert_eq!((p.nq, p.nv, p.dof()), (2, 2, 2));
         assert!((p.total_mass() - 2.0).abs() < 1e-12);
+        assert_eq!(p.base_mass(), 0.0);
         let a = arm6();
         assert_eq!((a.nq, a.nv), (6, 6));
         let h = humanoid();

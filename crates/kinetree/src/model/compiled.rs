@@ -114,8 +114,15 @@ impl Model {
                 .sum::<usize>()
     }
 
+    /// Mass of the moving bodies (kg): what dynamics sees. Links welded to the
+    /// world are left out, as Pinocchio does; see [`Model::base_mass`].
     pub fn total_mass(&self) -> Real {
-        self.inertias.iter().map(|i| i.mass).sum()
+        self.inertias[1..].iter().map(|i| i.mass).sum()
+    }
+
+    /// Mass of the links welded to the world (kg).
+    pub fn base_mass(&self) -> Real {
+        self.inertias[0].mass
     }
 
     pub fn joint_id(&self, name: &str) -> Option<JointId> {

@@ -1,0 +1,54 @@
+//! Errors and warnings shared by the format readers: each names the line
+//! (and column) of the input it is about.
+
+use std::fmt;
+
+/// A place in a text input, 1-based.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Position {
+    pub line: u32,
+    pub column: u32,
+}
+
+/// Why an input could not be read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParseError {
+    pub position: Option<Position>,
+    pub message: String,
+}
+
+impl ParseError {
+    pub fn new(position: Option<Position>, message: impl Into<String>) -> ParseError {
+        ParseError {
+            position,
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for ParseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.position {
+            Some(p) => write!(f, "line {}, column {}: {}", p.line, p.column, self.message),
+            None => f.write_str(&self.message),
+        }
+    }
+}
+
+impl std::error::Error for ParseError {}
+
+/// Content that was read but not fully used: never dropped silently.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warning {
+    pub position: Option<Position>,
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.position {
+            Some(p) => write!(f, "line {}: {}", p.line, self.message),
+            None => f.write_str(&self.message),
+        }
+    }
+}

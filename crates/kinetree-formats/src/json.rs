@@ -1,0 +1,176 @@
+//! kinetree's JSON conventions (those of the corpus's reference files):
+//! configurations keyed by joint name, poses as translation plus row-major
+//! rotation, Jacobians as 6 rows of `nv` values with a `columns` list.
+
+use kinetree::kinematics::Jacobian;
+use kinetree::math::{Quat, Real};
+use kinetree::model::{configuration, JointKind, Model};
+use kinetree::spatial::Pose;
+use serde_json::{json, Map, Value};
+
+/// Reads `q` from an object keyed by joint name. A joint left out takes its
+/// neutral value; a mimic joint left out follows its source, and one given
+/// must agree with it.
+pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, String> {
+    let obj = value.as_object().ok_or_else(|| {
+        format!(
+            "`q` must be an object keyed by joint name, found {}",
+            kind_of(value)
+        )
+    })?;
+    let mut q = configuration::neutral(model);
+    let mut given = vec![false; model.njoints()];
+    for (name, v) in obj {
+        let id = model.joint_id(name).filter(|&i| i > 0).ok_or_else(|| {
+            format!("`q` names joint `{name}`, which the model does not have (or which is fixed)")
+        })?;
+        let j = &model.joints[id];
+        let values = numbers(v, j.nq).map_err(|e| format!("`q.{name}`: {e}"))?;
+        let slot = &mut q[j.idx_q..j.idx_q + j.nq];
+        slot.copy_from_slice(&values);
+        let quat_at = match j.kind {
+            JointKind::Spherical => Some(0),
+            JointKind::Floating => Some(3),
+            _ => None,
+        };
+        if let Some(at) = quat_at {
+            let r = Quat([slot[at], slot[at + 1], slot[at + 2], slot[at + 3]]);
+            let n = r.norm();
+            if (n - 1.0).abs() > 1e-6 {
+                return Err(format!(
+                    "`q.{name}`: the quaternion [x, y, z, w] has norm {n}, expected 1"
+                ));
+            }
+            if let Some(u) = r.normalized() {
+                slot[at..at + 4].copy_from_slice(&u.0);
+            }
+        }
+        given[id] = true;
+    }
+    for (id, j) in model.joints.iter().enumerate() {
+        let Some(m) = j.mimic else { continue };
+        let expected = m.multiplier * q[model.joints[m.source].idx_q] + m.offset;
+        let got = q[j.idx_q];
+        if given[id] && (got - expected).abs() > 1e-9 * (1.0 + expected.abs()) {
+            return Err(format!(
+                "`q.{}` = {got} disagrees with its mimic relation: {} × {} + {} = {expected}",
+                j.name, m.multiplier, model.joints[m.source].name, m.offset
+            ));
+        }
+        q[j.idx_q] = expected;
+    }
+    Ok(q)
+}
+
+/// Reads a velocity-sized vector keyed by joint name (a multi-DOF joint as an
+/// array); joints left out are zero.
+pub fn v_from_json(model: &Model, what: &str, value: &Value) -> Result<Vec<Real>, String> {
+    let obj = value.as_object().ok_or_else(|| {
+        format!(
+            "`{what}` must be an object keyed by joint name, found {}",
+            kind_of(value)
+        )
+    })?;
+    let mut v = vec![0.0; model.nv];
+    for (name, x) in obj {
+        let id = model.joint_id(name).filter(|&i| i > 0).ok_or_else(|| {
+            format!("`{what}` names joint `{name}`, which the model does not have")
+        })?;
+        let j = &model.joints[id];
+        let values = numbers(x, j.nv).map_err(|e| format!("`{what}.{name}`: {e}"))?;
+        v[j.idx_v..j.idx_v + j.nv].copy_from_slice(&values);
+    }
+    Ok(v)
+}
+
+/// A velocity-sized vector keyed by joint name (a multi-DOF joint as an array).
+pub fn v_to_json(model: &Model, v: &[Real]) -> Value {
+    let mut m = Map::new();
+    for j in &model.joints[1..] {
+        let s = &v[j.idx_v..j.idx_v + j.nv];
+        m.insert(
+            j.name.clone(),
+            if j.nv == 1 { json!(s[0]) } else { json!(s) },
+        );
+    }
+    Value::Object(m)
+}
+
+/// A configuration keyed by joint name.
+pub fn q_to_json(model: &Model, q: &[Real]) -> Value {
+    let mut m = Map::new();
+    for j in &model.joints[1..] {
+        let s = &q[j.idx_q..j.idx_q + j.nq];
+        m.insert(
+            j.name.clone(),
+            if j.nq == 1 { json!(s[0]) } else { json!(s) },
+        );
+    }
+    Value::Object(m)
+}
+
+/// `{"translation": [x, y, z], "rotation": [[…], […], […]]}`, row-major.
+pub fn pose_to_json(pose: &Pose) -> Value {
+    json!({
+        "translation": pose.translation.0,
+        "rotation": pose.rotation.0,
+    })
+}
+
+/// A pose from `{"translation", "rotation"}` (the inverse of [`pose_to_json`]).
+pub fn pose_from_json(value: &Value) -> Result<Pose, String> {
+    let t = numbers(&value["translation"], 3).map_err(|e| format!("`translation`: {e}"))?;
+    let rows = value["rotation"]
+        .as_array()
+        .filter(|r| r.len() == 3)
+        .ok_or("`rotation` must be 3 rows of 3 numbers")?;
+    let mut pose = Pose::from_translation(kinetree::math::Vec3::new(t[0], t[1], t[2]));
+    for (i, row) in rows.iter().enumerate() {
+        let r = numbers(row, 3).map_err(|e| format!("`rotation` row {i}: {e}"))?;
+        pose.rotation.0[i].copy_from_slice(&r);
+    }
+    Ok(pose)
+}
+
+/// A Jacobian as 6 rows of `nv` values.
+pub fn jacobian_to_json(j: &Jacobian) -> Value {
+    Value::Array((0..6).map(|r| json!(j.row(r))).collect())
+}
+
+/// `n` finite numbers: a number when `n == 1`, else an array of `n`.
+fn numbers(v: &Value, n: usize) -> Result<Vec<Real>, String> {
+    let finite = |x: &Value| -> Result<Real, String> {
+        let f = x
+            .as_f64()
+            .ok_or_else(|| format!("expected a number, found {}", kind_of(x)))?;
+        if f.is_finite() {
+            Ok(f)
+        } else {
+            Err(format!("{f} is not a finite number"))
+        }
+    };
+    match v {
+        Value::Array(items) => {
+            if items.len() != n {
+                return Err(format!("expected {n} values, found {}", items.len()));
+            }
+            items.iter().map(finite).collect()
+        }
+        _ if n == 1 => Ok(vec![finite(v)?]),
+        _ => Err(format!(
+            "expected an array of {n} numbers, found {}",
+            kind_of(v)
+        )),
+    }
+}
+
+fn kind_of(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}

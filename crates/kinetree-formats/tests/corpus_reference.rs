@@ -1,0 +1,143 @@
+//! Every URDF of the corpus loads, and FK, Jacobians, the center of mass and
+//! the total mass match Pinocchio's reference values to 1e-9.
+
+mod common;
+
+use kinetree::kinematics::{
+    center_of_mass, frame_jacobian, frames_forward_kinematics, Jacobian, Reference,
+};
+use kinetree::Data;
+use kinetree_formats::json::{pose_from_json, q_from_json};
+use kinetree_formats::{parse_urdf, UrdfOptions};
+use serde_json::Value;
+
+const TOL: f64 = 1e-9;
+
+fn check_reference(corpus: &std::path::Path, file: &str) -> usize {
+    let reference: Value =
+        serde_json::from_str(&common::read(&corpus.join("reference").join(file)))
+            .expect("reference is JSON");
+    let floating = file.ends_with(".free-flyer.json");
+    let robot = file
+        .trim_end_matches(".json")
+        .trim_end_matches(".free-flyer");
+    let urdf = common::read(&corpus.join("urdf").join(format!("{robot}.urdf")));
+    let loaded = parse_urdf(
+        &urdf,
+        &UrdfOptions {
+            floating_base: floating,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{robot}: {e}"));
+    let model = &loaded.model;
+    let labels = model.v_labels();
+    let ref_labels: Vec<String> = reference["v_labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(
+        labels, ref_labels,
+        "{file}: velocity labels and their order"
+    );
+    let mass = reference["total_mass"].as_f64().unwrap();
+    assert!(
+        (model.total_mass() - mass).abs() < TOL * (1.0 + mass),
+        "{file}: total mass"
+    );
+
+    let mut data = Data::new(model);
+    let mut jac = Jacobian::zeros(model.nv);
+    let mut checked = 0;
+    for (s, sample) in reference["samples"].as_array().unwrap().iter().enumerate() {
+        let q =
+            q_from_json(model, &sample["q"]).unwrap_or_else(|e| panic!("{file} sample {s}: {e}"));
+        frames_forward_kinematics(model, &mut data, &q).unwrap();
+        for (link, pose) in sample["frames"].as_object().unwrap() {
+            let expected = pose_from_json(pose).unwrap();
+            let id = model
+                .frame_id(link)
+                .unwrap_or_else(|| panic!("{file}: no frame {link}"));
+            let got = data.world_from_frame[id];
+            let err = got
+                .translation
+                .max_abs_diff(expected.translation)
+                .max(got.rotation.max_abs_diff(&expected.rotation));
+            assert!(err < TOL, "{file} sample {s} link {link}: error {err}");
+            checked += 1;
+        }
+        if let Some(jacobians) = sample.get("jacobians").and_then(Value::as_object) {
+            for (link, rows) in jacobians {
+                let id = model.frame_id(link).unwrap();
+                frame_jacobian(
+                    model,
+                    &mut data,
+                    &q,
+                    id,
+                    Reference::LocalWorldAligned,
+                    &mut jac,
+                )
+                .unwrap();
+                for (r, row) in rows.as_array().unwrap().iter().enumerate() {
+                    for (c, x) in row.as_array().unwrap().iter().enumerate() {
+                        let err = (jac.get(r, c) - x.as_f64().unwrap()).abs();
+                        assert!(
+                            err < TOL,
+                            "{file} sample {s} jacobian {link} [{r}][{c}]: error {err}"
+                        );
+                    }
+                }
+                checked += 1;
+            }
+        }
+        if let Some(com) = sample.get("center_of_mass").and_then(Value::as_array) {
+            let c = center_of_mass(model, &mut data, &q).unwrap();
+            for k in 0..3 {
+                let err = (c.0[k] - com[k].as_f64().unwrap()).abs();
+                assert!(err < TOL, "{file} sample {s} center of mass: error {err}");
+            }
+        }
+    }
+    checked
+}
+
+#[test]
+fn every_reference_matches() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let mut files: Vec<String> = std::fs::read_dir(corpus.join("reference"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".json"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 17, "expected the corpus's reference files");
+    let mut failures = Vec::new();
+    for f in &files {
+        match std::panic::catch_unwind(|| check_reference(&corpus, f)) {
+            Ok(n) => eprintln!("{f}: {n} poses and Jacobians match"),
+            Err(e) => failures.push(format!(
+                "{f}: {}",
+                e.downcast_ref::<String>().cloned().unwrap_or_default()
+            )),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn every_urdf_loads() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    for e in std::fs::read_dir(corpus.join("urdf")).unwrap() {
+        let path = e.unwrap().path();
+        for floating_base in [false, true] {
+            let loaded = parse_urdf(&common::read(&path), &UrdfOptions { floating_base })
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(loaded.model.nv > 0, "{}", path.display());
+        }
+    }
+}
