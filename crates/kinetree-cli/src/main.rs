@@ -1,1 +1,132 @@
-fn main() {}
+//! The `kinetree` command: a thin layer over the library that reads files,
+//! parses arguments and prints. Errors go to stderr as `error: …` with a
+//! non-zero exit code; a closed output pipe is not an error.
+
+mod batch;
+mod commands;
+mod source;
+
+use std::process::ExitCode;
+
+use clap::{Arg, ArgAction, ArgMatches, Command};
+
+fn model_arg() -> Arg {
+    Arg::new("model")
+        .value_name("MODEL")
+        .required(true)
+        .help("a URDF file, or builtin:NAME (planar2, arm6, humanoid)")
+}
+
+fn floating_arg() -> Arg {
+    Arg::new("floating-base")
+        .long("floating-base")
+        .action(ArgAction::SetTrue)
+        .help("put a 6-DOF floating joint named root_joint at the root")
+}
+
+fn inputs(cmd: Command) -> Command {
+    cmd.arg(Arg::new("q").long("q").value_name("JSON").help(
+        "joint values keyed by joint name, e.g. '{\"joint1\": 0.5}'; omitted joints are neutral",
+    ))
+    .arg(
+        Arg::new("batch")
+            .long("batch")
+            .value_name("FILE.jsonl")
+            .conflicts_with("q")
+            .help("one JSON object per line with \"q\" (and an \"id\", echoed back); - for stdin"),
+    )
+}
+
+fn cli() -> Command {
+    Command::new("kinetree")
+        .version(env!("CARGO_PKG_VERSION"))
+        .about("Articulated characters and kinematic chains: load, pose, measure.")
+        .subcommand_required(true)
+        .arg_required_else_help(true)
+        .subcommand(
+            Command::new("info")
+                .about("The tree: joints, kinds, parents, limits; nq, nv, DOF, mass; warnings")
+                .arg(model_arg())
+                .arg(floating_arg())
+                .arg(
+                    Arg::new("json")
+                        .long("json")
+                        .action(ArgAction::SetTrue)
+                        .help("print JSON"),
+                ),
+        )
+        .subcommand(inputs(
+            Command::new("fk")
+                .about("Forward kinematics: the world pose of every link (JSON)")
+                .arg(model_arg())
+                .arg(floating_arg()),
+        ))
+        .subcommand(inputs(
+            Command::new("jacobian")
+                .about("The 6 × nv Jacobian of a frame, rows [vx, vy, vz, wx, wy, wz] (JSON)")
+                .arg(model_arg())
+                .arg(floating_arg())
+                .arg(
+                    Arg::new("frame")
+                        .long("frame")
+                        .value_name("LINK")
+                        .required(true)
+                        .help("the link (or joint or frame) whose Jacobian to compute"),
+                )
+                .arg(
+                    Arg::new("reference")
+                        .long("reference")
+                        .value_name("AXES")
+                        .default_value("local-world-aligned")
+                        .value_parser(["world", "local", "local-world-aligned"])
+                        .help("the axes the velocity is expressed in"),
+                ),
+        ))
+        .subcommand(
+            Command::new("bench")
+                .about(
+                    "Median time per call (ns) of each algorithm over 1000 random configurations",
+                )
+                .arg(model_arg())
+                .arg(floating_arg())
+                .arg(
+                    Arg::new("iters")
+                        .long("iters")
+                        .value_name("N")
+                        .default_value("20000")
+                        .value_parser(clap::value_parser!(u32).range(1..))
+                        .help("calls per timing round (9 rounds)"),
+                ),
+        )
+}
+
+fn run(matches: &ArgMatches) -> anyhow::Result<ExitCode> {
+    match matches.subcommand() {
+        Some(("info", m)) => commands::info::run(m),
+        Some(("fk", m)) => commands::kinematics::run_fk(m),
+        Some(("jacobian", m)) => commands::kinematics::run_jacobian(m),
+        Some(("bench", m)) => commands::bench::run(m),
+        _ => Ok(ExitCode::from(2)),
+    }
+}
+
+fn main() -> ExitCode {
+    let matches = cli().get_matches();
+    match run(&matches) {
+        Ok(code) => code,
+        Err(e) => {
+            if is_broken_pipe(&e) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}

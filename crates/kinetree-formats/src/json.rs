@@ -150,6 +150,10 @@ fn numbers(v: &Value, n: usize) -> Result<Vec<Real>, String> {
         }
     };
     match v {
+        Value::Array(items) if n == 1 => Err(format!(
+            "expected a single number, found an array of {}",
+            items.len()
+        )),
         Value::Array(items) => {
             if items.len() != n {
                 return Err(format!("expected {n} values, found {}", items.len()));

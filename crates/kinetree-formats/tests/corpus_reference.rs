@@ -1,6 +1,8 @@
 //! Every URDF of the corpus loads, and FK, Jacobians, the center of mass and
 //! the total mass match Pinocchio's reference values to 1e-9.
 
+#![allow(clippy::unwrap_used)]
+
 mod common;
 
 use kinetree::kinematics::{
@@ -93,8 +95,8 @@ fn check_reference(corpus: &std::path::Path, file: &str) -> usize {
         }
         if let Some(com) = sample.get("center_of_mass").and_then(Value::as_array) {
             let c = center_of_mass(model, &mut data, &q).unwrap();
-            for k in 0..3 {
-                let err = (c.0[k] - com[k].as_f64().unwrap()).abs();
+            for (got, want) in c.0.iter().zip(com) {
+                let err = (got - want.as_f64().unwrap()).abs();
                 assert!(err < TOL, "{file} sample {s} center of mass: error {err}");
             }
         }

@@ -32,14 +32,17 @@ pub struct Loaded {
 /// Reads a URDF document.
 pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseError> {
     let doc = Document::parse(text).map_err(|e| {
-        let p = e.pos();
-        ParseError::new(
-            Some(Position {
+        let position = if matches!(e, roxmltree::Error::UnexpectedEndOfStream) {
+            // roxmltree places this error at the start; the end is where it is.
+            end_of(text)
+        } else {
+            let p = e.pos();
+            Position {
                 line: p.row,
                 column: p.col,
-            }),
-            format!("malformed XML: {e}"),
-        )
+            }
+        };
+        ParseError::new(Some(position), format!("malformed XML: {e}"))
     })?;
     let mut reader = Reader {
         doc: &doc,
@@ -60,6 +63,16 @@ pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseErro
         model,
         warnings: reader.warnings,
     })
+}
+
+/// The position just after the last character of `text`.
+fn end_of(text: &str) -> Position {
+    let line = 1 + text.matches('\n').count() as u32;
+    let last = text.rsplit('\n').next().unwrap_or("");
+    Position {
+        line,
+        column: 1 + last.chars().count() as u32,
+    }
 }
 
 struct Reader<'a, 'input> {

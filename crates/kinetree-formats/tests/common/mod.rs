@@ -1,5 +1,6 @@
 //! Shared helpers for tests that read the corpus.
 #![allow(dead_code)]
+#![allow(clippy::unwrap_used)]
 
 use std::path::PathBuf;
 

@@ -402,7 +402,7 @@ impl ModelBuilder {
             .filter(|&l| parent_joint_of[l].is_none())
             .collect();
         let root = match roots.as_slice() {
-            [] => return Err(err(BuildProblem::NoRoot, None, None)),
+            [] => return Err(err(BuildProblem::NoRoot, None, Some(0))),
             [r] => *r,
             many => {
                 return Err(err(

@@ -12,10 +12,16 @@ pub const NAMES: [&str; 3] = ["planar2", "arm6", "humanoid"];
 
 /// The built-in model called `name`.
 pub fn by_name(name: &str) -> Option<Model> {
+    builder(name).map(checked)
+}
+
+/// The builder of the built-in model called `name`, to adjust before building
+/// (for instance to add a floating base).
+pub fn builder(name: &str) -> Option<ModelBuilder> {
     match name {
-        "planar2" => Some(planar2()),
-        "arm6" => Some(arm6()),
-        "humanoid" => Some(humanoid()),
+        "planar2" => Some(planar2_builder()),
+        "arm6" => Some(arm6_builder()),
+        "humanoid" => Some(humanoid_builder()),
         _ => None,
     }
 }
@@ -34,7 +40,7 @@ fn rod(mass: Real, length: Real, dir: Vec3) -> Inertia {
     )
 }
 
-fn fixed_builder_check(b: ModelBuilder) -> Model {
+fn checked(b: ModelBuilder) -> Model {
     match b.build() {
         Ok(m) => m,
         // The built-in models are fixed data checked by tests; this cannot fail.
@@ -45,8 +51,12 @@ fn fixed_builder_check(b: ModelBuilder) -> Model {
 /// The textbook planar two-link arm: links of 1 m and 1 kg each, both joints
 /// revolute about z, limits ±π; frame `tip` at the end of the second link.
 pub fn planar2() -> Model {
+    checked(planar2_builder())
+}
+
+fn planar2_builder() -> ModelBuilder {
     let pi = std::f64::consts::PI;
-    let b = ModelBuilder::new("planar2")
+    ModelBuilder::new("planar2")
         .link("base")
         .link_with_inertia("link1", rod(1.0, 1.0, Vec3::X))
         .link_with_inertia("link2", rod(1.0, 1.0, Vec3::X))
@@ -80,17 +90,20 @@ pub fn planar2() -> Model {
             "tip",
             Pose::from_translation(Vec3::X),
             Vec3::Z,
-        );
-    fixed_builder_check(b)
+        )
 }
 
 /// A 6-DOF industrial arm with the geometry of a UR5 (shoulder, upper arm
 /// 0.425 m, forearm 0.392 m, three wrist joints); frame `tool0` at the flange.
 pub fn arm6() -> Model {
+    checked(arm6_builder())
+}
+
+fn arm6_builder() -> ModelBuilder {
     let pi = std::f64::consts::PI;
     let lim = |s: JointSpec| s.with_limits(-2.0 * pi, 2.0 * pi);
     let rpy = |x, y, z, r, p, yaw| Pose::from_xyz_rpy(Vec3::new(x, y, z), Vec3::new(r, p, yaw));
-    let b = ModelBuilder::new("arm6")
+    ModelBuilder::new("arm6")
         .link_with_inertia("base_link", rod(4.0, 0.1, Vec3::Z))
         .link_with_inertia("shoulder_link", rod(3.7, 0.1, Vec3::Z))
         .link_with_inertia("upper_arm_link", rod(8.4, 0.425, Vec3::Z))
@@ -154,14 +167,17 @@ pub fn arm6() -> Model {
             "tool0",
             rpy(0.0, 0.0823, 0.0, -pi / 2.0, 0.0, 0.0),
             Vec3::Z,
-        );
-    fixed_builder_check(b)
+        )
 }
 
 /// A 1.75 m, 73.4 kg humanoid character on a floating base (`root_joint` at the
 /// pelvis): spherical hips, shoulders, spine and neck; hinge knees and elbows
 /// (with limits); spherical ankles and wrists. Z up, facing +x, in meters.
 pub fn humanoid() -> Model {
+    checked(humanoid_builder())
+}
+
+fn humanoid_builder() -> ModelBuilder {
     let pi = std::f64::consts::PI;
     let t = |x, y, z| Pose::from_translation(Vec3::new(x, y, z));
     let down = Vec3::new(0.0, 0.0, -1.0);
@@ -295,7 +311,7 @@ pub fn humanoid() -> Model {
                 Vec3::Z,
             );
     }
-    fixed_builder_check(b)
+    b
 }
 
 #[cfg(test)]

@@ -1,0 +1,89 @@
+//! `kinetree bench`: median nanoseconds per call, measured the way
+//! ../shared/peers/pinocchio/bench.cpp measures, so the two can be compared
+//! line by line: 1000 random configurations within limits, cycled; 9 rounds
+//! of `iters` calls; the median round.
+
+use std::hint::black_box;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::anyhow;
+use clap::ArgMatches;
+use kinetree::kinematics::{
+    center_of_mass, compute_joint_jacobians, forward_kinematics, frame_jacobian,
+    frames_forward_kinematics, Jacobian, Reference,
+};
+use kinetree::model::configuration;
+use kinetree::random::Rng;
+use kinetree::Data;
+
+use super::kinematics::model_spec;
+use crate::source;
+
+fn median_ns(iters: usize, mut f: impl FnMut(usize)) -> f64 {
+    let mut rounds = Vec::with_capacity(9);
+    for _ in 0..9 {
+        let t0 = Instant::now();
+        for i in 0..iters {
+            f(i);
+        }
+        rounds.push(t0.elapsed().as_nanos() as f64 / iters as f64);
+    }
+    rounds.sort_by(f64::total_cmp);
+    rounds[4]
+}
+
+pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
+    let model = &src.model;
+    let iters = *m.get_one::<u32>("iters").unwrap_or(&20000) as usize;
+    let mut rng = Rng::new(42);
+    const N: usize = 1000;
+    let qs: Vec<Vec<f64>> = (0..N)
+        .map(|_| configuration::random(model, &mut rng))
+        .collect();
+    let ee = model
+        .deepest_body_frame()
+        .ok_or_else(|| anyhow!("{}: the model has no link", src.label))?;
+    let mut data = Data::new(model);
+    let mut jac = Jacobian::zeros(model.nv);
+    println!(
+        "model {} nq={} nv={} frames={} ee={} depth={} iters={iters}",
+        src.label,
+        model.nq,
+        model.nv,
+        model.frames.len(),
+        model.frames[ee].name,
+        model.frame_depth(ee)
+    );
+    // Sizes were checked when the configurations were drawn; errors cannot occur.
+    let t = median_ns(iters, |i| {
+        let _ = forward_kinematics(model, &mut data, black_box(&qs[i % N]));
+    });
+    println!("fk_joints {t:.1}");
+    let t = median_ns(iters, |i| {
+        let _ = frames_forward_kinematics(model, &mut data, black_box(&qs[i % N]));
+    });
+    println!("fk_frames {t:.1}");
+    let t = median_ns(iters, |i| {
+        let _ = compute_joint_jacobians(model, &mut data, black_box(&qs[i % N]));
+    });
+    println!("jacobian_all {t:.1}");
+    let t = median_ns(iters, |i| {
+        let _ = frame_jacobian(
+            model,
+            &mut data,
+            black_box(&qs[i % N]),
+            ee,
+            Reference::LocalWorldAligned,
+            &mut jac,
+        );
+    });
+    println!("frame_jacobian {t:.1}");
+    let t = median_ns(iters, |i| {
+        let _ = black_box(center_of_mass(model, &mut data, black_box(&qs[i % N])));
+    });
+    println!("com {t:.1}");
+    black_box(&data);
+    Ok(ExitCode::SUCCESS)
+}

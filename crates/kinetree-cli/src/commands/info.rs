@@ -1,0 +1,207 @@
+//! `kinetree info`: what the model is made of.
+
+use std::process::ExitCode;
+
+use clap::ArgMatches;
+use kinetree::model::{FrameKind, Model};
+use serde_json::{json, Value};
+
+use super::kinematics::model_spec;
+use crate::source::{self, Source};
+
+pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
+    if m.get_flag("json") {
+        let mut text = String::new();
+        crate::batch::write_readable(&info_json(&src), 0, &mut text);
+        println!("{text}");
+    } else {
+        src.print_warnings();
+        print_text(&src);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn limit(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
+}
+
+/// The link a joint's child is: the body frame hanging from the joint's frame.
+fn child_link(model: &Model, joint: usize) -> Option<&str> {
+    let jf = model
+        .frames
+        .iter()
+        .position(|f| f.kind == FrameKind::Joint && f.parent_joint == joint)?;
+    model
+        .frames
+        .iter()
+        .find(|f| f.kind == FrameKind::Body && f.parent_frame == jf)
+        .map(|f| f.name.as_str())
+}
+
+fn parent_link(model: &Model, frame: usize) -> Option<&str> {
+    let mut f = model.frames[frame].parent_frame;
+    // Walk up to the nearest body frame.
+    for _ in 0..model.frames.len() {
+        if model.frames[f].kind == FrameKind::Body {
+            return Some(&model.frames[f].name);
+        }
+        if model.frames[f].parent_frame == f {
+            return None;
+        }
+        f = model.frames[f].parent_frame;
+    }
+    None
+}
+
+fn info_json(src: &Source) -> Value {
+    let model = &src.model;
+    let joints: Vec<Value> = model.joints[1..]
+        .iter()
+        .enumerate()
+        .map(|(k, j)| {
+            let id = k + 1;
+            let jf = model
+                .frames
+                .iter()
+                .position(|f| f.kind == FrameKind::Joint && f.parent_joint == id);
+            json!({
+                "name": j.name,
+                "kind": j.kind.name(),
+                "parent_joint": model.joints[j.parent].name,
+                "parent_link": jf.and_then(|f| parent_link(model, f)),
+                "child_link": child_link(model, id),
+                "axis": if j.kind.uses_axis() { json!(j.axis.0) } else { Value::Null },
+                "nq": j.nq,
+                "nv": j.nv,
+                "lower": (j.idx_q..j.idx_q + j.nq).map(|i| limit(model.lower[i])).collect::<Vec<_>>(),
+                "upper": (j.idx_q..j.idx_q + j.nq).map(|i| limit(model.upper[i])).collect::<Vec<_>>(),
+                "velocity_limit": (j.idx_v..j.idx_v + j.nv).map(|i| limit(model.velocity_limit[i])).collect::<Vec<_>>(),
+                "effort_limit": (j.idx_v..j.idx_v + j.nv).map(|i| limit(model.effort_limit[i])).collect::<Vec<_>>(),
+                "mimic": j.mimic.map(|mm| json!({
+                    "joint": model.joints[mm.source].name,
+                    "multiplier": mm.multiplier,
+                    "offset": mm.offset,
+                })),
+            })
+        })
+        .collect();
+    let fixed: Vec<Value> = model
+        .frames
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.kind == FrameKind::FixedJoint)
+        .map(|(i, f)| {
+            let child = model
+                .frames
+                .iter()
+                .find(|c| c.kind == FrameKind::Body && c.parent_frame == i)
+                .map(|c| c.name.clone());
+            json!({ "name": f.name, "kind": "fixed", "parent_link": parent_link(model, i), "child_link": child })
+        })
+        .collect();
+    let links: Vec<Value> = model
+        .frames
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.kind == FrameKind::Body)
+        .map(|(i, f)| {
+            json!({
+                "name": f.name,
+                "parent_link": if model.frames[i].parent_frame == i { None } else { parent_link(model, i) },
+                "joint": model.joints[f.parent_joint].name,
+            })
+        })
+        .collect();
+    json!({
+        "name": model.name,
+        "source": src.label,
+        "nq": model.nq,
+        "nv": model.nv,
+        "dof": model.dof(),
+        "total_mass": model.total_mass(),
+        "base_mass": model.base_mass(),
+        "joints": joints,
+        "fixed_joints": fixed,
+        "links": links,
+        "v_labels": model.v_labels(),
+        "warnings": src.warnings.iter().map(|w| json!({
+            "line": w.position.map(|p| p.line),
+            "message": w.message,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn fmt_limit(lo: f64, hi: f64) -> String {
+    if lo.is_finite() || hi.is_finite() {
+        format!("[{lo:.4}, {hi:.4}]")
+    } else {
+        "unbounded".to_string()
+    }
+}
+
+fn print_text(src: &Source) {
+    let model = &src.model;
+    println!("model {} ({})", model.name, src.label);
+    println!(
+        "nq {}  nv {}  DOF {}  total mass {:.4} kg (plus {:.4} kg welded to the world)",
+        model.nq,
+        model.nv,
+        model.dof(),
+        model.total_mass(),
+        model.base_mass()
+    );
+    println!(
+        "joints ({} moving, {} fixed):",
+        model.njoints() - 1,
+        model
+            .frames
+            .iter()
+            .filter(|f| f.kind == FrameKind::FixedJoint)
+            .count()
+    );
+    for (k, j) in model.joints.iter().enumerate().skip(1) {
+        let depth = model.support(k).len();
+        let mut line = format!(
+            "{:indent$}{} ({}, parent {})",
+            "",
+            j.name,
+            j.kind.name(),
+            model.joints[j.parent].name,
+            indent = 2 * depth
+        );
+        if j.kind.uses_axis() {
+            line += &format!(
+                " axis [{:.3}, {:.3}, {:.3}]",
+                j.axis.0[0], j.axis.0[1], j.axis.0[2]
+            );
+        }
+        if j.nq == 1 {
+            line += &format!(
+                " limits {}",
+                fmt_limit(model.lower[j.idx_q], model.upper[j.idx_q])
+            );
+        }
+        if let Some(mm) = j.mimic {
+            line += &format!(
+                " mimic {} × {} + {}",
+                mm.multiplier, model.joints[mm.source].name, mm.offset
+            );
+        }
+        println!("{line}");
+    }
+    let links: Vec<&str> = model
+        .frames
+        .iter()
+        .filter(|f| f.kind == FrameKind::Body)
+        .map(|f| f.name.as_str())
+        .collect();
+    println!("links ({}): {}", links.len(), links.join(", "));
+    if !src.warnings.is_empty() {
+        println!("warnings: {}", src.warnings.len());
+    }
+}

@@ -1,0 +1,74 @@
+//! `kinetree fk` and `kinetree jacobian`.
+
+use std::process::ExitCode;
+
+use anyhow::anyhow;
+use clap::ArgMatches;
+use kinetree::kinematics::{frame_jacobian, frames_forward_kinematics, Jacobian, Reference};
+use kinetree::model::FrameKind;
+use kinetree::Data;
+use kinetree_formats::json::{jacobian_to_json, pose_to_json, q_from_json};
+use serde_json::{json, Map, Value};
+
+use crate::batch::{for_each_input, q_field};
+use crate::source;
+
+pub fn run_fk(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
+    src.print_warnings();
+    let model = &src.model;
+    let mut data = Data::new(model);
+    for_each_input(m, |input| {
+        let q = q_from_json(model, q_field(input))?;
+        frames_forward_kinematics(model, &mut data, &q).map_err(|e| e.to_string())?;
+        let mut frames = Map::new();
+        for (f, pose) in model.frames.iter().zip(&data.world_from_frame) {
+            if f.kind == FrameKind::Body {
+                frames.insert(f.name.clone(), pose_to_json(pose));
+            }
+        }
+        Ok(json!({ "frames": Value::Object(frames) }))
+    })
+}
+
+pub fn run_jacobian(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
+    src.print_warnings();
+    let model = &src.model;
+    let frame_name = m
+        .get_one::<String>("frame")
+        .map(String::as_str)
+        .unwrap_or("");
+    let frame = model.frame_id(frame_name).ok_or_else(|| {
+        anyhow!(
+            "{}: no link or frame named `{frame_name}`; links are: {}",
+            src.label,
+            model
+                .frames
+                .iter()
+                .filter(|f| f.kind == FrameKind::Body)
+                .map(|f| f.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    let reference = m
+        .get_one::<String>("reference")
+        .and_then(|r| Reference::from_name(r))
+        .unwrap_or(Reference::LocalWorldAligned);
+    let columns = model.v_labels();
+    let mut data = Data::new(model);
+    let mut jac = Jacobian::zeros(model.nv);
+    for_each_input(m, |input| {
+        let q = q_from_json(model, q_field(input))?;
+        frame_jacobian(model, &mut data, &q, frame, reference, &mut jac)
+            .map_err(|e| e.to_string())?;
+        Ok(json!({ "jacobian": jacobian_to_json(&jac), "columns": columns }))
+    })
+}
+
+pub fn model_spec(m: &ArgMatches) -> &str {
+    m.get_one::<String>("model")
+        .map(String::as_str)
+        .unwrap_or("")
+}

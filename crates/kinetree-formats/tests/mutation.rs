@@ -1,0 +1,123 @@
+//! Mutates the corpus's URDF files thousands of times (truncate, drop or
+//! duplicate lines, flip bytes, swap numbers for extreme ones) and asserts
+//! that reading never panics: every input yields a model or an error.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use kinetree::random::Rng;
+use kinetree_formats::{parse_urdf, UrdfOptions};
+
+fn mutate(text: &str, rng: &mut Rng) -> String {
+    let pick = |rng: &mut Rng, n: usize| (rng.next_u64() as usize) % n.max(1);
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    match rng.next_u64() % 6 {
+        0 => {
+            let mut cut = pick(rng, text.len());
+            while !text.is_char_boundary(cut) {
+                cut -= 1;
+            }
+            text[..cut].to_string()
+        }
+        1 => {
+            let i = pick(rng, lines.len());
+            lines
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| *k != i)
+                .map(|(_, l)| *l)
+                .collect()
+        }
+        2 => {
+            let i = pick(rng, lines.len());
+            let mut out: String = lines[..=i.min(lines.len().saturating_sub(1))].concat();
+            out.push_str(&lines[i.min(lines.len().saturating_sub(1))..].concat());
+            out
+        }
+        3 => {
+            let mut bytes = text.as_bytes().to_vec();
+            for _ in 0..1 + pick(rng, 8) {
+                let i = pick(rng, bytes.len());
+                if let Some(b) = bytes.get_mut(i) {
+                    *b ^= 1 << pick(rng, 8);
+                }
+            }
+            String::from_utf8_lossy(&bytes).into_owned()
+        }
+        4 => {
+            // Replace one number with an extreme or malformed value.
+            let bad = [
+                "1e308", "-1e308", "nan", "inf", "", "1e-320", "0", "--1", "1 2 3 4",
+            ];
+            let digits: Vec<usize> = text
+                .match_indices(['0', '1', '2', '5'])
+                .map(|(i, _)| i)
+                .collect();
+            if digits.is_empty() {
+                return text.to_string();
+            }
+            let i = digits[pick(rng, digits.len())];
+            format!(
+                "{}{}{}",
+                &text[..i],
+                bad[pick(rng, bad.len())],
+                &text[i + 1..]
+            )
+        }
+        _ => {
+            // Swap two lines.
+            let mut v = lines.clone();
+            let (a, b) = (pick(rng, v.len()), pick(rng, v.len()));
+            if !v.is_empty() {
+                v.swap(a, b);
+            }
+            v.concat()
+        }
+    }
+}
+
+#[test]
+fn mutated_urdf_never_panics() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let mut rng = Rng::new(2026);
+    let (mut parsed, mut rejected) = (0, 0);
+    let mut files: Vec<_> = std::fs::read_dir(corpus.join("urdf"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    for path in &files {
+        let text = common::read(path);
+        for round in 0..250 {
+            let mut m = mutate(&text, &mut rng);
+            if round % 5 == 4 {
+                m = mutate(&m, &mut rng);
+            }
+            let floating_base = round % 2 == 0;
+            let result =
+                std::panic::catch_unwind(|| parse_urdf(&m, &UrdfOptions { floating_base }));
+            match result {
+                Ok(Ok(_)) => parsed += 1,
+                Ok(Err(e)) => {
+                    assert!(!e.message.is_empty());
+                    assert!(
+                        e.position.is_some(),
+                        "{}: error without a position: {e}",
+                        path.display()
+                    );
+                    rejected += 1;
+                }
+                Err(_) => panic!(
+                    "{}: parsing panicked on mutation round {round}",
+                    path.display()
+                ),
+            }
+        }
+    }
+    eprintln!("{parsed} mutated files parsed, {rejected} rejected with an error");
+    assert!(parsed + rejected >= 3000);
+    assert!(rejected > 100 && parsed > 100);
+}
