@@ -93,6 +93,9 @@ fn check_reference(corpus: &std::path::Path, file: &str) -> usize {
                 checked += 1;
             }
         }
+        if sample.get("rnea").is_some() {
+            checked += check_dynamics(model, &mut data, &q, sample, &format!("{file} sample {s}"));
+        }
         if let Some(com) = sample.get("center_of_mass").and_then(Value::as_array) {
             let c = center_of_mass(model, &mut data, &q).unwrap();
             for (got, want) in c.0.iter().zip(com) {
@@ -102,6 +105,71 @@ fn check_reference(corpus: &std::path::Path, file: &str) -> usize {
         }
     }
     checked
+}
+
+/// Agreement to 1e-9, relative for values above 1.
+#[track_caller]
+fn close(got: f64, want: f64, what: &str) {
+    let err = (got - want).abs() / want.abs().max(1.0);
+    assert!(
+        err < TOL,
+        "{what}: got {got}, reference {want} (relative error {err:e})"
+    );
+}
+
+fn check_dynamics(
+    model: &kinetree::Model,
+    data: &mut Data,
+    q: &[f64],
+    sample: &Value,
+    what: &str,
+) -> usize {
+    use kinetree::dynamics;
+    use kinetree_formats::json::v_from_json;
+    let v = v_from_json(model, "v", &sample["v"]).unwrap();
+    let a = v_from_json(model, "a", &sample["a"]).unwrap();
+    let tau = v_from_json(model, "tau", &sample["tau"]).unwrap();
+    let expect = |key: &str| v_from_json(model, key, &sample[key]).unwrap();
+    let compare = |got: &[f64], key: &str| {
+        for (k, (g, w)) in got.iter().zip(expect(key)).enumerate() {
+            close(*g, w, &format!("{what} {key}[{}]", model.v_labels()[k]));
+        }
+    };
+    compare(
+        dynamics::rnea(model, data, q, &v, &a, None).unwrap(),
+        "rnea",
+    );
+    compare(
+        dynamics::gravity_torque(model, data, q).unwrap(),
+        "gravity_torque",
+    );
+    compare(
+        dynamics::nonlinear_effects(model, data, q, &v).unwrap(),
+        "nonlinear_effects",
+    );
+    compare(
+        dynamics::aba(model, data, q, &v, &tau, None).unwrap(),
+        "aba",
+    );
+    let m = dynamics::crba(model, data, q).unwrap().to_vec();
+    let rows = sample["mass_matrix"].as_array().unwrap();
+    assert_eq!(rows.len(), model.nv);
+    for (r, row) in rows.iter().enumerate() {
+        for (c, x) in row.as_array().unwrap().iter().enumerate() {
+            close(
+                m[r * model.nv + c],
+                x.as_f64().unwrap(),
+                &format!("{what} mass_matrix[{r}][{c}]"),
+            );
+        }
+    }
+    let ke = dynamics::kinetic_energy(model, data, q, &v).unwrap();
+    close(
+        ke,
+        sample["kinetic_energy"].as_f64().unwrap(),
+        &format!("{what} kinetic_energy"),
+    );
+    6
 }
 
 #[test]

@@ -2,9 +2,9 @@
 //! from a [`Model`]; algorithms write into it and allocate nothing.
 
 use crate::kinematics::Jacobian;
-use crate::math::Vec3;
+use crate::math::{Real, Vec3};
 use crate::model::Model;
-use crate::spatial::Pose;
+use crate::spatial::{Force, Motion, Pose, SpatialMatrix};
 
 #[derive(Clone, Debug)]
 pub struct Data {
@@ -19,6 +19,36 @@ pub struct Data {
     pub joint_jacobians: Jacobian,
     /// Center of mass of the whole model in world axes (after [`crate::kinematics::center_of_mass`]).
     pub com: Vec3,
+    /// Joint torques (nv), the output of [`crate::dynamics::rnea`] and its relatives.
+    pub tau: Vec<Real>,
+    /// Joint accelerations (nv), the output of [`crate::dynamics::aba`].
+    pub ddq: Vec<Real>,
+    /// The joint-space mass matrix (nv × nv, row-major, both triangles), from [`crate::dynamics::crba`].
+    pub mass_matrix: Vec<Real>,
+    /// Scratch of the dynamics algorithms; its contents between calls mean nothing.
+    pub(crate) dynamics: DynamicsScratch,
+}
+
+/// Per-joint intermediate quantities of RNEA, CRBA and ABA, in joint frames.
+#[derive(Clone, Debug)]
+pub(crate) struct DynamicsScratch {
+    /// Body velocity and acceleration.
+    pub v: Vec<Motion>,
+    pub a: Vec<Motion>,
+    /// Body force (RNEA) or bias force (ABA).
+    pub f: Vec<Force>,
+    /// Velocity-product acceleration `v × vJ` (ABA).
+    pub c: Vec<Motion>,
+    /// Composite (CRBA) or articulated (ABA) inertia.
+    pub inertia: Vec<SpatialMatrix>,
+    /// `U = I_A S`, per entry of `v`.
+    pub u_cols: Vec<Force>,
+    /// `u = τ - Sᵀ p_A`, per entry of `v`, then `D⁻¹ u`.
+    pub u: Vec<Real>,
+    /// `D⁻¹ = (Sᵀ I_A S)⁻¹` per joint, row-major nv_j × nv_j (at most 6 × 6).
+    pub d_inv: Vec<[Real; 36]>,
+    /// The sparse factorization `M = Lᵀ D L` (nv × nv, row-major).
+    pub mass_factor: Vec<Real>,
 }
 
 impl Data {
@@ -29,6 +59,20 @@ impl Data {
             world_from_frame: vec![Pose::IDENTITY; model.frames.len()],
             joint_jacobians: Jacobian::zeros(model.nv),
             com: Vec3::ZERO,
+            tau: vec![0.0; model.nv],
+            ddq: vec![0.0; model.nv],
+            mass_matrix: vec![0.0; model.nv * model.nv],
+            dynamics: DynamicsScratch {
+                v: vec![Motion::ZERO; model.njoints()],
+                a: vec![Motion::ZERO; model.njoints()],
+                f: vec![Force::ZERO; model.njoints()],
+                c: vec![Motion::ZERO; model.njoints()],
+                inertia: vec![SpatialMatrix::ZERO; model.njoints()],
+                u_cols: vec![Force::ZERO; model.nv],
+                u: vec![0.0; model.nv],
+                d_inv: vec![[0.0; 36]; model.njoints()],
+                mass_factor: vec![0.0; model.nv * model.nv],
+            },
         }
     }
 

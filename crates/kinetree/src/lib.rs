@@ -21,6 +21,7 @@
 //! ```
 
 pub mod data;
+pub mod dynamics;
 pub mod kinematics;
 pub mod math;
 pub mod model;

@@ -7,7 +7,7 @@ use std::fmt;
 use super::compiled::{Frame, FrameKind, Joint, Mimic, Model};
 use super::joint::{JointKind, Motion};
 use crate::math::{Real, Vec3};
-use crate::spatial::{Inertia, Pose};
+use crate::spatial::{Inertia, Pose, SpatialInertia};
 
 /// A link as stated: a name and its inertia in the link frame.
 #[derive(Clone, Debug)]
@@ -428,6 +428,8 @@ impl ModelBuilder {
             effort_limit: Vec::new(),
             gravity: self.gravity.unwrap_or(Vec3::new(0.0, 0.0, -9.81)),
             supports: vec![Vec::new()],
+            body_inertias: Vec::new(),
+            dof_parent: Vec::new(),
         };
         // Joint index in the model of each builder joint (None: fixed).
         let mut model_joint_of: Vec<Option<usize>> = vec![None; self.joints.len()];
@@ -582,6 +584,20 @@ impl ModelBuilder {
                 multiplier: mult,
                 offset: off,
             });
+        }
+        model.body_inertias = model.inertias.iter().map(SpatialInertia::from).collect();
+        for j in &model.joints[1..] {
+            for k in 0..j.nv {
+                let parent = if k > 0 {
+                    j.idx_v + k - 1
+                } else if j.parent == 0 {
+                    usize::MAX
+                } else {
+                    let p = &model.joints[j.parent];
+                    p.idx_v + p.nv - 1
+                };
+                model.dof_parent.push(parent);
+            }
         }
         // Supports: ancestors and self, root first.
         for j in 1..model.joints.len() {

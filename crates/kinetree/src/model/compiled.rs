@@ -2,7 +2,7 @@
 
 use super::joint::{JointKind, Motion};
 use crate::math::{DimError, Real, Vec3};
-use crate::spatial::{Inertia, Pose};
+use crate::spatial::{Inertia, Pose, SpatialInertia};
 
 /// Index of a joint in [`Model::joints`]; 0 is the universe (the world).
 pub type JointId = usize;
@@ -95,6 +95,11 @@ pub struct Model {
     pub gravity: Vec3,
     /// For each joint, its ancestors and itself, root first (universe excluded).
     pub(crate) supports: Vec<Vec<JointId>>,
+    /// `inertias` in the form the recursive algorithms use.
+    pub(crate) body_inertias: Vec<SpatialInertia>,
+    /// For each entry of `v`, the previous entry on its path to the root
+    /// (`usize::MAX` at a root): the sparsity of the mass matrix.
+    pub(crate) dof_parent: Vec<usize>,
 }
 
 impl Model {

@@ -1,7 +1,7 @@
 //! Rigid-body inertia: mass, center of mass and rotational inertia.
 
 use crate::math::{Mat3, Real, Vec3};
-use crate::spatial::Pose;
+use crate::spatial::{Force, Motion, Pose};
 
 /// The inertia of a rigid body, expressed in some body frame `b`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,5 +82,43 @@ mod tests {
         assert!((c.inertia_com.0[1][1] - 2.0).abs() < 1e-15);
         assert!((c.inertia_com.0[2][2] - 2.0).abs() < 1e-15);
         assert!(c.inertia_com.0[0][0].abs() < 1e-15);
+    }
+}
+
+/// A rigid body's inertia in the form the recursive algorithms use: mass,
+/// first moment `h = m·c`, and rotational inertia about the frame origin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialInertia {
+    pub mass: Real,
+    pub h: Vec3,
+    pub rot_origin: Mat3,
+}
+
+impl SpatialInertia {
+    pub const ZERO: SpatialInertia = SpatialInertia {
+        mass: 0.0,
+        h: Vec3::ZERO,
+        rot_origin: Mat3::ZERO,
+    };
+
+    /// The momentum `I·v` of a body moving at `v`.
+    #[inline(always)]
+    pub fn apply(&self, v: Motion) -> Force {
+        Force::new(
+            v.linear.scale(self.mass) - self.h.cross(v.angular),
+            self.rot_origin.mul_vec(v.angular) + self.h.cross(v.linear),
+        )
+    }
+}
+
+impl From<&Inertia> for SpatialInertia {
+    fn from(i: &Inertia) -> SpatialInertia {
+        let c = i.com;
+        let cx = Mat3::skew(c);
+        SpatialInertia {
+            mass: i.mass,
+            h: c.scale(i.mass),
+            rot_origin: i.inertia_com.sub(&cx.mul_mat(&cx).scale(i.mass)),
+        }
     }
 }

@@ -1,7 +1,11 @@
-//! Rigid placements (SE(3)) and rigid-body inertia.
+//! Rigid placements (SE(3)), spatial vectors, and rigid-body and articulated inertia.
 
+mod articulated;
 mod inertia;
 mod pose;
+mod vectors;
 
-pub use inertia::Inertia;
+pub use articulated::SpatialMatrix;
+pub use inertia::{Inertia, SpatialInertia};
 pub use pose::Pose;
+pub use vectors::{Force, Motion};

@@ -1,0 +1,121 @@
+//! `SpatialMatrix`: a symmetric 6×6 operator from motions to forces, stored as
+//! blocks `[[A, B], [Bᵀ, C]]` (A: linear–linear, B: linear–angular, C:
+//! angular–angular). Composite and articulated inertias are of this kind.
+
+use crate::math::Mat3;
+use crate::spatial::{Force, Motion, Pose, SpatialInertia};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialMatrix {
+    pub a: Mat3,
+    pub b: Mat3,
+    pub c: Mat3,
+}
+
+impl Default for SpatialMatrix {
+    fn default() -> Self {
+        SpatialMatrix::ZERO
+    }
+}
+
+impl SpatialMatrix {
+    pub const ZERO: SpatialMatrix = SpatialMatrix {
+        a: Mat3::ZERO,
+        b: Mat3::ZERO,
+        c: Mat3::ZERO,
+    };
+
+    #[inline(always)]
+    pub fn apply(&self, m: Motion) -> Force {
+        Force::new(
+            self.a.mul_vec(m.linear) + self.b.mul_vec(m.angular),
+            self.b.tr_mul_vec(m.linear) + self.c.mul_vec(m.angular),
+        )
+    }
+
+    #[inline(always)]
+    pub fn add_assign(&mut self, o: &SpatialMatrix) {
+        self.a = self.a.add(&o.a);
+        self.b = self.b.add(&o.b);
+        self.c = self.c.add(&o.c);
+    }
+
+    /// `self -= a bᵀ`, block by block. Only valid inside a sum of such terms
+    /// that is symmetric as a whole (the lower-left block is implied).
+    #[inline(always)]
+    pub fn sub_outer_pair(&mut self, a: Force, b: Force) {
+        for i in 0..3 {
+            for j in 0..3 {
+                self.a.0[i][j] -= a.linear.0[i] * b.linear.0[j];
+                self.b.0[i][j] -= a.linear.0[i] * b.angular.0[j];
+                self.c.0[i][j] -= a.angular.0[i] * b.angular.0[j];
+            }
+        }
+    }
+
+    /// The same operator for motions and forces expressed in frame `a`, given
+    /// `a_from_b` (`self` acts in `b`): `X* · self · X⁻¹`.
+    pub fn transformed(&self, a_from_b: &Pose) -> SpatialMatrix {
+        let r = &a_from_b.rotation;
+        let rt = r.transpose();
+        let a = r.mul_mat(&self.a).mul_mat(&rt);
+        let b = r.mul_mat(&self.b).mul_mat(&rt);
+        let c = r.mul_mat(&self.c).mul_mat(&rt);
+        // Shift the reference point by p: with P = [p]×,
+        // A' = A, B' = B - A P, C' = C + P B + (P B)ᵀ - P A P.
+        let p = Mat3::skew(a_from_b.translation);
+        let ap = a.mul_mat(&p);
+        let pb = p.mul_mat(&b);
+        let b2 = b.sub(&ap);
+        let c2 = c.add(&pb).add(&pb.transpose()).sub(&p.mul_mat(&ap));
+        SpatialMatrix { a, b: b2, c: c2 }
+    }
+}
+
+impl From<&SpatialInertia> for SpatialMatrix {
+    fn from(i: &SpatialInertia) -> SpatialMatrix {
+        SpatialMatrix {
+            a: Mat3::IDENTITY.scale(i.mass),
+            b: Mat3::skew(-i.h),
+            c: i.rot_origin,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec3;
+    use crate::spatial::Inertia;
+
+    #[test]
+    fn matrix_form_agrees_with_rigid_form_and_transforms() {
+        let inertia = Inertia::new(
+            2.5,
+            Vec3::new(0.1, -0.3, 0.2),
+            Mat3([[0.3, 0.01, -0.02], [0.01, 0.4, 0.03], [-0.02, 0.03, 0.5]]),
+        );
+        let rigid = SpatialInertia::from(&inertia);
+        let m = SpatialMatrix::from(&rigid);
+        let v = Motion::new(Vec3::new(0.3, 1.0, -2.0), Vec3::new(0.7, -0.1, 0.4));
+        let (f1, f2) = (rigid.apply(v), m.apply(v));
+        assert!(
+            f1.linear.max_abs_diff(f2.linear) < 1e-14
+                && f1.angular.max_abs_diff(f2.angular) < 1e-14
+        );
+        // Transforming the operator equals transforming the body.
+        let x = Pose::from_xyz_rpy(Vec3::new(1.0, -0.5, 0.25), Vec3::new(0.3, -1.2, 2.0));
+        let moved = SpatialMatrix::from(&SpatialInertia::from(&inertia.transformed(&x)));
+        let t = m.transformed(&x);
+        assert!(t.a.max_abs_diff(&moved.a) < 1e-13);
+        assert!(t.b.max_abs_diff(&moved.b) < 1e-13);
+        assert!(t.c.max_abs_diff(&moved.c) < 1e-13);
+        // X* I X⁻¹ v = X* (I (X⁻¹ v)).
+        let lhs = t.apply(v);
+        let rhs = x.act_force(m.apply(x.act_inv_motion(v)));
+        assert!(
+            lhs.linear.max_abs_diff(rhs.linear) < 1e-13
+                && lhs.angular.max_abs_diff(rhs.angular) < 1e-13
+        );
+    }
+}
