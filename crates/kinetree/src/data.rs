@@ -4,7 +4,7 @@
 use crate::kinematics::Jacobian;
 use crate::math::{Real, Vec3};
 use crate::model::Model;
-use crate::spatial::{Force, Motion, Pose, SpatialMatrix};
+use crate::spatial::{Force, Motion, Pose, SpatialInertia, SpatialMatrix};
 
 #[derive(Clone, Debug)]
 pub struct Data {
@@ -23,7 +23,8 @@ pub struct Data {
     pub tau: Vec<Real>,
     /// Joint accelerations (nv), the output of [`crate::dynamics::aba`].
     pub ddq: Vec<Real>,
-    /// The joint-space mass matrix (nv × nv, row-major, both triangles), from [`crate::dynamics::crba`].
+    /// The joint-space mass matrix (nv × nv, row-major, both triangles), from
+    /// [`crate::dynamics::crba`] (which also leaves `joint_jacobians` filled).
     pub mass_matrix: Vec<Real>,
     /// Scratch of the dynamics algorithms; its contents between calls mean nothing.
     pub(crate) dynamics: DynamicsScratch,
@@ -39,8 +40,10 @@ pub(crate) struct DynamicsScratch {
     pub f: Vec<Force>,
     /// Velocity-product acceleration `v × vJ` (ABA).
     pub c: Vec<Motion>,
-    /// Composite (CRBA) or articulated (ABA) inertia.
+    /// Articulated inertia (ABA).
     pub inertia: Vec<SpatialMatrix>,
+    /// Composite rigid-body inertia in world axes (CRBA).
+    pub composite: Vec<SpatialInertia>,
     /// `U = I_A S`, per entry of `v`.
     pub u_cols: Vec<Force>,
     /// `u = τ - Sᵀ p_A`, per entry of `v`, then `D⁻¹ u`.
@@ -68,6 +71,7 @@ impl Data {
                 f: vec![Force::ZERO; model.njoints()],
                 c: vec![Motion::ZERO; model.njoints()],
                 inertia: vec![SpatialMatrix::ZERO; model.njoints()],
+                composite: vec![SpatialInertia::ZERO; model.njoints()],
                 u_cols: vec![Force::ZERO; model.nv],
                 u: vec![0.0; model.nv],
                 d_inv: vec![[0.0; 36]; model.njoints()],

@@ -190,35 +190,66 @@ impl Mat3 {
     pub fn mul_mat(&self, o: &Mat3) -> Mat3 {
         let a = &self.0;
         let b = &o.0;
-        let mut r = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for (j, rj) in r[i].iter_mut().enumerate() {
-                *rj = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
-            }
-        }
-        Mat3(r)
+        // Written out row by row so that it is unrolled whatever the context.
+        let row = |r: &[Real; 3]| {
+            [
+                r[0] * b[0][0] + r[1] * b[1][0] + r[2] * b[2][0],
+                r[0] * b[0][1] + r[1] * b[1][1] + r[2] * b[2][1],
+                r[0] * b[0][2] + r[1] * b[1][2] + r[2] * b[2][2],
+            ]
+        };
+        Mat3([row(&a[0]), row(&a[1]), row(&a[2])])
+    }
+    /// `R · S · Rᵀ` for a symmetric `S` (`self`), using the symmetry.
+    #[inline(always)]
+    pub fn rotate_symmetric(&self, r: &Mat3) -> Mat3 {
+        let t = r.mul_mat(self);
+        let rr = &r.0;
+        let row =
+            |i: usize, j: usize| t.0[i][0] * rr[j][0] + t.0[i][1] * rr[j][1] + t.0[i][2] * rr[j][2];
+        let (s00, s01, s02) = (row(0, 0), row(0, 1), row(0, 2));
+        let (s11, s12, s22) = (row(1, 1), row(1, 2), row(2, 2));
+        Mat3([[s00, s01, s02], [s01, s11, s12], [s02, s12, s22]])
+    }
+    /// `self · [p]×`: each row crossed with `p`.
+    #[inline(always)]
+    pub fn mul_skew(&self, p: Vec3) -> Mat3 {
+        let row = |i: usize| Vec3(self.0[i]).cross(p).0;
+        Mat3([row(0), row(1), row(2)])
+    }
+    /// `[p]× · self`: `p` crossed with each column.
+    #[inline(always)]
+    pub fn skew_mul(p: Vec3, m: &Mat3) -> Mat3 {
+        Mat3::from_cols(p.cross(m.col(0)), p.cross(m.col(1)), p.cross(m.col(2)))
     }
     /// The skew-symmetric matrix `[v]×` with `[v]× w = v × w`.
     pub fn skew(v: Vec3) -> Mat3 {
         let [x, y, z] = v.0;
         Mat3([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     }
+    #[inline(always)]
     pub fn scale(&self, s: Real) -> Mat3 {
-        let mut r = self.0;
-        r.iter_mut().flatten().for_each(|v| *v *= s);
-        Mat3(r)
+        let a = &self.0;
+        let row = |i: usize| [a[i][0] * s, a[i][1] * s, a[i][2] * s];
+        Mat3([row(0), row(1), row(2)])
     }
+    #[inline(always)]
     pub fn add(&self, o: &Mat3) -> Mat3 {
-        let mut r = self.0;
-        for (i, row) in r.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v += o.0[i][j];
-            }
-        }
-        Mat3(r)
+        let (a, b) = (&self.0, &o.0);
+        let row = |i: usize| [a[i][0] + b[i][0], a[i][1] + b[i][1], a[i][2] + b[i][2]];
+        Mat3([row(0), row(1), row(2)])
     }
+    /// `u vᵀ`.
+    #[inline(always)]
+    pub fn outer(u: Vec3, v: Vec3) -> Mat3 {
+        let row = |x: Real| [x * v.0[0], x * v.0[1], x * v.0[2]];
+        Mat3([row(u.0[0]), row(u.0[1]), row(u.0[2])])
+    }
+    #[inline(always)]
     pub fn sub(&self, o: &Mat3) -> Mat3 {
-        self.add(&o.scale(-1.0))
+        let (a, b) = (&self.0, &o.0);
+        let row = |i: usize| [a[i][0] - b[i][0], a[i][1] - b[i][1], a[i][2] - b[i][2]];
+        Mat3([row(0), row(1), row(2)])
     }
     pub fn is_finite(&self) -> bool {
         self.0.iter().flatten().all(|v| v.is_finite())
@@ -474,6 +505,20 @@ mod tests {
         assert!(e.log().max_abs_diff(w) < 1e-13);
         assert!(Mat3::exp(w).max_abs_diff(&e.to_rotation()) < 1e-14);
         assert!(Mat3::exp(w).log().max_abs_diff(w) < 1e-12);
+    }
+
+    #[test]
+    fn structured_products_match_plain_ones() {
+        let r = Quat::new(0.3, -0.2, 0.5, 0.8)
+            .normalized()
+            .unwrap()
+            .to_rotation();
+        let s = Mat3([[2.0, 0.3, -0.1], [0.3, 1.5, 0.2], [-0.1, 0.2, 1.0]]);
+        let plain = r.mul_mat(&s).mul_mat(&r.transpose());
+        assert!(s.rotate_symmetric(&r).max_abs_diff(&plain) < 1e-15);
+        let p = Vec3::new(0.4, -1.0, 0.7);
+        assert!(s.mul_skew(p).max_abs_diff(&s.mul_mat(&Mat3::skew(p))) < 1e-15);
+        assert!(Mat3::skew_mul(p, &s).max_abs_diff(&Mat3::skew(p).mul_mat(&s)) < 1e-15);
     }
 
     #[test]

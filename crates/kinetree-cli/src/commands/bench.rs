@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use anyhow::anyhow;
 use clap::ArgMatches;
+use kinetree::dynamics::{aba, crba, rnea};
 use kinetree::kinematics::{
     center_of_mass, compute_joint_jacobians, forward_kinematics, frame_jacobian,
     frames_forward_kinematics, Jacobian, Reference,
@@ -42,6 +43,12 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let qs: Vec<Vec<f64>> = (0..N)
         .map(|_| configuration::random(model, &mut rng))
         .collect();
+    let mut random_v = || -> Vec<Vec<f64>> {
+        (0..N)
+            .map(|_| (0..model.nv).map(|_| rng.uniform(-1.0, 1.0)).collect())
+            .collect()
+    };
+    let (vs, accs, taus) = (random_v(), random_v(), random_v());
     let ee = model
         .deepest_body_frame()
         .ok_or_else(|| anyhow!("{}: the model has no link", src.label))?;
@@ -80,6 +87,25 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         );
     });
     println!("frame_jacobian {t:.1}");
+    let t = median_ns(iters, |i| {
+        let k = i % N;
+        let _ = rnea(model, &mut data, black_box(&qs[k]), &vs[k], &accs[k], None);
+    });
+    println!("rnea {t:.1}");
+    let mut singular = false;
+    let t = median_ns(iters, |i| {
+        let k = i % N;
+        singular |= aba(model, &mut data, black_box(&qs[k]), &vs[k], &taus[k], None).is_err();
+    });
+    if singular {
+        println!("aba singular");
+    } else {
+        println!("aba {t:.1}");
+    }
+    let t = median_ns(iters, |i| {
+        let _ = crba(model, &mut data, black_box(&qs[i % N]));
+    });
+    println!("crba {t:.1}");
     let t = median_ns(iters, |i| {
         let _ = black_box(center_of_mass(model, &mut data, black_box(&qs[i % N])));
     });

@@ -3,50 +3,53 @@
 //! tree: a branch's entries never fill in across branches.
 
 use crate::data::Data;
+use crate::kinematics::compute_joint_jacobians;
 use crate::math::{DimError, Real};
 use crate::model::Model;
-use crate::spatial::{Force, SpatialMatrix};
+use crate::spatial::{Force, Motion};
 
 /// `M(q)`, nv × nv, symmetric positive (semi-)definite, into `data.mass_matrix`
 /// (row-major, both triangles).
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[Real]) -> Result<&'d [Real], DimError> {
-    model.check_q(q)?;
+    // World-frame columns of every joint (data.joint_jacobians) and placements.
+    compute_joint_jacobians(model, data, q)?;
     let nv = model.nv;
-    let s = &mut data.dynamics;
-    for (i, j) in model.joints.iter().enumerate().skip(1) {
-        data.parent_from_joint[i] = j
-            .motion
-            .local_pose(&j.placement, &q[j.idx_q..j.idx_q + j.nq]);
-        s.inertia[i] = SpatialMatrix::from(&model.body_inertias[i]);
+    // Composite inertias in world axes: adding them needs no transform.
+    let composite = &mut data.dynamics.composite;
+    for ((c, body), pose) in composite
+        .iter_mut()
+        .zip(&model.body_inertias)
+        .zip(&data.world_from_joint)
+        .skip(1)
+    {
+        *c = body.transformed(pose);
     }
+    let cols = &data.joint_jacobians.cols;
+    let forces = &mut data.dynamics.u_cols;
     let m = &mut data.mass_matrix;
     for i in (1..model.njoints()).rev() {
         let j = &model.joints[i];
-        for k in 0..j.nv {
-            let col = j.idx_v + k;
-            let (lin, ang) = j.motion.motion_column(k);
-            let mut f: Force = s.inertia[i].apply(crate::spatial::Motion::new(lin, ang));
-            // Walk up the support, carrying the force into each ancestor's frame.
-            let mut a = i;
-            loop {
-                let ja = &model.joints[a];
-                for l in 0..ja.nv {
-                    let (sl, sa) = ja.motion.motion_column(l);
-                    let row = ja.idx_v + l;
-                    let x = sl.dot(f.linear) + sa.dot(f.angular);
-                    m[row * nv + col] = x;
-                    m[col * nv + row] = x;
-                }
-                if ja.parent == 0 {
-                    break;
-                }
-                f = data.parent_from_joint[a].act_force(f);
-                a = ja.parent;
+        for col in j.idx_v..j.idx_v + j.nv {
+            forces[col] = composite[i].apply(Motion::from_array(&cols[col]));
+        }
+        // Joint i's rows against the columns of its subtree, which is
+        // contiguous in v: M[r][c] = S_rᵀ I_c S_c (upper triangle).
+        let end = j.idx_v + model.subtree_nv[i];
+        for r in j.idx_v..j.idx_v + j.nv {
+            let s = Force::from_array(&cols[r]);
+            let row = &mut m[r * nv + r..r * nv + end];
+            for (out, f) in row.iter_mut().zip(&forces[r..end]) {
+                *out = s.linear.dot(f.linear) + s.angular.dot(f.angular);
             }
         }
         if j.parent != 0 {
-            let moved = s.inertia[i].transformed(&data.parent_from_joint[i]);
-            s.inertia[j.parent].add_assign(&moved);
+            let c = composite[i];
+            composite[j.parent].add_assign(&c);
+        }
+    }
+    for r in 0..nv {
+        for c in r + 1..nv {
+            m[c * nv + r] = m[r * nv + c];
         }
     }
     // Entries between joints on different branches are never written: they

@@ -31,12 +31,19 @@ pub enum DynamicsError {
     /// carry no mass (or no inertia about its axis), so no acceleration follows
     /// from a torque.
     Singular { joint: String },
+    /// A simulation's state stopped being finite: the step is too large for
+    /// the stiffness of the model or its controller.
+    Diverged { t: crate::math::Real },
 }
 
 impl fmt::Display for DynamicsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             DynamicsError::Dim(e) => e.fmt(f),
+            DynamicsError::Diverged { t } => write!(
+                f,
+                "the simulation diverged at t = {t} s (the state is no longer finite): use a smaller time step or softer gains"
+            ),
             DynamicsError::Singular { joint } => write!(
                 f,
                 "forward dynamics is singular at joint `{joint}`: the bodies it moves carry no mass or inertia about its axis"

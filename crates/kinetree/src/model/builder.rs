@@ -430,6 +430,7 @@ impl ModelBuilder {
             supports: vec![Vec::new()],
             body_inertias: Vec::new(),
             dof_parent: Vec::new(),
+            subtree_nv: Vec::new(),
         };
         // Joint index in the model of each builder joint (None: fixed).
         let mut model_joint_of: Vec<Option<usize>> = vec![None; self.joints.len()];
@@ -597,6 +598,13 @@ impl ModelBuilder {
                     p.idx_v + p.nv - 1
                 };
                 model.dof_parent.push(parent);
+            }
+        }
+        model.subtree_nv = model.joints.iter().map(|j| j.nv).collect();
+        for i in (1..model.joints.len()).rev() {
+            let p = model.joints[i].parent;
+            if p != 0 {
+                model.subtree_nv[p] += model.subtree_nv[i];
             }
         }
         // Supports: ancestors and self, root first.

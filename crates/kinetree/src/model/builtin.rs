@@ -26,18 +26,19 @@ pub fn builder(name: &str) -> Option<ModelBuilder> {
     }
 }
 
-/// A uniform rod of `mass` and `length` along `dir` from the link origin.
+/// A solid cylinder of `mass`, `length` and radius 4 cm along `dir` from the link origin.
 fn rod(mass: Real, length: Real, dir: Vec3) -> Inertia {
-    let i = mass * length * length / 12.0;
-    // Inertia of a thin rod: i about axes normal to it, 0 about it.
+    let r2 = 0.04 * 0.04;
+    let about_axis = 0.5 * mass * r2;
+    let across = mass * (3.0 * r2 + length * length) / 12.0;
     let d = dir.normalized().unwrap_or(Vec3::X);
     let outer = Mat3::from_cols(d.scale(d.x()), d.scale(d.y()), d.scale(d.z()));
-    let inertia = Mat3::IDENTITY.sub(&outer).scale(i);
-    Inertia::new(
-        mass,
-        d.scale(0.5 * length),
-        inertia.add(&Mat3::IDENTITY.scale(1e-6 * mass)),
-    )
+    // across · (1 - d dᵀ) + about_axis · d dᵀ
+    let inertia = Mat3::IDENTITY
+        .sub(&outer)
+        .scale(across)
+        .add(&outer.scale(about_axis));
+    Inertia::new(mass, d.scale(0.5 * length), inertia)
 }
 
 fn checked(b: ModelBuilder) -> Model {

@@ -100,6 +100,9 @@ pub struct Model {
     /// For each entry of `v`, the previous entry on its path to the root
     /// (`usize::MAX` at a root): the sparsity of the mass matrix.
     pub(crate) dof_parent: Vec<usize>,
+    /// For each joint, the size of `v` over its subtree (itself included),
+    /// which occupies `idx_v .. idx_v + subtree_nv` (depth-first numbering).
+    pub(crate) subtree_nv: Vec<usize>,
 }
 
 impl Model {

@@ -44,30 +44,26 @@ impl SpatialMatrix {
     /// that is symmetric as a whole (the lower-left block is implied).
     #[inline(always)]
     pub fn sub_outer_pair(&mut self, a: Force, b: Force) {
-        for i in 0..3 {
-            for j in 0..3 {
-                self.a.0[i][j] -= a.linear.0[i] * b.linear.0[j];
-                self.b.0[i][j] -= a.linear.0[i] * b.angular.0[j];
-                self.c.0[i][j] -= a.angular.0[i] * b.angular.0[j];
-            }
-        }
+        self.a = self.a.sub(&Mat3::outer(a.linear, b.linear));
+        self.b = self.b.sub(&Mat3::outer(a.linear, b.angular));
+        self.c = self.c.sub(&Mat3::outer(a.angular, b.angular));
     }
 
     /// The same operator for motions and forces expressed in frame `a`, given
     /// `a_from_b` (`self` acts in `b`): `X* · self · X⁻¹`.
     pub fn transformed(&self, a_from_b: &Pose) -> SpatialMatrix {
         let r = &a_from_b.rotation;
-        let rt = r.transpose();
-        let a = r.mul_mat(&self.a).mul_mat(&rt);
-        let b = r.mul_mat(&self.b).mul_mat(&rt);
-        let c = r.mul_mat(&self.c).mul_mat(&rt);
+        let a = self.a.rotate_symmetric(r);
+        let b = r.mul_mat(&self.b).mul_mat(&r.transpose());
+        let c = self.c.rotate_symmetric(r);
         // Shift the reference point by p: with P = [p]×,
         // A' = A, B' = B - A P, C' = C + P B + (P B)ᵀ - P A P.
-        let p = Mat3::skew(a_from_b.translation);
-        let ap = a.mul_mat(&p);
-        let pb = p.mul_mat(&b);
+        let p = a_from_b.translation;
+        let ap = a.mul_skew(p);
+        let pb = Mat3::skew_mul(p, &b);
+        let pap = Mat3::skew_mul(p, &ap);
         let b2 = b.sub(&ap);
-        let c2 = c.add(&pb).add(&pb.transpose()).sub(&p.mul_mat(&ap));
+        let c2 = c.add(&pb).add(&pb.transpose()).sub(&pap);
         SpatialMatrix { a, b: b2, c: c2 }
     }
 }

@@ -72,6 +72,26 @@ mod tests {
     use super::*;
 
     #[test]
+    fn spatial_form_transforms_and_adds_like_the_body() {
+        let a = Inertia::new(
+            1.5,
+            Vec3::new(0.1, 0.2, -0.3),
+            Mat3([[0.2, 0.01, 0.0], [0.01, 0.3, 0.02], [0.0, 0.02, 0.4]]),
+        );
+        let b = Inertia::new(0.5, Vec3::new(-0.4, 0.0, 0.3), Mat3::IDENTITY.scale(0.05));
+        let x = Pose::from_xyz_rpy(Vec3::new(0.5, -1.0, 2.0), Vec3::new(1.0, -0.3, 0.7));
+        let direct = SpatialInertia::from(&a.transformed(&x));
+        let via = SpatialInertia::from(&a).transformed(&x);
+        assert!((direct.h - via.h).norm() < 1e-14);
+        assert!(direct.rot_origin.max_abs_diff(&via.rot_origin) < 1e-13);
+        let mut sum = SpatialInertia::from(&a);
+        sum.add_assign(&SpatialInertia::from(&b));
+        let combined = SpatialInertia::from(&a.combined(&b));
+        assert!((sum.h - combined.h).norm() < 1e-14);
+        assert!(sum.rot_origin.max_abs_diff(&combined.rot_origin) < 1e-13);
+    }
+
+    #[test]
     fn combining_two_points_gives_the_textbook_dumbbell() {
         let a = Inertia::new(1.0, Vec3::new(-1.0, 0.0, 0.0), Mat3::ZERO);
         let b = Inertia::new(1.0, Vec3::new(1.0, 0.0, 0.0), Mat3::ZERO);
@@ -108,6 +128,39 @@ impl SpatialInertia {
             v.linear.scale(self.mass) - self.h.cross(v.angular),
             self.rot_origin.mul_vec(v.angular) + self.h.cross(v.linear),
         )
+    }
+}
+
+impl SpatialInertia {
+    /// The same body seen from frame `a`, given `a_from_b` (`self` in `b`).
+    #[inline(always)]
+    pub fn transformed(&self, a_from_b: &Pose) -> SpatialInertia {
+        let r = &a_from_b.rotation;
+        let p = a_from_b.translation;
+        let u = r.mul_vec(self.h);
+        // R I Rᵀ - (p uᵀ + u pᵀ) - m p pᵀ + (2 u·p + m |p|²) 1
+        let w = u + p.scale(0.5 * self.mass);
+        let diag = 2.0 * u.dot(p) + self.mass * p.dot(p);
+        let mut rot = self
+            .rot_origin
+            .rotate_symmetric(r)
+            .sub(&Mat3::outer(p, w))
+            .sub(&Mat3::outer(w, p));
+        rot.0[0][0] += diag;
+        rot.0[1][1] += diag;
+        rot.0[2][2] += diag;
+        SpatialInertia {
+            mass: self.mass,
+            h: u + p.scale(self.mass),
+            rot_origin: rot,
+        }
+    }
+
+    #[inline(always)]
+    pub fn add_assign(&mut self, o: &SpatialInertia) {
+        self.mass += o.mass;
+        self.h += o.h;
+        self.rot_origin = self.rot_origin.add(&o.rot_origin);
     }
 }
 
