@@ -82,6 +82,45 @@ fn cli() -> Command {
                         .help("the axes the velocity is expressed in"),
                 ),
         ))
+        .subcommand(inputs(
+            Command::new("dynamics")
+                .about("Inverse and forward dynamics, mass matrix, CoM, kinetic energy (JSON); batch lines {\"id\", \"q\", \"v\", \"a\", \"tau\"}")
+                .arg(model_arg())
+                .arg(floating_arg()),
+        ))
+        .subcommand(
+            Command::new("simulate")
+                .about("Forward dynamics over time; writes the trajectory as JSON lines {\"t\", \"q\", \"v\", energies}")
+                .arg(model_arg())
+                .arg(floating_arg())
+                .arg(Arg::new("duration").long("duration").value_name("S").required(true).value_parser(clap::value_parser!(f64)).help("simulated time (s)"))
+                .arg(Arg::new("dt").long("dt").value_name("DT").required(true).value_parser(clap::value_parser!(f64)).help("time step (s)"))
+                .arg(Arg::new("integrator").long("integrator").default_value("rk4").value_parser(["semi-implicit-euler", "rk4"]))
+                .arg(
+                    Arg::new("controller")
+                        .long("controller")
+                        .default_value("passive")
+                        .value_parser(["passive", "gravity-compensation", "pd", "torques"])
+                        .help("what drives the joints"),
+                )
+                .arg(Arg::new("target").long("target").value_name("JSON").help("pd: the joint values to reach, keyed by name"))
+                .arg(Arg::new("omega").long("omega").value_name("RAD/S").default_value("10").value_parser(clap::value_parser!(f64)).help("pd: natural frequency of each joint's critically damped response"))
+                .arg(Arg::new("no-gravity-compensation").long("no-gravity-compensation").action(ArgAction::SetTrue).help("pd: without gravity compensation"))
+                .arg(Arg::new("torques").long("torques").value_name("FILE.jsonl").help("torques: lines {\"t\", \"tau\"}, interpolated linearly"))
+                .arg(Arg::new("q0").long("q0").value_name("JSON").help("initial joint values (default neutral)"))
+                .arg(Arg::new("v0").long("v0").value_name("JSON").help("initial joint velocities (default zero)"))
+                .arg(Arg::new("no-damping").long("no-damping").action(ArgAction::SetTrue).help("ignore the joints' damping"))
+                .arg(Arg::new("no-friction").long("no-friction").action(ArgAction::SetTrue).help("ignore the joints' friction"))
+                .arg(Arg::new("every").long("every").value_name("N").default_value("1").value_parser(clap::value_parser!(u32).range(1..)).help("write every Nth step"))
+                .arg(Arg::new("out").long("out").short('o').value_name("FILE").default_value("-").help("output JSON-lines file; - for stdout")),
+        )
+        .subcommand(
+            Command::new("inverse-dynamics")
+                .about("Torques along a motion: lines {\"t\", \"q\"} in, {\"t\", \"tau\", \"v\", \"a\"} out")
+                .arg(model_arg())
+                .arg(floating_arg())
+                .arg(Arg::new("motion").long("motion").value_name("FILE.jsonl").default_value("-").help("the motion; - for stdin")),
+        )
         .subcommand(
             Command::new("bench")
                 .about(
@@ -106,6 +145,9 @@ fn run(matches: &ArgMatches) -> anyhow::Result<ExitCode> {
         Some(("fk", m)) => commands::kinematics::run_fk(m),
         Some(("jacobian", m)) => commands::kinematics::run_jacobian(m),
         Some(("bench", m)) => commands::bench::run(m),
+        Some(("dynamics", m)) => commands::dynamics::run_dynamics(m),
+        Some(("simulate", m)) => commands::dynamics::run_simulate(m),
+        Some(("inverse-dynamics", m)) => commands::dynamics::run_inverse_dynamics(m),
         _ => Ok(ExitCode::from(2)),
     }
 }

@@ -418,3 +418,263 @@ fn bench_prints_one_line_per_algorithm() {
         assert!(ns > 0.0 && ns < 1e7, "{line}");
     }
 }
+
+#[test]
+fn dynamics_batch_matches_the_reference() {
+    let Some(c) = corpus() else { return };
+    for (robot, reference, floating) in [
+        ("ur5_robot", "ur5_robot.json", false),
+        ("solo12", "solo12.free-flyer.json", true),
+    ] {
+        let r: Value = serde_json::from_str(
+            &std::fs::read_to_string(c.join("reference").join(reference)).unwrap(),
+        )
+        .unwrap();
+        let samples = r["samples"].as_array().unwrap();
+        let batch: String = samples
+            .iter()
+            .enumerate()
+            .map(|(i, s)| format!("{}\n", serde_json::json!({"id": i, "q": s["q"], "v": s["v"], "a": s["a"], "tau": s["tau"]})))
+            .collect();
+        let urdf = c.join("urdf").join(format!("{robot}.urdf"));
+        let mut args = vec!["dynamics", urdf.to_str().unwrap(), "--batch", "-"];
+        if floating {
+            args.push("--floating-base");
+        }
+        let o = kinetree(&args, Some(&batch));
+        assert!(o.status.success(), "{}", stderr(&o));
+        let lines: Vec<Value> = stdout(&o)
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(lines.len(), samples.len());
+        let close = |g: &Value, w: &Value, what: &str| {
+            let (g, w) = (g.as_f64().unwrap(), w.as_f64().unwrap());
+            assert!(
+                (g - w).abs() / w.abs().max(1.0) < 1e-9,
+                "{robot} {what}: {g} vs {w}"
+            );
+        };
+        for (line, s) in lines.iter().zip(samples) {
+            assert_eq!(line["columns"], r["v_labels"]);
+            for key in ["rnea", "gravity_torque", "nonlinear_effects", "aba"] {
+                for (joint, want) in s[key].as_object().unwrap() {
+                    let got = &line[key][joint];
+                    match want {
+                        Value::Array(ws) => ws
+                            .iter()
+                            .enumerate()
+                            .for_each(|(k, w)| close(&got[k], w, key)),
+                        w => close(got, w, key),
+                    }
+                }
+            }
+            for (rr, row) in s["mass_matrix"].as_array().unwrap().iter().enumerate() {
+                for (cc, w) in row.as_array().unwrap().iter().enumerate() {
+                    close(&line["mass_matrix"][rr][cc], w, "mass_matrix");
+                }
+            }
+            for k in 0..3 {
+                close(
+                    &line["center_of_mass"][k],
+                    &s["center_of_mass"][k],
+                    "center_of_mass",
+                );
+            }
+            close(
+                &line["kinetic_energy"],
+                &s["kinetic_energy"],
+                "kinetic_energy",
+            );
+        }
+    }
+}
+
+#[test]
+fn simulate_and_inverse_dynamics_commands() {
+    let dir = std::env::temp_dir().join(format!("kinetree-cli-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("traj.jsonl");
+    let o = kinetree(
+        &[
+            "simulate",
+            "builtin:arm6",
+            "--duration",
+            "0.5",
+            "--dt",
+            "0.001",
+            "--every",
+            "100",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<Value> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 6);
+    assert_eq!(lines[5]["t"], 0.5);
+    // The passive arm falls: its potential energy drops.
+    assert!(
+        lines[5]["potential_energy"].as_f64().unwrap()
+            < lines[0]["potential_energy"].as_f64().unwrap() - 1.0
+    );
+    // Gravity compensation holds it.
+    let o = kinetree(
+        &[
+            "simulate",
+            "builtin:arm6",
+            "--duration",
+            "0.2",
+            "--dt",
+            "0.001",
+            "--controller",
+            "gravity-compensation",
+            "--every",
+            "200",
+        ],
+        None,
+    );
+    let last: Value = serde_json::from_str(stdout(&o).lines().last().unwrap()).unwrap();
+    assert!(last["q"]["elbow_joint"].as_f64().unwrap().abs() < 1e-9);
+    // A torque schedule.
+    let sched = dir.join("tau.jsonl");
+    std::fs::write(
+        &sched,
+        "{\"t\": 0, \"tau\": {\"joint1\": 1.0}}\n{\"t\": 1, \"tau\": {\"joint1\": 1.0}}\n",
+    )
+    .unwrap();
+    let o = kinetree(
+        &[
+            "simulate",
+            "builtin:planar2",
+            "--duration",
+            "1",
+            "--dt",
+            "0.001",
+            "--controller",
+            "torques",
+            "--torques",
+            sched.to_str().unwrap(),
+            "--every",
+            "1000",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let last: Value = serde_json::from_str(stdout(&o).lines().last().unwrap()).unwrap();
+    assert!(last["v"]["joint1"].as_f64().unwrap() > 0.1);
+    // Inverse dynamics along the simulated motion gives back the torque.
+    let traj = kinetree(
+        &[
+            "simulate",
+            "builtin:planar2",
+            "--duration",
+            "0.2",
+            "--dt",
+            "0.001",
+            "--controller",
+            "torques",
+            "--torques",
+            sched.to_str().unwrap(),
+            "--no-damping",
+            "--no-friction",
+        ],
+        None,
+    );
+    let o = kinetree(
+        &["inverse-dynamics", "builtin:planar2"],
+        Some(&stdout(&traj)),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mid: Value = serde_json::from_str(stdout(&o).lines().nth(100).unwrap()).unwrap();
+    assert!(
+        (mid["tau"]["joint1"].as_f64().unwrap() - 1.0).abs() < 1e-3,
+        "{mid}"
+    );
+    assert!(mid["tau"]["joint2"].as_f64().unwrap().abs() < 1e-3, "{mid}");
+    // Errors.
+    let massless = dir.join("massless.urdf");
+    std::fs::write(&massless, "<robot name=\"m\"><link name=\"a\"/><link name=\"b\"/><joint name=\"j\" type=\"continuous\"><parent link=\"a\"/><child link=\"b\"/></joint></robot>").unwrap();
+    fails_with(
+        &[
+            "simulate",
+            massless.to_str().unwrap(),
+            "--duration",
+            "1",
+            "--dt",
+            "0.01",
+        ],
+        None,
+        &["singular", "no mass"],
+    );
+    let o = kinetree(&["dynamics", massless.to_str().unwrap()], None);
+    assert!(!o.status.success() && stderr(&o).contains("no mass"));
+    fails_with(
+        &[
+            "simulate",
+            "builtin:planar2",
+            "--duration",
+            "1",
+            "--dt",
+            "0",
+        ],
+        None,
+        &["--dt"],
+    );
+    fails_with(
+        &[
+            "simulate",
+            "builtin:planar2",
+            "--duration",
+            "-1",
+            "--dt",
+            "0.1",
+        ],
+        None,
+        &["--duration"],
+    );
+    fails_with(
+        &[
+            "simulate",
+            "builtin:planar2",
+            "--duration",
+            "1",
+            "--dt",
+            "0.1",
+            "--controller",
+            "pd",
+        ],
+        None,
+        &["--target"],
+    );
+    fails_with(
+        &[
+            "simulate",
+            "builtin:planar2",
+            "--duration",
+            "1",
+            "--dt",
+            "0.1",
+            "--controller",
+            "torques",
+        ],
+        None,
+        &["--torques"],
+    );
+    fails_with(
+        &["inverse-dynamics", "builtin:planar2"],
+        Some("{\"t\": 0, \"q\": {}}\n"),
+        &["at least 3"],
+    );
+    fails_with(
+        &["inverse-dynamics", "builtin:planar2"],
+        Some("{\"q\": {}}\n"),
+        &["line 1", "\"t\""],
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

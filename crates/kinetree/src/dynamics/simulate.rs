@@ -247,6 +247,8 @@ pub struct Simulation<'m> {
     pub model: &'m Model,
     pub options: SimulationOptions,
     pub t: Real,
+    /// Steps taken; `t = steps · dt`, computed so that rounding does not accumulate.
+    pub steps: u64,
     pub q: Vec<Real>,
     pub v: Vec<Real>,
     data: Data,
@@ -274,6 +276,7 @@ impl<'m> Simulation<'m> {
             model,
             options,
             t: 0.0,
+            steps: 0,
             q: q0,
             v: v0,
             data: Data::new(model),
@@ -346,7 +349,8 @@ impl<'m> Simulation<'m> {
                 std::mem::swap(&mut self.q, &mut self.q_stage);
             }
         }
-        self.t += dt;
+        self.steps += 1;
+        self.t = self.steps as Real * dt;
         if !(self.q.iter().chain(&self.v).all(|x| x.is_finite())) {
             return Err(DynamicsError::Diverged { t: self.t });
         }
