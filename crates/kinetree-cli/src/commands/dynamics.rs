@@ -218,7 +218,6 @@ pub fn run_simulate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             write_state(&mut sim)?;
         }
     }
-    drop(write_state);
     out.flush()?;
     Ok(ExitCode::SUCCESS)
 }
