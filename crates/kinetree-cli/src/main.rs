@@ -135,6 +135,13 @@ fn cli() -> Command {
                         .default_value("20000")
                         .value_parser(clap::value_parser!(u32).range(1..))
                         .help("calls per timing round (9 rounds)"),
+                )
+                .arg(
+                    Arg::new("only")
+                        .long("only")
+                        .value_name("NAME")
+                        .value_parser(["fk_joints", "fk_frames", "jacobian_all", "frame_jacobian", "rnea", "aba", "crba", "com"])
+                        .help("time only this algorithm"),
                 ),
         )
 }

@@ -22,6 +22,9 @@ use super::kinematics::model_spec;
 use crate::source;
 
 fn median_ns(iters: usize, mut f: impl FnMut(usize)) -> f64 {
+    if iters == 0 {
+        return 0.0;
+    }
     let mut rounds = Vec::with_capacity(9);
     for _ in 0..9 {
         let t0 = Instant::now();
@@ -38,6 +41,15 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
     let model = &src.model;
     let iters = *m.get_one::<u32>("iters").unwrap_or(&20000) as usize;
+    let only = m.get_one::<String>("only").cloned();
+    // Zero calls (and no line) for the algorithms left out by --only.
+    let iters_for = |name: &str| {
+        if only.as_deref().is_none_or(|o| o == name) {
+            iters
+        } else {
+            0
+        }
+    };
     let mut rng = Rng::new(42);
     const N: usize = 1000;
     let qs: Vec<Vec<f64>> = (0..N)
@@ -64,19 +76,24 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         model.frame_depth(ee)
     );
     // Sizes were checked when the configurations were drawn; errors cannot occur.
-    let t = median_ns(iters, |i| {
+    let t = median_ns(iters_for("fk_joints"), |i| {
         let _ = forward_kinematics(model, &mut data, black_box(&qs[i % N]));
     });
-    println!("fk_joints {t:.1}");
-    let t = median_ns(iters, |i| {
+    let show = |name: &str, t: f64| {
+        if only.as_deref().is_none_or(|o| o == name) {
+            println!("{name} {t:.1}");
+        }
+    };
+    show("fk_joints", t);
+    let t = median_ns(iters_for("fk_frames"), |i| {
         let _ = frames_forward_kinematics(model, &mut data, black_box(&qs[i % N]));
     });
-    println!("fk_frames {t:.1}");
-    let t = median_ns(iters, |i| {
+    show("fk_frames", t);
+    let t = median_ns(iters_for("jacobian_all"), |i| {
         let _ = compute_joint_jacobians(model, &mut data, black_box(&qs[i % N]));
     });
-    println!("jacobian_all {t:.1}");
-    let t = median_ns(iters, |i| {
+    show("jacobian_all", t);
+    let t = median_ns(iters_for("frame_jacobian"), |i| {
         let _ = frame_jacobian(
             model,
             &mut data,
@@ -86,30 +103,30 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             &mut jac,
         );
     });
-    println!("frame_jacobian {t:.1}");
-    let t = median_ns(iters, |i| {
+    show("frame_jacobian", t);
+    let t = median_ns(iters_for("rnea"), |i| {
         let k = i % N;
         let _ = rnea(model, &mut data, black_box(&qs[k]), &vs[k], &accs[k], None);
     });
-    println!("rnea {t:.1}");
+    show("rnea", t);
     let mut singular = false;
-    let t = median_ns(iters, |i| {
+    let t = median_ns(iters_for("aba"), |i| {
         let k = i % N;
         singular |= aba(model, &mut data, black_box(&qs[k]), &vs[k], &taus[k], None).is_err();
     });
     if singular {
         println!("aba singular");
     } else {
-        println!("aba {t:.1}");
+        show("aba", t);
     }
-    let t = median_ns(iters, |i| {
+    let t = median_ns(iters_for("crba"), |i| {
         let _ = crba(model, &mut data, black_box(&qs[i % N]));
     });
-    println!("crba {t:.1}");
-    let t = median_ns(iters, |i| {
+    show("crba", t);
+    let t = median_ns(iters_for("com"), |i| {
         let _ = black_box(center_of_mass(model, &mut data, black_box(&qs[i % N])));
     });
-    println!("com {t:.1}");
+    show("com", t);
     black_box(&data);
     Ok(ExitCode::SUCCESS)
 }

@@ -24,9 +24,11 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[Real]) -> Result<&'d [Re
     {
         *c = body.transformed(pose);
     }
-    let cols = &data.joint_jacobians.cols;
-    let forces = &mut data.dynamics.u_cols;
-    let m = &mut data.mass_matrix;
+    // Plain slices, so that stores into M are not feared to move the Vecs.
+    let cols = data.joint_jacobians.cols.as_slice();
+    let forces = data.dynamics.u_cols.as_mut_slice();
+    let m = data.mass_matrix.as_mut_slice();
+    let composite = composite.as_mut_slice();
     for i in (1..model.njoints()).rev() {
         let j = &model.joints[i];
         for col in j.idx_v..j.idx_v + j.nv {
@@ -41,15 +43,14 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[Real]) -> Result<&'d [Re
             for (out, f) in row.iter_mut().zip(&forces[r..end]) {
                 *out = s.linear.dot(f.linear) + s.angular.dot(f.angular);
             }
+            // The lower triangle, by symmetry.
+            for c in r + 1..end {
+                m[c * nv + r] = m[r * nv + c];
+            }
         }
         if j.parent != 0 {
             let c = composite[i];
             composite[j.parent].add_assign(&c);
-        }
-    }
-    for r in 0..nv {
-        for c in r + 1..nv {
-            m[c * nv + r] = m[r * nv + c];
         }
     }
     // Entries between joints on different branches are never written: they

@@ -64,9 +64,8 @@ pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[Real]) -> Re
     crate::kinematics::forward_kinematics(model, data, q)?;
     for (j, pose) in model.joints.iter().zip(&data.world_from_joint).skip(1) {
         for k in 0..j.nv {
-            let (v_local, w_local) = j.motion.motion_column(k);
-            let w = pose.rotation.mul_vec(w_local);
-            let v = pose.rotation.mul_vec(v_local) + pose.translation.cross(w);
+            let (v_joint, w) = j.motion.world_column(pose, k);
+            let v = v_joint + pose.translation.cross(w);
             put(&mut data.joint_jacobians.cols[j.idx_v + k], v, w);
         }
     }
@@ -125,9 +124,8 @@ pub fn frame_jacobian_from_placements(
         let pose = &data.world_from_joint[i];
         let arm = point - pose.translation;
         for k in 0..j.nv {
-            let (v_local, w_local) = j.motion.motion_column(k);
-            let w = pose.rotation.mul_vec(w_local);
-            let v = pose.rotation.mul_vec(v_local) + w.cross(arm);
+            let (v_joint, w) = j.motion.world_column(pose, k);
+            let v = v_joint + w.cross(arm);
             let (v, w) = if reference == Reference::Local {
                 (
                     world_from_frame.rotation.tr_mul_vec(v),

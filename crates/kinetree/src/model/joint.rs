@@ -137,7 +137,7 @@ impl Motion {
             Motion::Universe => *placement,
             // Right-multiplying by an axis rotation only mixes two columns.
             Motion::RevoluteX => {
-                let (s, c) = q[0].sin_cos();
+                let (s, c) = crate::math::sin_cos(q[0]);
                 let (c0, c1, c2) = (r.col(0), r.col(1), r.col(2));
                 Pose::new(
                     Mat3::from_cols(c0, c1 * c + c2 * s, c2 * c - c1 * s),
@@ -145,7 +145,7 @@ impl Motion {
                 )
             }
             Motion::RevoluteY => {
-                let (s, c) = q[0].sin_cos();
+                let (s, c) = crate::math::sin_cos(q[0]);
                 let (c0, c1, c2) = (r.col(0), r.col(1), r.col(2));
                 Pose::new(
                     Mat3::from_cols(c0 * c - c2 * s, c1, c0 * s + c2 * c),
@@ -153,7 +153,7 @@ impl Motion {
                 )
             }
             Motion::RevoluteZ => {
-                let (s, c) = q[0].sin_cos();
+                let (s, c) = crate::math::sin_cos(q[0]);
                 let (c0, c1, c2) = (r.col(0), r.col(1), r.col(2));
                 Pose::new(
                     Mat3::from_cols(c0 * c + c1 * s, c1 * c - c0 * s, c2),
@@ -161,7 +161,7 @@ impl Motion {
                 )
             }
             Motion::Revolute(axis) => {
-                let (s, c) = q[0].sin_cos();
+                let (s, c) = crate::math::sin_cos(q[0]);
                 Pose::new(
                     r.mul_mat(&Mat3::from_axis_sin_cos(axis, s, c)),
                     placement.translation,
@@ -170,6 +170,8 @@ impl Motion {
             Motion::Prismatic(axis) => {
                 Pose::new(*r, placement.translation + r.mul_vec(axis.scale(q[0])))
             }
+            // A floating base usually sits on the world with no offset.
+            Motion::Floating if placement.is_identity() => self.joint_pose(q),
             _ => placement.compose(&self.joint_pose(q)),
         }
     }
@@ -215,6 +217,29 @@ impl Motion {
                 } else {
                     (Vec3::ZERO, unit(k - 3))
                 }
+            }
+        }
+    }
+
+    /// Column `k` of the motion subspace in world axes, for a joint placed at
+    /// `world_from_joint`: `(R v, R w)`, the angular part and the linear
+    /// velocity of the point at the joint origin. Specialised so that aligned
+    /// axes cost a column read.
+    #[inline(always)]
+    pub(crate) fn world_column(&self, world_from_joint: &Pose, k: usize) -> (Vec3, Vec3) {
+        let r = &world_from_joint.rotation;
+        match *self {
+            Motion::RevoluteX => (Vec3::ZERO, r.col(0)),
+            Motion::RevoluteY => (Vec3::ZERO, r.col(1)),
+            Motion::RevoluteZ => (Vec3::ZERO, r.col(2)),
+            Motion::Revolute(axis) => (Vec3::ZERO, r.mul_vec(axis)),
+            Motion::Prismatic(axis) => (r.mul_vec(axis), Vec3::ZERO),
+            Motion::Spherical => (Vec3::ZERO, r.col(k.min(2))),
+            Motion::Floating if k < 3 => (r.col(k), Vec3::ZERO),
+            Motion::Floating => (Vec3::ZERO, r.col((k - 3).min(2))),
+            _ => {
+                let (v, w) = self.motion_column(k);
+                (r.mul_vec(v), r.mul_vec(w))
             }
         }
     }
