@@ -39,13 +39,10 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[Real]) -> Result<&'d [Re
         let end = j.idx_v + model.subtree_nv[i];
         for r in j.idx_v..j.idx_v + j.nv {
             let s = Force::from_array(&cols[r]);
-            let row = &mut m[r * nv + r..r * nv + end];
-            for (out, f) in row.iter_mut().zip(&forces[r..end]) {
-                *out = s.linear.dot(f.linear) + s.angular.dot(f.angular);
-            }
-            // The lower triangle, by symmetry.
-            for c in r + 1..end {
-                m[c * nv + r] = m[r * nv + c];
+            for (c, f) in (r..end).zip(&forces[r..end]) {
+                let x = s.linear.dot(f.linear) + s.angular.dot(f.angular);
+                m[r * nv + c] = x;
+                m[c * nv + r] = x;
             }
         }
         if j.parent != 0 {
