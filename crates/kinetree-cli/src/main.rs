@@ -37,6 +37,55 @@ fn inputs(cmd: Command) -> Command {
     )
 }
 
+fn ik_options(cmd: Command) -> Command {
+    cmd.arg(
+        Arg::new("solver")
+            .long("solver")
+            .value_name("NAME")
+            .help("auto, transpose, pinv, dls, adaptive-dls, sdls, lm (default auto)"),
+    )
+    .arg(
+        Arg::new("tolerance")
+            .long("tolerance")
+            .value_name("TOL")
+            .default_value("1e-5")
+            .value_parser(clap::value_parser!(f64))
+            .help("position (m) and rotation (rad) error norms to reach"),
+    )
+    .arg(
+        Arg::new("max-time-ms")
+            .long("max-time-ms")
+            .value_name("MS")
+            .default_value("5")
+            .value_parser(clap::value_parser!(f64))
+            .help("time budget per solve, restarts included"),
+    )
+    .arg(
+        Arg::new("max-iterations")
+            .long("max-iterations")
+            .value_name("N")
+            .default_value("12")
+            .value_parser(clap::value_parser!(usize))
+            .help("iterations of one attempt before a random restart"),
+    )
+    .arg(
+        Arg::new("max-step")
+            .long("max-step")
+            .value_name("RAD")
+            .default_value("1.0")
+            .value_parser(clap::value_parser!(f64))
+            .help("largest change of one joint in one iteration"),
+    )
+    .arg(
+        Arg::new("random-seed")
+            .long("random-seed")
+            .value_name("N")
+            .default_value("1")
+            .value_parser(clap::value_parser!(u64))
+            .help("seed of the random restarts"),
+    )
+}
+
 fn cli() -> Command {
     Command::new("kinetree")
         .version(env!("CARGO_PKG_VERSION"))
@@ -121,6 +170,23 @@ fn cli() -> Command {
                 .arg(floating_arg())
                 .arg(Arg::new("motion").long("motion").value_name("FILE.jsonl").default_value("-").help("the motion; - for stdin")),
         )
+        .subcommand(ik_options(inputs(
+            Command::new("ik")
+                .about("Inverse kinematics: joint values that put a frame at a target pose (JSON)")
+                .arg(model_arg())
+                .arg(floating_arg())
+                .arg(Arg::new("frame").long("frame").value_name("LINK").required(true).help("the link (or frame) to place"))
+                .arg(Arg::new("target").long("target").value_name("POSE").help("{\"translation\": [x, y, z], \"rotation\": [[…], […], […]]}; batch lines may give their own"))
+                .arg(Arg::new("base").long("base").value_name("LINK").help("solve the chain base→frame only; targets are in the base link's frame"))
+                .arg(Arg::new("position-only").long("position-only").action(ArgAction::SetTrue).help("only the position counts"))
+                .arg(Arg::new("seed").long("seed").value_name("Q").help("starting joint values (default: the middle of the limits)")),
+        )))
+        .subcommand(ik_options(
+            Command::new("ik-bench")
+                .about("The TRAC-IK protocol on a corpus target file: success rate, mean and median µs")
+                .arg(Arg::new("meta").value_name("META.json").required(true).help("e.g. ../shared/corpus/ik/panda.meta.json"))
+                .arg(Arg::new("limit").long("limit").value_name("N").value_parser(clap::value_parser!(usize)).help("solve only the first N targets")),
+        ))
         .subcommand(
             Command::new("bench")
                 .about(
@@ -152,6 +218,8 @@ fn run(matches: &ArgMatches) -> anyhow::Result<ExitCode> {
         Some(("fk", m)) => commands::kinematics::run_fk(m),
         Some(("jacobian", m)) => commands::kinematics::run_jacobian(m),
         Some(("bench", m)) => commands::bench::run(m),
+        Some(("ik", m)) => commands::ik::run_ik(m),
+        Some(("ik-bench", m)) => commands::ik::run_ik_bench(m),
         Some(("dynamics", m)) => commands::dynamics::run_dynamics(m),
         Some(("simulate", m)) => commands::dynamics::run_simulate(m),
         Some(("inverse-dynamics", m)) => commands::dynamics::run_inverse_dynamics(m),

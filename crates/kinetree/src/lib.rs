@@ -22,6 +22,7 @@
 
 pub mod data;
 pub mod dynamics;
+pub mod ik;
 pub mod kinematics;
 pub mod math;
 pub mod model;

@@ -14,15 +14,18 @@ pub type Real = f64;
 /// as fast as the library's `sin_cos` on the forward-kinematics hot path.
 #[inline]
 pub fn sin_cos(x: Real) -> (Real, Real) {
-    if !(x.abs() < 1048576.0) {
+    // Large, infinite or NaN arguments (NaN fails every comparison).
+    if x.is_nan() || x.abs() >= 1048576.0 {
         return x.sin_cos();
     }
     // x = k·π/2 + r with |r| ≤ π/4; π/2 split in three so that k·P1 and k·P2 are exact.
     const P1: Real = 1.5707963267341256;
     const P2: Real = 6.077100506303966e-11;
     const P3: Real = 2.0222662487959506e-21;
-    const TWO_OVER_PI: Real = 0.6366197723675814;
-    let k = (x * TWO_OVER_PI).round();
+    const TWO_OVER_PI: Real = std::f64::consts::FRAC_2_PI;
+    // Round to nearest by truncating x·2/π ± ½ (a single instruction, unlike `round`).
+    let t = x * TWO_OVER_PI;
+    let k = (t + 0.5_f64.copysign(t)) as i64 as Real;
     let r = ((x - k * P1) - k * P2) - k * P3;
     let r2 = r * r;
     // Taylor series to r¹⁷ and r¹⁸: the first term left out is below 1e-19.

@@ -2,5 +2,6 @@
 
 pub mod bench;
 pub mod dynamics;
+pub mod ik;
 pub mod info;
 pub mod kinematics;

@@ -34,3 +34,30 @@ pub fn frames_forward_kinematics(
     update_frame_placements(model, data);
     Ok(())
 }
+
+/// Places only `joint` and its ancestors (the others keep their placements):
+/// what a single frame's pose needs.
+pub fn forward_kinematics_support(
+    model: &Model,
+    data: &mut Data,
+    q: &[Real],
+    joint: usize,
+) -> Result<(), DimError> {
+    model.check_q(q)?;
+    if joint >= model.njoints() {
+        return Err(DimError {
+            what: "joint index",
+            expected: model.njoints(),
+            got: joint,
+        });
+    }
+    for &i in model.support(joint) {
+        let j = &model.joints[i];
+        let local = j
+            .motion
+            .local_pose(&j.placement, &q[j.idx_q..j.idx_q + j.nq]);
+        data.parent_from_joint[i] = local;
+        data.world_from_joint[i] = data.world_from_joint[j.parent].compose(&local);
+    }
+    Ok(())
+}

@@ -1,0 +1,266 @@
+//! `kinetree ik` and `kinetree ik-bench` (the TRAC-IK protocol).
+
+use std::io::{BufRead, Write};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context};
+use clap::ArgMatches;
+use kinetree::ik::{default_seed, Goal, GoalKind, IkOptions, IkReport, IkSolver, Solver};
+use kinetree::model::{configuration, FrameId, FrameKind};
+use kinetree::spatial::Pose;
+use kinetree::Model;
+use kinetree_formats::json::{pose_from_json, q_from_json, q_to_json};
+use kinetree_formats::{parse_urdf, UrdfOptions};
+use serde_json::{json, Value};
+
+use super::kinematics::model_spec;
+use crate::batch::for_each_input;
+use crate::source;
+
+fn frame_named(model: &Model, label: &str, name: &str) -> anyhow::Result<FrameId> {
+    model.frame_id(name).ok_or_else(|| {
+        anyhow!(
+            "{label}: no link or frame named `{name}`; links are: {}",
+            model
+                .frames
+                .iter()
+                .filter(|f| f.kind == FrameKind::Body)
+                .map(|f| f.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })
+}
+
+fn options_from(m: &ArgMatches) -> anyhow::Result<IkOptions> {
+    let solver = m
+        .get_one::<String>("solver")
+        .map(|s| {
+            Solver::from_name(s).ok_or_else(|| {
+                anyhow!(
+                    "unknown solver `{s}`; expected one of {}",
+                    Solver::NAMES.join(", ")
+                )
+            })
+        })
+        .transpose()?
+        .unwrap_or(Solver::Auto);
+    let tolerance = *m.get_one::<f64>("tolerance").unwrap_or(&1e-5);
+    let ms = *m.get_one::<f64>("max-time-ms").unwrap_or(&5.0);
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        bail!("--tolerance must be a positive number, got {tolerance}");
+    }
+    if !(ms.is_finite() && ms > 0.0 && ms < 3.6e6) {
+        bail!("--max-time-ms must be a positive number of milliseconds, got {ms}");
+    }
+    Ok(IkOptions {
+        solver,
+        tolerance,
+        max_time: Duration::from_secs_f64(ms / 1000.0),
+        seed: *m.get_one::<u64>("random-seed").unwrap_or(&1),
+        max_iterations: (*m.get_one::<usize>("max-iterations").unwrap_or(&12)).max(1),
+        max_step: m
+            .get_one::<f64>("max-step")
+            .copied()
+            .filter(|s| s.is_finite() && *s > 0.0)
+            .unwrap_or(1.0),
+        ..Default::default()
+    })
+}
+
+fn report_json(model: &Model, r: &IkReport) -> Value {
+    let mut v = json!({
+        "converged": r.converged,
+        "status": r.status.name(),
+        "q": q_to_json(model, &r.q),
+        "position_error": r.position_error,
+        "rotation_error": r.rotation_error,
+        "iterations": r.iterations,
+        "restarts": r.restarts,
+        "time_us": r.time.as_secs_f64() * 1e6,
+    });
+    if let kinetree::ik::IkStatus::InvalidInput(msg) = &r.status {
+        v["message"] = json!(msg);
+    }
+    v
+}
+
+pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
+    src.print_warnings();
+    let model = &src.model;
+    let frame = frame_named(
+        model,
+        &src.label,
+        m.get_one::<String>("frame")
+            .map(String::as_str)
+            .unwrap_or(""),
+    )?;
+    let base = m
+        .get_one::<String>("base")
+        .map(|b| frame_named(model, &src.label, b))
+        .transpose()?;
+    let kind = if m.get_flag("position-only") {
+        GoalKind::Position
+    } else {
+        GoalKind::Pose
+    };
+    let options = options_from(m)?;
+    let default_target = m
+        .get_one::<String>("target")
+        .map(|t| serde_json::from_str::<Value>(t).map_err(|e| anyhow!("--target: not JSON: {e}")))
+        .transpose()?;
+    let default_seed_q = match m.get_one::<String>("seed") {
+        Some(t) => {
+            let v: Value = serde_json::from_str(t).map_err(|e| anyhow!("--seed: not JSON: {e}"))?;
+            q_from_json(model, &v).map_err(|e| anyhow!("--seed: {e}"))?
+        }
+        None => default_seed(model),
+    };
+    if m.get_one::<String>("batch").is_none() && default_target.is_none() {
+        bail!("give --target POSE (or --batch FILE.jsonl)");
+    }
+    let mut solver = IkSolver::new(model);
+    solver.set_base(base);
+    for_each_input(m, |input| {
+        let target_json = input
+            .get("target")
+            .or(default_target.as_ref())
+            .ok_or("no \"target\"")?;
+        let target = target_from_json(target_json, kind)?;
+        let seed = match input.get("seed") {
+            Some(s) if !s.is_null() => q_from_json(model, s)?,
+            _ => default_seed_q.clone(),
+        };
+        let world_target = solver.world_from_base(&seed).compose(&target);
+        let goal = Goal::new(frame, world_target, kind);
+        let report = solver.solve(&[goal], &seed, &options);
+        if let kinetree::ik::IkStatus::InvalidInput(msg) = &report.status {
+            return Err(msg.clone());
+        }
+        Ok(report_json(model, &report))
+    })
+}
+
+/// A target pose; for a position-only goal the rotation may be left out.
+fn target_from_json(v: &Value, kind: GoalKind) -> Result<Pose, String> {
+    if kind == GoalKind::Position && v.get("rotation").is_none() {
+        let mut with_rotation = v.clone();
+        with_rotation["rotation"] = json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        return pose_from_json(&with_rotation).map_err(|e| format!("target: {e}"));
+    }
+    let pose = pose_from_json(v).map_err(|e| format!("target: {e}"))?;
+    if kind != GoalKind::Position {
+        let r = pose.rotation;
+        let rtr = r.transpose().mul_mat(&r);
+        let det = r.col(0).dot(r.col(1).cross(r.col(2)));
+        if rtr.max_abs_diff(&kinetree::math::Mat3::IDENTITY) > 1e-6 || (det - 1.0).abs() > 1e-6 {
+            return Err(
+                "target: `rotation` is not a rotation matrix (orthonormal with determinant 1)"
+                    .into(),
+            );
+        }
+    }
+    Ok(pose)
+}
+
+/// `kinetree ik-bench META.json`: the corpus's IK targets, solved one at a
+/// time on one thread, each answer checked by FK (norms ≤ 1e-5 m and rad,
+/// within limits). Failures count their full time.
+pub fn run_ik_bench(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let meta_path = m
+        .get_one::<String>("meta")
+        .map(String::as_str)
+        .unwrap_or("");
+    let meta: Value = serde_json::from_str(
+        &std::fs::read_to_string(meta_path).with_context(|| format!("{meta_path}: cannot read"))?,
+    )
+    .with_context(|| format!("{meta_path}: not JSON"))?;
+    let dir = std::path::Path::new(meta_path)
+        .parent()
+        .unwrap_or(std::path::Path::new("."));
+    let field = |k: &str| {
+        meta[k]
+            .as_str()
+            .ok_or_else(|| anyhow!("{meta_path}: no \"{k}\""))
+    };
+    // The URDF path is relative to the corpus folder (the meta file's parent's parent).
+    let urdf_path = dir.join("..").join(field("urdf")?);
+    let text = std::fs::read_to_string(&urdf_path)
+        .with_context(|| format!("{}: cannot read", urdf_path.display()))?;
+    let model = parse_urdf(&text, &UrdfOptions::default())
+        .map_err(|e| anyhow!("{}: {e}", urdf_path.display()))?
+        .model;
+    let base = frame_named(&model, meta_path, field("base")?)?;
+    let tip = frame_named(&model, meta_path, field("tip")?)?;
+    let stem = meta_path.trim_end_matches(".meta.json");
+    let targets_path = format!("{stem}.jsonl");
+    let file = std::fs::File::open(&targets_path)
+        .with_context(|| format!("{targets_path}: cannot open"))?;
+    let options = options_from(m)?;
+    let limit = m.get_one::<usize>("limit").copied().unwrap_or(usize::MAX);
+    let mut solver = IkSolver::new(&model);
+    solver.set_base(Some(base));
+    let mut times = Vec::new();
+    let (mut ok, mut total, mut iterations) = (0usize, 0usize, 0usize);
+    let mut data = kinetree::Data::new(&model);
+    for (n, line) in std::io::BufReader::new(file)
+        .lines()
+        .enumerate()
+        .take(limit)
+    {
+        let line = line?;
+        let v: Value = serde_json::from_str(&line)
+            .with_context(|| format!("{targets_path}: line {}", n + 1))?;
+        let target = pose_from_json(&v["target"])
+            .map_err(|e| anyhow!("{targets_path}: line {}: {e}", n + 1))?;
+        let seed = q_from_json(&model, &v["seed"])
+            .map_err(|e| anyhow!("{targets_path}: line {}: {e}", n + 1))?;
+        let t0 = Instant::now();
+        let world_target = solver.world_from_base(&seed).compose(&target);
+        let report = solver.solve(
+            &[Goal::new(tip, world_target, GoalKind::Pose)],
+            &seed,
+            &options,
+        );
+        let dt = t0.elapsed();
+        // Check independently by FK, in the base frame.
+        kinetree::kinematics::frames_forward_kinematics(&model, &mut data, &report.q)
+            .map_err(|e| anyhow!("{e}"))?;
+        let got = data.world_from_frame[base].inverse_compose(&data.world_from_frame[tip]);
+        let ep = (got.translation - target.translation).norm();
+        let er = target
+            .rotation
+            .mul_mat(&got.rotation.transpose())
+            .log()
+            .norm();
+        let success =
+            ep <= 1e-5 && er <= 1e-5 && configuration::within_limits(&model, &report.q, 0.0);
+        ok += success as usize;
+        total += 1;
+        iterations += report.iterations;
+        times.push(dt.as_secs_f64() * 1e6);
+    }
+    if total == 0 {
+        bail!("{targets_path}: no targets");
+    }
+    let mean = times.iter().sum::<f64>() / total as f64;
+    times.sort_by(f64::total_cmp);
+    let median = times[total / 2];
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "{}",
+        json!({
+            "chain": format!("{} → {}", field("base")?, field("tip")?),
+            "solver": options.solver.name(),
+            "targets": total,
+            "success_rate": ok as f64 / total as f64,
+            "mean_us": mean,
+            "median_us": median,
+            "mean_iterations": iterations as f64 / total as f64,
+        })
+    )?;
+    Ok(ExitCode::SUCCESS)
+}

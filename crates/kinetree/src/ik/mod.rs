@@ -1,0 +1,222 @@
+//! Inverse kinematics: joint values that put frames where they are wanted.
+//!
+//! - [`IkSolver`]: the numerical solvers (Jacobian transpose, pseudo-inverse,
+//!   damped least squares with fixed or adaptive damping, selectively damped
+//!   least squares, Levenberg–Marquardt) on any set of goals, with joint
+//!   limits, step caps, random restarts within a time budget, a preferred
+//!   pose, and a report for every solve.
+//! - [`closed_form`]: the planar two-link arm and the 3D two-bone limb.
+//! - [`ccd`] and [`fabrik`]: the character solvers, on chains and trees.
+//!
+//! Every solve returns an [`IkReport`] whose errors are measured by forward
+//! kinematics of the returned `q`, which is always finite and within limits.
+
+pub mod ccd;
+pub mod closed_form;
+pub mod fabrik;
+mod linalg;
+mod numeric;
+
+pub use numeric::IkSolver;
+
+use std::time::Duration;
+
+use crate::math::Real;
+use crate::model::FrameId;
+use crate::spatial::Pose;
+
+/// A neutral starting point: the middle of the limits for bounded joints,
+/// the neutral value for the others.
+pub fn default_seed(model: &crate::Model) -> Vec<Real> {
+    let mut q = crate::model::configuration::neutral(model);
+    for (i, x) in q.iter_mut().enumerate() {
+        let (lo, hi) = (model.lower[i], model.upper[i]);
+        if lo.is_finite() && hi.is_finite() {
+            *x = 0.5 * (lo + hi);
+        }
+    }
+    crate::model::configuration::apply_mimic(model, &mut q);
+    q
+}
+
+/// Which numerical method steps the joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Solver {
+    /// Chosen per problem: Levenberg–Marquardt for Jacobian problems.
+    Auto,
+    /// `Δq = α Jᵀ e` with the step length that minimises the linearised error.
+    JacobianTranspose,
+    /// `Δq = J⁺ e` by SVD, singular values below a threshold dropped.
+    PseudoInverse,
+    /// `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e` with a fixed λ.
+    DampedLeastSquares { damping: Real },
+    /// Damped least squares with λ² = ½|e|² + ε (Sugihara's rule): little
+    /// damping near the goal, much far away or near singularities.
+    AdaptiveDampedLeastSquares,
+    /// Buss and Kim's selectively damped least squares: each singular
+    /// direction's step is clamped by how far it moves the effector.
+    SelectivelyDamped,
+    /// Levenberg–Marquardt with accept/reject and Nielsen's damping update.
+    LevenbergMarquardt,
+}
+
+impl Solver {
+    pub const NAMES: [&'static str; 7] = [
+        "auto",
+        "transpose",
+        "pinv",
+        "dls",
+        "adaptive-dls",
+        "sdls",
+        "lm",
+    ];
+
+    pub fn from_name(s: &str) -> Option<Solver> {
+        Some(match s {
+            "auto" => Solver::Auto,
+            "transpose" | "jacobian-transpose" => Solver::JacobianTranspose,
+            "pinv" | "pseudo-inverse" => Solver::PseudoInverse,
+            "dls" | "damped-least-squares" => Solver::DampedLeastSquares { damping: 0.05 },
+            "adaptive-dls" => Solver::AdaptiveDampedLeastSquares,
+            "sdls" | "selectively-damped" => Solver::SelectivelyDamped,
+            "lm" | "levenberg-marquardt" => Solver::LevenbergMarquardt,
+            _ => return None,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Auto => "auto",
+            Solver::JacobianTranspose => "transpose",
+            Solver::PseudoInverse => "pinv",
+            Solver::DampedLeastSquares { .. } => "dls",
+            Solver::AdaptiveDampedLeastSquares => "adaptive-dls",
+            Solver::SelectivelyDamped => "sdls",
+            Solver::LevenbergMarquardt => "lm",
+        }
+    }
+}
+
+/// Which components of a frame's pose a goal constrains.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GoalKind {
+    Pose,
+    Position,
+    Orientation,
+}
+
+/// Where a frame should be. `mask` selects the rows `[x, y, z, rx, ry, rz]`
+/// (world axes) that count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Goal {
+    pub frame: FrameId,
+    /// The wanted world pose of the frame (only its translation for a
+    /// position goal, only its rotation for an orientation goal).
+    pub target: Pose,
+    pub mask: [bool; 6],
+    /// Relative importance among several goals (errors are scaled by it).
+    pub weight: Real,
+}
+
+impl Goal {
+    pub fn new(frame: FrameId, target: Pose, kind: GoalKind) -> Goal {
+        let mask = match kind {
+            GoalKind::Pose => [true; 6],
+            GoalKind::Position => [true, true, true, false, false, false],
+            GoalKind::Orientation => [false, false, false, true, true, true],
+        };
+        Goal {
+            frame,
+            target,
+            mask,
+            weight: 1.0,
+        }
+    }
+    pub fn constrains_position(&self) -> bool {
+        self.mask[..3].iter().any(|m| *m)
+    }
+    pub fn constrains_rotation(&self) -> bool {
+        self.mask[3..].iter().any(|m| *m)
+    }
+}
+
+/// How to solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkOptions {
+    pub solver: Solver,
+    /// Success: every goal's position error norm (m) and rotation angle (rad) at most this.
+    pub tolerance: Real,
+    /// Iterations of one attempt before it restarts (an attempt still
+    /// closing in fast may run up to twice this).
+    pub max_iterations: usize,
+    /// The time budget of the whole solve, restarts included.
+    pub max_time: Duration,
+    /// Attempts after the first, from random configurations within limits.
+    pub max_restarts: usize,
+    /// Seed of the restarts' random configurations: a solve is reproducible.
+    pub seed: u64,
+    /// Largest change of one joint in one iteration (rad or m).
+    pub max_step: Real,
+    /// A preferred configuration, pulled towards in the goals' null space
+    /// (redundancy resolution); `rest_weight` scales the pull.
+    pub rest_pose: Option<Vec<Real>>,
+    pub rest_weight: Real,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        IkOptions {
+            solver: Solver::Auto,
+            tolerance: 1e-5,
+            max_iterations: 12,
+            max_time: Duration::from_millis(5),
+            max_restarts: usize::MAX,
+            seed: 1,
+            max_step: 1.0,
+            rest_pose: None,
+            rest_weight: 0.1,
+        }
+    }
+}
+
+/// Why a solve ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IkStatus {
+    /// Every goal within tolerance.
+    Converged,
+    /// The attempts ran out of iterations (`max_iterations × (max_restarts + 1)`).
+    IterationCap,
+    /// The time budget ran out.
+    TimeBudget,
+    /// A goal lies beyond the chain's reach: the closest configuration found is returned.
+    Unreachable,
+    /// The problem could not be posed (the message says why); `q` is the seed.
+    InvalidInput(String),
+}
+
+impl IkStatus {
+    pub fn name(&self) -> &'static str {
+        match self {
+            IkStatus::Converged => "converged",
+            IkStatus::IterationCap => "iteration_cap",
+            IkStatus::TimeBudget => "time_budget",
+            IkStatus::Unreachable => "unreachable",
+            IkStatus::InvalidInput(_) => "invalid_input",
+        }
+    }
+}
+
+/// The outcome of a solve. The errors are those of `q`, measured by FK.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkReport {
+    pub status: IkStatus,
+    pub converged: bool,
+    pub q: Vec<Real>,
+    /// Largest position error norm over the goals (m).
+    pub position_error: Real,
+    /// Largest rotation error angle over the goals (rad).
+    pub rotation_error: Real,
+    pub iterations: usize,
+    pub restarts: usize,
+    pub time: Duration,
+}

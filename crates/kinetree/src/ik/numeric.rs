@@ -1,0 +1,855 @@
+//! The numerical (resolved-rate) IK solvers, sharing one loop: evaluate the
+//! goals' errors and Jacobian rows, take a step by the chosen rule, keep it
+//! within the joint limits (freezing joints that push against a limit, and
+//! wrapping angles whose range allows), restart from random configurations
+//! when an attempt stalls, and keep the best configuration seen.
+
+use std::time::Instant;
+
+use super::linalg::{cholesky_factor, cholesky_substitute, jacobi_svd};
+use super::{Goal, IkOptions, IkReport, IkStatus, Solver};
+use crate::data::Data;
+use crate::kinematics::{forward_kinematics_support, frame_jacobian, Jacobian, Reference};
+use crate::math::{Quat, Real, Vec3};
+use crate::model::{configuration, FrameId, JointKind, Model};
+use crate::random::Rng;
+use crate::spatial::Pose;
+
+/// A reusable solver for one model: sized once, it allocates nothing per
+/// iteration (buffers only grow when a problem is larger than any before).
+pub struct IkSolver<'m> {
+    model: &'m Model,
+    data: Data,
+    jac: Jacobian,
+    /// The frame whose link, and everything above it, stays put.
+    base: Option<FrameId>,
+    /// Entries of `v` the solver moves.
+    dofs: Vec<usize>,
+    /// Whether an entry of `v` is moved (by index in `v`).
+    active: Vec<bool>,
+    /// Joints whose DOFs are active, in joint order.
+    joints: Vec<usize>,
+    frozen: Vec<bool>,
+    q: Vec<Real>,
+    q_try: Vec<Real>,
+    q_best: Vec<Real>,
+    step: Vec<Real>,
+    rows: usize,
+    jm: Vec<Real>,
+    e: Vec<Real>,
+    jm_try: Vec<Real>,
+    e_try: Vec<Real>,
+    a: Vec<Real>,
+    g: Vec<Real>,
+    z: Vec<Real>,
+    svd_w: Vec<Real>,
+    svd_v: Vec<Real>,
+    sigma: Vec<Real>,
+    /// Row groups (start, len) for SDLS: each goal's position rows and rotation rows.
+    groups: Vec<(usize, usize)>,
+    /// Per-goal errors at the last evaluation: (position norm, rotation angle).
+    goal_errors: Vec<(Real, Real)>,
+    /// `jm` with frozen columns zeroed: what a step is computed from.
+    jm_work: Vec<Real>,
+    /// Mimic joints whose column folds into an active one: (mimic's v index, column, multiplier).
+    mimic_cols: Vec<(usize, usize, Real)>,
+    scratch_rows: Vec<Real>,
+    scratch_n: Vec<Real>,
+}
+
+/// Errors of one configuration.
+#[derive(Clone, Copy, Debug)]
+struct Eval {
+    cost: Real,
+    position: Real,
+    rotation: Real,
+}
+
+impl<'m> IkSolver<'m> {
+    pub fn new(model: &'m Model) -> IkSolver<'m> {
+        IkSolver {
+            model,
+            data: Data::new(model),
+            jac: Jacobian::zeros(model.nv),
+            base: None,
+            dofs: Vec::new(),
+            active: vec![false; model.nv],
+            joints: Vec::new(),
+            frozen: vec![false; model.nv],
+            q: vec![0.0; model.nq],
+            q_try: vec![0.0; model.nq],
+            q_best: vec![0.0; model.nq],
+            step: Vec::new(),
+            rows: 0,
+            jm: Vec::new(),
+            e: Vec::new(),
+            jm_try: Vec::new(),
+            e_try: Vec::new(),
+            a: Vec::new(),
+            g: Vec::new(),
+            z: Vec::new(),
+            svd_w: Vec::new(),
+            svd_v: Vec::new(),
+            sigma: Vec::new(),
+            groups: Vec::new(),
+            goal_errors: Vec::new(),
+            jm_work: Vec::new(),
+            mimic_cols: Vec::new(),
+            scratch_rows: Vec::new(),
+            scratch_n: Vec::new(),
+        }
+    }
+
+    /// Solve for the chain below `base` only: joints on the base's own path
+    /// to the world keep their seed values. Targets are still world poses;
+    /// see [`IkSolver::world_from_base`] to express them from the base.
+    pub fn set_base(&mut self, base: Option<FrameId>) {
+        self.base = base;
+    }
+
+    /// The base frame's world pose at `q` (identity without a base).
+    pub fn world_from_base(&mut self, q: &[Real]) -> Pose {
+        match self.base {
+            Some(b)
+                if b < self.model.frames.len()
+                    && forward_kinematics_support(
+                        self.model,
+                        &mut self.data,
+                        q,
+                        self.model.frames[b].parent_joint,
+                    )
+                    .is_ok() =>
+            {
+                let f = &self.model.frames[b];
+                self.data.world_from_joint[f.parent_joint].compose(&f.placement)
+            }
+            _ => Pose::IDENTITY,
+        }
+    }
+
+    /// Solves for `goals` from `seed`.
+    pub fn solve(&mut self, goals: &[Goal], seed: &[Real], options: &IkOptions) -> IkReport {
+        let start = Instant::now();
+        let invalid = |msg: String, seed: &[Real]| IkReport {
+            status: IkStatus::InvalidInput(msg),
+            converged: false,
+            q: seed.to_vec(),
+            position_error: Real::INFINITY,
+            rotation_error: Real::INFINITY,
+            iterations: 0,
+            restarts: 0,
+            time: start.elapsed(),
+        };
+        if let Err(msg) = self.check(goals, seed, options) {
+            let mut q = seed.to_vec();
+            if q.len() != self.model.nq || q.iter().any(|x| !x.is_finite()) {
+                q = configuration::neutral(self.model);
+            }
+            return invalid(msg, &q);
+        }
+        self.setup(goals);
+        if self.dofs.is_empty() {
+            return invalid(
+                "no joint between the base and the goal frames moves them".into(),
+                seed,
+            );
+        }
+        let unreachable = self.beyond_reach(goals, seed, options.tolerance);
+        let solver = match options.solver {
+            Solver::Auto => Solver::LevenbergMarquardt,
+            s => s,
+        };
+        let mut rng = Rng::new(options.seed);
+        self.q.copy_from_slice(seed);
+        self.clamp_into_limits_all();
+        let mut best = Eval {
+            cost: Real::INFINITY,
+            position: Real::INFINITY,
+            rotation: Real::INFINITY,
+        };
+        let (mut iterations, mut restarts) = (0usize, 0usize);
+        let mut status;
+        let max_restarts = if unreachable {
+            options.max_restarts.min(2)
+        } else {
+            options.max_restarts
+        };
+        'attempts: loop {
+            let done = self.attempt(goals, options, solver, &mut iterations, start);
+            let (eval, converged, timed_out) = done;
+            if eval.cost < best.cost {
+                best = eval;
+                self.q_best.copy_from_slice(&self.q);
+            }
+            if converged {
+                status = IkStatus::Converged;
+                break 'attempts;
+            }
+            if timed_out {
+                status = IkStatus::TimeBudget;
+                break 'attempts;
+            }
+            if restarts >= max_restarts {
+                status = IkStatus::IterationCap;
+                break 'attempts;
+            }
+            restarts += 1;
+            self.q.copy_from_slice(seed);
+            self.randomize(&mut rng);
+        }
+        if unreachable && status != IkStatus::Converged {
+            status = IkStatus::Unreachable;
+        }
+        // Report the errors of the returned configuration, measured afresh.
+        let q = self.q_best.clone();
+        let measured = self.evaluate(goals, &q, false);
+        IkReport {
+            converged: status == IkStatus::Converged,
+            status,
+            q,
+            position_error: measured.position,
+            rotation_error: measured.rotation,
+            iterations,
+            restarts,
+            time: start.elapsed(),
+        }
+    }
+
+    fn check(&self, goals: &[Goal], seed: &[Real], options: &IkOptions) -> Result<(), String> {
+        let m = self.model;
+        if seed.len() != m.nq {
+            return Err(format!(
+                "the seed has {} values, expected {}",
+                seed.len(),
+                m.nq
+            ));
+        }
+        if seed.iter().any(|x| !x.is_finite()) {
+            return Err("the seed has a non-finite value".into());
+        }
+        if goals.is_empty() {
+            return Err("no goal".into());
+        }
+        if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
+            return Err(format!(
+                "the tolerance must be positive, got {}",
+                options.tolerance
+            ));
+        }
+        if let Some(b) = self.base {
+            if b >= m.frames.len() {
+                return Err(format!("base frame index {b} does not exist"));
+            }
+        }
+        for (k, g) in goals.iter().enumerate() {
+            if g.frame >= m.frames.len() {
+                return Err(format!("goal {k}: frame index {} does not exist", g.frame));
+            }
+            if !g.target.is_finite() || !g.weight.is_finite() || g.weight <= 0.0 {
+                return Err(format!(
+                    "goal {k}: the target or weight is not finite (or the weight not positive)"
+                ));
+            }
+            if g.constrains_rotation() && !is_rotation(&g.target.rotation) {
+                return Err(format!("goal {k}: the target rotation is not a rotation matrix (orthonormal, determinant 1)"));
+            }
+        }
+        if let Some(r) = &options.rest_pose {
+            if r.len() != m.nq || r.iter().any(|x| !x.is_finite()) {
+                return Err(format!("the rest pose must have {} finite values", m.nq));
+            }
+        }
+        Ok(())
+    }
+
+    /// The active DOFs and the buffer sizes for these goals.
+    fn setup(&mut self, goals: &[Goal]) {
+        let m = self.model;
+        self.active.iter_mut().for_each(|a| *a = false);
+        let held: &[usize] = match self.base {
+            Some(b) => m.support(m.frames[b].parent_joint),
+            None => &[],
+        };
+        for g in goals {
+            for &j in m.support(m.frames[g.frame].parent_joint) {
+                let joint = &m.joints[j];
+                if held.contains(&j) || joint.mimic.is_some() {
+                    continue;
+                }
+                for k in joint.idx_v..joint.idx_v + joint.nv {
+                    self.active[k] = true;
+                }
+            }
+        }
+        self.dofs.clear();
+        self.dofs.extend((0..m.nv).filter(|&k| self.active[k]));
+        self.joints.clear();
+        self.joints.extend(
+            (1..m.njoints()).filter(|&j| m.joints[j].nv > 0 && self.active[m.joints[j].idx_v]),
+        );
+        let n = self.dofs.len();
+        self.groups.clear();
+        let mut rows = 0;
+        for g in goals {
+            let p = g.mask[..3].iter().filter(|x| **x).count();
+            let r = g.mask[3..].iter().filter(|x| **x).count();
+            if p > 0 {
+                self.groups.push((rows, p));
+            }
+            if r > 0 {
+                self.groups.push((rows + p, r));
+            }
+            rows += p + r;
+        }
+        self.rows = rows;
+        let big = rows.max(n);
+        for (buf, len) in [
+            (&mut self.jm, rows * n),
+            (&mut self.jm_try, rows * n),
+            (&mut self.e, rows),
+            (&mut self.e_try, rows),
+            (&mut self.a, big * big),
+            (&mut self.g, big),
+            (&mut self.z, big),
+            (&mut self.step, n),
+            (&mut self.svd_w, rows * n),
+            (&mut self.svd_v, n * n),
+            (&mut self.sigma, n),
+            (&mut self.jm_work, rows * n),
+            (&mut self.scratch_rows, rows),
+            (&mut self.scratch_n, n),
+        ] {
+            buf.resize(len, 0.0);
+        }
+        self.goal_errors.resize(goals.len(), (0.0, 0.0));
+        self.mimic_cols.clear();
+        for j in &m.joints[1..] {
+            if let Some(mm) = j.mimic {
+                let src = m.joints[mm.source].idx_v;
+                if let Some(c) = self.dofs.iter().position(|&d| d == src) {
+                    self.mimic_cols.push((j.idx_v, c, mm.multiplier));
+                }
+            }
+        }
+    }
+
+    /// Errors (and, into `jm_try`/`e_try`, Jacobian rows and residuals) at `q`.
+    fn evaluate(&mut self, goals: &[Goal], q: &[Real], with_jacobian: bool) -> Eval {
+        let m = self.model;
+        let mut row = 0;
+        let (mut cost, mut worst_p, mut worst_r): (Real, Real, Real) = (0.0, 0.0, 0.0);
+        for (gi, g) in goals.iter().enumerate() {
+            let f = &m.frames[g.frame];
+            // One call places the support and fills the Jacobian.
+            let _ = frame_jacobian(
+                m,
+                &mut self.data,
+                q,
+                g.frame,
+                Reference::LocalWorldAligned,
+                &mut self.jac,
+            );
+            let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
+            let ep = g.target.translation - pose.translation;
+            let er = g.target.rotation.mul_mat(&pose.rotation.transpose()).log();
+            let err = [ep.0[0], ep.0[1], ep.0[2], er.0[0], er.0[1], er.0[2]];
+            let (mut np, mut nr) = (0.0, 0.0);
+            for (k, &x) in err.iter().enumerate() {
+                if !g.mask[k] {
+                    continue;
+                }
+                if k < 3 {
+                    np += x * x;
+                } else {
+                    nr += x * x;
+                }
+                let w = g.weight;
+                self.e_try[row] = w * x;
+                cost += 0.5 * (w * x) * (w * x);
+                if with_jacobian {
+                    // By columns: entry (row, c) at c·rows + row.
+                    let rows = self.rows;
+                    for (c, &dof) in self.dofs.iter().enumerate() {
+                        self.jm_try[c * rows + row] = w * self.jac.cols[dof][k];
+                    }
+                    // A mimic joint moves with its source: fold its column in.
+                    for &(mimic, c, mult) in &self.mimic_cols {
+                        self.jm_try[c * rows + row] += w * mult * self.jac.cols[mimic][k];
+                    }
+                }
+                row += 1;
+            }
+            let (np, nr) = (np.sqrt(), nr.sqrt());
+            self.goal_errors[gi] = (np, nr);
+            worst_p = worst_p.max(np);
+            worst_r = worst_r.max(nr);
+        }
+        Eval {
+            cost,
+            position: worst_p,
+            rotation: worst_r,
+        }
+    }
+
+    /// One attempt from `self.q`; leaves its best configuration in `self.q`.
+    /// Returns its errors, whether it converged, whether time ran out.
+    fn attempt(
+        &mut self,
+        goals: &[Goal],
+        o: &IkOptions,
+        solver: Solver,
+        iterations: &mut usize,
+        start: Instant,
+    ) -> (Eval, bool, bool) {
+        let n = self.dofs.len();
+        let q = std::mem::take(&mut self.q);
+        let mut cur = self.evaluate(goals, &q, true);
+        self.q = q;
+        std::mem::swap(&mut self.jm, &mut self.jm_try);
+        std::mem::swap(&mut self.e, &mut self.e_try);
+        let tol = o.tolerance;
+        let met = |e: &Eval| e.position <= tol && e.rotation <= tol;
+        if met(&cur) {
+            return (cur, true, false);
+        }
+        // Levenberg–Marquardt state.
+        let mut lambda = {
+            let mut d: Real = 0.0;
+            for c in 0..n {
+                let s: Real = self.jm[c * self.rows..(c + 1) * self.rows]
+                    .iter()
+                    .map(|x| x * x)
+                    .sum();
+                d = d.max(s);
+            }
+            1e-3 * d.max(1e-12)
+        };
+        let mut nu = 2.0;
+        let mut stall = 0;
+        // An attempt that is still closing in fast may run past the cap, up to twice it.
+        let mut it = 0;
+        let mut last_cost = cur.cost;
+        loop {
+            if it >= 2 * o.max_iterations {
+                break;
+            }
+            if it >= o.max_iterations {
+                let closing_in = cur.cost < 0.1 * last_cost;
+                if !closing_in {
+                    break;
+                }
+            }
+            if it % 4 == 0 {
+                last_cost = cur.cost;
+            }
+            it += 1;
+            *iterations += 1;
+            if start.elapsed() >= o.max_time {
+                return (cur, false, true);
+            }
+            self.frozen.iter_mut().for_each(|f| *f = false);
+            let predicted = match self.compute_step(solver, lambda, o) {
+                Some(p) => p,
+                None => {
+                    // The normal equations broke down: damp harder.
+                    lambda *= 10.0;
+                    continue;
+                }
+            };
+            // Freeze joints that push against a limit, and step again once.
+            if self.freeze_blocked() && self.compute_step(solver, lambda, o).is_none() {
+                lambda *= 10.0;
+                continue;
+            }
+            self.apply_step();
+            let q_try = std::mem::take(&mut self.q_try);
+            let trial = self.evaluate(goals, &q_try, true);
+            self.q_try = q_try;
+            let accept_always = !matches!(solver, Solver::LevenbergMarquardt);
+            if trial.cost < cur.cost || (accept_always && trial.cost.is_finite()) {
+                let gain = cur.cost - trial.cost;
+                if gain < 1e-14 * cur.cost.max(1e-300) || (accept_always && gain <= 0.0) {
+                    stall += 1;
+                } else {
+                    stall = 0;
+                }
+                std::mem::swap(&mut self.q, &mut self.q_try);
+                std::mem::swap(&mut self.jm, &mut self.jm_try);
+                std::mem::swap(&mut self.e, &mut self.e_try);
+                cur = trial;
+                if met(&cur) {
+                    return (cur, true, false);
+                }
+                if let Solver::LevenbergMarquardt = solver {
+                    let rho = if predicted > 0.0 {
+                        gain / predicted
+                    } else {
+                        0.0
+                    };
+                    lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+                    nu = 2.0;
+                }
+            } else {
+                lambda *= nu;
+                nu *= 2.0;
+                stall += 1;
+            }
+            if stall > 8 || lambda > 1e12 {
+                break;
+            }
+        }
+        (cur, false, start.elapsed() >= o.max_time)
+    }
+
+    /// Fills `self.step` (over the active DOFs) by the solver's rule from
+    /// `jm` and `e`; returns the predicted cost reduction (for LM).
+    fn compute_step(&mut self, solver: Solver, lambda: Real, o: &IkOptions) -> Option<Real> {
+        let (m, n) = (self.rows, self.dofs.len());
+        // J by columns, frozen columns zeroed: column c is jm_work[c·m .. (c+1)·m].
+        self.jm_work[..m * n].copy_from_slice(&self.jm[..m * n]);
+        for (c, &dof) in self.dofs.iter().enumerate() {
+            if self.frozen[dof] {
+                self.jm_work[c * m..(c + 1) * m]
+                    .iter_mut()
+                    .for_each(|x| *x = 0.0);
+            }
+        }
+        fn dot(a: &[Real], b: &[Real]) -> Real {
+            a.iter().zip(b).map(|(x, y)| x * y).sum()
+        }
+        // g = Jᵀ e
+        for c in 0..n {
+            self.g[c] = dot(&self.jm_work[c * m..(c + 1) * m], &self.e[..m]);
+        }
+        let damped = |s: &mut Self, damping: Real| -> Option<()> {
+            for r in 0..n {
+                for c in 0..=r {
+                    let x = dot(
+                        &s.jm_work[r * m..(r + 1) * m],
+                        &s.jm_work[c * m..(c + 1) * m],
+                    );
+                    s.a[r * n + c] = x;
+                    s.a[c * n + r] = x;
+                }
+                s.a[r * n + r] += damping;
+            }
+            if !cholesky_factor(&mut s.a, n) {
+                return None;
+            }
+            s.step[..n].copy_from_slice(&s.g[..n]);
+            cholesky_substitute(&s.a, n, &mut s.step);
+            Some(())
+        };
+        let mut predicted = 0.0;
+        match solver {
+            Solver::Auto | Solver::LevenbergMarquardt => {
+                damped(self, lambda)?;
+                predicted = 0.5
+                    * (0..n)
+                        .map(|c| self.step[c] * (lambda * self.step[c] + self.g[c]))
+                        .sum::<Real>();
+            }
+            Solver::DampedLeastSquares { damping } => damped(self, damping * damping)?,
+            Solver::AdaptiveDampedLeastSquares => {
+                let e2: Real = self.e[..m].iter().map(|x| x * x).sum();
+                damped(self, 0.5 * e2 + 1e-6)?;
+            }
+            Solver::JacobianTranspose => {
+                // α = |g|² / |J g|²
+                let g2: Real = self.g[..n].iter().map(|x| x * x).sum();
+                self.scratch_rows[..m].iter_mut().for_each(|x| *x = 0.0);
+                for c in 0..n {
+                    let gc = self.g[c];
+                    for r in 0..m {
+                        self.scratch_rows[r] += self.jm_work[c * m + r] * gc;
+                    }
+                }
+                let jg2: Real = self.scratch_rows[..m].iter().map(|x| x * x).sum();
+                let alpha = if jg2 > 0.0 { g2 / jg2 } else { 0.0 };
+                for c in 0..n {
+                    self.step[c] = alpha * self.g[c];
+                }
+            }
+            Solver::PseudoInverse | Solver::SelectivelyDamped => {
+                jacobi_svd(
+                    &self.jm_work,
+                    m,
+                    n,
+                    &mut self.svd_w,
+                    &mut self.svd_v,
+                    &mut self.sigma,
+                );
+                let smax = self.sigma[..n].iter().fold(0.0, |a: Real, b| a.max(*b));
+                self.step[..n].iter_mut().for_each(|x| *x = 0.0);
+                let gamma_max = o.max_step.min(std::f64::consts::FRAC_PI_4);
+                for i in 0..n {
+                    let s = self.sigma[i];
+                    if s <= 1e-9 * smax.max(1e-300) {
+                        continue;
+                    }
+                    let wi = &self.svd_w[i * m..(i + 1) * m];
+                    let vi = &self.svd_v[i * n..(i + 1) * n];
+                    // u_iᵀ e with u_i = w_i / σ_i.
+                    let alpha = dot(wi, &self.e[..m]) / s;
+                    let mut scale = alpha / s;
+                    if solver == Solver::SelectivelyDamped {
+                        // N_i: how far u_i moves the effectors; M_i: how far v_i, scaled by 1/σ_i, moves them.
+                        let mut big_n = 0.0;
+                        for &(r0, len) in &self.groups {
+                            big_n +=
+                                (wi[r0..r0 + len].iter().map(|x| x * x).sum::<Real>()).sqrt() / s;
+                        }
+                        let mut big_m = 0.0;
+                        for (j, vj) in vi.iter().enumerate() {
+                            let cj = &self.jm_work[j * m..(j + 1) * m];
+                            let rho: Real = self
+                                .groups
+                                .iter()
+                                .map(|&(r0, len)| {
+                                    cj[r0..r0 + len].iter().map(|x| x * x).sum::<Real>().sqrt()
+                                })
+                                .sum();
+                            big_m += vj.abs() * rho;
+                        }
+                        big_m /= s;
+                        let gamma = if big_m > 0.0 {
+                            (big_n / big_m).min(1.0) * gamma_max
+                        } else {
+                            gamma_max
+                        };
+                        let largest = vi.iter().map(|x| (scale * x).abs()).fold(0.0, Real::max);
+                        if largest > gamma {
+                            scale *= gamma / largest;
+                        }
+                    }
+                    for (j, vj) in vi.iter().enumerate() {
+                        self.step[j] += scale * vj;
+                    }
+                }
+            }
+        }
+        // Redundancy: pull towards the rest pose within the goals' null space.
+        if let (Some(rest), true) = (
+            &o.rest_pose,
+            matches!(
+                solver,
+                Solver::Auto
+                    | Solver::LevenbergMarquardt
+                    | Solver::DampedLeastSquares { .. }
+                    | Solver::AdaptiveDampedLeastSquares
+            ),
+        ) {
+            self.null_space_pull(rest, o.rest_weight);
+        }
+        // Cap the step.
+        let largest = self.step[..n].iter().fold(0.0, |a: Real, b| a.max(b.abs()));
+        if largest > o.max_step {
+            let k = o.max_step / largest;
+            self.step[..n].iter_mut().for_each(|x| *x *= k);
+            predicted *= k;
+        }
+        if self.step[..n].iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        Some(predicted)
+    }
+
+    /// `step += (I - A⁻¹ JᵀJ) k (q_rest - q)`, with `a` holding the factor of A.
+    fn null_space_pull(&mut self, rest: &[Real], weight: Real) {
+        let (m, n) = (self.rows, self.dofs.len());
+        let model = self.model;
+        // z = k (q_rest - q) over the active DOFs (1-DOF joints; others untouched).
+        for (c, &dof) in self.dofs.iter().enumerate() {
+            self.z[c] = 0.0;
+            if let Some(j) = model.joints.iter().find(|j| j.nv == 1 && j.idx_v == dof) {
+                self.z[c] = weight * (rest[j.idx_q] - self.q[j.idx_q]);
+            }
+        }
+        // y = A⁻¹ Jᵀ J z
+        for r in 0..m {
+            self.scratch_rows[r] = (0..n).map(|c| self.jm_work[c * m + r] * self.z[c]).sum();
+        }
+        for c in 0..n {
+            self.scratch_n[c] = (0..m)
+                .map(|r| self.jm_work[c * m + r] * self.scratch_rows[r])
+                .sum();
+        }
+        cholesky_substitute(&self.a, n, &mut self.scratch_n[..n]);
+        for c in 0..n {
+            self.step[c] += self.z[c] - self.scratch_n[c];
+        }
+    }
+
+    /// Marks DOFs at a limit whose step pushes outwards; true if any is new.
+    fn freeze_blocked(&mut self) -> bool {
+        let m = self.model;
+        let mut any = false;
+        for &j in &self.joints {
+            let joint = &m.joints[j];
+            if joint.nv != 1 {
+                continue;
+            }
+            let (iq, iv) = (joint.idx_q, joint.idx_v);
+            let Some(c) = self.dofs.iter().position(|&d| d == iv) else {
+                continue;
+            };
+            let (lo, hi, x, s) = (m.lower[iq], m.upper[iq], self.q[iq], self.step[c]);
+            let wraps = joint.kind == JointKind::Revolute && hi - lo >= std::f64::consts::TAU;
+            if !wraps && !self.frozen[iv] && ((x <= lo && s < 0.0) || (x >= hi && s > 0.0)) {
+                self.frozen[iv] = true;
+                any = true;
+            }
+        }
+        any
+    }
+
+    /// `q_try = q ⊕ step` over the active joints, then within limits
+    /// (wrapping angles where the range spans a turn).
+    fn apply_step(&mut self) {
+        let m = self.model;
+        self.q_try.copy_from_slice(&self.q);
+        let mut c = 0;
+        for &j in &self.joints {
+            let joint = &m.joints[j];
+            let qs = joint.idx_q..joint.idx_q + joint.nq;
+            if joint.nq == 1 {
+                self.q_try[joint.idx_q] += self.step[c];
+            } else {
+                joint.motion.integrate(
+                    joint.kind,
+                    &self.q[qs.clone()],
+                    &self.step[c..c + joint.nv],
+                    &mut self.q_try[qs],
+                );
+            }
+            c += joint.nv;
+        }
+        let q = std::mem::take(&mut self.q_try);
+        self.q_try = self.limit(q);
+        if !self.mimic_cols.is_empty() {
+            configuration::apply_mimic(m, &mut self.q_try);
+        }
+    }
+
+    fn limit(&self, mut q: Vec<Real>) -> Vec<Real> {
+        use std::f64::consts::TAU;
+        let m = self.model;
+        for &j in &self.joints {
+            let joint = &m.joints[j];
+            if joint.nq != 1 {
+                continue;
+            }
+            let i = joint.idx_q;
+            let (lo, hi) = (m.lower[i], m.upper[i]);
+            if joint.kind == JointKind::Revolute && hi - lo >= TAU {
+                while q[i] > hi {
+                    q[i] -= TAU;
+                }
+                while q[i] < lo {
+                    q[i] += TAU;
+                }
+            }
+            q[i] = q[i].clamp(lo, hi);
+        }
+        q
+    }
+
+    fn clamp_into_limits_all(&mut self) {
+        let m = self.model;
+        for i in 0..m.nq {
+            self.q[i] = self.q[i].clamp(m.lower[i], m.upper[i]);
+        }
+        configuration::apply_mimic(m, &mut self.q);
+    }
+
+    /// Random values within limits for the active joints.
+    fn randomize(&mut self, rng: &mut Rng) {
+        use std::f64::consts::PI;
+        let m = self.model;
+        for &j in &self.joints {
+            let joint = &m.joints[j];
+            let i = joint.idx_q;
+            match joint.kind {
+                JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => {
+                    let d = if joint.kind == JointKind::Prismatic {
+                        1.0
+                    } else {
+                        PI
+                    };
+                    let lo = if m.lower[i].is_finite() {
+                        m.lower[i]
+                    } else {
+                        -d
+                    };
+                    let hi = if m.upper[i].is_finite() {
+                        m.upper[i]
+                    } else {
+                        d
+                    };
+                    self.q[i] = rng.uniform(lo, hi);
+                }
+                JointKind::Spherical => {
+                    let r = rng.unit_quaternion();
+                    self.q[i..i + 4].copy_from_slice(&r.0);
+                }
+                JointKind::Planar => {
+                    self.q[i + 2] = rng.uniform(-PI, PI);
+                }
+                JointKind::Floating => {
+                    let r: Quat = rng.unit_quaternion();
+                    self.q[i + 3..i + 7].copy_from_slice(&r.0);
+                }
+                JointKind::Fixed => {}
+            }
+        }
+        configuration::apply_mimic(m, &mut self.q);
+    }
+
+    /// Whether some position goal lies farther from the first moving joint
+    /// than the chain can stretch (a bound that holds for any q).
+    fn beyond_reach(&mut self, goals: &[Goal], seed: &[Real], tol: Real) -> bool {
+        let m = self.model;
+        for g in goals {
+            if !g.mask[..3].iter().all(|x| *x) {
+                continue;
+            }
+            let f = &m.frames[g.frame];
+            if forward_kinematics_support(m, &mut self.data, seed, f.parent_joint).is_err() {
+                return false;
+            }
+            let path = m.support(f.parent_joint);
+            let Some(first) = path
+                .iter()
+                .position(|&j| self.active.get(m.joints[j].idx_v).copied().unwrap_or(false))
+            else {
+                continue;
+            };
+            let mut reach = f.placement.translation.norm();
+            for &j in &path[first..] {
+                let joint = &m.joints[j];
+                match joint.kind {
+                    JointKind::Revolute | JointKind::Continuous | JointKind::Spherical => {}
+                    JointKind::Prismatic => {
+                        let i = joint.idx_q;
+                        reach += m.lower[i].abs().max(m.upper[i].abs());
+                    }
+                    _ => return false,
+                }
+            }
+            for &j in &path[first + 1..] {
+                reach += m.joints[j].placement.translation.norm();
+            }
+            let origin: Vec3 = self.data.world_from_joint[path[first]].translation;
+            if (g.target.translation - origin).norm() > reach + tol {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+fn is_rotation(r: &crate::math::Mat3) -> bool {
+    let should_be_identity = r.transpose().mul_mat(r);
+    let det = r.col(0).dot(r.col(1).cross(r.col(2)));
+    should_be_identity.max_abs_diff(&crate::math::Mat3::IDENTITY) < 1e-6 && (det - 1.0).abs() < 1e-6
+}
