@@ -1,1 +1,203 @@
-//! (in progress)
+//! Cyclic coordinate descent: joint by joint from the tip to the base, turn
+//! each so that the effector swings towards its target. Position goals only;
+//! several effectors (a tree) are served in turn. Hinges keep their limits,
+//! ball joints a cone limit on their swing (swing–twist decomposition).
+
+use std::time::Instant;
+
+use super::closed_form::rotation_between;
+use super::{Goal, IkReport, IkStatus};
+use crate::data::Data;
+use crate::kinematics::frames_forward_kinematics;
+use crate::math::{Quat, Real, Vec3};
+use crate::model::{configuration, FrameId, JointId, JointKind, Model};
+
+/// Options of [`ccd`] and [`super::fabrik::fabrik`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CharacterOptions {
+    /// Success: every effector within this distance of its target (m).
+    pub tolerance: Real,
+    pub max_iterations: usize,
+    /// The largest swing of a ball joint away from its rest direction (rad).
+    pub cone_limit: Real,
+    /// The frame whose link and everything above stays put (a sub-base).
+    pub base: Option<FrameId>,
+}
+
+impl Default for CharacterOptions {
+    fn default() -> Self {
+        CharacterOptions {
+            tolerance: 1e-4,
+            max_iterations: 100,
+            cone_limit: std::f64::consts::PI,
+            base: None,
+        }
+    }
+}
+
+/// The joints that move a goal's frame, tip first, skipping those held by the base and mimics.
+pub(crate) fn chain(model: &Model, frame: FrameId, base: Option<FrameId>) -> Vec<JointId> {
+    let held: &[usize] = base.map_or(&[], |b| model.support(model.frames[b].parent_joint));
+    model
+        .support(model.frames[frame].parent_joint)
+        .iter()
+        .rev()
+        .copied()
+        .filter(|j| !held.contains(j) && model.joints[*j].mimic.is_none() && model.joints[*j].nv > 0)
+        .collect()
+}
+
+/// Turns (or slides) `joint` so that the world point `current` moves
+/// towards `desired`, within the joint's limits. `data` must hold the
+/// placements of `q`.
+pub(crate) fn aim_joint(
+    model: &Model,
+    data: &Data,
+    q: &mut [Real],
+    joint: JointId,
+    current: Vec3,
+    desired: Vec3,
+    cone_limit: Real,
+) {
+    let j = &model.joints[joint];
+    let pose = data.world_from_joint[joint];
+    let origin = pose.translation;
+    let (u, v) = (current - origin, desired - origin);
+    match j.kind {
+        JointKind::Revolute | JointKind::Continuous => {
+            let w = pose.rotation.mul_vec(j.axis);
+            let (up, vp) = (u - w.scale(u.dot(w)), v - w.scale(v.dot(w)));
+            if up.norm() < 1e-12 || vp.norm() < 1e-12 {
+                return;
+            }
+            let angle = w.dot(up.cross(vp)).atan2(up.dot(vp));
+            let i = j.idx_q;
+            q[i] = (q[i] + angle).clamp(model.lower[i], model.upper[i]);
+        }
+        JointKind::Prismatic => {
+            let a = pose.rotation.mul_vec(j.axis);
+            let i = j.idx_q;
+            q[i] = (q[i] + a.dot(desired - current)).clamp(model.lower[i], model.upper[i]);
+        }
+        JointKind::Spherical => {
+            let delta = rotation_between(u, v);
+            let parent = data.world_from_joint[j.parent].compose(&j.placement);
+            let local = parent.rotation.transpose().mul_mat(&delta.mul_mat(&pose.rotation));
+            let mut r = Quat::from_rotation(&local);
+            // Cone limit on the swing of the bone (the direction to the moved point, at rest).
+            if cone_limit < std::f64::consts::PI {
+                if let Some(bone) = pose.rotation.tr_mul_vec(u).normalized() {
+                    r = limit_swing(r, bone, cone_limit);
+                }
+            }
+            q[j.idx_q..j.idx_q + 4].copy_from_slice(&r.0);
+        }
+        _ => {}
+    }
+}
+
+/// Splits `r` into swing × twist about `bone` and clamps the swing angle.
+fn limit_swing(r: Quat, bone: Vec3, limit: Real) -> Quat {
+    let [x, y, z, w] = r.0;
+    let v = Vec3::new(x, y, z);
+    let p = bone.scale(v.dot(bone));
+    let twist = Quat([p.x(), p.y(), p.z(), w]).normalized().unwrap_or(Quat::IDENTITY);
+    let swing = r.mul(&twist.conjugate());
+    let sv = swing.log();
+    let angle = sv.norm();
+    if angle <= limit {
+        return r;
+    }
+    Quat::exp(sv.scale(limit / angle)).mul(&twist)
+}
+
+/// World position of every goal's frame at `q` (placements into `data`).
+pub(crate) fn effector(model: &Model, data: &Data, frame: FrameId) -> Vec3 {
+    let f = &model.frames[frame];
+    data.world_from_joint[f.parent_joint].transform_point(f.placement.translation)
+}
+
+pub(crate) fn finish(
+    model: &Model,
+    data: &mut Data,
+    q: Vec<Real>,
+    goals: &[Goal],
+    iterations: usize,
+    tolerance: Real,
+    start: Instant,
+) -> IkReport {
+    let _ = frames_forward_kinematics(model, data, &q);
+    let worst = goals
+        .iter()
+        .map(|g| (effector(model, data, g.frame) - g.target.translation).norm())
+        .fold(0.0, Real::max);
+    let converged = worst <= tolerance;
+    IkReport {
+        status: if converged { IkStatus::Converged } else { IkStatus::IterationCap },
+        converged,
+        q,
+        position_error: worst,
+        rotation_error: 0.0,
+        iterations,
+        restarts: 0,
+        time: start.elapsed(),
+    }
+}
+
+pub(crate) fn check(model: &Model, seed: &[Real], goals: &[Goal], start: Instant) -> Option<IkReport> {
+    let bad = |msg: &str| {
+        Some(IkReport {
+            status: IkStatus::InvalidInput(msg.to_string()),
+            converged: false,
+            q: if seed.len() == model.nq && seed.iter().all(|x| x.is_finite()) {
+                seed.to_vec()
+            } else {
+                configuration::neutral(model)
+            },
+            position_error: Real::INFINITY,
+            rotation_error: Real::INFINITY,
+            iterations: 0,
+            restarts: 0,
+            time: start.elapsed(),
+        })
+    };
+    if seed.len() != model.nq || seed.iter().any(|x| !x.is_finite()) {
+        return bad("the seed has the wrong size or a non-finite value");
+    }
+    if goals.is_empty() {
+        return bad("no goal");
+    }
+    if goals.iter().any(|g| g.frame >= model.frames.len() || !g.target.translation.is_finite()) {
+        return bad("a goal names no frame or has a non-finite target");
+    }
+    None
+}
+
+/// CCD towards the goals' positions from `seed`.
+pub fn ccd(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], options: &CharacterOptions) -> IkReport {
+    let start = Instant::now();
+    if let Some(r) = check(model, seed, goals, start) {
+        return r;
+    }
+    let mut q = seed.to_vec();
+    let chains: Vec<Vec<JointId>> = goals.iter().map(|g| chain(model, g.frame, options.base)).collect();
+    let mut iterations = 0;
+    for _ in 0..options.max_iterations {
+        let _ = frames_forward_kinematics(model, data, &q);
+        if goals
+            .iter()
+            .all(|g| (effector(model, data, g.frame) - g.target.translation).norm() <= options.tolerance)
+        {
+            break;
+        }
+        iterations += 1;
+        for (g, joints) in goals.iter().zip(&chains) {
+            for &j in joints {
+                let _ = crate::kinematics::forward_kinematics(model, data, &q);
+                let current = effector(model, data, g.frame);
+                aim_joint(model, data, &mut q, j, current, g.target.translation, options.cone_limit);
+            }
+        }
+    }
+    finish(model, data, q, goals, iterations, options.tolerance, start)
+}
