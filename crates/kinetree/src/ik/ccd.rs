@@ -43,7 +43,9 @@ pub(crate) fn chain(model: &Model, frame: FrameId, base: Option<FrameId>) -> Vec
         .iter()
         .rev()
         .copied()
-        .filter(|j| !held.contains(j) && model.joints[*j].mimic.is_none() && model.joints[*j].nv > 0)
+        .filter(|j| {
+            !held.contains(j) && model.joints[*j].mimic.is_none() && model.joints[*j].nv > 0
+        })
         .collect()
 }
 
@@ -82,7 +84,10 @@ pub(crate) fn aim_joint(
         JointKind::Spherical => {
             let delta = rotation_between(u, v);
             let parent = data.world_from_joint[j.parent].compose(&j.placement);
-            let local = parent.rotation.transpose().mul_mat(&delta.mul_mat(&pose.rotation));
+            let local = parent
+                .rotation
+                .transpose()
+                .mul_mat(&delta.mul_mat(&pose.rotation));
             let mut r = Quat::from_rotation(&local);
             // Cone limit on the swing of the bone (the direction to the moved point, at rest).
             if cone_limit < std::f64::consts::PI {
@@ -101,7 +106,9 @@ fn limit_swing(r: Quat, bone: Vec3, limit: Real) -> Quat {
     let [x, y, z, w] = r.0;
     let v = Vec3::new(x, y, z);
     let p = bone.scale(v.dot(bone));
-    let twist = Quat([p.x(), p.y(), p.z(), w]).normalized().unwrap_or(Quat::IDENTITY);
+    let twist = Quat([p.x(), p.y(), p.z(), w])
+        .normalized()
+        .unwrap_or(Quat::IDENTITY);
     let swing = r.mul(&twist.conjugate());
     let sv = swing.log();
     let angle = sv.norm();
@@ -133,7 +140,11 @@ pub(crate) fn finish(
         .fold(0.0, Real::max);
     let converged = worst <= tolerance;
     IkReport {
-        status: if converged { IkStatus::Converged } else { IkStatus::IterationCap },
+        status: if converged {
+            IkStatus::Converged
+        } else {
+            IkStatus::IterationCap
+        },
         converged,
         q,
         position_error: worst,
@@ -144,7 +155,12 @@ pub(crate) fn finish(
     }
 }
 
-pub(crate) fn check(model: &Model, seed: &[Real], goals: &[Goal], start: Instant) -> Option<IkReport> {
+pub(crate) fn check(
+    model: &Model,
+    seed: &[Real],
+    goals: &[Goal],
+    start: Instant,
+) -> Option<IkReport> {
     let bad = |msg: &str| {
         Some(IkReport {
             status: IkStatus::InvalidInput(msg.to_string()),
@@ -167,36 +183,119 @@ pub(crate) fn check(model: &Model, seed: &[Real], goals: &[Goal], start: Instant
     if goals.is_empty() {
         return bad("no goal");
     }
-    if goals.iter().any(|g| g.frame >= model.frames.len() || !g.target.translation.is_finite()) {
+    if goals
+        .iter()
+        .any(|g| g.frame >= model.frames.len() || !g.target.translation.is_finite())
+    {
         return bad("a goal names no frame or has a non-finite target");
     }
     None
 }
 
 /// CCD towards the goals' positions from `seed`.
-pub fn ccd(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], options: &CharacterOptions) -> IkReport {
+pub fn ccd(
+    model: &Model,
+    data: &mut Data,
+    seed: &[Real],
+    goals: &[Goal],
+    options: &CharacterOptions,
+) -> IkReport {
     let start = Instant::now();
     if let Some(r) = check(model, seed, goals, start) {
         return r;
     }
     let mut q = seed.to_vec();
-    let chains: Vec<Vec<JointId>> = goals.iter().map(|g| chain(model, g.frame, options.base)).collect();
+    let chains: Vec<Vec<JointId>> = goals
+        .iter()
+        .map(|g| chain(model, g.frame, options.base))
+        .collect();
+    // Joints on several chains (a sub-base and below it) serve all their
+    // effectors at once: they turn the effectors' centroid towards the
+    // targets' centroid, after each chain has done its own part.
+    let mut shared: Vec<JointId> = Vec::new();
+    for (k, c) in chains.iter().enumerate() {
+        for &j in c {
+            if chains
+                .iter()
+                .enumerate()
+                .any(|(l, d)| l != k && d.contains(&j))
+                && !shared.contains(&j)
+            {
+                shared.push(j);
+            }
+        }
+    }
+    shared.sort_unstable_by(|a, b| b.cmp(a));
     let mut iterations = 0;
     for _ in 0..options.max_iterations {
         let _ = frames_forward_kinematics(model, data, &q);
-        if goals
-            .iter()
-            .all(|g| (effector(model, data, g.frame) - g.target.translation).norm() <= options.tolerance)
-        {
+        if goals.iter().all(|g| {
+            (effector(model, data, g.frame) - g.target.translation).norm() <= options.tolerance
+        }) {
             break;
         }
         iterations += 1;
         for (g, joints) in goals.iter().zip(&chains) {
-            for &j in joints {
+            for (k, &j) in joints.iter().enumerate() {
+                if shared.contains(&j) {
+                    continue;
+                }
                 let _ = crate::kinematics::forward_kinematics(model, data, &q);
                 let current = effector(model, data, g.frame);
-                aim_joint(model, data, &mut q, j, current, g.target.translation, options.cone_limit);
+                // A hinge below a ball joint is a two-bone limb: bend it to
+                // the target's distance, which turning alone cannot do.
+                let above = joints.get(k + 1).copied();
+                let joint = &model.joints[j];
+                if let (Some(a), JointKind::Revolute | JointKind::Continuous) = (above, joint.kind)
+                {
+                    if model.joints[a].kind == JointKind::Spherical {
+                        let pivot = data.world_from_joint[a].translation;
+                        let pose = data.world_from_joint[j];
+                        let i = joint.idx_q;
+                        let (value, _) = super::closed_form::hinge_for_distance(
+                            pose.rotation.mul_vec(joint.axis),
+                            pose.translation,
+                            pivot,
+                            current,
+                            (g.target.translation - pivot).norm(),
+                            q[i],
+                            model.lower[i],
+                            model.upper[i],
+                        );
+                        q[i] = value;
+                        continue;
+                    }
+                }
+                aim_joint(
+                    model,
+                    data,
+                    &mut q,
+                    j,
+                    current,
+                    g.target.translation,
+                    options.cone_limit,
+                );
             }
+        }
+        for &j in &shared {
+            let _ = crate::kinematics::forward_kinematics(model, data, &q);
+            let (mut current, mut wanted, mut n) = (Vec3::ZERO, Vec3::ZERO, 0.0);
+            for (g, c) in goals.iter().zip(&chains) {
+                if c.contains(&j) {
+                    current += effector(model, data, g.frame);
+                    wanted += g.target.translation;
+                    n += 1.0;
+                }
+            }
+            aim_joint(
+                model,
+                data,
+                &mut q,
+                j,
+                current.scale(1.0 / n),
+                wanted.scale(1.0 / n),
+                options.cone_limit,
+            );
         }
     }
     finish(model, data, q, goals, iterations, options.tolerance, start)

@@ -34,7 +34,10 @@ pub fn two_link_planar(l1: Real, l2: Real, x: Real, y: Real) -> ([TwoLinkSolutio
         } else {
             (aim + std::f64::consts::PI, std::f64::consts::PI)
         };
-        let s = TwoLinkSolution { theta1: t1, theta2: t2 };
+        let s = TwoLinkSolution {
+            theta1: t1,
+            theta2: t2,
+        };
         return ([s, s], false);
     }
     // Cosine rule for the elbow, then the shoulder from the triangle.
@@ -125,7 +128,11 @@ pub fn two_bone(
     if q.len() != model.nq {
         return Err(TwoBoneError::Dim);
     }
-    if !target.is_finite() || !options.pole.is_finite() || !options.twist.is_finite() || !options.soften.is_finite() {
+    if !target.is_finite()
+        || !options.pole.is_finite()
+        || !options.twist.is_finite()
+        || !options.soften.is_finite()
+    {
         return Err(TwoBoneError::NonFinite);
     }
     let (root, mid) = (&model.joints[limb.root], &model.joints[limb.mid]);
@@ -135,8 +142,15 @@ pub fn two_bone(
     if !matches!(mid.kind, JointKind::Revolute | JointKind::Continuous) {
         return Err(TwoBoneError::MidNotRevolute);
     }
-    let tip_joint = model.frames.get(limb.tip).map(|f| f.parent_joint).ok_or(TwoBoneError::NotAChain)?;
-    if !model.support(tip_joint).contains(&limb.mid) || !model.support(limb.mid).contains(&limb.root) || limb.mid == limb.root {
+    let tip_joint = model
+        .frames
+        .get(limb.tip)
+        .map(|f| f.parent_joint)
+        .ok_or(TwoBoneError::NotAChain)?;
+    if !model.support(tip_joint).contains(&limb.mid)
+        || !model.support(limb.mid).contains(&limb.root)
+        || limb.mid == limb.root
+    {
         return Err(TwoBoneError::NotAChain);
     }
     let mut q = q.to_vec();
@@ -161,37 +175,11 @@ pub fn two_bone(
     } else {
         d_want
     };
-    // Hinge angle φ (added to the current value) with |tip(φ) - root| = d.
-    let n = mid_pose.rotation.mul_vec(mid.axis);
-    let r = p_root - p_mid;
-    let t = p_tip - p_mid;
-    let t_par = n.scale(t.dot(n));
-    let t_perp = t - t_par;
-    let p = r.dot(t_perp);
-    let qq = r.dot(n.cross(t_perp));
-    let rhs = 0.5 * (t.norm_squared() + r.norm_squared() - d * d) - r.dot(t_par);
-    let amp = (p * p + qq * qq).sqrt();
-    let mut reached = d_want <= full + 1e-9 && amp > 0.0 && rhs.abs() <= amp * (1.0 + 1e-12);
-    let base = qq.atan2(p);
-    let spread = if amp > 0.0 { (rhs / amp).clamp(-1.0, 1.0).acos() } else { 0.0 };
     let current = q[mid.idx_q];
     let (lo, hi) = (model.lower[mid.idx_q], model.upper[mid.idx_q]);
-    // Of the two bend directions, the one within limits and nearest the current bend.
-    let mut best: Option<(Real, Real)> = None;
-    for phi in [base + spread, base - spread] {
-        let phi = crate::model::wrap_angle(phi);
-        let value = current + phi;
-        let inside = value >= lo - 1e-12 && value <= hi + 1e-12;
-        let cost = phi.abs() + if inside { 0.0 } else { 1e3 };
-        if best.is_none_or(|(c, _)| cost < c) {
-            best = Some((cost, value.clamp(lo, hi)));
-        }
-    }
-    let (cost, value) = best.unwrap_or((0.0, current));
-    // Only reached if the chosen bend respects the hinge's limits.
-    if cost >= 1e3 {
-        reached = false;
-    }
+    let n = mid_pose.rotation.mul_vec(mid.axis);
+    let (value, exact) = hinge_for_distance(n, p_mid, p_root, p_tip, d, current, lo, hi);
+    let reached = d_want <= full + 1e-9 && exact;
     q[mid.idx_q] = value;
     // Swing the root so that the tip points at the target.
     let (p_root, mid_pose, p_tip) = place(data, &q);
@@ -213,7 +201,10 @@ pub fn two_bone(
     // The root's new local rotation: parentᵀ · delta · world(root).
     let world_root = data.world_from_joint[limb.root];
     let parent_world = data.world_from_joint[root.parent].compose(&root.placement);
-    let local = parent_world.rotation.transpose().mul_mat(&world_delta.mul_mat(&world_root.rotation));
+    let local = parent_world
+        .rotation
+        .transpose()
+        .mul_mat(&world_delta.mul_mat(&world_root.rotation));
     let quat = Quat::from_rotation(&local);
     q[root.idx_q..root.idx_q + 4].copy_from_slice(&quat.0);
     let (_, _, p_tip) = place(data, &q);
@@ -223,6 +214,55 @@ pub fn two_bone(
         reached: reached && position_error <= 1e-6 * (1.0 + full),
         position_error,
     })
+}
+
+/// The value of a hinge (axis `n` through `p_mid`, now at `current`) that
+/// puts `p_tip` at distance `d` from `p_root`: of the two bend directions,
+/// the one within `[lo, hi]` nearest the current value. The flag says
+/// whether that distance is met exactly (else the closest is returned).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn hinge_for_distance(
+    n: Vec3,
+    p_mid: Vec3,
+    p_root: Vec3,
+    p_tip: Vec3,
+    d: Real,
+    current: Real,
+    lo: Real,
+    hi: Real,
+) -> (Real, bool) {
+    // Rotating t = tip - mid by φ about n: |t(φ) - r|² = d² ⇔ P cos φ + Q sin φ = R.
+    let r = p_root - p_mid;
+    let t = p_tip - p_mid;
+    let t_par = n.scale(t.dot(n));
+    let t_perp = t - t_par;
+    let p = r.dot(t_perp);
+    let q = r.dot(n.cross(t_perp));
+    let rhs = 0.5 * (t.norm_squared() + r.norm_squared() - d * d) - r.dot(t_par);
+    let amp = (p * p + q * q).sqrt();
+    let mut exact = amp > 0.0 && rhs.abs() <= amp * (1.0 + 1e-12);
+    let base = q.atan2(p);
+    let spread = if amp > 0.0 {
+        (rhs / amp).clamp(-1.0, 1.0).acos()
+    } else {
+        0.0
+    };
+    let mut best: Option<(Real, Real)> = None;
+    for phi in [base + spread, base - spread] {
+        let phi = crate::model::wrap_angle(phi);
+        let value = current + phi;
+        let inside = value >= lo - 1e-12 && value <= hi + 1e-12;
+        let cost = phi.abs() + if inside { 0.0 } else { 1e3 };
+        if best.is_none_or(|(c, _)| cost < c) {
+            best = Some((cost, value.clamp(lo, hi)));
+        }
+    }
+    let (cost, value) = best.unwrap_or((0.0, current));
+    // Only exact if the chosen bend respects the limits.
+    if cost >= 1e3 {
+        exact = false;
+    }
+    (value, exact)
 }
 
 /// The smallest rotation taking the direction of `from` to that of `to`.

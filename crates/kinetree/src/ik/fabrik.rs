@@ -8,11 +8,12 @@
 use std::time::Instant;
 
 use super::ccd::{aim_joint, chain, check, effector, finish, CharacterOptions};
+use super::closed_form::hinge_for_distance;
 use super::{Goal, IkReport};
 use crate::data::Data;
 use crate::kinematics::{forward_kinematics, frames_forward_kinematics};
 use crate::math::{Real, Vec3};
-use crate::model::{JointId, Model};
+use crate::model::{JointId, JointKind, Model};
 
 /// A point of the reaching skeleton: a joint origin or an effector.
 #[derive(Clone, Debug)]
@@ -21,14 +22,18 @@ struct Node {
     joint: Option<JointId>,
     /// The next node towards the root (`None` for the root); always a lower index.
     parent: Option<usize>,
-    /// Distance to the parent.
-    length: Real,
     /// The goal, for effectors.
     goal: Option<usize>,
 }
 
 /// FABRIK towards the goals' positions from `seed`.
-pub fn fabrik(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], options: &CharacterOptions) -> IkReport {
+pub fn fabrik(
+    model: &Model,
+    data: &mut Data,
+    seed: &[Real],
+    goals: &[Goal],
+    options: &CharacterOptions,
+) -> IkReport {
     let start = Instant::now();
     if let Some(r) = check(model, seed, goals, start) {
         return r;
@@ -38,7 +43,10 @@ pub fn fabrik(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], opt
     // The reaching tree, root first: joints shared by several chains appear once.
     let mut nodes: Vec<Node> = Vec::new();
     let mut node_of_joint = std::collections::HashMap::new();
-    let chains: Vec<Vec<JointId>> = goals.iter().map(|g| chain(model, g.frame, options.base)).collect();
+    let chains: Vec<Vec<JointId>> = goals
+        .iter()
+        .map(|g| chain(model, g.frame, options.base))
+        .collect();
     let mut effectors = Vec::with_capacity(goals.len());
     for (gi, joints) in chains.iter().enumerate() {
         let mut parent = None;
@@ -47,7 +55,6 @@ pub fn fabrik(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], opt
                 nodes.push(Node {
                     joint: Some(j),
                     parent,
-                    length: 0.0,
                     goal: None,
                 });
                 nodes.len() - 1
@@ -57,7 +64,6 @@ pub fn fabrik(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], opt
         nodes.push(Node {
             joint: None,
             parent,
-            length: 0.0,
             goal: Some(gi),
         });
         effectors.push(nodes.len() - 1);
@@ -72,12 +78,10 @@ pub fn fabrik(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], opt
     };
     let mut p = Vec::with_capacity(nodes.len());
     positions(data, &mut p);
+    // Distance of each node to its parent, fixed by the skeleton.
     let lengths: Vec<Real> = (0..nodes.len())
         .map(|k| nodes[k].parent.map_or(0.0, |par| (p[k] - p[par]).norm()))
         .collect();
-    for (n, l) in nodes.iter_mut().zip(&lengths) {
-        n.length = *l;
-    }
     let mut sums = vec![Vec3::ZERO; nodes.len()];
     let mut counts = vec![0usize; nodes.len()];
     let mut iterations = 0;
@@ -91,7 +95,10 @@ pub fn fabrik(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], opt
             break;
         }
         iterations += 1;
-        let roots: Vec<(usize, Vec3)> = (0..nodes.len()).filter(|&k| nodes[k].parent.is_none()).map(|k| (k, p[k])).collect();
+        let roots: Vec<(usize, Vec3)> = (0..nodes.len())
+            .filter(|&k| nodes[k].parent.is_none())
+            .map(|k| (k, p[k]))
+            .collect();
         // Backward: from the effectors to the root; a node shared by branches takes the centroid.
         sums.iter_mut().for_each(|s| *s = Vec3::ZERO);
         counts.iter_mut().for_each(|c| *c = 0);
@@ -105,7 +112,7 @@ pub fn fabrik(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], opt
             };
             if let Some(par) = nodes[k].parent {
                 let dir = (p[par] - here).normalized().unwrap_or(Vec3::ZERO);
-                sums[par] += here + dir.scale(nodes[k].length);
+                sums[par] += here + dir.scale(lengths[k]);
                 counts[par] += 1;
             }
             p[k] = here;
@@ -117,22 +124,64 @@ pub fn fabrik(model: &Model, data: &mut Data, seed: &[Real], goals: &[Goal], opt
         for k in 0..nodes.len() {
             if let Some(par) = nodes[k].parent {
                 let dir = (p[k] - p[par]).normalized().unwrap_or(Vec3::ZERO);
-                p[k] = p[par] + dir.scale(nodes[k].length);
+                p[k] = p[par] + dir.scale(lengths[k]);
             }
         }
         // Follow with the joints, root first: each turned so that its next
         // distinct point (or the effector) heads for FABRIK's position of it.
+        // A ball joint above a hinge is a two-bone limb: the hinge bends to
+        // the distance first, then the ball joint aims.
         for (gi, joints) in chains.iter().enumerate() {
+            let mut skip = None;
             for (k, &j) in joints.iter().enumerate().rev() {
+                if skip == Some(j) {
+                    continue;
+                }
                 let _ = forward_kinematics(model, data, &q);
+                let below = |data: &Data, k: usize, from: Vec3| {
+                    joints[..k]
+                        .iter()
+                        .rev()
+                        .map(|&d| (data.world_from_joint[d].translation, p[node_of_joint[&d]]))
+                        .find(|(pos, _)| (*pos - from).norm() > 1e-9)
+                        .unwrap_or_else(|| {
+                            (effector(model, data, goals[gi].frame), p[effectors[gi]])
+                        })
+                };
+                let joint = &model.joints[j];
+                let hinge = k.checked_sub(1).map(|h| joints[h]).filter(|&h| {
+                    joint.kind == JointKind::Spherical
+                        && matches!(
+                            model.joints[h].kind,
+                            JointKind::Revolute | JointKind::Continuous
+                        )
+                });
+                if let Some(h) = hinge {
+                    let pivot = data.world_from_joint[j].translation;
+                    let hinge_pose = data.world_from_joint[h];
+                    let (current, desired) = below(data, k - 1, hinge_pose.translation);
+                    let hj = &model.joints[h];
+                    let i = hj.idx_q;
+                    let (value, _) = hinge_for_distance(
+                        hinge_pose.rotation.mul_vec(hj.axis),
+                        hinge_pose.translation,
+                        pivot,
+                        current,
+                        (desired - pivot).norm(),
+                        q[i],
+                        model.lower[i],
+                        model.upper[i],
+                    );
+                    q[i] = value;
+                    let _ = forward_kinematics(model, data, &q);
+                    let (current, desired) =
+                        below(data, k - 1, data.world_from_joint[h].translation);
+                    aim_joint(model, data, &mut q, j, current, desired, options.cone_limit);
+                    skip = Some(h);
+                    continue;
+                }
                 let here = data.world_from_joint[j].translation;
-                let next = joints[..k]
-                    .iter()
-                    .rev()
-                    .map(|&d| (data.world_from_joint[d].translation, p[node_of_joint[&d]]))
-                    .find(|(pos, _)| (*pos - here).norm() > 1e-9);
-                let (current, desired) =
-                    next.unwrap_or_else(|| (effector(model, data, goals[gi].frame), p[effectors[gi]]));
+                let (current, desired) = below(data, k, here);
                 aim_joint(model, data, &mut q, j, current, desired, options.cone_limit);
             }
         }

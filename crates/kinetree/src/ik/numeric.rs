@@ -53,6 +53,8 @@ pub struct IkSolver<'m> {
     jm_work: Vec<Real>,
     /// Mimic joints whose column folds into an active one: (mimic's v index, column, multiplier).
     mimic_cols: Vec<(usize, usize, Real)>,
+    /// Set while a converged solution is moved towards the rest pose.
+    refining: bool,
     scratch_rows: Vec<Real>,
     scratch_n: Vec<Real>,
 }
@@ -95,6 +97,7 @@ impl<'m> IkSolver<'m> {
             goal_errors: Vec::new(),
             jm_work: Vec::new(),
             mimic_cols: Vec::new(),
+            refining: false,
             scratch_rows: Vec::new(),
             scratch_n: Vec::new(),
         }
@@ -199,6 +202,9 @@ impl<'m> IkSolver<'m> {
         }
         if unreachable && status != IkStatus::Converged {
             status = IkStatus::Unreachable;
+        }
+        if status == IkStatus::Converged && options.rest_pose.is_some() {
+            self.refine_towards_rest(goals, options, start);
         }
         // Report the errors of the returned configuration, measured afresh.
         let q = self.q_best.clone();
@@ -628,17 +634,9 @@ impl<'m> IkSolver<'m> {
                 }
             }
         }
-        // Redundancy: pull towards the rest pose within the goals' null space.
-        if let (Some(rest), true) = (
-            &o.rest_pose,
-            matches!(
-                solver,
-                Solver::Auto
-                    | Solver::LevenbergMarquardt
-                    | Solver::DampedLeastSquares { .. }
-                    | Solver::AdaptiveDampedLeastSquares
-            ),
-        ) {
+        // Redundancy: pull towards the rest pose within the goals' null space
+        // (once the goals are met, see `refine_towards_rest`).
+        if let (Some(rest), true) = (&o.rest_pose, self.refining) {
             self.null_space_pull(rest, o.rest_weight);
         }
         // Cap the step.
@@ -652,6 +650,52 @@ impl<'m> IkSolver<'m> {
             return None;
         }
         Some(predicted)
+    }
+
+    /// Redundancy, after convergence: steps in the goals' null space towards
+    /// the rest pose, kept only while every goal stays within tolerance.
+    fn refine_towards_rest(&mut self, goals: &[Goal], o: &IkOptions, start: Instant) {
+        let Some(rest) = &o.rest_pose else { return };
+        let distance =
+            |q: &[Real]| -> Real { q.iter().zip(rest).map(|(a, b)| (a - b) * (a - b)).sum() };
+        self.q.copy_from_slice(&self.q_best);
+        self.refining = true;
+        for _ in 0..20 {
+            if start.elapsed() >= o.max_time {
+                break;
+            }
+            let q = std::mem::take(&mut self.q);
+            self.set_current(goals, q);
+            self.frozen.iter_mut().for_each(|f| *f = false);
+            // Only the null-space part: no task step (e = 0), tiny damping.
+            self.e.iter_mut().for_each(|x| *x = 0.0);
+            if self
+                .compute_step(Solver::LevenbergMarquardt, 1e-9, o)
+                .is_none()
+            {
+                break;
+            }
+            self.apply_step();
+            let q_try = std::mem::take(&mut self.q_try);
+            let trial = self.evaluate(goals, &q_try, false);
+            let better = distance(&q_try) < distance(&self.q) - 1e-18;
+            let ok = trial.position <= o.tolerance && trial.rotation <= o.tolerance;
+            self.q_try = q_try;
+            if !(ok && better) {
+                break;
+            }
+            std::mem::swap(&mut self.q, &mut self.q_try);
+            self.q_best.copy_from_slice(&self.q);
+        }
+        self.refining = false;
+    }
+
+    /// Evaluates `q` into the current Jacobian and residual, and keeps it as `self.q`.
+    fn set_current(&mut self, goals: &[Goal], q: Vec<Real>) {
+        let _ = self.evaluate(goals, &q, true);
+        std::mem::swap(&mut self.jm, &mut self.jm_try);
+        std::mem::swap(&mut self.e, &mut self.e_try);
+        self.q = q;
     }
 
     /// `step += (I - A⁻¹ JᵀJ) k (q_rest - q)`, with `a` holding the factor of A.
