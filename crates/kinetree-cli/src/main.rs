@@ -42,7 +42,7 @@ fn ik_options(cmd: Command) -> Command {
         Arg::new("solver")
             .long("solver")
             .value_name("NAME")
-            .help("auto, transpose, pinv, dls, adaptive-dls, sdls, lm (default auto)"),
+            .help("auto, transpose, pinv, dls, adaptive-dls, sdls, lm, ccd, fabrik (default auto: lm; ccd and fabrik place positions only)"),
     )
     .arg(
         Arg::new("tolerance")

@@ -33,9 +33,25 @@ fn frame_named(model: &Model, label: &str, name: &str) -> anyhow::Result<FrameId
     })
 }
 
+/// The character solvers, by name (position goals only).
+#[derive(Clone, Copy, PartialEq)]
+enum Character {
+    Ccd,
+    Fabrik,
+}
+
+fn character_solver(m: &ArgMatches) -> Option<Character> {
+    match m.get_one::<String>("solver").map(String::as_str) {
+        Some("ccd") => Some(Character::Ccd),
+        Some("fabrik") => Some(Character::Fabrik),
+        _ => None,
+    }
+}
+
 fn options_from(m: &ArgMatches) -> anyhow::Result<IkOptions> {
     let solver = m
         .get_one::<String>("solver")
+        .filter(|s| !matches!(s.as_str(), "ccd" | "fabrik"))
         .map(|s| {
             Solver::from_name(s).ok_or_else(|| {
                 anyhow!(
@@ -101,12 +117,20 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("base")
         .map(|b| frame_named(model, &src.label, b))
         .transpose()?;
-    let kind = if m.get_flag("position-only") {
+    let character = character_solver(m);
+    let kind = if m.get_flag("position-only") || character.is_some() {
         GoalKind::Position
     } else {
         GoalKind::Pose
     };
     let options = options_from(m)?;
+    let character_options = kinetree::ik::ccd::CharacterOptions {
+        tolerance: options.tolerance,
+        base,
+        max_iterations: 200,
+        ..Default::default()
+    };
+    let mut data = kinetree::Data::new(model);
     let default_target = m
         .get_one::<String>("target")
         .map(|t| serde_json::from_str::<Value>(t).map_err(|e| anyhow!("--target: not JSON: {e}")))
@@ -135,7 +159,15 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         };
         let world_target = solver.world_from_base(&seed).compose(&target);
         let goal = Goal::new(frame, world_target, kind);
-        let report = solver.solve(&[goal], &seed, &options);
+        let report = match character {
+            Some(Character::Ccd) => {
+                kinetree::ik::ccd::ccd(model, &mut data, &seed, &[goal], &character_options)
+            }
+            Some(Character::Fabrik) => {
+                kinetree::ik::fabrik::fabrik(model, &mut data, &seed, &[goal], &character_options)
+            }
+            None => solver.solve(&[goal], &seed, &options),
+        };
         if let kinetree::ik::IkStatus::InvalidInput(msg) = &report.status {
             return Err(msg.clone());
         }
