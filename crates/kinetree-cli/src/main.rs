@@ -14,7 +14,7 @@ fn model_arg() -> Arg {
     Arg::new("model")
         .value_name("MODEL")
         .required(true)
-        .help("a URDF file, or builtin:NAME (planar2, arm6, humanoid)")
+        .help("a URDF file, or builtin:NAME (planar2, arm6, humanoid, chain10)")
 }
 
 fn floating_arg() -> Arg {
@@ -184,7 +184,12 @@ fn cli() -> Command {
         .subcommand(ik_options(
             Command::new("ik-bench")
                 .about("The TRAC-IK protocol on a corpus target file: success rate, mean and median µs")
-                .arg(Arg::new("meta").value_name("META.json").required(true).help("e.g. ../shared/corpus/ik/panda.meta.json"))
+                .arg(Arg::new("meta").value_name("META.json").required_unless_present("model").help("e.g. ../shared/corpus/ik/panda.meta.json"))
+                .arg(Arg::new("model").long("model").value_name("MODEL").help("instead of META.json: a model, with --base, --tip and --random N"))
+                .arg(Arg::new("base").long("base").value_name("LINK"))
+                .arg(Arg::new("tip").long("tip").value_name("LINK"))
+                .arg(Arg::new("position-only").long("position-only").action(ArgAction::SetTrue).help("only the tip's position counts"))
+                .arg(Arg::new("random").long("random").value_name("N").value_parser(clap::value_parser!(usize)).help("number of random reachable targets"))
                 .arg(Arg::new("limit").long("limit").value_name("N").value_parser(clap::value_parser!(usize)).help("solve only the first N targets")),
         ))
         .subcommand(

@@ -8,7 +8,7 @@ use crate::math::{Mat3, Real, Vec3};
 use crate::spatial::{Inertia, Pose};
 
 /// The names accepted by [`by_name`].
-pub const NAMES: [&str; 3] = ["planar2", "arm6", "humanoid"];
+pub const NAMES: [&str; 5] = ["planar2", "arm6", "humanoid", "chain10", "chain10_ball"];
 
 /// The built-in model called `name`.
 pub fn by_name(name: &str) -> Option<Model> {
@@ -22,6 +22,8 @@ pub fn builder(name: &str) -> Option<ModelBuilder> {
         "planar2" => Some(planar2_builder()),
         "arm6" => Some(arm6_builder()),
         "humanoid" => Some(humanoid_builder()),
+        "chain10" => Some(chain10_builder(JointKind::Revolute)),
+        "chain10_ball" => Some(chain10_builder(JointKind::Spherical)),
         _ => None,
     }
 }
@@ -313,6 +315,42 @@ fn humanoid_builder() -> ModelBuilder {
             );
     }
     b
+}
+
+/// Ten 0.1 m links on hinges alternating about z and y (limits ±1.5 rad),
+/// frame `tip` at the end: the character solvers' benchmark chain.
+/// (`chain10_ball`: the same on ball joints.)
+pub fn chain10() -> Model {
+    checked(chain10_builder(JointKind::Revolute))
+}
+
+fn chain10_builder(kind: JointKind) -> ModelBuilder {
+    let mut b = ModelBuilder::new("chain10").link("l0");
+    for i in 0..10 {
+        let axis = if i % 2 == 0 { Vec3::Z } else { Vec3::Y };
+        let origin = Pose::from_translation(Vec3::new(if i == 0 { 0.0 } else { 0.1 }, 0.0, 0.0));
+        b = b
+            .link_with_inertia(&format!("l{}", i + 1), rod(0.1, 0.1, Vec3::X))
+            .joint_spec(
+                JointSpec::new(
+                    &format!("j{i}"),
+                    kind,
+                    &format!("l{i}"),
+                    &format!("l{}", i + 1),
+                    origin,
+                    axis,
+                )
+                .with_limits(-1.5, 1.5),
+            );
+    }
+    b.link("tip").joint(
+        "tip_joint",
+        JointKind::Fixed,
+        "l10",
+        "tip",
+        Pose::from_translation(Vec3::new(0.1, 0.0, 0.0)),
+        Vec3::Z,
+    )
 }
 
 #[cfg(test)]
