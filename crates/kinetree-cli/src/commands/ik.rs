@@ -204,7 +204,10 @@ fn target_from_json(v: &Value, kind: GoalKind) -> Result<Pose, String> {
 /// ≤ 1e-5 m and rad, within limits). Failures count their full time.
 pub fn run_ik_bench(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let (model, base_name, tip_name, cases) = match m.get_one::<String>("meta") {
-        Some(meta_path) => corpus_cases(meta_path, m.get_one::<usize>("limit").copied().unwrap_or(usize::MAX))?,
+        Some(meta_path) => corpus_cases(
+            meta_path,
+            m.get_one::<usize>("limit").copied().unwrap_or(usize::MAX),
+        )?,
         None => random_cases(m)?,
     };
     let base = frame_named(&model, "ik-bench", &base_name)?;
@@ -222,24 +225,39 @@ pub fn run_ik_bench(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let mut times = Vec::with_capacity(cases.len());
     let (mut ok, mut iterations) = (0usize, 0usize);
     let mut data = kinetree::Data::new(&model);
-    let kind = if character.is_some() || m.get_flag("position-only") { GoalKind::Position } else { GoalKind::Pose };
+    let kind = if character.is_some() || m.get_flag("position-only") {
+        GoalKind::Position
+    } else {
+        GoalKind::Pose
+    };
     for (target, seed) in &cases {
         let t0 = Instant::now();
         let world_target = solver.world_from_base(seed).compose(target);
         let goal = Goal::new(tip, world_target, kind);
         let report = match character {
-            Some(Character::Ccd) => kinetree::ik::ccd::ccd(&model, &mut data, seed, &[goal], &character_options),
-            Some(Character::Fabrik) => kinetree::ik::fabrik::fabrik(&model, &mut data, seed, &[goal], &character_options),
+            Some(Character::Ccd) => {
+                kinetree::ik::ccd::ccd(&model, &mut data, seed, &[goal], &character_options)
+            }
+            Some(Character::Fabrik) => {
+                kinetree::ik::fabrik::fabrik(&model, &mut data, seed, &[goal], &character_options)
+            }
             None => solver.solve(&[goal], seed, &options),
         };
         let dt = t0.elapsed();
         // Check independently by FK, in the base frame.
-        kinetree::kinematics::frames_forward_kinematics(&model, &mut data, &report.q).map_err(|e| anyhow!("{e}"))?;
+        kinetree::kinematics::frames_forward_kinematics(&model, &mut data, &report.q)
+            .map_err(|e| anyhow!("{e}"))?;
         let got = data.world_from_frame[base].inverse_compose(&data.world_from_frame[tip]);
         let ep = (got.translation - target.translation).norm();
-        let er = target.rotation.mul_mat(&got.rotation.transpose()).log().norm();
+        let er = target
+            .rotation
+            .mul_mat(&got.rotation.transpose())
+            .log()
+            .norm();
         let tol = options.tolerance;
-        let success = ep <= tol && (kind == GoalKind::Position || er <= tol) && configuration::within_limits(&model, &report.q, 0.0);
+        let success = ep <= tol
+            && (kind == GoalKind::Position || er <= tol)
+            && configuration::within_limits(&model, &report.q, 0.0);
         ok += success as usize;
         iterations += report.iterations;
         times.push(dt.as_secs_f64() * 1e6);
@@ -276,18 +294,31 @@ fn corpus_cases(meta_path: &str, limit: usize) -> anyhow::Result<Cases> {
         &std::fs::read_to_string(meta_path).with_context(|| format!("{meta_path}: cannot read"))?,
     )
     .with_context(|| format!("{meta_path}: not JSON"))?;
-    let dir = std::path::Path::new(meta_path).parent().unwrap_or(std::path::Path::new("."));
-    let field = |k: &str| meta[k].as_str().map(str::to_string).ok_or_else(|| anyhow!("{meta_path}: no \"{k}\""));
+    let dir = std::path::Path::new(meta_path)
+        .parent()
+        .unwrap_or(std::path::Path::new("."));
+    let field = |k: &str| {
+        meta[k]
+            .as_str()
+            .map(str::to_string)
+            .ok_or_else(|| anyhow!("{meta_path}: no \"{k}\""))
+    };
     // The URDF path is relative to the corpus folder (the meta file's parent's parent).
     let urdf_path = dir.join("..").join(field("urdf")?);
-    let text = std::fs::read_to_string(&urdf_path).with_context(|| format!("{}: cannot read", urdf_path.display()))?;
+    let text = std::fs::read_to_string(&urdf_path)
+        .with_context(|| format!("{}: cannot read", urdf_path.display()))?;
     let model = parse_urdf(&text, &UrdfOptions::default())
         .map_err(|e| anyhow!("{}: {e}", urdf_path.display()))?
         .model;
     let targets_path = format!("{}.jsonl", meta_path.trim_end_matches(".meta.json"));
-    let file = std::fs::File::open(&targets_path).with_context(|| format!("{targets_path}: cannot open"))?;
+    let file = std::fs::File::open(&targets_path)
+        .with_context(|| format!("{targets_path}: cannot open"))?;
     let mut cases = Vec::new();
-    for (n, line) in std::io::BufReader::new(file).lines().enumerate().take(limit) {
+    for (n, line) in std::io::BufReader::new(file)
+        .lines()
+        .enumerate()
+        .take(limit)
+    {
         let line = line?;
         let at = |e: String| anyhow!("{targets_path}: line {}: {e}", n + 1);
         let v: Value = serde_json::from_str(&line).map_err(|e| at(e.to_string()))?;
@@ -299,12 +330,23 @@ fn corpus_cases(meta_path: &str, limit: usize) -> anyhow::Result<Cases> {
 }
 
 fn random_cases(m: &ArgMatches) -> anyhow::Result<Cases> {
-    let spec = m.get_one::<String>("model").ok_or_else(|| anyhow!("give META.json or --model"))?;
+    let spec = m
+        .get_one::<String>("model")
+        .ok_or_else(|| anyhow!("give META.json or --model"))?;
     let src = source::load(spec, false)?;
     let model = src.model;
-    let base = m.get_one::<String>("base").cloned().ok_or_else(|| anyhow!("--model needs --base LINK"))?;
-    let tip = m.get_one::<String>("tip").cloned().ok_or_else(|| anyhow!("--model needs --tip LINK"))?;
-    let (b, t) = (frame_named(&model, &src.label, &base)?, frame_named(&model, &src.label, &tip)?);
+    let base = m
+        .get_one::<String>("base")
+        .cloned()
+        .ok_or_else(|| anyhow!("--model needs --base LINK"))?;
+    let tip = m
+        .get_one::<String>("tip")
+        .cloned()
+        .ok_or_else(|| anyhow!("--model needs --tip LINK"))?;
+    let (b, t) = (
+        frame_named(&model, &src.label, &base)?,
+        frame_named(&model, &src.label, &tip)?,
+    );
     let n = m.get_one::<usize>("random").copied().unwrap_or(1000);
     let mut rng = kinetree::random::Rng::new(1);
     let mut data = kinetree::Data::new(&model);
@@ -312,8 +354,12 @@ fn random_cases(m: &ArgMatches) -> anyhow::Result<Cases> {
     let mut cases = Vec::with_capacity(n);
     for _ in 0..n {
         let q = configuration::random(&model, &mut rng);
-        kinetree::kinematics::frames_forward_kinematics(&model, &mut data, &q).map_err(|e| anyhow!("{e}"))?;
-        cases.push((data.world_from_frame[b].inverse_compose(&data.world_from_frame[t]), seed.clone()));
+        kinetree::kinematics::frames_forward_kinematics(&model, &mut data, &q)
+            .map_err(|e| anyhow!("{e}"))?;
+        cases.push((
+            data.world_from_frame[b].inverse_compose(&data.world_from_frame[t]),
+            seed.clone(),
+        ));
     }
     Ok((model, base, tip, cases))
 }

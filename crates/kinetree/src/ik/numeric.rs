@@ -15,6 +15,9 @@ use crate::model::{configuration, FrameId, JointKind, Model};
 use crate::random::Rng;
 use crate::spatial::Pose;
 
+/// The share of `max_iterations` (in percent) that a random restart may take.
+const RESTART_ITERATIONS_PERCENT: usize = 50;
+
 /// A reusable solver for one model: sized once, it allocates nothing per
 /// iteration (buffers only grow when a problem is larger than any before).
 pub struct IkSolver<'m> {
@@ -178,7 +181,13 @@ impl<'m> IkSolver<'m> {
             options.max_restarts
         };
         'attempts: loop {
-            let done = self.attempt(goals, options, solver, &mut iterations, start);
+            // Random restarts: most fail, so fail them fast and draw again.
+            let cap = if restarts == 0 {
+                options.max_iterations
+            } else {
+                (options.max_iterations * RESTART_ITERATIONS_PERCENT / 100).max(3)
+            };
+            let done = self.attempt(goals, options, solver, cap, &mut iterations, start);
             let (eval, converged, timed_out) = done;
             if eval.cost < best.cost {
                 best = eval;
@@ -404,6 +413,7 @@ impl<'m> IkSolver<'m> {
         goals: &[Goal],
         o: &IkOptions,
         solver: Solver,
+        cap: usize,
         iterations: &mut usize,
         start: Instant,
     ) -> (Eval, bool, bool) {
@@ -436,10 +446,10 @@ impl<'m> IkSolver<'m> {
         let mut it = 0;
         let mut last_cost = cur.cost;
         loop {
-            if it >= 2 * o.max_iterations {
+            if it >= 2 * cap {
                 break;
             }
-            if it >= o.max_iterations {
+            if it >= cap {
                 let closing_in = cur.cost < 0.1 * last_cost;
                 if !closing_in {
                     break;
