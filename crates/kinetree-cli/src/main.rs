@@ -193,6 +193,27 @@ fn cli() -> Command {
                 .arg(Arg::new("limit").long("limit").value_name("N").value_parser(clap::value_parser!(usize)).help("solve only the first N targets")),
         ))
         .subcommand(
+            Command::new("workspace")
+                .about("Where a frame can reach: Monte Carlo over the joint limits; volume (or area), bounds, reach")
+                .arg(model_arg())
+                .arg(Arg::new("frame").long("frame").value_name("LINK").required(true))
+                .arg(Arg::new("base").long("base").value_name("LINK").help("express points in this link's frame (its joints held at neutral)"))
+                .arg(Arg::new("samples").long("samples").value_name("N").default_value("100000").value_parser(clap::value_parser!(usize)))
+                .arg(Arg::new("voxel").long("voxel").value_name("M").value_parser(clap::value_parser!(f64)).help("voxel edge (m); default 1% of the reach bound"))
+                .arg(Arg::new("seed").long("seed").value_name("S").default_value("1").value_parser(clap::value_parser!(u64)))
+                .arg(Arg::new("out").long("out").value_name("points.ply|points.csv").help("write every sampled point"))
+                .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print JSON")),
+        )
+        .subcommand(
+            Command::new("manipulability")
+                .about("Yoshikawa manipulability, condition number and singular values of a frame's Jacobian")
+                .arg(model_arg())
+                .arg(floating_arg())
+                .arg(Arg::new("frame").long("frame").value_name("LINK").required(true))
+                .arg(Arg::new("q").long("q").value_name("JSON").help("joint values keyed by name (default neutral)"))
+                .arg(Arg::new("rows").long("rows").default_value("all").value_parser(["all", "position", "planar-xy"])),
+        )
+        .subcommand(
             Command::new("bench")
                 .about(
                     "Median time per call (ns) of each algorithm over 1000 random configurations",
@@ -223,6 +244,8 @@ fn run(matches: &ArgMatches) -> anyhow::Result<ExitCode> {
         Some(("fk", m)) => commands::kinematics::run_fk(m),
         Some(("jacobian", m)) => commands::kinematics::run_jacobian(m),
         Some(("bench", m)) => commands::bench::run(m),
+        Some(("workspace", m)) => commands::analysis::run_workspace(m),
+        Some(("manipulability", m)) => commands::analysis::run_manipulability(m),
         Some(("ik", m)) => commands::ik::run_ik(m),
         Some(("ik-bench", m)) => commands::ik::run_ik_bench(m),
         Some(("dynamics", m)) => commands::dynamics::run_dynamics(m),

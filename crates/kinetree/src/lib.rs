@@ -20,6 +20,7 @@
 //! assert!((p.x() - 1.0).abs() < 1e-12 && (p.y() - 1.0).abs() < 1e-12);
 //! ```
 
+pub mod analysis;
 pub mod data;
 pub mod dynamics;
 pub mod ik;

@@ -19,6 +19,14 @@ mod numeric;
 
 pub use numeric::IkSolver;
 
+/// Singular values and left singular vectors (by columns, `rows` long each)
+/// of a `rows × n` matrix given as `Jᵀ` stored by columns (`n × rows`).
+pub(crate) fn jacobian_svd(jt: &[Real], n: usize, rows: usize) -> (Vec<Real>, Vec<Real>) {
+    let (mut w, mut v, mut s) = (vec![0.0; n * rows], vec![0.0; rows * rows], vec![0.0; rows]);
+    linalg::jacobi_svd(jt, n, rows, &mut w, &mut v, &mut s);
+    (s, v)
+}
+
 use std::time::Duration;
 
 use crate::math::Real;

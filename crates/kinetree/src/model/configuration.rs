@@ -24,8 +24,17 @@ pub fn neutral(model: &Model) -> Vec<Real> {
 /// angles are drawn in [-π, π], unbounded translations in [-1, 1] m, rotations
 /// uniformly; mimic joints follow their source.
 pub fn random(model: &Model, rng: &mut Rng) -> Vec<Real> {
-    use std::f64::consts::PI;
     let mut q = neutral(model);
+    random_into(model, rng, &mut q);
+    q
+}
+
+/// [`random`] into an existing buffer of size `nq` (no allocation).
+pub fn random_into(model: &Model, rng: &mut Rng, q: &mut [Real]) {
+    use std::f64::consts::PI;
+    if q.len() != model.nq {
+        return;
+    }
     for j in &model.joints[1..] {
         let i = j.idx_q;
         let bounded = |k: usize, default: Real| {
@@ -44,7 +53,7 @@ pub fn random(model: &Model, rng: &mut Rng) -> Vec<Real> {
                 let (lo, hi) = bounded(i, 1.0);
                 q[i] = rng.uniform(lo, hi);
             }
-            JointKind::Spherical => put_quat(&mut q, i, &rng.unit_quaternion()),
+            JointKind::Spherical => put_quat(q, i, &rng.unit_quaternion()),
             JointKind::Planar => {
                 q[i] = rng.uniform(-1.0, 1.0);
                 q[i + 1] = rng.uniform(-1.0, 1.0);
@@ -55,13 +64,12 @@ pub fn random(model: &Model, rng: &mut Rng) -> Vec<Real> {
                     let (lo, hi) = bounded(i + k, 1.0);
                     q[i + k] = rng.uniform(lo, hi);
                 }
-                put_quat(&mut q, i + 3, &rng.unit_quaternion());
+                put_quat(q, i + 3, &rng.unit_quaternion());
             }
             JointKind::Fixed => {}
         }
     }
-    apply_mimic(model, &mut q);
-    q
+    apply_mimic(model, q);
 }
 
 /// `out = q ⊕ v`: the configuration reached from `q` moving at `v` for unit time.
