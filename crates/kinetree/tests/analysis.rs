@@ -120,7 +120,7 @@ fn volume_converges_and_results_do_not_depend_on_threads() {
     assert_eq!(one.dexterity, b.dexterity);
     assert_eq!(one.reach, b.reach);
     // Dexterity: voxels near the centre of the reach see more orientations than the rim.
-    assert!(b.dexterity.values().max().unwrap() > &10);
+    assert!(b.dexterity.iter().map(|(_, d)| *d).max().unwrap() > 10);
 }
 
 #[test]

@@ -77,7 +77,7 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         "bounds": {"min": map.min.0, "max": map.max.0},
         "reach": map.reach,
         "voxels": map.counts.len(),
-        "max_dexterity": map.dexterity.values().max().copied().unwrap_or(0),
+        "max_dexterity": map.dexterity.iter().map(|(_, d)| *d).max().unwrap_or(0),
         "seconds": seconds,
         "samples_per_second": map.samples as f64 / seconds.max(1e-12),
     });

@@ -24,7 +24,7 @@ pub struct WorkspaceOptions {
     pub base: Option<FrameId>,
     /// Keep every sampled point (for export).
     pub keep_points: bool,
-    /// Orientation bins per axis for the dexterity map.
+    /// Orientation bins per axis for the dexterity map (1 to 8).
     pub orientation_bins: usize,
 }
 
@@ -57,10 +57,10 @@ pub struct PlanarWorkspace {
 pub struct WorkspaceMap {
     pub samples: usize,
     pub voxel: Real,
-    /// Samples per voxel (integer voxel coordinates: `floor(p / voxel)`).
-    pub counts: HashMap<[i32; 3], u32, BuildHasherDefault<FastHasher>>,
-    /// Distinct orientation bins reached in each voxel.
-    pub dexterity: HashMap<[i32; 3], u32, BuildHasherDefault<FastHasher>>,
+    /// Samples per reached voxel (integer voxel coordinates `floor(p / voxel)`), sorted by voxel.
+    pub counts: Vec<([i32; 3], u32)>,
+    /// Distinct orientation bins reached in each voxel, sorted by voxel.
+    pub dexterity: Vec<([i32; 3], u32)>,
     pub min: Vec3,
     pub max: Vec3,
     /// Largest distance from the base origin (m).
@@ -110,11 +110,68 @@ impl std::fmt::Display for WorkspaceError {
 
 impl std::error::Error for WorkspaceError {}
 
+/// Merges two sorted lists.
+fn merge_sorted(a: &[u64], b: &[u64]) -> Vec<u64> {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i] <= b[j] {
+            out.push(a[i]);
+            i += 1;
+        } else {
+            out.push(b[j]);
+            j += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+    out
+}
+
 /// Samples per chunk: each chunk has its own generator, seeded by
 /// (seed, chunk), so that the result does not depend on the thread count.
 const CHUNK: usize = 16_384;
 
+/// Voxel keys packed into one integer (21 bits a coordinate), and with an
+/// orientation bin (18 bits a coordinate, 9 for the bin): sorting these is
+/// much faster than hashing every sample. `None` when out of range.
+fn pack(k: [i32; 3]) -> Option<u64> {
+    let mut x = 0u64;
+    for c in k {
+        let v = i64::from(c) + (1 << 20);
+        if !(0..1 << 21).contains(&v) {
+            return None;
+        }
+        x = (x << 21) | v as u64;
+    }
+    Some(x)
+}
+
+fn unpack(x: u64) -> [i32; 3] {
+    let c = |shift: u32| (((x >> shift) & ((1 << 21) - 1)) as i64 - (1 << 20)) as i32;
+    [c(42), c(21), c(0)]
+}
+
+fn pack_oriented(k: [i32; 3], bin: u32) -> Option<u64> {
+    let mut x = 0u64;
+    for c in k {
+        let v = i64::from(c) + (1 << 17);
+        if !(0..1 << 18).contains(&v) || bin >= 1 << 9 {
+            return None;
+        }
+        x = (x << 18) | v as u64;
+    }
+    Some((x << 9) | u64::from(bin))
+}
+
+/// Samples above which keys are hashed as they come instead of sorted at the
+/// end (the sorted lists take 16 bytes a sample).
+const SORT_LIMIT: usize = 20_000_000;
+
 struct Partial {
+    /// Packed keys of every sample, and of every (voxel, orientation bin), when packing fits.
+    keys: Vec<u64>,
+    oriented: Vec<u64>,
     counts: HashMap<[i32; 3], u32, BuildHasherDefault<FastHasher>>,
     orientations: HashMap<([i32; 3], u32), (), BuildHasherDefault<FastHasher>>,
     min: Vec3,
@@ -176,10 +233,13 @@ pub fn sample_workspace(
     let held: Vec<usize> = o.base.map_or(Vec::new(), |b| {
         model.support(model.frames[b].parent_joint).to_vec()
     });
-    let bins = o.orientation_bins.max(1) as Real;
+    let bins = o.orientation_bins.clamp(1, 8) as Real;
+    let sort = o.samples <= SORT_LIMIT;
     let run = |t: usize| -> Partial {
         let mut data = Data::new(model);
         let mut part = Partial {
+            keys: Vec::new(),
+            oriented: Vec::new(),
             counts: HashMap::default(),
             orientations: HashMap::default(),
             min: Vec3::new(Real::INFINITY, Real::INFINITY, Real::INFINITY),
@@ -211,13 +271,21 @@ pub fn sample_workspace(
                     (p.y() / voxel).floor() as i32,
                     (p.z() / voxel).floor() as i32,
                 ];
-                *part.counts.entry(key).or_insert(0) += 1;
                 // Orientation bin: the unit quaternion (w ≥ 0) quantised on its x, y, z.
                 let r = Quat::from_rotation(&pose.rotation).0;
                 let cell =
                     |x: Real| (((x + 1.0) * 0.5 * bins) as i64).clamp(0, bins as i64 - 1) as u32;
                 let ob = cell(r[0]) + (bins as u32) * (cell(r[1]) + (bins as u32) * cell(r[2]));
-                part.orientations.insert((key, ob), ());
+                match (sort, pack(key), pack_oriented(key, ob)) {
+                    (true, Some(k), Some(ok)) => {
+                        part.keys.push(k);
+                        part.oriented.push(ok);
+                    }
+                    _ => {
+                        *part.counts.entry(key).or_insert(0) += 1;
+                        part.orientations.insert((key, ob), ());
+                    }
+                }
                 for k in 0..3 {
                     part.min.0[k] = part.min.0[k].min(p.0[k]);
                     part.max.0[k] = part.max.0[k].max(p.0[k]);
@@ -233,6 +301,10 @@ pub fn sample_workspace(
                 part.points.push((chunk, pts));
             }
         }
+        // Sorted here, on every thread, so that merging is a linear pass.
+        part.keys.sort_unstable();
+        part.oriented.sort_unstable();
+        part.oriented.dedup();
         part
     };
     let parts: Vec<Partial> = if threads == 1 {
@@ -246,8 +318,8 @@ pub fn sample_workspace(
     let mut map = WorkspaceMap {
         samples: o.samples,
         voxel,
-        counts: HashMap::default(),
-        dexterity: HashMap::default(),
+        counts: Vec::new(),
+        dexterity: Vec::new(),
         min: Vec3::new(Real::INFINITY, Real::INFINITY, Real::INFINITY),
         max: Vec3::new(Real::NEG_INFINITY, Real::NEG_INFINITY, Real::NEG_INFINITY),
         reach: 0.0,
@@ -257,13 +329,18 @@ pub fn sample_workspace(
     };
     let (mut sum, mut outer) = (Vec3::ZERO, Mat3::ZERO);
     let mut chunks_points = Vec::new();
-    let mut orientations: HashMap<([i32; 3], u32), (), BuildHasherDefault<FastHasher>> =
+    let (mut keys, mut oriented): (Vec<u64>, Vec<u64>) = (Vec::new(), Vec::new());
+    let mut hashed: HashMap<[i32; 3], u32, BuildHasherDefault<FastHasher>> = HashMap::default();
+    let mut hashed_orientations: HashMap<([i32; 3], u32), (), BuildHasherDefault<FastHasher>> =
         HashMap::default();
     for part in parts {
         for (k, c) in part.counts {
-            *map.counts.entry(k).or_insert(0) += c;
+            *hashed.entry(k).or_insert(0) += c;
         }
-        orientations.extend(part.orientations);
+        hashed_orientations.extend(part.orientations);
+        keys = merge_sorted(&keys, &part.keys);
+        oriented = merge_sorted(&oriented, &part.oriented);
+        oriented.dedup();
         for k in 0..3 {
             map.min.0[k] = map.min.0[k].min(part.min.0[k]);
             map.max.0[k] = map.max.0[k].max(part.max.0[k]);
@@ -273,8 +350,36 @@ pub fn sample_workspace(
         outer = outer.add(&part.outer);
         chunks_points.extend(part.points);
     }
-    for (k, _) in orientations.keys() {
-        *map.dexterity.entry(*k).or_insert(0) += 1;
+    let unpack_oriented = |ok: u64| {
+        let k = ok >> 9;
+        [0, 1, 2].map(|a| (((k >> (18 * (2 - a))) & ((1 << 18) - 1)) as i64 - (1 << 17)) as i32)
+    };
+    if hashed.is_empty() {
+        // Everything was packed: the runs are sorted and unique already.
+        map.counts = keys
+            .chunk_by(|a, b| a == b)
+            .map(|run| (unpack(run[0]), run.len() as u32))
+            .collect();
+        map.dexterity = oriented
+            .chunk_by(|a, b| a >> 9 == b >> 9)
+            .map(|run| (unpack_oriented(run[0]), run.len() as u32))
+            .collect();
+    } else {
+        for run in keys.chunk_by(|a, b| a == b) {
+            *hashed.entry(unpack(run[0])).or_insert(0) += run.len() as u32;
+        }
+        map.counts = hashed.into_iter().collect();
+        map.counts.sort_unstable_by_key(|(k, _)| *k);
+        for ok in &oriented {
+            hashed_orientations.insert((unpack_oriented(*ok), (ok & 511) as u32), ());
+        }
+        let mut per_voxel: Vec<[i32; 3]> =
+            hashed_orientations.into_keys().map(|(k, _)| k).collect();
+        per_voxel.sort_unstable();
+        map.dexterity = per_voxel
+            .chunk_by(|a, b| a == b)
+            .map(|run| (run[0], run.len() as u32))
+            .collect();
     }
     chunks_points.sort_by_key(|(c, _)| *c);
     map.points = chunks_points.into_iter().flat_map(|(_, p)| p).collect();
@@ -302,7 +407,7 @@ fn planar_area(map: &WorkspaceMap, sum: Vec3, outer: Mat3, n: Real) -> Option<Pl
         .max_by(|&a, &b| normal.0[a].abs().total_cmp(&normal.0[b].abs()))
         .unwrap_or(2);
     let mut pixels: HashMap<[i32; 2], (), BuildHasherDefault<FastHasher>> = HashMap::default();
-    for k in map.counts.keys() {
+    for (k, _) in &map.counts {
         let (a, b) = match axis {
             0 => (k[1], k[2]),
             1 => (k[0], k[2]),
