@@ -56,6 +56,70 @@ pub(crate) fn cholesky_substitute(a: &[Real], n: usize, b: &mut [Real]) {
     }
 }
 
+/// `step = Jᵀ (J Jᵀ + damping·I)⁻¹ e` for an M × n matrix `J` stored by
+/// columns (`jw[c·M .. (c+1)·M]`): the damped least-squares step solved in
+/// the M-dimensional task space, with M fixed so that the compiler unrolls
+/// it. Equal to `(JᵀJ + damping·I)⁻¹ Jᵀ e`. False if not positive definite.
+pub(crate) fn row_space_step<const M: usize>(
+    jw: &[Real],
+    n: usize,
+    e: &[Real],
+    damping: Real,
+    step: &mut [Real],
+) -> bool {
+    let mut a = [[0.0; M]; M];
+    for col in jw[..n * M].chunks_exact(M) {
+        for r in 0..M {
+            for c in 0..=r {
+                a[r][c] += col[r] * col[c];
+            }
+        }
+    }
+    for (r, row) in a.iter_mut().enumerate() {
+        row[r] += damping;
+    }
+    // A = L D Lᵀ in place (unit L below the diagonal, D on it): no square
+    // roots, one division a row.
+    let mut inv_d = [0.0; M];
+    for c in 0..M {
+        let mut d = a[c][c];
+        for k in 0..c {
+            d -= a[c][k] * a[c][k] * a[k][k];
+        }
+        if !(d > 1e-300 && d.is_finite()) {
+            return false;
+        }
+        a[c][c] = d;
+        inv_d[c] = 1.0 / d;
+        for r in c + 1..M {
+            let mut x = a[r][c];
+            for k in 0..c {
+                x -= a[r][k] * a[c][k] * a[k][k];
+            }
+            a[r][c] = x * inv_d[c];
+        }
+    }
+    let mut y = [0.0; M];
+    y.copy_from_slice(&e[..M]);
+    for r in 0..M {
+        for k in 0..r {
+            y[r] -= a[r][k] * y[k];
+        }
+    }
+    for r in 0..M {
+        y[r] *= inv_d[r];
+    }
+    for r in (0..M).rev() {
+        for k in r + 1..M {
+            y[r] -= a[k][r] * y[k];
+        }
+    }
+    for (s, col) in step[..n].iter_mut().zip(jw[..n * M].chunks_exact(M)) {
+        *s = col.iter().zip(&y).map(|(j, y)| j * y).sum();
+    }
+    true
+}
+
 /// Singular value decomposition `J = U Σ Vᵀ` of an m × n matrix stored by
 /// columns (column `c` at `j[c·m .. (c+1)·m]`), by one-sided Jacobi
 /// rotations on its columns. On return `w` (same layout) holds the columns
@@ -132,6 +196,24 @@ mod tests {
         assert!((4.0 * b[0] + b[1] - 1.0).abs() < 1e-14 && (b[0] + 3.0 * b[1] - 2.0).abs() < 1e-14);
         let mut a = [1.0, 2.0, 2.0, 1.0];
         assert!(!cholesky_solve(&mut a, 2, &mut [0.0, 0.0]));
+    }
+
+    #[test]
+    fn row_space_step_equals_the_joint_space_solution() {
+        // J: 3 × 4 by columns.
+        let j = [1.0, 0.5, 0.0, 2.0, -1.0, 1.0, 0.0, 3.0, 1.0, -1.0, 2.0, 1.0];
+        let e = [0.3, -0.2, 0.5];
+        let mut step = [0.0; 4];
+        assert!(row_space_step::<3>(&j, 4, &e, 0.1, &mut step));
+        // (JᵀJ + 0.1 I) step = Jᵀ e
+        for r in 0..4 {
+            let lhs: f64 = (0..4)
+                .map(|c| (0..3).map(|k| j[r * 3 + k] * j[c * 3 + k]).sum::<f64>() * step[c])
+                .sum::<f64>()
+                + 0.1 * step[r];
+            let rhs: f64 = (0..3).map(|k| j[r * 3 + k] * e[k]).sum();
+            assert!((lhs - rhs).abs() < 1e-12);
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use super::linalg::{cholesky_factor, cholesky_substitute, jacobi_svd};
+use super::linalg::{cholesky_factor, cholesky_substitute, jacobi_svd, row_space_step};
 use super::{Goal, IkOptions, IkReport, IkStatus, Solver};
 use crate::data::Data;
 use crate::kinematics::{forward_kinematics_support, frame_jacobian, Jacobian, Reference};
@@ -538,6 +538,16 @@ impl<'m> IkSolver<'m> {
             self.g[c] = dot(&self.jm_work[c * m..(c + 1) * m], &self.e[..m]);
         }
         let damped = |s: &mut Self, damping: Real| -> Option<()> {
+            // One pose or position goal: solve in its fixed-size task space
+            // (the null-space pull needs the joint-space factor instead).
+            if !s.refining && (m == 6 || m == 3) {
+                let ok = if m == 6 {
+                    row_space_step::<6>(&s.jm_work, n, &s.e, damping, &mut s.step)
+                } else {
+                    row_space_step::<3>(&s.jm_work, n, &s.e, damping, &mut s.step)
+                };
+                return ok.then_some(());
+            }
             for r in 0..n {
                 for c in 0..=r {
                     let x = dot(
