@@ -60,6 +60,7 @@ pub(crate) fn cholesky_substitute(a: &[Real], n: usize, b: &mut [Real]) {
 /// columns (`jw[c·M .. (c+1)·M]`): the damped least-squares step solved in
 /// the M-dimensional task space, with M fixed so that the compiler unrolls
 /// it. Equal to `(JᵀJ + damping·I)⁻¹ Jᵀ e`. False if not positive definite.
+#[allow(clippy::needless_range_loop)] // Index arithmetic reads as the textbook LDLᵀ.
 pub(crate) fn row_space_step<const M: usize>(
     jw: &[Real],
     n: usize,
