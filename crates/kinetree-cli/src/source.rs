@@ -68,3 +68,24 @@ impl Source {
         }
     }
 }
+
+/// The frame called `name` (links first), or an error listing the links.
+pub fn frame_named(
+    model: &Model,
+    label: &str,
+    name: &str,
+) -> anyhow::Result<kinetree::model::FrameId> {
+    use kinetree::model::FrameKind;
+    model.frame_id(name).ok_or_else(|| {
+        let links: Vec<&str> = model
+            .frames
+            .iter()
+            .filter(|f| f.kind == FrameKind::Body)
+            .map(|f| f.name.as_str())
+            .collect();
+        anyhow::anyhow!(
+            "{label}: no link or frame named `{name}`; links are: {}",
+            links.join(", ")
+        )
+    })
+}

@@ -25,6 +25,7 @@ pub mod data;
 pub mod dynamics;
 pub mod ik;
 pub mod kinematics;
+mod linalg;
 pub mod math;
 pub mod model;
 pub mod random;

@@ -7,8 +7,7 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context};
 use clap::ArgMatches;
 use kinetree::analysis::{conditioning, sample_workspace, Rows, WorkspaceOptions};
-use kinetree::model::FrameKind;
-use kinetree::{Data, Model};
+use kinetree::Data;
 use kinetree_formats::json::q_from_json;
 use serde_json::{json, Value};
 
@@ -16,26 +15,11 @@ use super::kinematics::model_spec;
 use crate::batch::write_readable;
 use crate::source;
 
-fn frame(model: &Model, label: &str, name: &str) -> anyhow::Result<usize> {
-    model.frame_id(name).ok_or_else(|| {
-        anyhow!(
-            "{label}: no link or frame named `{name}`; links are: {}",
-            model
-                .frames
-                .iter()
-                .filter(|f| f.kind == FrameKind::Body)
-                .map(|f| f.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    })
-}
-
 pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), false)?;
     src.print_warnings();
     let model = &src.model;
-    let tip = frame(
+    let tip = source::frame_named(
         model,
         &src.label,
         m.get_one::<String>("frame")
@@ -44,7 +28,7 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     )?;
     let base = m
         .get_one::<String>("base")
-        .map(|b| frame(model, &src.label, b))
+        .map(|b| source::frame_named(model, &src.label, b))
         .transpose()?;
     let samples = *m.get_one::<usize>("samples").unwrap_or(&100_000);
     if samples == 0 || samples > 1_000_000_000 {
@@ -138,7 +122,7 @@ pub fn run_manipulability(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
     src.print_warnings();
     let model = &src.model;
-    let tip = frame(
+    let tip = source::frame_named(
         model,
         &src.label,
         m.get_one::<String>("frame")

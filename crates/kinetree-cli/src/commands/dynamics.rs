@@ -87,14 +87,21 @@ fn positive(m: &ArgMatches, name: &str) -> anyhow::Result<f64> {
 }
 
 /// Reads a torque schedule: JSON lines `{"t", "tau"}`, times increasing.
-fn read_schedule(model: &Model, path: &str) -> anyhow::Result<TorqueSchedule> {
-    let f = std::fs::File::open(path)
-        .with_context(|| format!("{path}: cannot open the torque schedule"))?;
-    let mut s = TorqueSchedule {
-        times: Vec::new(),
-        torques: Vec::new(),
+/// Reads timed JSON lines (`-` for stdin), calling `each(t, line)`; errors
+/// name the file and the line.
+fn read_timed_lines(
+    path: &str,
+    what: &str,
+    mut each: impl FnMut(f64, &Value) -> Result<(), String>,
+) -> anyhow::Result<()> {
+    let reader: Box<dyn BufRead> = if path == "-" {
+        Box::new(std::io::stdin().lock())
+    } else {
+        Box::new(std::io::BufReader::new(
+            std::fs::File::open(path).with_context(|| format!("{path}: cannot open the {what}"))?,
+        ))
     };
-    for (n, line) in std::io::BufReader::new(f).lines().enumerate() {
+    for (n, line) in reader.lines().enumerate() {
         let line = line.with_context(|| format!("{path}: line {}: cannot read", n + 1))?;
         if line.trim().is_empty() {
             continue;
@@ -105,16 +112,26 @@ fn read_schedule(model: &Model, path: &str) -> anyhow::Result<TorqueSchedule> {
             .as_f64()
             .filter(|t| t.is_finite())
             .ok_or_else(|| at("expected a number \"t\" (s)".into()))?;
-        if s.times.last().is_some_and(|&last| t <= last) {
-            return Err(at(format!(
-                "times must increase; {t} follows {}",
-                s.times[s.times.len() - 1]
-            )));
-        }
-        let tau = v_field(model, &v, "tau").map_err(at)?;
-        s.times.push(t);
-        s.torques.push(tau);
+        each(t, &v).map_err(at)?;
     }
+    Ok(())
+}
+
+fn read_schedule(model: &Model, path: &str) -> anyhow::Result<TorqueSchedule> {
+    let mut s = TorqueSchedule {
+        times: Vec::new(),
+        torques: Vec::new(),
+    };
+    read_timed_lines(path, "torque schedule", |t, v| {
+        if let Some(&last) = s.times.last() {
+            if t <= last {
+                return Err(format!("times must increase; {t} follows {last}"));
+            }
+        }
+        s.torques.push(v_field(model, v, "tau")?);
+        s.times.push(t);
+        Ok(())
+    })?;
     if s.times.is_empty() {
         bail!("{path}: the torque schedule has no lines");
     }
@@ -230,28 +247,12 @@ pub fn run_inverse_dynamics(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("motion")
         .map(String::as_str)
         .unwrap_or("-");
-    let reader: Box<dyn BufRead> = if path == "-" {
-        Box::new(std::io::stdin().lock())
-    } else {
-        Box::new(std::io::BufReader::new(
-            std::fs::File::open(path).with_context(|| format!("{path}: cannot open the motion"))?,
-        ))
-    };
     let (mut times, mut qs) = (Vec::new(), Vec::new());
-    for (n, line) in reader.lines().enumerate() {
-        let line = line.with_context(|| format!("{path}: line {}: cannot read", n + 1))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let at = |e: String| anyhow!("{path}: line {}: {e}", n + 1);
-        let v: Value = serde_json::from_str(&line).map_err(|e| at(format!("not JSON: {e}")))?;
-        let t = v["t"]
-            .as_f64()
-            .filter(|t| t.is_finite())
-            .ok_or_else(|| at("expected a number \"t\" (s)".into()))?;
+    read_timed_lines(path, "motion", |t, v| {
+        qs.push(q_from_json(model, q_field(v))?);
         times.push(t);
-        qs.push(q_from_json(model, q_field(&v)).map_err(at)?);
-    }
+        Ok(())
+    })?;
     let profile = inverse_dynamics_along(model, &times, &qs).map_err(|e| anyhow!("{path}: {e}"))?;
     let mut out = BufWriter::new(std::io::stdout().lock());
     for (k, t) in times.iter().enumerate() {

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, bail, Context};
 use clap::ArgMatches;
 use kinetree::ik::{default_seed, Goal, GoalKind, IkOptions, IkReport, IkSolver, Solver};
-use kinetree::model::{configuration, FrameId, FrameKind};
+use kinetree::model::configuration;
 use kinetree::spatial::Pose;
 use kinetree::Model;
 use kinetree_formats::json::{pose_from_json, q_from_json, q_to_json};
@@ -17,21 +17,6 @@ use serde_json::{json, Value};
 use super::kinematics::model_spec;
 use crate::batch::for_each_input;
 use crate::source;
-
-fn frame_named(model: &Model, label: &str, name: &str) -> anyhow::Result<FrameId> {
-    model.frame_id(name).ok_or_else(|| {
-        anyhow!(
-            "{label}: no link or frame named `{name}`; links are: {}",
-            model
-                .frames
-                .iter()
-                .filter(|f| f.kind == FrameKind::Body)
-                .map(|f| f.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    })
-}
 
 /// The character solvers, by name (position goals only).
 #[derive(Clone, Copy, PartialEq)]
@@ -106,7 +91,7 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
     src.print_warnings();
     let model = &src.model;
-    let frame = frame_named(
+    let frame = source::frame_named(
         model,
         &src.label,
         m.get_one::<String>("frame")
@@ -115,7 +100,7 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     )?;
     let base = m
         .get_one::<String>("base")
-        .map(|b| frame_named(model, &src.label, b))
+        .map(|b| source::frame_named(model, &src.label, b))
         .transpose()?;
     let character = character_solver(m);
     let kind = if m.get_flag("position-only") || character.is_some() {
@@ -210,8 +195,8 @@ pub fn run_ik_bench(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         )?,
         None => random_cases(m)?,
     };
-    let base = frame_named(&model, "ik-bench", &base_name)?;
-    let tip = frame_named(&model, "ik-bench", &tip_name)?;
+    let base = source::frame_named(&model, "ik-bench", &base_name)?;
+    let tip = source::frame_named(&model, "ik-bench", &tip_name)?;
     let options = options_from(m)?;
     let character = character_solver(m);
     let character_options = kinetree::ik::ccd::CharacterOptions {
@@ -344,8 +329,8 @@ fn random_cases(m: &ArgMatches) -> anyhow::Result<Cases> {
         .cloned()
         .ok_or_else(|| anyhow!("--model needs --tip LINK"))?;
     let (b, t) = (
-        frame_named(&model, &src.label, &base)?,
-        frame_named(&model, &src.label, &tip)?,
+        source::frame_named(&model, &src.label, &base)?,
+        source::frame_named(&model, &src.label, &tip)?,
     );
     let n = m.get_one::<usize>("random").copied().unwrap_or(1000);
     let mut rng = kinetree::random::Rng::new(1);

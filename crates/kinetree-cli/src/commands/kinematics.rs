@@ -2,7 +2,6 @@
 
 use std::process::ExitCode;
 
-use anyhow::anyhow;
 use clap::ArgMatches;
 use kinetree::kinematics::{frame_jacobian, frames_forward_kinematics, Jacobian, Reference};
 use kinetree::model::FrameKind;
@@ -39,19 +38,7 @@ pub fn run_jacobian(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("frame")
         .map(String::as_str)
         .unwrap_or("");
-    let frame = model.frame_id(frame_name).ok_or_else(|| {
-        anyhow!(
-            "{}: no link or frame named `{frame_name}`; links are: {}",
-            src.label,
-            model
-                .frames
-                .iter()
-                .filter(|f| f.kind == FrameKind::Body)
-                .map(|f| f.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    })?;
+    let frame = source::frame_named(model, &src.label, frame_name)?;
     let reference = m
         .get_one::<String>("reference")
         .and_then(|r| Reference::from_name(r))

@@ -131,7 +131,7 @@ pub fn forward_dynamics<'d>(
 
 /// Inverts the symmetric positive definite `n × n` matrix `m` (row-major,
 /// overwritten) into `out`, by Cholesky. False when a pivot is not positive
-/// enough to trust.
+/// enough to trust (a massless body).
 fn invert_spd(m: &mut [Real; 36], n: usize, out: &mut [Real; 36]) -> bool {
     if n == 1 {
         if !(m[0] > 1e-14 && m[0].is_finite()) {
@@ -141,44 +141,18 @@ fn invert_spd(m: &mut [Real; 36], n: usize, out: &mut [Real; 36]) -> bool {
         return true;
     }
     let scale = (0..n).map(|k| m[k * n + k].abs()).fold(0.0, Real::max);
-    // Cholesky: m = L Lᵀ, L in the lower triangle of m.
-    for c in 0..n {
-        let mut d = m[c * n + c];
-        for k in 0..c {
-            d -= m[c * n + k] * m[c * n + k];
-        }
-        if !(d > 1e-14 * scale.max(1e-300) && d > 1e-14 && d.is_finite()) {
-            return false;
-        }
-        let d = d.sqrt();
-        m[c * n + c] = d;
-        for r in c + 1..n {
-            let mut x = m[r * n + c];
-            for k in 0..c {
-                x -= m[r * n + k] * m[c * n + k];
-            }
-            m[r * n + c] = x / d;
-        }
+    if !(scale > 1e-14) || !crate::linalg::cholesky_factor(&mut m[..n * n], n) {
+        return false;
     }
-    // Columns of the inverse: solve L Lᵀ x = e_col.
+    if (0..n).any(|k| m[k * n + k] * m[k * n + k] <= 1e-14 * scale) {
+        return false;
+    }
     for col in 0..n {
-        let mut y = [0.0; 6];
+        let mut e = [0.0; 6];
+        e[col] = 1.0;
+        crate::linalg::cholesky_substitute(&m[..n * n], n, &mut e[..n]);
         for r in 0..n {
-            let mut x = if r == col { 1.0 } else { 0.0 };
-            for k in 0..r {
-                x -= m[r * n + k] * y[k];
-            }
-            y[r] = x / m[r * n + r];
-        }
-        for r in (0..n).rev() {
-            let mut x = y[r];
-            for k in r + 1..n {
-                x -= m[k * n + r] * y[k];
-            }
-            y[r] = x / m[r * n + r];
-        }
-        for r in 0..n {
-            out[r * n + col] = y[r];
+            out[r * n + col] = e[r];
         }
     }
     true

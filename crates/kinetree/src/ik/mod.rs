@@ -14,7 +14,6 @@
 pub mod ccd;
 pub mod closed_form;
 pub mod fabrik;
-mod linalg;
 mod numeric;
 
 pub use numeric::IkSolver;
@@ -23,7 +22,7 @@ pub use numeric::IkSolver;
 /// of a `rows × n` matrix given as `Jᵀ` stored by columns (`n × rows`).
 pub(crate) fn jacobian_svd(jt: &[Real], n: usize, rows: usize) -> (Vec<Real>, Vec<Real>) {
     let (mut w, mut v, mut s) = (vec![0.0; n * rows], vec![0.0; rows * rows], vec![0.0; rows]);
-    linalg::jacobi_svd(jt, n, rows, &mut w, &mut v, &mut s);
+    crate::linalg::jacobi_svd(jt, n, rows, &mut w, &mut v, &mut s);
     (s, v)
 }
 

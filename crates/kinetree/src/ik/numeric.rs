@@ -6,10 +6,10 @@
 
 use std::time::Instant;
 
-use super::linalg::{cholesky_factor, cholesky_substitute, jacobi_svd, row_space_step};
 use super::{Goal, IkOptions, IkReport, IkStatus, Solver};
 use crate::data::Data;
 use crate::kinematics::{forward_kinematics_support, frame_jacobian, Jacobian, Reference};
+use crate::linalg::{cholesky_factor, cholesky_substitute, jacobi_svd, row_space_step};
 use crate::math::{Quat, Real, Vec3};
 use crate::model::{configuration, FrameId, JointKind, Model};
 use crate::random::Rng;

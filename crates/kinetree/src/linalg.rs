@@ -1,4 +1,4 @@
-//! Small dense linear algebra for the IK solvers: Cholesky solves and a
+//! Small dense linear algebra for the solvers (ABA's joint blocks, IK): Cholesky solves and a
 //! one-sided Jacobi SVD, on row-major slices, allocation-free.
 
 use crate::math::Real;
