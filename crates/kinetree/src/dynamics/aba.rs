@@ -141,7 +141,8 @@ fn invert_spd(m: &mut [Real; 36], n: usize, out: &mut [Real; 36]) -> bool {
         return true;
     }
     let scale = (0..n).map(|k| m[k * n + k].abs()).fold(0.0, Real::max);
-    if !(scale > 1e-14) || !crate::linalg::cholesky_factor(&mut m[..n * n], n) {
+    // (NaN scales fail too: no comparison with NaN holds.)
+    if scale.is_nan() || scale <= 1e-14 || !crate::linalg::cholesky_factor(&mut m[..n * n], n) {
         return false;
     }
     if (0..n).any(|k| m[k * n + k] * m[k * n + k] <= 1e-14 * scale) {
