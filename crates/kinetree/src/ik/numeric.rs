@@ -15,6 +15,9 @@ use crate::model::{configuration, FrameId, JointKind, Model};
 use crate::random::Rng;
 use crate::spatial::Pose;
 
+/// The share of each joint's range kept clear of its limits by random restarts.
+const RESTART_MARGIN: Real = 0.1;
+
 /// The share of `max_iterations` (in percent) that a random restart may take.
 const RESTART_ITERATIONS_PERCENT: usize = 50;
 
@@ -850,7 +853,9 @@ impl<'m> IkSolver<'m> {
                     } else {
                         d
                     };
-                    self.q[i] = rng.uniform(lo, hi);
+                    // Keep restarts off the limits, where failed attempts end.
+                    let margin = RESTART_MARGIN * (hi - lo);
+                    self.q[i] = rng.uniform(lo + margin, hi - margin);
                 }
                 JointKind::Spherical => {
                     let r = rng.unit_quaternion();
