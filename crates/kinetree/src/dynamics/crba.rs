@@ -4,9 +4,11 @@
 
 use crate::data::Data;
 use crate::kinematics::compute_joint_jacobians;
+use crate::math::Vec3;
 use crate::math::{DimError, Real};
+use crate::model::JointKind;
 use crate::model::Model;
-use crate::spatial::{Force, Motion};
+use crate::spatial::{Force, Motion, SpatialInertia};
 
 /// `M(q)`, nv × nv, symmetric positive (semi-)definite, into `data.mass_matrix`
 /// (row-major, both triangles).
@@ -18,11 +20,11 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[Real]) -> Result<&'d [Re
     let composite = &mut data.dynamics.composite;
     for ((c, body), pose) in composite
         .iter_mut()
-        .zip(&model.body_inertias)
+        .zip(&model.inertias)
         .zip(&data.world_from_joint)
         .skip(1)
     {
-        *c = body.transformed(pose);
+        *c = SpatialInertia::from_center_form(body, pose);
     }
     // Plain slices, so that stores into M are not feared to move the Vecs.
     let cols = data.joint_jacobians.cols.as_slice();
@@ -32,7 +34,14 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[Real]) -> Result<&'d [Re
     for i in (1..model.njoints()).rev() {
         let j = &model.joints[i];
         for col in j.idx_v..j.idx_v + j.nv {
-            forces[col] = composite[i].apply(Motion::from_array(&cols[col]));
+            let c = &cols[col];
+            // A floating joint's first three columns are pure translations: I (v, 0) = (m v, h × v).
+            forces[col] = if j.kind == JointKind::Floating && col < j.idx_v + 3 {
+                let v = Vec3::new(c[0], c[1], c[2]);
+                Force::new(v.scale(composite[i].mass), composite[i].h.cross(v))
+            } else {
+                composite[i].apply(Motion::from_array(c))
+            };
         }
         // Joint i's rows against the columns of its subtree, which is
         // contiguous in v: M[r][c] = S_rᵀ I_c S_c (upper triangle).

@@ -82,6 +82,9 @@ mod tests {
         let x = Pose::from_xyz_rpy(Vec3::new(0.5, -1.0, 2.0), Vec3::new(1.0, -0.3, 0.7));
         let direct = SpatialInertia::from(&a.transformed(&x));
         let via = SpatialInertia::from(&a).transformed(&x);
+        let centred = SpatialInertia::from_center_form(&a, &x);
+        assert!((direct.h - centred.h).norm() < 1e-14);
+        assert!(direct.rot_origin.max_abs_diff(&centred.rot_origin) < 1e-13);
         assert!((direct.h - via.h).norm() < 1e-14);
         assert!(direct.rot_origin.max_abs_diff(&via.rot_origin) < 1e-13);
         let mut sum = SpatialInertia::from(&a);
@@ -161,6 +164,35 @@ impl SpatialInertia {
         self.mass += o.mass;
         self.h += o.h;
         self.rot_origin = self.rot_origin.add(&o.rot_origin);
+    }
+}
+
+impl SpatialInertia {
+    /// A body given about its center of mass in frame `b`, seen from frame
+    /// `a` (`a_from_b`): cheaper than [`SpatialInertia::transformed`] because
+    /// the inertia about the center rotates without the shift terms.
+    #[inline(always)]
+    pub fn from_center_form(i: &Inertia, a_from_b: &Pose) -> SpatialInertia {
+        let m = i.mass;
+        if m == 0.0 && i.inertia_com == Mat3::ZERO {
+            return SpatialInertia::ZERO;
+        }
+        let c = a_from_b.transform_point(i.com);
+        let mc = c.scale(m);
+        // I_o = R I_c Rᵀ + m (|c|² 1 - c cᵀ)
+        let mut rot = i
+            .inertia_com
+            .rotate_symmetric(&a_from_b.rotation)
+            .sub(&Mat3::outer(mc, c));
+        let d = mc.dot(c);
+        rot.0[0][0] += d;
+        rot.0[1][1] += d;
+        rot.0[2][2] += d;
+        SpatialInertia {
+            mass: m,
+            h: mc,
+            rot_origin: rot,
+        }
     }
 }
 
