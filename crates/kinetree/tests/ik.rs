@@ -12,7 +12,7 @@ use kinetree::ik::fabrik::fabrik;
 use kinetree::ik::{default_seed, Goal, GoalKind, IkOptions, IkReport, IkSolver, IkStatus, Solver};
 use kinetree::kinematics::frames_forward_kinematics;
 use kinetree::math::{Mat3, Vec3};
-use kinetree::model::{builtin, configuration, JointKind, JointSpec, ModelBuilder};
+use kinetree::model::{builtin, configuration, JointKind};
 use kinetree::random::Rng;
 use kinetree::spatial::Pose;
 use kinetree::{Data, Model};
@@ -295,41 +295,14 @@ fn two_bone_reaches_with_the_knee_towards_the_pole() {
     assert!(two_bone(&model, &mut data, &q, &wrong, target, &options).is_err());
 }
 
-/// A 10-link chain of 0.1 m links: hinges alternating about z and y, or ball joints.
-fn ten_link_chain(kind: JointKind) -> Model {
-    let mut b = ModelBuilder::new("chain10").link("l0");
-    for i in 0..10 {
-        let axis = if i % 2 == 0 { Vec3::Z } else { Vec3::Y };
-        let origin = Pose::from_translation(Vec3::new(if i == 0 { 0.0 } else { 0.1 }, 0.0, 0.0));
-        b = b.link(&format!("l{}", i + 1)).joint_spec(
-            JointSpec::new(
-                &format!("j{i}"),
-                kind,
-                &format!("l{i}"),
-                &format!("l{}", i + 1),
-                origin,
-                axis,
-            )
-            .with_limits(-1.5, 1.5),
-        );
-    }
-    b.link("tip")
-        .joint(
-            "tip_joint",
-            JointKind::Fixed,
-            "l10",
-            "tip",
-            Pose::from_translation(Vec3::new(0.1, 0.0, 0.0)),
-            Vec3::Z,
-        )
-        .build()
-        .unwrap()
-}
-
 #[test]
 fn ccd_and_fabrik_reach_on_a_ten_link_chain() {
-    for kind in [JointKind::Revolute, JointKind::Spherical] {
-        let model = ten_link_chain(kind);
+    // builtin:chain10: ten 0.1 m links on hinges alternating about z and y (±1.5 rad); chain10_ball on ball joints.
+    for (kind, name) in [
+        (JointKind::Revolute, "chain10"),
+        (JointKind::Spherical, "chain10_ball"),
+    ] {
+        let model = builtin::by_name(name).unwrap();
         let tip = model.frame_id("tip").unwrap();
         let mut data = Data::new(&model);
         let mut rng = Rng::new(21);

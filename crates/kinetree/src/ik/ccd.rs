@@ -101,6 +101,35 @@ pub(crate) fn aim_joint(
     }
 }
 
+/// Sets the hinge `joint` so that the world point `current` (moved by it)
+/// lies at `distance` from `pivot`, within limits: the two-bone rule that
+/// CCD and FABRIK use for a hinge below a ball joint. `data` must hold the
+/// placements of `q`.
+pub(crate) fn bend_hinge_to_distance(
+    model: &Model,
+    data: &Data,
+    q: &mut [Real],
+    joint: JointId,
+    pivot: Vec3,
+    current: Vec3,
+    distance: Real,
+) {
+    let j = &model.joints[joint];
+    let pose = data.world_from_joint[joint];
+    let i = j.idx_q;
+    let (value, _) = super::closed_form::hinge_for_distance(
+        pose.rotation.mul_vec(j.axis),
+        pose.translation,
+        pivot,
+        current,
+        distance,
+        q[i],
+        model.lower[i],
+        model.upper[i],
+    );
+    q[i] = value;
+}
+
 /// Splits `r` into swing × twist about `bone` and clamps the swing angle.
 fn limit_swing(r: Quat, bone: Vec3, limit: Real) -> Quat {
     let [x, y, z, w] = r.0;
@@ -250,19 +279,8 @@ pub fn ccd(
                 {
                     if model.joints[a].kind == JointKind::Spherical {
                         let pivot = data.world_from_joint[a].translation;
-                        let pose = data.world_from_joint[j];
-                        let i = joint.idx_q;
-                        let (value, _) = super::closed_form::hinge_for_distance(
-                            pose.rotation.mul_vec(joint.axis),
-                            pose.translation,
-                            pivot,
-                            current,
-                            (g.target.translation - pivot).norm(),
-                            q[i],
-                            model.lower[i],
-                            model.upper[i],
-                        );
-                        q[i] = value;
+                        let distance = (g.target.translation - pivot).norm();
+                        bend_hinge_to_distance(model, data, &mut q, j, pivot, current, distance);
                         continue;
                     }
                 }

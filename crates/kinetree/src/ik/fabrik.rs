@@ -7,8 +7,9 @@
 
 use std::time::Instant;
 
-use super::ccd::{aim_joint, chain, check, effector, finish, CharacterOptions};
-use super::closed_form::hinge_for_distance;
+use super::ccd::{
+    aim_joint, bend_hinge_to_distance, chain, check, effector, finish, CharacterOptions,
+};
 use super::{Goal, IkReport};
 use crate::data::Data;
 use crate::kinematics::{forward_kinematics, frames_forward_kinematics};
@@ -160,19 +161,15 @@ pub fn fabrik(
                     let pivot = data.world_from_joint[j].translation;
                     let hinge_pose = data.world_from_joint[h];
                     let (current, desired) = below(data, k - 1, hinge_pose.translation);
-                    let hj = &model.joints[h];
-                    let i = hj.idx_q;
-                    let (value, _) = hinge_for_distance(
-                        hinge_pose.rotation.mul_vec(hj.axis),
-                        hinge_pose.translation,
+                    bend_hinge_to_distance(
+                        model,
+                        data,
+                        &mut q,
+                        h,
                         pivot,
                         current,
                         (desired - pivot).norm(),
-                        q[i],
-                        model.lower[i],
-                        model.upper[i],
                     );
-                    q[i] = value;
                     let _ = forward_kinematics(model, data, &q);
                     let (current, desired) =
                         below(data, k - 1, data.world_from_joint[h].translation);
