@@ -5,6 +5,7 @@
 //! errors and warnings that name the line. **Does not**: open files; the
 //! caller reads them, so that errors can also name the file.
 
+pub mod bvh;
 pub mod diagnostics;
 pub mod json;
 pub mod urdf;

@@ -21,6 +21,7 @@
 //! ```
 
 pub mod analysis;
+pub mod animation;
 pub mod data;
 pub mod dynamics;
 pub mod ik;

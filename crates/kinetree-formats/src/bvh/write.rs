@@ -1,0 +1,194 @@
+//! Writing BVH: the hierarchy with tabs, the motion one frame per line.
+//! Numbers are printed in Rust's shortest form that reads back to the same
+//! value, so read → write → read is exact.
+
+use std::fmt::Write as _;
+
+use kinetree::animation::euler::{angles_from_rotation, Axis};
+use kinetree::animation::{AnimationError, Clip, Interpolation, Wrap};
+use kinetree::kinematics;
+use kinetree::math::{Real, Vec3};
+use kinetree::model::{JointKind, Model};
+use kinetree::Data;
+
+use super::{Bvh, BvhJoint, Channel};
+
+/// The BVH text of `bvh`.
+pub fn write_bvh(bvh: &Bvh) -> String {
+    let mut s = String::with_capacity(64 * bvh.joints.len() + 12 * bvh.motion.len());
+    s.push_str("HIERARCHY\n");
+    let children = |p: Option<usize>| {
+        bvh.joints
+            .iter()
+            .enumerate()
+            .filter(move |(_, j)| j.parent == p)
+            .map(|(i, _)| i)
+    };
+    fn joint(
+        s: &mut String,
+        bvh: &Bvh,
+        i: usize,
+        depth: usize,
+        kids: &dyn Fn(usize) -> Vec<usize>,
+    ) {
+        let j = &bvh.joints[i];
+        let tabs = "\t".repeat(depth);
+        let keyword = if j.parent.is_none() { "ROOT" } else { "JOINT" };
+        let _ = writeln!(s, "{tabs}{keyword} {}", j.name);
+        let _ = writeln!(s, "{tabs}{{");
+        let o = j.offset.0;
+        let _ = writeln!(s, "{tabs}\tOFFSET {} {} {}", o[0], o[1], o[2]);
+        if !j.channels.is_empty() {
+            let names: Vec<String> = j.channels.iter().map(|c| c.name()).collect();
+            let _ = writeln!(s, "{tabs}\tCHANNELS {} {}", names.len(), names.join(" "));
+        }
+        for k in kids(i) {
+            joint(s, bvh, k, depth + 1, kids);
+        }
+        if let Some(e) = j.end_site {
+            let _ = writeln!(s, "{tabs}\tEnd Site");
+            let _ = writeln!(s, "{tabs}\t{{");
+            let _ = writeln!(s, "{tabs}\t\tOFFSET {} {} {}", e.0[0], e.0[1], e.0[2]);
+            let _ = writeln!(s, "{tabs}\t}}");
+        }
+        let _ = writeln!(s, "{tabs}}}");
+    }
+    let kids = |i: usize| children(Some(i)).collect::<Vec<_>>();
+    for r in children(None) {
+        joint(&mut s, bvh, r, 0, &kids);
+    }
+    s.push_str("MOTION\n");
+    let _ = writeln!(s, "Frames: {}", bvh.frame_count);
+    let _ = writeln!(s, "Frame Time: {}", bvh.frame_time);
+    if bvh.channel_count > 0 {
+        for row in bvh
+            .motion
+            .chunks_exact(bvh.channel_count)
+            .take(bvh.frame_count)
+        {
+            for (k, v) in row.iter().enumerate() {
+                if k > 0 {
+                    s.push(' ');
+                }
+                let _ = write!(s, "{v}");
+            }
+            s.push('\n');
+        }
+    } else {
+        for _ in 0..bvh.frame_count {
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// How a model's motion becomes BVH.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BvhFromModelOptions {
+    /// Seconds between frames.
+    pub frame_time: Real,
+    pub interpolation: Interpolation,
+    /// File units per model unit (100 writes centimetres from metres).
+    pub scale: Real,
+}
+
+impl Bvh {
+    /// Any model's clip as BVH: every moving joint becomes a BVH joint whose
+    /// channels hold its whole local transform (the joint's placement and
+    /// motion): `Zrotation Xrotation Yrotation`, after `X/Y/Zposition` for
+    /// joints that translate. World positions of the joints are kept exactly;
+    /// a leaf's farthest frame becomes its End Site.
+    pub fn from_model(
+        model: &Model,
+        clip: &Clip,
+        options: &BvhFromModelOptions,
+    ) -> Result<Bvh, AnimationError> {
+        if !(options.frame_time.is_finite() && options.frame_time > 0.0) {
+            return Err(AnimationError::BadTimes {
+                joint: "bvh".into(),
+                reason: format!("need a positive frame time, not {}", options.frame_time),
+            });
+        }
+        let order = [Axis::Z, Axis::X, Axis::Y];
+        let mut joints = Vec::new();
+        // BVH index of each model joint.
+        let mut index = vec![None; model.njoints()];
+        let mut start = 0;
+        for (i, j) in model.joints.iter().enumerate().skip(1) {
+            let translates = matches!(
+                j.kind,
+                JointKind::Prismatic | JointKind::Planar | JointKind::Floating
+            );
+            let mut channels = Vec::new();
+            if translates {
+                channels.extend([Axis::X, Axis::Y, Axis::Z].map(Channel::Position));
+            }
+            channels.extend(order.map(Channel::Rotation));
+            let has_children = model.joints.iter().any(|c| c.parent == i);
+            let end_site = if has_children {
+                None
+            } else {
+                model
+                    .frames
+                    .iter()
+                    .filter(|f| f.parent_joint == i)
+                    .map(|f| f.placement.translation)
+                    .filter(|t| t.norm() > 0.0)
+                    .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+                    .map(|t| t.scale(options.scale))
+            };
+            index[i] = Some(joints.len());
+            joints.push(BvhJoint {
+                name: j.name.clone(),
+                parent: index[j.parent],
+                offset: j.placement.translation.scale(options.scale),
+                channel_start: start,
+                end_site,
+                line: 0,
+                channels,
+            });
+            start += joints.last().map_or(0, |j: &BvhJoint| j.channels.len());
+        }
+        let channel_count = start;
+        let is_angle: Vec<bool> = joints
+            .iter()
+            .flat_map(|j| j.channels.iter().map(|c| matches!(c, Channel::Rotation(_))))
+            .collect();
+        let count = (clip.duration() / options.frame_time + 1e-9).floor() as usize + 1;
+        let mut motion = Vec::with_capacity(count * channel_count);
+        let mut data = Data::new(model);
+        let mut q = clip.rest().to_vec();
+        let mut previous: Vec<Real> = Vec::new();
+        for f in 0..count {
+            let t = clip.start() + f as Real * options.frame_time;
+            clip.sample(model, t, options.interpolation, Wrap::Clamp, &mut q)?;
+            kinematics::forward_kinematics(model, &mut data, &q)?;
+            let mut row = Vec::with_capacity(channel_count);
+            for (i, bj) in joints.iter().enumerate() {
+                let local = &data.parent_from_joint[model.joint_id(&bj.name).unwrap_or(i + 1)];
+                if bj.channels.len() == 6 {
+                    let p: Vec3 = local.translation.scale(options.scale);
+                    row.extend_from_slice(&p.0);
+                }
+                let a = angles_from_rotation(order, &local.rotation).unwrap_or([0.0; 3]);
+                row.extend(a.map(|x| x.to_degrees()));
+            }
+            if previous.len() == row.len() {
+                for ((v, p), angle) in row.iter_mut().zip(&previous).zip(&is_angle) {
+                    if *angle {
+                        *v += 360.0 * ((p - *v) / 360.0).round();
+                    }
+                }
+            }
+            motion.extend_from_slice(&row);
+            previous = row;
+        }
+        Ok(Bvh {
+            joints,
+            channel_count,
+            frame_time: options.frame_time,
+            frame_count: count,
+            motion,
+        })
+    }
+}

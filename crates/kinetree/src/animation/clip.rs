@@ -1,0 +1,573 @@
+//! Clips: per-joint tracks of joint values over time, sampled at any time
+//! with step, linear or cubic interpolation, clamped or looping.
+//!
+//! A track holds a joint's own `q` values (its slice of the configuration),
+//! so a clip plays on any model: a BVH skeleton, a URDF robot, a glTF rig.
+//! Scalar coordinates (angles, translations) are interpolated as numbers;
+//! quaternions (spherical joints, a floating base's rotation) on the sphere.
+
+use std::fmt;
+
+use crate::math::{DimError, Quat, Real, Vec3};
+use crate::model::{JointId, JointKind, Model};
+
+/// How values between keys are found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    /// The value of the key at or before the time.
+    Step,
+    /// Straight lines; rotations by slerp along the shorter arc.
+    Linear,
+    /// C1 curves: cubic Hermite segments with Bessel (non-uniform Catmull–Rom)
+    /// tangents for numbers, spherical Bézier segments for rotations; C2 for
+    /// numbers when the track carries a natural spline ([`Track::with_natural_spline`]).
+    Cubic,
+}
+
+impl Interpolation {
+    pub fn from_name(s: &str) -> Option<Interpolation> {
+        match s {
+            "step" => Some(Interpolation::Step),
+            "linear" => Some(Interpolation::Linear),
+            "cubic" => Some(Interpolation::Cubic),
+            _ => None,
+        }
+    }
+}
+
+/// What happens outside the keys.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrap {
+    /// The first key before the start, the last after the end.
+    Clamp,
+    /// Time taken modulo the clip's duration.
+    Loop,
+}
+
+/// Key times of a track.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Times {
+    /// `start + k · step` for `k` in `0..count` (motion capture).
+    Uniform {
+        start: Real,
+        step: Real,
+        count: usize,
+    },
+    /// Strictly increasing times (keyframes).
+    Keys(Vec<Real>),
+}
+
+impl Times {
+    pub fn len(&self) -> usize {
+        match self {
+            Times::Uniform { count, .. } => *count,
+            Times::Keys(t) => t.len(),
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn at(&self, k: usize) -> Real {
+        match self {
+            Times::Uniform { start, step, .. } => start + k as Real * step,
+            Times::Keys(t) => t[k],
+        }
+    }
+    pub fn first(&self) -> Real {
+        self.at(0)
+    }
+    pub fn last(&self) -> Real {
+        self.at(self.len().saturating_sub(1))
+    }
+    /// The segment `k` (keys `k`, `k + 1`) holding `t`, and the fraction `u`
+    /// in [0, 1] along it; `(last, 0)` at or after the last key.
+    #[inline]
+    pub(crate) fn segment(&self, t: Real) -> (usize, Real) {
+        let n = self.len();
+        if n < 2 || t <= self.first() || t.is_nan() {
+            return (0, 0.0);
+        }
+        if t >= self.last() {
+            return (n - 1, 0.0);
+        }
+        match self {
+            Times::Uniform { start, step, .. } => {
+                let f = (t - start) / step;
+                let k = (f as usize).min(n - 2);
+                (k, (f - k as Real).clamp(0.0, 1.0))
+            }
+            Times::Keys(ts) => {
+                let k = ts.partition_point(|&x| x <= t).saturating_sub(1).min(n - 2);
+                (k, ((t - ts[k]) / (ts[k + 1] - ts[k])).clamp(0.0, 1.0))
+            }
+        }
+    }
+}
+
+/// Where a joint's `q` keeps numbers and where a quaternion: `(scalars, quaternion offset)`.
+/// The scalars are always `q[0..scalars]`.
+pub(crate) fn layout(kind: JointKind) -> (usize, Option<usize>) {
+    match kind {
+        JointKind::Spherical => (0, Some(0)),
+        JointKind::Floating => (3, Some(3)),
+        JointKind::Fixed => (0, None),
+        other => (other.nq(), None),
+    }
+}
+
+/// One joint's values over time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    pub joint: JointId,
+    pub times: Times,
+    /// The joint's `nq` values per key, key after key.
+    pub values: Vec<Real>,
+    /// Second time derivatives of the scalar coordinates at each key (a
+    /// natural cubic spline), when the track was made C2.
+    curvature: Option<Vec<Real>>,
+}
+
+impl Track {
+    pub fn new(joint: JointId, times: Times, values: Vec<Real>) -> Track {
+        Track {
+            joint,
+            times,
+            values,
+            curvature: None,
+        }
+    }
+
+    /// Makes the scalar coordinates a natural cubic spline through the keys
+    /// (continuous acceleration; zero acceleration at the ends), used by
+    /// [`Interpolation::Cubic`]. Rotations stay C1.
+    pub fn with_natural_spline(mut self, model: &Model) -> Track {
+        let Some(joint) = model.joints.get(self.joint) else {
+            return self;
+        };
+        let (ns, _) = layout(joint.kind);
+        let (n, nq) = (self.times.len(), joint.nq);
+        if n < 3 || ns == 0 || self.values.len() != n * nq {
+            return self;
+        }
+        let mut curvature = vec![0.0; n * ns];
+        let h: Vec<Real> = (0..n - 1)
+            .map(|k| self.times.at(k + 1) - self.times.at(k))
+            .collect();
+        let (mut diag, mut rhs) = (vec![0.0; n], vec![0.0; n]);
+        for c in 0..ns {
+            let p = |k: usize| self.values[k * nq + c];
+            // Thomas algorithm on the interior equations; M_0 = M_{n-1} = 0.
+            for k in 1..n - 1 {
+                let r = 6.0 * ((p(k + 1) - p(k)) / h[k] - (p(k) - p(k - 1)) / h[k - 1]);
+                let d = 2.0 * (h[k - 1] + h[k]);
+                if k == 1 {
+                    diag[k] = d;
+                    rhs[k] = r;
+                } else {
+                    let w = h[k - 1] / diag[k - 1];
+                    diag[k] = d - w * h[k - 1];
+                    rhs[k] = r - w * rhs[k - 1];
+                }
+            }
+            let mut next = 0.0;
+            for k in (1..n - 1).rev() {
+                let m = (rhs[k] - h[k] * next) / diag[k];
+                curvature[k * ns + c] = m;
+                next = m;
+            }
+        }
+        self.curvature = Some(curvature);
+        self
+    }
+
+    /// Writes the joint's values at time `t` (already wrapped) into `out` (`nq` long).
+    #[inline]
+    pub(crate) fn sample_into(
+        &self,
+        kind: JointKind,
+        nq: usize,
+        t: Real,
+        interp: Interpolation,
+        out: &mut [Real],
+    ) {
+        let (k, u) = self.times.segment(t);
+        let key = |i: usize| &self.values[i * nq..(i + 1) * nq];
+        if u == 0.0 || interp == Interpolation::Step {
+            out.copy_from_slice(key(k));
+            return;
+        }
+        let (ns, quat_at) = layout(kind);
+        let (a, b) = (key(k), key(k + 1));
+        match interp {
+            Interpolation::Step => out.copy_from_slice(a),
+            Interpolation::Linear => {
+                for c in 0..ns {
+                    out[c] = a[c] + u * (b[c] - a[c]);
+                }
+                if let Some(o) = quat_at {
+                    let r = slerp(quat(a, o), quat(b, o), u);
+                    out[o..o + 4].copy_from_slice(&r.0);
+                }
+            }
+            Interpolation::Cubic => self.cubic(k, u, nq, ns, quat_at, out),
+        }
+    }
+
+    fn cubic(
+        &self,
+        k: usize,
+        u: Real,
+        nq: usize,
+        ns: usize,
+        quat_at: Option<usize>,
+        out: &mut [Real],
+    ) {
+        let n = self.times.len();
+        let t = |i: usize| self.times.at(i);
+        let v = |i: usize, c: usize| self.values[i * nq + c];
+        let h = t(k + 1) - t(k);
+        let hp = if k > 0 { t(k) - t(k - 1) } else { 0.0 };
+        let hn = if k + 2 < n { t(k + 2) - t(k + 1) } else { 0.0 };
+        for c in 0..ns {
+            out[c] = match &self.curvature {
+                Some(m) => {
+                    let (m0, m1) = (m[k * ns + c], m[(k + 1) * ns + c]);
+                    let (s0, s1) = (1.0 - u, u);
+                    m0 * h * h * (s0 * s0 * s0 - s0) / 6.0
+                        + m1 * h * h * (s1 * s1 * s1 - s1) / 6.0
+                        + v(k, c) * s0
+                        + v(k + 1, c) * s1
+                }
+                None => {
+                    let d = (v(k + 1, c) - v(k, c)) / h;
+                    let m0 = if k > 0 {
+                        bessel(hp, (v(k, c) - v(k - 1, c)) / hp, h, d)
+                    } else {
+                        d
+                    };
+                    let m1 = if k + 2 < n {
+                        bessel(h, d, hn, (v(k + 2, c) - v(k + 1, c)) / hn)
+                    } else {
+                        d
+                    };
+                    hermite(v(k, c), m0 * h, v(k + 1, c), m1 * h, u)
+                }
+            };
+        }
+        if let Some(o) = quat_at {
+            let q = |i: usize| quat(&self.values[i * nq..(i + 1) * nq], o);
+            let (q0, q1) = (q(k), q(k + 1));
+            let d = q0.conjugate().mul(&q1).log().scale(1.0 / h);
+            let w0 = if k > 0 {
+                let dp = q(k - 1).conjugate().mul(&q0).log().scale(1.0 / hp);
+                bessel_vec(hp, dp, h, d)
+            } else {
+                d
+            };
+            let w1 = if k + 2 < n {
+                let dn = q1.conjugate().mul(&q(k + 2)).log().scale(1.0 / hn);
+                bessel_vec(h, d, hn, dn)
+            } else {
+                d
+            };
+            let ca = q0.mul(&Quat::exp(w0.scale(h / 3.0)));
+            let cb = q1.mul(&Quat::exp(w1.scale(-h / 3.0)));
+            let r = spherical_bezier(q0, ca, cb, q1, u);
+            out[o..o + 4].copy_from_slice(&r.0);
+        }
+    }
+}
+
+/// The tangent at a key from the slopes `d0` (interval `h0` before) and `d1`
+/// (interval `h1` after): the slope of the parabola through three keys.
+#[inline]
+fn bessel(h0: Real, d0: Real, h1: Real, d1: Real) -> Real {
+    (h1 * d0 + h0 * d1) / (h0 + h1)
+}
+
+fn bessel_vec(h0: Real, d0: Vec3, h1: Real, d1: Vec3) -> Vec3 {
+    (d0.scale(h1) + d1.scale(h0)).scale(1.0 / (h0 + h1))
+}
+
+/// Cubic Hermite between `p0` and `p1` with end derivatives (per unit `u`) `m0`, `m1`.
+#[inline]
+pub(crate) fn hermite(p0: Real, m0: Real, p1: Real, m1: Real, u: Real) -> Real {
+    let (u2, u3) = (u * u, u * u * u);
+    (2.0 * u3 - 3.0 * u2 + 1.0) * p0
+        + (u3 - 2.0 * u2 + u) * m0
+        + (-2.0 * u3 + 3.0 * u2) * p1
+        + (u3 - u2) * m1
+}
+
+/// De Casteljau's construction with slerp: a cubic Bézier on the sphere whose
+/// end velocities are `3 log(q0⁻¹ a)` and `3 log(b⁻¹ q1)` per unit `u`.
+fn spherical_bezier(q0: Quat, a: Quat, b: Quat, q1: Quat, u: Real) -> Quat {
+    let (p0, p1, p2) = (slerp(q0, a, u), slerp(a, b, u), slerp(b, q1, u));
+    let (r0, r1) = (slerp(p0, p1, u), slerp(p1, p2, u));
+    slerp(r0, r1, u)
+}
+
+#[inline]
+pub(crate) fn quat(q: &[Real], at: usize) -> Quat {
+    Quat([q[at], q[at + 1], q[at + 2], q[at + 3]])
+}
+
+/// Slerp along the shorter arc, renormalised; plain normalised lerp where
+/// the arc is tiny (where the two agree to rounding).
+#[inline]
+pub fn slerp(a: Quat, b: Quat, u: Real) -> Quat {
+    let mut d = a.dot(&b);
+    let sign = if d < 0.0 {
+        d = -d;
+        -1.0
+    } else {
+        1.0
+    };
+    let (wa, wb) = if d > 0.9999 {
+        (1.0 - u, u)
+    } else {
+        let theta = d.min(1.0).acos();
+        let inv = 1.0 / (1.0 - d * d).sqrt();
+        let (sa, _) = crate::math::sin_cos((1.0 - u) * theta);
+        let (sb, _) = crate::math::sin_cos(u * theta);
+        (sa * inv, sb * inv)
+    };
+    let wb = wb * sign;
+    let r = Quat([
+        wa * a.0[0] + wb * b.0[0],
+        wa * a.0[1] + wb * b.0[1],
+        wa * a.0[2] + wb * b.0[2],
+        wa * a.0[3] + wb * b.0[3],
+    ]);
+    r.normalized().unwrap_or(a)
+}
+
+/// Why a clip could not be made.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnimationError {
+    Dim(DimError),
+    /// A track names a joint the model lacks.
+    UnknownJoint(JointId),
+    /// A track has no keys, or times that are not finite and strictly increasing.
+    BadTimes {
+        joint: String,
+        reason: String,
+    },
+    /// Values of the wrong count or not finite.
+    BadValues {
+        joint: String,
+        reason: String,
+    },
+}
+
+impl fmt::Display for AnimationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            AnimationError::Dim(e) => write!(f, "{e}"),
+            AnimationError::UnknownJoint(j) => write!(f, "no joint with index {j}"),
+            AnimationError::BadTimes { joint, reason } => {
+                write!(f, "joint `{joint}`: key times {reason}")
+            }
+            AnimationError::BadValues { joint, reason } => {
+                write!(f, "joint `{joint}`: key values {reason}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for AnimationError {}
+
+impl From<DimError> for AnimationError {
+    fn from(e: DimError) -> Self {
+        AnimationError::Dim(e)
+    }
+}
+
+/// A motion: tracks for some joints, a rest configuration for the others.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clip {
+    pub name: String,
+    tracks: Vec<Track>,
+    rest: Vec<Real>,
+    start: Real,
+    end: Real,
+}
+
+impl Clip {
+    /// Checks every track against the model: known joint, finite increasing
+    /// times, `nq` finite values per key (quaternions made unit and kept on
+    /// one hemisphere from key to key, so interpolation takes the short path).
+    pub fn new(
+        model: &Model,
+        name: &str,
+        rest: Vec<Real>,
+        mut tracks: Vec<Track>,
+    ) -> Result<Clip, AnimationError> {
+        model.check_q(&rest)?;
+        let (mut start, mut end) = (Real::INFINITY, Real::NEG_INFINITY);
+        for tr in &mut tracks {
+            let joint = model
+                .joints
+                .get(tr.joint)
+                .filter(|_| tr.joint > 0)
+                .ok_or(AnimationError::UnknownJoint(tr.joint))?;
+            let bad_times = |reason: &str| AnimationError::BadTimes {
+                joint: joint.name.clone(),
+                reason: reason.to_string(),
+            };
+            let n = tr.times.len();
+            if n == 0 {
+                return Err(bad_times("are empty"));
+            }
+            match &tr.times {
+                Times::Uniform { start, step, .. } => {
+                    if !(start.is_finite() && step.is_finite() && *step > 0.0) {
+                        return Err(bad_times("need a finite start and a positive step"));
+                    }
+                }
+                Times::Keys(t) => {
+                    if t.iter().any(|x| !x.is_finite()) {
+                        return Err(bad_times("are not finite"));
+                    }
+                    if t.windows(2).any(|w| w[1] <= w[0]) {
+                        return Err(bad_times("do not strictly increase"));
+                    }
+                }
+            }
+            if tr.values.len() != n * joint.nq {
+                return Err(AnimationError::BadValues {
+                    joint: joint.name.clone(),
+                    reason: format!(
+                        "number {}, expected {} keys × {} values",
+                        tr.values.len(),
+                        n,
+                        joint.nq
+                    ),
+                });
+            }
+            if tr.values.iter().any(|x| !x.is_finite()) {
+                return Err(AnimationError::BadValues {
+                    joint: joint.name.clone(),
+                    reason: "are not finite".to_string(),
+                });
+            }
+            if let (_, Some(o)) = layout(joint.kind) {
+                let mut previous = Quat::IDENTITY;
+                for k in 0..n {
+                    let at = k * joint.nq + o;
+                    let mut r = quat(&tr.values, at).normalized().unwrap_or(Quat::IDENTITY);
+                    if k > 0 && r.dot(&previous) < 0.0 {
+                        r = Quat(r.0.map(|x| -x));
+                    }
+                    tr.values[at..at + 4].copy_from_slice(&r.0);
+                    previous = r;
+                }
+            }
+            start = start.min(tr.times.first());
+            end = end.max(tr.times.last());
+        }
+        if tracks.is_empty() {
+            (start, end) = (0.0, 0.0);
+        }
+        Ok(Clip {
+            name: name.to_string(),
+            tracks,
+            rest,
+            start,
+            end,
+        })
+    }
+
+    /// A clip from whole configurations at uniform times (`frames` holds
+    /// `count × nq` values): one track per moving joint.
+    pub fn from_frames(
+        model: &Model,
+        name: &str,
+        start: Real,
+        step: Real,
+        frames: &[Real],
+    ) -> Result<Clip, AnimationError> {
+        let nq = model.nq.max(1);
+        if frames.is_empty() || !frames.len().is_multiple_of(nq) {
+            return Err(AnimationError::Dim(DimError {
+                what: "frames (a multiple of nq)",
+                expected: model.nq,
+                got: frames.len(),
+            }));
+        }
+        let count = frames.len() / nq;
+        let tracks = model.joints[1..]
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.nq > 0)
+            .map(|(i, j)| {
+                let mut values = Vec::with_capacity(count * j.nq);
+                for f in frames.chunks_exact(nq) {
+                    values.extend_from_slice(&f[j.idx_q..j.idx_q + j.nq]);
+                }
+                Track::new(i + 1, Times::Uniform { start, step, count }, values)
+            })
+            .collect();
+        Clip::new(model, name, frames[..model.nq].to_vec(), tracks)
+    }
+
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+    /// The configuration of joints without a track.
+    pub fn rest(&self) -> &[Real] {
+        &self.rest
+    }
+    /// Time of the first key.
+    pub fn start(&self) -> Real {
+        self.start
+    }
+    /// Time of the last key.
+    pub fn end(&self) -> Real {
+        self.end
+    }
+    pub fn duration(&self) -> Real {
+        self.end - self.start
+    }
+
+    /// The clip time that `t` maps to under `wrap`.
+    pub fn wrap_time(&self, t: Real, wrap: Wrap) -> Real {
+        let d = self.duration();
+        match wrap {
+            Wrap::Clamp => t.clamp(self.start, self.end),
+            Wrap::Loop if d > 0.0 && t.is_finite() => self.start + (t - self.start).rem_euclid(d),
+            Wrap::Loop => self.start,
+        }
+    }
+
+    /// The configuration at time `t`, written into `out` (`nq` long). Allocates nothing.
+    pub fn sample(
+        &self,
+        model: &Model,
+        t: Real,
+        interp: Interpolation,
+        wrap: Wrap,
+        out: &mut [Real],
+    ) -> Result<(), DimError> {
+        model.check_q(out)?;
+        if self.rest.len() != model.nq {
+            return Err(DimError {
+                what: "clip made for another model: rest q",
+                expected: model.nq,
+                got: self.rest.len(),
+            });
+        }
+        out.copy_from_slice(&self.rest);
+        let t = self.wrap_time(t, wrap);
+        for tr in &self.tracks {
+            let Some(j) = model.joints.get(tr.joint) else {
+                continue;
+            };
+            if tr.values.len() != tr.times.len() * j.nq || j.idx_q + j.nq > out.len() {
+                continue;
+            }
+            tr.sample_into(j.kind, j.nq, t, interp, &mut out[j.idx_q..j.idx_q + j.nq]);
+        }
+        Ok(())
+    }
+}
