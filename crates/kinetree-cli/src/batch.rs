@@ -139,3 +139,12 @@ pub fn write_readable(v: &Value, indent: usize, out: &mut String) {
         other => out.push_str(&other.to_string()),
     }
 }
+
+/// Writes `text` and a newline to stdout; a closed pipe comes back as an error.
+pub fn print_out(text: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.write_all(b"\n")?;
+    out.flush()
+}

@@ -11,10 +11,9 @@ use std::process::ExitCode;
 use clap::{Arg, ArgAction, ArgMatches, Command};
 
 fn model_arg() -> Arg {
-    Arg::new("model")
-        .value_name("MODEL")
-        .required(true)
-        .help("a URDF file, or builtin:NAME (planar2, arm6, humanoid, chain10)")
+    Arg::new("model").value_name("MODEL").required(true).help(
+        "a URDF or BVH file, or builtin:NAME (planar2, arm6, humanoid, chain10, chain10_ball)",
+    )
 }
 
 fn floating_arg() -> Arg {
@@ -214,6 +213,32 @@ fn cli() -> Command {
                 .arg(Arg::new("rows").long("rows").default_value("all").value_parser(["all", "position", "planar-xy"])),
         )
         .subcommand(
+            Command::new("sample")
+                .about("World positions and rotations of a BVH file's joints and End Sites at frames or times (JSON)")
+                .arg(Arg::new("file").value_name("FILE.bvh").required(true))
+                .arg(Arg::new("frames").long("frames").value_name("LIST").help("frame numbers from 0, e.g. 0,10,20-25 (default: all)"))
+                .arg(Arg::new("times").long("times").value_name("LIST").conflicts_with("frames").help("times in seconds, e.g. 0.5,1.25"))
+                .arg(Arg::new("interp").long("interp").default_value("linear").value_parser(["step", "linear", "cubic"]))
+                .arg(Arg::new("loop").long("loop").action(ArgAction::SetTrue).help("wrap times past the end (default: clamp)")),
+        )
+        .subcommand(
+            Command::new("convert")
+                .about("Rewrites a BVH file: another frame rate (resampled), another unit (scaled)")
+                .arg(Arg::new("input").value_name("IN.bvh").required(true))
+                .arg(Arg::new("output").value_name("OUT.bvh").required(true))
+                .arg(Arg::new("fps").long("fps").value_name("N").value_parser(clap::value_parser!(f64)).help("resample to N frames per second"))
+                .arg(Arg::new("scale").long("scale").value_name("S").value_parser(clap::value_parser!(f64)).help("multiply lengths by S (0.01: cm → m)"))
+                .arg(Arg::new("interp").long("interp").default_value("linear").value_parser(["step", "linear", "cubic"]).help("interpolation when resampling")),
+        )
+        .subcommand(
+            Command::new("animate")
+                .about("Motion from keys: joint keys become splines, goal keys are solved by IK frame by frame (format in README)")
+                .arg(Arg::new("keys").value_name("KEYS.json").required(true))
+                .arg(Arg::new("model").long("model").value_name("MODEL").required(true).help("a URDF or BVH file, or builtin:NAME"))
+                .arg(floating_arg())
+                .arg(Arg::new("out").long("out").short('o').value_name("OUT.bvh").required(true)),
+        )
+        .subcommand(
             Command::new("bench")
                 .about(
                     "Median time per call (ns) of each algorithm over 1000 random configurations",
@@ -244,6 +269,9 @@ fn run(matches: &ArgMatches) -> anyhow::Result<ExitCode> {
         Some(("fk", m)) => commands::kinematics::run_fk(m),
         Some(("jacobian", m)) => commands::kinematics::run_jacobian(m),
         Some(("bench", m)) => commands::bench::run(m),
+        Some(("sample", m)) => commands::animation::run_sample(m),
+        Some(("convert", m)) => commands::animation::run_convert(m),
+        Some(("animate", m)) => commands::animation::run_animate(m),
         Some(("workspace", m)) => commands::analysis::run_workspace(m),
         Some(("manipulability", m)) => commands::analysis::run_manipulability(m),
         Some(("ik", m)) => commands::ik::run_ik(m),

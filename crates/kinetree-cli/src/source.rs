@@ -3,6 +3,7 @@
 use anyhow::{bail, Context};
 use kinetree::model::builtin;
 use kinetree::Model;
+use kinetree_formats::bvh::{parse_bvh, Bvh, BvhSkeleton};
 use kinetree_formats::{parse_urdf, UrdfOptions, Warning};
 
 pub struct Source {
@@ -10,6 +11,29 @@ pub struct Source {
     pub warnings: Vec<Warning>,
     /// What to call the model in messages: the path or `builtin:NAME`.
     pub label: String,
+    /// For a BVH file: the file as read and its skeleton (whose model is `model`).
+    pub bvh: Option<Box<(Bvh, BvhSkeleton)>>,
+}
+
+/// Reads a file as UTF-8 text, naming the file in errors.
+pub fn read_text(spec: &str) -> anyhow::Result<String> {
+    let bytes = std::fs::read(spec).with_context(|| format!("{spec}: cannot read the file"))?;
+    if bytes.is_empty() {
+        bail!("{spec}: the file is empty");
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        anyhow::anyhow!(
+            "{spec}: not UTF-8 text (byte {}): a binary file?",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
+/// Reads a BVH file.
+pub fn load_bvh(spec: &str) -> anyhow::Result<(Bvh, Vec<Warning>)> {
+    let text = read_text(spec)?;
+    let loaded = parse_bvh(&text).map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
+    Ok((loaded.bvh, loaded.warnings))
 }
 
 pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
@@ -30,32 +54,43 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             model,
             warnings: Vec::new(),
             label: spec.to_string(),
+            bvh: None,
         });
     }
-    let bytes = std::fs::read(spec).with_context(|| format!("{spec}: cannot read the file"))?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        anyhow::anyhow!(
-            "{spec}: not UTF-8 text (byte {})",
-            e.utf8_error().valid_up_to()
-        )
-    })?;
     let ext = std::path::Path::new(spec)
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
     match ext.as_str() {
+        "bvh" => {
+            let (bvh, warnings) = load_bvh(spec)?;
+            if floating_base {
+                bail!("{spec}: --floating-base does not apply to BVH (its roots already move)");
+            }
+            let skeleton = bvh
+                .skeleton(1.0)
+                .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
+            Ok(Source {
+                model: skeleton.model.clone(),
+                warnings,
+                label: spec.to_string(),
+                bvh: Some(Box::new((bvh, skeleton))),
+            })
+        }
         "urdf" | "xml" | "xacro" | "" => {
+            let text = read_text(spec)?;
             let loaded = parse_urdf(&text, &UrdfOptions { floating_base })
                 .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
             Ok(Source {
                 model: loaded.model,
                 warnings: loaded.warnings,
                 label: spec.to_string(),
+                bvh: None,
             })
         }
         other => {
-            bail!("{spec}: unknown model format `.{other}`; expected a .urdf file or builtin:NAME")
+            bail!("{spec}: unknown model format `.{other}`; expected a .urdf or .bvh file, or builtin:NAME")
         }
     }
 }

@@ -12,6 +12,9 @@ use kinetree_formats::{parse_urdf, UrdfOptions};
 fn mutate(text: &str, rng: &mut Rng) -> String {
     let pick = |rng: &mut Rng, n: usize| (rng.next_u64() as usize) % n.max(1);
     let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    if lines.is_empty() {
+        return text.to_string();
+    }
     match rng.next_u64() % 6 {
         0 => {
             let mut cut = pick(rng, text.len());
@@ -120,4 +123,56 @@ fn mutated_urdf_never_panics() {
     eprintln!("{parsed} mutated files parsed, {rejected} rejected with an error");
     assert!(parsed + rejected >= 3000);
     assert!(rejected > 100 && parsed > 100);
+}
+
+#[test]
+fn mutated_bvh_never_panics() {
+    use kinetree::animation::{Interpolation, Wrap};
+    use kinetree_formats::bvh::parse_bvh;
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let mut rng = Rng::new(2027);
+    let (mut parsed, mut rejected) = (0, 0);
+    let mut files: Vec<_> = std::fs::read_dir(corpus.join("bvh"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    for path in &files {
+        let text = common::read(path);
+        let rounds = if text.len() > 500_000 { 40 } else { 250 };
+        for round in 0..rounds {
+            let mut m = mutate(&text, &mut rng);
+            if round % 5 == 4 {
+                m = mutate(&m, &mut rng);
+            }
+            // Reading, building the skeleton and playing it must not panic.
+            let result = std::panic::catch_unwind(|| {
+                let loaded = parse_bvh(&m)?;
+                let skel = loaded.bvh.skeleton(1.0)?;
+                if let Ok(clip) = loaded.bvh.clip(&skel) {
+                    let mut q = clip.rest().to_vec();
+                    for t in [-1.0, 0.0, 0.37, 1e9, f64::NAN] {
+                        clip.sample(&skel.model, t, Interpolation::Cubic, Wrap::Loop, &mut q)
+                            .unwrap();
+                    }
+                }
+                Ok::<_, kinetree_formats::ParseError>(())
+            });
+            match result {
+                Ok(Ok(())) => parsed += 1,
+                Ok(Err(e)) => {
+                    assert!(!e.message.is_empty());
+                    rejected += 1;
+                }
+                Err(_) => panic!(
+                    "{}: BVH reading panicked on mutation round {round}",
+                    path.display()
+                ),
+            }
+        }
+    }
+    eprintln!("{parsed} mutated BVH files parsed, {rejected} rejected with an error");
+    assert!(parsed > 100 && rejected > 100, "{parsed} {rejected}");
 }

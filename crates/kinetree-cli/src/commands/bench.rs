@@ -38,6 +38,9 @@ fn median_ns(iters: usize, mut f: impl FnMut(usize)) -> f64 {
 }
 
 pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    if model_spec(m).to_ascii_lowercase().ends_with(".bvh") {
+        return run_bvh(m);
+    }
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
     let model = &src.model;
     let iters = *m.get_one::<u32>("iters").unwrap_or(&20000) as usize;
@@ -128,5 +131,92 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     });
     show("com", t);
     black_box(&data);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `kinetree bench FILE.bvh`: parse throughput (MB/s), and sampling + FK
+/// throughput (BVH joints placed per second, one core) at random times with
+/// linear interpolation and at exact frames.
+fn run_bvh(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    use kinetree::animation::{Interpolation, Wrap};
+    let path = model_spec(m);
+    let text = source::read_text(path)?;
+    let rounds = 9;
+    let mut parse = Vec::with_capacity(rounds);
+    let mut bvh = None;
+    for _ in 0..rounds {
+        let t0 = Instant::now();
+        let loaded = kinetree_formats::bvh::parse_bvh(black_box(&text))
+            .map_err(|e| anyhow!("{path}: {e}"))?;
+        parse.push(t0.elapsed().as_secs_f64());
+        bvh = Some(loaded.bvh);
+    }
+    parse.sort_by(f64::total_cmp);
+    let bvh = bvh.ok_or_else(|| anyhow!("no rounds"))?;
+    let mb = text.len() as f64 / 1e6;
+    println!(
+        "parse {:.1} MB/s ({:.3} MB in {:.2} ms, median of {rounds})",
+        mb / parse[rounds / 2],
+        mb,
+        parse[rounds / 2] * 1e3
+    );
+    let skel = bvh.skeleton(1.0).map_err(|e| anyhow!("{path}: {e}"))?;
+    let clip = bvh.clip(&skel).map_err(|e| anyhow!("{path}: {e}"))?;
+    let model = &skel.model;
+    let mut data = Data::new(model);
+    let mut q = vec![0.0; model.nq];
+    let iters = *m.get_one::<u32>("iters").unwrap_or(&20000) as usize;
+    let mut rng = Rng::new(3);
+    // Playback: times advancing at 90 Hz (between the file's frames), wrapping at the end.
+    let playback: Vec<f64> = (0..100_000)
+        .map(|i| (i as f64 / 90.0) % clip.duration().max(1e-9))
+        .collect();
+    let times: Vec<f64> = (0..1000)
+        .map(|_| rng.uniform(0.0, clip.duration()))
+        .collect();
+    let frames: Vec<f64> = (0..1000)
+        .map(|i| (i % bvh.frame_count.max(1)) as f64 * bvh.frame_time)
+        .collect();
+    let joints = bvh.joints.len() as f64;
+    for (label, ts, interp) in [
+        (
+            "sample+fk playback linear",
+            &playback,
+            Interpolation::Linear,
+        ),
+        (
+            "sample+fk random-time linear",
+            &times,
+            Interpolation::Linear,
+        ),
+        ("sample+fk frames", &frames, Interpolation::Step),
+    ] {
+        let ns = median_ns(iters, |i| {
+            let _ = clip.sample(model, ts[i % ts.len()], interp, Wrap::Clamp, &mut q);
+            let _ = forward_kinematics(model, &mut data, black_box(&q));
+            black_box(&data.world_from_joint);
+        });
+        println!(
+            "{label} {:.1} M joints/s ({:.0} ns per pose of {} joints)",
+            joints / ns * 1e3,
+            ns,
+            bvh.joints.len()
+        );
+    }
+    let sample_ns = median_ns(iters, |i| {
+        let _ = clip.sample(
+            model,
+            times[i % times.len()],
+            Interpolation::Linear,
+            Wrap::Clamp,
+            &mut q,
+        );
+        black_box(&q);
+    });
+    let fk_ns = median_ns(iters, |_| {
+        let _ = forward_kinematics(model, &mut data, black_box(&q));
+        black_box(&data.world_from_joint);
+    });
+    println!("of which: sample linear {sample_ns:.0} ns, fk {fk_ns:.0} ns");
     Ok(ExitCode::SUCCESS)
 }

@@ -1,5 +1,6 @@
 //! `kinetree info`: what the model is made of.
 
+use std::fmt::Write as _;
 use std::process::ExitCode;
 
 use clap::ArgMatches;
@@ -12,12 +13,21 @@ use crate::source::{self, Source};
 pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
     if m.get_flag("json") {
+        let mut v = info_json(&src);
+        if let (Some(b), Some(obj)) = (src.bvh.as_deref(), v.as_object_mut()) {
+            obj.insert("bvh".into(), bvh_json(&b.0));
+        }
         let mut text = String::new();
-        crate::batch::write_readable(&info_json(&src), 0, &mut text);
-        println!("{text}");
+        crate::batch::write_readable(&v, 0, &mut text);
+        crate::batch::print_out(&text)?;
     } else {
         src.print_warnings();
-        print_text(&src);
+        let mut text = String::new();
+        match src.bvh.as_deref() {
+            Some(b) => print_bvh(&b.0, &src, &mut text),
+            None => print_text(&src, &mut text),
+        }
+        crate::batch::print_out(text.trim_end())?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -144,10 +154,11 @@ fn fmt_limit(lo: f64, hi: f64) -> String {
     }
 }
 
-fn print_text(src: &Source) {
+fn print_text(src: &Source, o: &mut String) {
     let model = &src.model;
-    println!("model {} ({})", model.name, src.label);
-    println!(
+    let _ = writeln!(o, "model {} ({})", model.name, src.label);
+    let _ = writeln!(
+        o,
         "nq {}  nv {}  DOF {}  total mass {:.4} kg (plus {:.4} kg welded to the world)",
         model.nq,
         model.nv,
@@ -155,7 +166,8 @@ fn print_text(src: &Source) {
         model.total_mass(),
         model.base_mass()
     );
-    println!(
+    let _ = writeln!(
+        o,
         "joints ({} moving, {} fixed):",
         model.njoints() - 1,
         model
@@ -192,7 +204,7 @@ fn print_text(src: &Source) {
                 mm.multiplier, model.joints[mm.source].name, mm.offset
             );
         }
-        println!("{line}");
+        let _ = writeln!(o, "{line}");
     }
     let links: Vec<&str> = model
         .frames
@@ -200,8 +212,67 @@ fn print_text(src: &Source) {
         .filter(|f| f.kind == FrameKind::Body)
         .map(|f| f.name.as_str())
         .collect();
-    println!("links ({}): {}", links.len(), links.join(", "));
+    let _ = writeln!(o, "links ({}): {}", links.len(), links.join(", "));
     if !src.warnings.is_empty() {
-        println!("warnings: {}", src.warnings.len());
+        let _ = writeln!(o, "warnings: {}", src.warnings.len());
+    }
+}
+
+fn bvh_json(bvh: &kinetree_formats::bvh::Bvh) -> Value {
+    json!({
+        "joints": bvh.joints.iter().map(|j| json!({
+            "name": j.name,
+            "parent": j.parent.map(|p| bvh.joints[p].name.clone()),
+            "offset": j.offset.0,
+            "channels": j.channels.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "end_site": j.end_site.map(|e| e.0),
+        })).collect::<Vec<_>>(),
+        "channels": bvh.channel_count,
+        "frames": bvh.frame_count,
+        "frame_time": bvh.frame_time,
+        "duration": bvh.duration(),
+    })
+}
+
+/// A BVH file: its joints with channels, then frames, frame time, duration.
+fn print_bvh(bvh: &kinetree_formats::bvh::Bvh, src: &Source, o: &mut String) {
+    let _ = writeln!(o, "motion capture {}", src.label);
+    let _ = writeln!(
+        o,
+        "{} joints, {} channels; {} frames, frame time {} s ({:.2} fps), duration {:.3} s",
+        bvh.joints.len(),
+        bvh.channel_count,
+        bvh.frame_count,
+        bvh.frame_time,
+        1.0 / bvh.frame_time,
+        bvh.duration()
+    );
+    let mut depth = vec![0usize; bvh.joints.len()];
+    for (i, j) in bvh.joints.iter().enumerate() {
+        depth[i] = j.parent.map_or(0, |p| depth[p] + 1);
+        let channels: Vec<String> = j.channels.iter().map(|c| c.name()).collect();
+        let end = if j.end_site.is_some() {
+            " + End Site"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            o,
+            "{:indent$}{} [{}]{end}",
+            "",
+            j.name,
+            channels.join(" "),
+            indent = 2 * depth[i] + 2
+        );
+    }
+    let _ = writeln!(
+        o,
+        "as a model: nq {}  nv {}  ({} moving joints)",
+        src.model.nq,
+        src.model.nv,
+        src.model.njoints() - 1
+    );
+    if !src.warnings.is_empty() {
+        let _ = writeln!(o, "warnings: {}", src.warnings.len());
     }
 }

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod analysis;
+pub mod animation;
 pub mod bench;
 pub mod dynamics;
 pub mod ik;

@@ -305,7 +305,14 @@ pub fn parse_bvh(text: &str) -> Result<LoadedBvh, ParseError> {
         };
         let before = motion.len();
         for token in line.split_ascii_whitespace() {
-            motion.push(number(token, n, &format!("frame {rows}"))?);
+            match token.parse::<Real>() {
+                Ok(x) if x.is_finite() => motion.push(x),
+                _ => {
+                    return Err(number(token, n, &format!("frame {rows}"))
+                        .err()
+                        .unwrap_or_else(|| err(n, "bad value")))
+                }
+            }
         }
         let got = motion.len() - before;
         if got != channel_count {

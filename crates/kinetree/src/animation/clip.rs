@@ -191,15 +191,29 @@ impl Track {
         out: &mut [Real],
     ) {
         let (k, u) = self.times.segment(t);
+        self.sample_segment(kind, nq, k, u, interp, out);
+    }
+
+    /// Writes the joint's values at fraction `u` of segment `k` into `out`.
+    #[inline]
+    fn sample_segment(
+        &self,
+        kind: JointKind,
+        nq: usize,
+        k: usize,
+        u: Real,
+        interp: Interpolation,
+        out: &mut [Real],
+    ) {
         let key = |i: usize| &self.values[i * nq..(i + 1) * nq];
         if u == 0.0 || interp == Interpolation::Step {
-            out.copy_from_slice(key(k));
+            copy_small(out, key(k));
             return;
         }
         let (ns, quat_at) = layout(kind);
         let (a, b) = (key(k), key(k + 1));
         match interp {
-            Interpolation::Step => out.copy_from_slice(a),
+            Interpolation::Step => copy_small(out, a),
             Interpolation::Linear => {
                 for c in 0..ns {
                     out[c] = a[c] + u * (b[c] - a[c]);
@@ -307,6 +321,17 @@ fn spherical_bezier(q0: Quat, a: Quat, b: Quat, q1: Quat, u: Real) -> Quat {
     slerp(r0, r1, u)
 }
 
+/// `dst = src` for a joint's few values, without a call to `memcpy`.
+#[inline(always)]
+fn copy_small(dst: &mut [Real], src: &[Real]) {
+    match (dst.len(), src.len()) {
+        (1, 1) => dst[0] = src[0],
+        (4, 4) => dst[..4].copy_from_slice(&src[..4]),
+        (7, 7) => dst[..7].copy_from_slice(&src[..7]),
+        _ => dst.copy_from_slice(src),
+    }
+}
+
 #[inline]
 pub(crate) fn quat(q: &[Real], at: usize) -> Quat {
     Quat([q[at], q[at + 1], q[at + 2], q[at + 3]])
@@ -323,8 +348,16 @@ pub fn slerp(a: Quat, b: Quat, u: Real) -> Quat {
     } else {
         1.0
     };
-    let (wa, wb) = if d > 0.9999 {
-        (1.0 - u, u)
+    let x = 1.0 - d;
+    let (wa, wb) = if x < 1e-2 {
+        // sin(aφ)/sin φ = a (1 + (1 − a²) φ²/6 + (1 − a²)(7 − 3a²) φ⁴/360 + …), with
+        // φ² = acos(1 − x)² = 2x + x²/3 + 8x³/45 + …: exact to ~1e-10 without acos or sin.
+        let p2 = x * (2.0 + x * (1.0 / 3.0 + x * 8.0 / 45.0));
+        let w = |a: Real| {
+            let b = 1.0 - a * a;
+            a * (1.0 + b * p2 * (1.0 / 6.0) + b * (7.0 - 3.0 * a * a) * p2 * p2 * (1.0 / 360.0))
+        };
+        (w(1.0 - u), w(u))
     } else {
         let theta = d.min(1.0).acos();
         let inv = 1.0 / (1.0 - d * d).sqrt();
@@ -333,13 +366,18 @@ pub fn slerp(a: Quat, b: Quat, u: Real) -> Quat {
         (sa * inv, sb * inv)
     };
     let wb = wb * sign;
-    let r = Quat([
+    let r = [
         wa * a.0[0] + wb * b.0[0],
         wa * a.0[1] + wb * b.0[1],
         wa * a.0[2] + wb * b.0[2],
         wa * a.0[3] + wb * b.0[3],
-    ]);
-    r.normalized().unwrap_or(a)
+    ];
+    let n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
+    if !(n2 > 1e-24 && n2.is_finite()) {
+        return a;
+    }
+    let inv = 1.0 / n2.sqrt();
+    Quat(r.map(|x| x * inv))
 }
 
 /// Why a clip could not be made.
@@ -559,6 +597,8 @@ impl Clip {
         }
         out.copy_from_slice(&self.rest);
         let t = self.wrap_time(t, wrap);
+        // Tracks of one recording share their times: find the segment once.
+        let mut cached: Option<(&Times, (usize, Real))> = None;
         for tr in &self.tracks {
             let Some(j) = model.joints.get(tr.joint) else {
                 continue;
@@ -566,8 +606,33 @@ impl Clip {
             if tr.values.len() != tr.times.len() * j.nq || j.idx_q + j.nq > out.len() {
                 continue;
             }
-            tr.sample_into(j.kind, j.nq, t, interp, &mut out[j.idx_q..j.idx_q + j.nq]);
+            let segment = match cached {
+                Some((times, seg)) if uniform_equal(times, &tr.times) => seg,
+                _ => {
+                    let seg = tr.times.segment(t);
+                    cached = Some((&tr.times, seg));
+                    seg
+                }
+            };
+            let o = &mut out[j.idx_q..j.idx_q + j.nq];
+            tr.sample_segment(j.kind, j.nq, segment.0, segment.1, interp, o);
         }
         Ok(())
+    }
+}
+
+/// Whether two key time lists are the same uniform grid (cheap to compare).
+#[inline]
+fn uniform_equal(a: &Times, b: &Times) -> bool {
+    match (a, b) {
+        (
+            Times::Uniform { start, step, count },
+            Times::Uniform {
+                start: s2,
+                step: t2,
+                count: c2,
+            },
+        ) => start == s2 && step == t2 && count == c2,
+        _ => false,
     }
 }

@@ -172,6 +172,11 @@ impl Motion {
             }
             // A floating base usually sits on the world with no offset.
             Motion::Floating if placement.is_identity() => self.joint_pose(q),
+            // Skeletons (BVH, glTF) place joints by offsets alone: skip the rotation product.
+            Motion::Spherical | Motion::Floating if placement.rotation == Mat3::IDENTITY => {
+                let m = self.joint_pose(q);
+                Pose::new(m.rotation, placement.translation + m.translation)
+            }
             _ => placement.compose(&self.joint_pose(q)),
         }
     }

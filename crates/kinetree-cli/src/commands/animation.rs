@@ -1,0 +1,476 @@
+//! `kinetree sample`, `kinetree convert` and `kinetree animate`: motion files
+//! played back, rewritten, and authored from keys.
+
+use std::process::ExitCode;
+
+use anyhow::{anyhow, bail, Context};
+use clap::ArgMatches;
+use kinetree::animation::keyframe::{
+    clip_from_joint_keys, solve_goal_motion, Contact, GoalKeys, JointKeys, MotionOptions,
+    Smoothness, Timing,
+};
+use kinetree::animation::{Clip, Interpolation, Wrap};
+use kinetree::ik::{GoalKind, IkOptions};
+use kinetree::kinematics::frames_forward_kinematics;
+use kinetree::math::{Quat, Real, Vec3};
+use kinetree::model::{JointKind, Model};
+use kinetree::spatial::Pose;
+use kinetree::Data;
+use kinetree_formats::bvh::{write_bvh, Bvh, BvhFromModelOptions, BvhSkeleton};
+use kinetree_formats::json::q_from_json;
+use serde_json::{json, Map, Value};
+
+use crate::source;
+
+/// `0,5,10-12` → [0, 5, 10, 11, 12].
+pub fn parse_frames(s: &str) -> anyhow::Result<Vec<usize>> {
+    let mut out = Vec::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let bad = || anyhow!("--frames: `{part}` is not a frame number or a range a-b");
+        if let Some((a, b)) = part.split_once('-') {
+            let (a, b): (usize, usize) = (
+                a.trim().parse().map_err(|_| bad())?,
+                b.trim().parse().map_err(|_| bad())?,
+            );
+            if b < a || b - a > 1_000_000 {
+                return Err(bad());
+            }
+            out.extend(a..=b);
+        } else {
+            out.push(part.parse().map_err(|_| bad())?);
+        }
+    }
+    Ok(out)
+}
+
+pub fn parse_times(s: &str) -> anyhow::Result<Vec<Real>> {
+    s.split(',')
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .map(|p| match p.parse::<Real>() {
+            Ok(t) if t.is_finite() => Ok(t),
+            _ => Err(anyhow!("--times: `{p}` is not a finite time in seconds")),
+        })
+        .collect()
+}
+
+fn interp_arg(m: &ArgMatches) -> Interpolation {
+    m.get_one::<String>("interp")
+        .and_then(|s| Interpolation::from_name(s))
+        .unwrap_or(Interpolation::Linear)
+}
+
+fn vec_json(v: Vec3) -> Value {
+    json!(v.0)
+}
+
+/// World positions and rotations of every BVH joint and End Site at `q`.
+fn frame_json(bvh: &Bvh, skel: &BvhSkeleton, data: &mut Data, q: &[Real]) -> anyhow::Result<Value> {
+    frames_forward_kinematics(&skel.model, data, q).map_err(|e| anyhow!("{e}"))?;
+    let (mut joints, mut rotations, mut ends) = (Map::new(), Map::new(), Map::new());
+    for (i, j) in bvh.joints.iter().enumerate() {
+        let pose = &data.world_from_frame[skel.frames[i]];
+        joints.insert(j.name.clone(), vec_json(pose.translation));
+        rotations.insert(j.name.clone(), json!(pose.rotation.0));
+        if let Some(e) = skel.end_sites[i] {
+            ends.insert(
+                j.name.clone(),
+                vec_json(data.world_from_frame[e].translation),
+            );
+        }
+    }
+    Ok(json!({"joints": joints, "rotations": rotations, "end_sites": ends}))
+}
+
+pub fn run_sample(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let path = m
+        .get_one::<String>("file")
+        .map(String::as_str)
+        .unwrap_or("");
+    let (bvh, warnings) = source::load_bvh(path)?;
+    for w in &warnings {
+        eprintln!("warning: {path}: {w}");
+    }
+    let skel = bvh.skeleton(1.0).map_err(|e| anyhow!("{path}: {e}"))?;
+    let clip = bvh.clip(&skel).map_err(|e| anyhow!("{path}: {e}"))?;
+    let interp = interp_arg(m);
+    let wrap = if m.get_flag("loop") {
+        Wrap::Loop
+    } else {
+        Wrap::Clamp
+    };
+    // (frame number as a JSON value, time)
+    let mut at: Vec<(Value, Real)> = Vec::new();
+    if let Some(times) = m.get_one::<String>("times") {
+        for t in parse_times(times)? {
+            at.push((json!(t / bvh.frame_time), t));
+        }
+    } else {
+        let frames = match m.get_one::<String>("frames") {
+            Some(s) => parse_frames(s)?,
+            None => (0..bvh.frame_count).collect(),
+        };
+        for f in frames {
+            if f >= bvh.frame_count {
+                bail!(
+                    "{path}: --frames: frame {f} is past the last frame {}",
+                    bvh.frame_count.saturating_sub(1)
+                );
+            }
+            at.push((json!(f), f as Real * bvh.frame_time));
+        }
+    }
+    let mut data = Data::new(&skel.model);
+    let mut q = vec![0.0; skel.model.nq];
+    let mut frames = Vec::with_capacity(at.len());
+    for (frame, t) in at {
+        clip.sample(&skel.model, t, interp, wrap, &mut q)
+            .map_err(|e| anyhow!("{e}"))?;
+        let mut v = frame_json(&bvh, &skel, &mut data, &q)?;
+        let obj = v
+            .as_object_mut()
+            .ok_or_else(|| anyhow!("internal: frame is not an object"))?;
+        let mut out = Map::new();
+        out.insert("frame".into(), frame);
+        out.insert("time".into(), json!(t));
+        out.append(obj);
+        frames.push(Value::Object(out));
+    }
+    let mut text = String::new();
+    crate::batch::write_readable(&json!({ "frames": frames }), 0, &mut text);
+    crate::batch::print_out(&text)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run_convert(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let input = m
+        .get_one::<String>("input")
+        .map(String::as_str)
+        .unwrap_or("");
+    let output = m
+        .get_one::<String>("output")
+        .map(String::as_str)
+        .unwrap_or("");
+    if !input.to_ascii_lowercase().ends_with(".bvh")
+        || !output.to_ascii_lowercase().ends_with(".bvh")
+    {
+        bail!("convert reads and writes .bvh files (got {input} → {output})");
+    }
+    let (mut bvh, warnings) = source::load_bvh(input)?;
+    for w in &warnings {
+        eprintln!("warning: {input}: {w}");
+    }
+    if let Some(&s) = m.get_one::<f64>("scale") {
+        if !(s.is_finite() && s > 0.0) {
+            bail!("--scale: expected a positive number, got {s}");
+        }
+        bvh.scale(s);
+    }
+    if let Some(&fps) = m.get_one::<f64>("fps") {
+        if !(fps.is_finite() && fps > 0.0) {
+            bail!("--fps: expected a positive frame rate, got {fps}");
+        }
+        let skel = bvh.skeleton(1.0).map_err(|e| anyhow!("{input}: {e}"))?;
+        let clip = bvh.clip(&skel).map_err(|e| anyhow!("{input}: {e}"))?;
+        let mut notes = Vec::new();
+        bvh = bvh
+            .resampled(&skel, &clip, 1.0 / fps, interp_arg(m), &mut notes)
+            .map_err(|e| anyhow!("{input}: {e}"))?;
+        for w in &notes {
+            eprintln!("warning: {input}: {w}");
+        }
+    }
+    std::fs::write(output, write_bvh(&bvh)).with_context(|| format!("{output}: cannot write"))?;
+    eprintln!(
+        "{output}: {} joints, {} frames at {:.4} s ({:.3} s)",
+        bvh.joints.len(),
+        bvh.frame_count,
+        bvh.frame_time,
+        bvh.duration()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A joint's key value: a number for one-value joints, an array of `nq` otherwise.
+fn key_values(model: &Model, joint: usize, v: &Value, at: &str) -> anyhow::Result<Vec<Real>> {
+    let j = &model.joints[joint];
+    let values: Vec<Real> = match v {
+        Value::Number(n) => vec![n.as_f64().unwrap_or(Real::NAN)],
+        Value::Array(a) => a.iter().map(|x| x.as_f64().unwrap_or(Real::NAN)).collect(),
+        _ => bail!("{at}: expected a number or an array of numbers"),
+    };
+    if values.len() != j.nq || values.iter().any(|x| !x.is_finite()) {
+        bail!(
+            "{at}: joint `{}` ({}) takes {} finite values",
+            j.name,
+            j.kind.name(),
+            j.nq
+        );
+    }
+    Ok(values)
+}
+
+fn number(v: &Value, at: &str) -> anyhow::Result<Real> {
+    v.as_f64()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| anyhow!("{at}: expected a finite number, found {v}"))
+}
+
+fn vec3(v: &Value, at: &str) -> anyhow::Result<Vec3> {
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| anyhow!("{at}: expected [x, y, z]"))?;
+    Ok(Vec3([
+        number(&a[0], at)?,
+        number(&a[1], at)?,
+        number(&a[2], at)?,
+    ]))
+}
+
+/// A goal key's pose: `position` and `rotation` (3 rows) or `quaternion` [x, y, z, w].
+fn key_pose(k: &Value, at: &str) -> anyhow::Result<Pose> {
+    let mut pose = Pose::IDENTITY;
+    if !k["position"].is_null() {
+        pose.translation = vec3(&k["position"], &format!("{at}.position"))?;
+    }
+    if let Some(rows) = k["rotation"].as_array() {
+        if rows.len() != 3 {
+            bail!("{at}.rotation: expected 3 rows of 3 numbers");
+        }
+        for (i, r) in rows.iter().enumerate() {
+            pose.rotation.0[i] = vec3(r, &format!("{at}.rotation[{i}]"))?.0;
+        }
+    } else if let Some(q) = k["quaternion"].as_array() {
+        let v: Vec<Real> = q.iter().filter_map(Value::as_f64).collect();
+        let r = (v.len() == 4)
+            .then(|| Quat([v[0], v[1], v[2], v[3]]).normalized())
+            .flatten()
+            .ok_or_else(|| anyhow!("{at}.quaternion: expected a non-zero [x, y, z, w]"))?;
+        pose.rotation = r.to_rotation();
+    }
+    Ok(pose)
+}
+
+fn goal_kind(v: &Value, at: &str, default: GoalKind) -> anyhow::Result<GoalKind> {
+    match v.as_str() {
+        None if v.is_null() => Ok(default),
+        Some("position") => Ok(GoalKind::Position),
+        Some("pose") => Ok(GoalKind::Pose),
+        Some("orientation") => Ok(GoalKind::Orientation),
+        _ => bail!("{at}: expected \"position\", \"pose\" or \"orientation\""),
+    }
+}
+
+pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let keys_path = m
+        .get_one::<String>("keys")
+        .map(String::as_str)
+        .unwrap_or("");
+    let model_spec = m
+        .get_one::<String>("model")
+        .map(String::as_str)
+        .unwrap_or("");
+    let out = m.get_one::<String>("out").map(String::as_str).unwrap_or("");
+    let text = source::read_text(keys_path)?;
+    let keys: Value =
+        serde_json::from_str(&text).map_err(|e| anyhow!("{keys_path}: invalid JSON: {e}"))?;
+    if !keys.is_object() {
+        bail!("{keys_path}: expected an object with \"joints\" and/or \"goals\"");
+    }
+    let src = source::load(model_spec, m.get_flag("floating-base"))?;
+    src.print_warnings();
+    let model = &src.model;
+    let ctx = |s: String| format!("{keys_path}: {s}");
+    let fps = match &keys["fps"] {
+        Value::Null => 30.0,
+        v => number(v, &ctx("fps".into()))?,
+    };
+    if fps <= 0.0 {
+        bail!("{keys_path}: fps must be positive");
+    }
+    let mut seed = match &keys["seed"] {
+        Value::Null => kinetree::model::configuration::neutral(model),
+        v => q_from_json(model, v).map_err(|e| anyhow!("{keys_path}: seed: {e}"))?,
+    };
+    let smoothness = match keys["interpolation"].as_str().unwrap_or("cubic") {
+        "cubic" => Smoothness::C1,
+        "spline" => Smoothness::C2,
+        other => bail!(
+            "{keys_path}: interpolation `{other}`: expected \"cubic\" (C1) or \"spline\" (C2)"
+        ),
+    };
+    // Joint keys.
+    let mut joint_keys = Vec::new();
+    let mut last_time: Real = 0.0;
+    if let Some(obj) = keys["joints"].as_object() {
+        for (name, list) in obj {
+            let at = ctx(format!("joints.{name}"));
+            let id = model
+                .joint_id(name)
+                .filter(|&i| i > 0 && model.joints[i].kind != JointKind::Fixed)
+                .ok_or_else(|| anyhow!("{at}: the model has no moving joint `{name}`"))?;
+            let list = list
+                .as_array()
+                .ok_or_else(|| anyhow!("{at}: expected a list of {{\"t\", \"value\"}}"))?;
+            let (mut times, mut values) = (Vec::new(), Vec::new());
+            for (i, k) in list.iter().enumerate() {
+                let t = number(&k["t"], &format!("{at}[{i}].t"))?;
+                times.push(t);
+                values.extend(key_values(
+                    model,
+                    id,
+                    &k["value"],
+                    &format!("{at}[{i}].value"),
+                )?);
+                last_time = last_time.max(t);
+            }
+            joint_keys.push(JointKeys {
+                joint: id,
+                times,
+                values,
+            });
+        }
+    } else if !keys["joints"].is_null() {
+        bail!("{keys_path}: joints: expected an object keyed by joint name");
+    }
+    let base = if joint_keys.is_empty() {
+        None
+    } else {
+        Some(
+            clip_from_joint_keys(model, "keys", seed.clone(), joint_keys, smoothness)
+                .map_err(|e| anyhow!("{keys_path}: {e}"))?,
+        )
+    };
+    // Goal keys and contacts.
+    let mut goals = Vec::new();
+    for (i, g) in keys["goals"].as_array().into_iter().flatten().enumerate() {
+        let at = ctx(format!("goals[{i}]"));
+        let frame_name = g["frame"]
+            .as_str()
+            .ok_or_else(|| anyhow!("{at}.frame: expected a frame name"))?;
+        let frame = source::frame_named(model, &src.label, frame_name)?;
+        let kind = goal_kind(&g["kind"], &format!("{at}.kind"), GoalKind::Position)?;
+        let s = g["timing"].as_str().unwrap_or("linear");
+        let timing = Timing::from_name(s).ok_or_else(|| {
+            anyhow!("{at}.timing: `{s}`: expected linear, spline or minimum-jerk")
+        })?;
+        let (mut times, mut poses) = (Vec::new(), Vec::new());
+        for (k, key) in g["keys"].as_array().into_iter().flatten().enumerate() {
+            let t = number(&key["t"], &format!("{at}.keys[{k}].t"))?;
+            times.push(t);
+            poses.push(key_pose(key, &format!("{at}.keys[{k}]"))?);
+            last_time = last_time.max(t);
+        }
+        let mut gk =
+            GoalKeys::new(frame, kind, timing, times, &poses).map_err(|e| anyhow!("{at}: {e}"))?;
+        if !g["weight"].is_null() {
+            gk.weight = number(&g["weight"], &format!("{at}.weight"))?;
+        }
+        goals.push(gk);
+    }
+    let mut contacts = Vec::new();
+    for (i, c) in keys["contacts"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        let at = ctx(format!("contacts[{i}]"));
+        let frame_name = c["frame"]
+            .as_str()
+            .ok_or_else(|| anyhow!("{at}.frame: expected a frame name"))?;
+        let (start, end) = (
+            number(&c["from"], &format!("{at}.from"))?,
+            number(&c["to"], &format!("{at}.to"))?,
+        );
+        if end < start {
+            bail!("{at}: `to` is before `from`");
+        }
+        last_time = last_time.max(end);
+        contacts.push(Contact {
+            frame: source::frame_named(model, &src.label, frame_name)?,
+            kind: goal_kind(&c["kind"], &format!("{at}.kind"), GoalKind::Pose)?,
+            start,
+            end,
+        });
+    }
+    let duration = match &keys["duration"] {
+        Value::Null => last_time,
+        v => number(v, &ctx("duration".into()))?,
+    };
+    if base.is_none() && goals.is_empty() && contacts.is_empty() {
+        bail!("{keys_path}: no keys: give \"joints\" and/or \"goals\"");
+    }
+    let clip: Clip;
+    let mut summary = json!({"frames": ((duration * fps).round() as usize + 1)});
+    if goals.is_empty() && contacts.is_empty() {
+        clip = base.ok_or_else(|| anyhow!("no keys"))?;
+    } else {
+        let mut ik = IkOptions {
+            max_time: std::time::Duration::from_millis(20),
+            max_restarts: 0,
+            max_iterations: 100,
+            ..IkOptions::default()
+        };
+        if let Some(t) = keys["tolerance"].as_f64() {
+            ik.tolerance = t;
+        }
+        if let Some(b) = &base {
+            b.sample(model, 0.0, Interpolation::Cubic, Wrap::Clamp, &mut seed)
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        let options = MotionOptions {
+            fps,
+            start: 0.0,
+            end: duration,
+            ik,
+        };
+        let solved = solve_goal_motion(model, &goals, &contacts, base.as_ref(), &seed, &options)
+            .map_err(|e| anyhow!("{keys_path}: {e}"))?;
+        let converged = solved.reports.iter().filter(|r| r.converged).count();
+        let worst_p = solved
+            .reports
+            .iter()
+            .map(|r| r.position_error)
+            .fold(0.0, Real::max);
+        let worst_r = solved
+            .reports
+            .iter()
+            .map(|r| r.rotation_error)
+            .fold(0.0, Real::max);
+        summary = json!({
+            "frames": solved.reports.len(),
+            "converged": converged,
+            "max_position_error": worst_p,
+            "max_rotation_error": worst_r,
+        });
+        clip = solved.clip;
+    }
+    let text = match src.bvh.as_deref() {
+        Some((bvh, skel)) => {
+            let mut notes = Vec::new();
+            let b = bvh
+                .resampled(skel, &clip, 1.0 / fps, Interpolation::Cubic, &mut notes)
+                .map_err(|e| anyhow!("{e}"))?;
+            for w in notes {
+                eprintln!("warning: {}: {w}", src.label);
+            }
+            write_bvh(&b)
+        }
+        None => {
+            let options = BvhFromModelOptions {
+                frame_time: 1.0 / fps,
+                interpolation: Interpolation::Cubic,
+                scale: 1.0,
+            };
+            write_bvh(&Bvh::from_model(model, &clip, &options).map_err(|e| anyhow!("{e}"))?)
+        }
+    };
+    if !out.to_ascii_lowercase().ends_with(".bvh") {
+        bail!("--out: expected a .bvh file, got {out}");
+    }
+    std::fs::write(out, text).with_context(|| format!("{out}: cannot write"))?;
+    println!("{summary}");
+    Ok(ExitCode::SUCCESS)
+}
