@@ -1,8 +1,9 @@
 //! File formats for kinetree: parse from `&str`, build a [`kinetree::Model`],
 //! and the JSON conventions the `kinetree` command speaks.
 //!
-//! **Does**: URDF (every element that affects kinematics and dynamics), with
-//! errors and warnings that name the line. **Does not**: open files; the
+//! **Does**: URDF (every element that affects kinematics and dynamics) and
+//! BVH motion capture (read and write), with errors and warnings that name
+//! the line. **Does not**: open files; the
 //! caller reads them, so that errors can also name the file.
 
 pub mod bvh;

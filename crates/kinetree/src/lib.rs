@@ -3,7 +3,9 @@
 //! **Does**: models trees of joints (revolute, continuous, prismatic,
 //! spherical, planar, floating, fixed; mimic joints) built in code or by a file
 //! parser; configuration-space operations; forward kinematics; Jacobians in
-//! world, local and local-world-aligned axes; center of mass.
+//! world, local and local-world-aligned axes; center of mass; dynamics;
+//! inverse kinematics; workspace analysis; animation (clips, blending,
+//! keyframes, IK along a motion).
 //!
 //! **Does not**: read files or print (see `kinetree-formats` and the `kinetree`
 //! binary); allocate inside the algorithms, which write into a reusable [`Data`].

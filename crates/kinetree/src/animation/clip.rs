@@ -195,7 +195,7 @@ impl Track {
     }
 
     /// Writes the joint's values at fraction `u` of segment `k` into `out`.
-    #[inline]
+    #[inline(always)]
     fn sample_segment(
         &self,
         kind: JointKind,
@@ -227,6 +227,7 @@ impl Track {
         }
     }
 
+    #[inline(never)]
     fn cubic(
         &self,
         k: usize,
@@ -332,14 +333,14 @@ fn copy_small(dst: &mut [Real], src: &[Real]) {
     }
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn quat(q: &[Real], at: usize) -> Quat {
     Quat([q[at], q[at + 1], q[at + 2], q[at + 3]])
 }
 
 /// Slerp along the shorter arc, renormalised; plain normalised lerp where
 /// the arc is tiny (where the two agree to rounding).
-#[inline]
+#[inline(always)]
 pub fn slerp(a: Quat, b: Quat, u: Real) -> Quat {
     let mut d = a.dot(&b);
     let sign = if d < 0.0 {
@@ -373,10 +374,16 @@ pub fn slerp(a: Quat, b: Quat, u: Real) -> Quat {
         wa * a.0[3] + wb * b.0[3],
     ];
     let n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
-    if !(n2 > 1e-24 && n2.is_finite()) {
+    // Exact weights give a unit result up to rounding (and unit inputs up to
+    // their own error): one Newton step for 1/√n² then suffices, without a
+    // square root or a division. Anything further off is normalised in full.
+    let inv = if (n2 - 1.0).abs() < 1e-6 {
+        1.5 - 0.5 * n2
+    } else if n2 > 1e-24 && n2.is_finite() {
+        1.0 / n2.sqrt()
+    } else {
         return a;
-    }
-    let inv = 1.0 / n2.sqrt();
+    };
     Quat(r.map(|x| x * inv))
 }
 

@@ -182,6 +182,7 @@ impl Motion {
     }
 
     /// `M(q)`: the child frame in the joint's own frame.
+    #[inline(always)]
     pub(crate) fn joint_pose(&self, q: &[Real]) -> Pose {
         match *self {
             Motion::Universe => Pose::IDENTITY,
