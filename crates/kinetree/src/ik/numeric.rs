@@ -8,7 +8,9 @@ use std::time::Instant;
 
 use super::{Goal, IkOptions, IkReport, IkStatus, Solver};
 use crate::data::Data;
-use crate::kinematics::{forward_kinematics_support, frame_jacobian, Jacobian, Reference};
+use crate::kinematics::{
+    forward_kinematics_support, frame_jacobian, frame_jacobian_from_placements, Jacobian, Reference,
+};
 use crate::linalg::{cholesky_factor, cholesky_substitute, jacobi_svd, row_space_step};
 use crate::math::{Quat, Real, Vec3};
 use crate::model::{configuration, FrameId, JointKind, Model};
@@ -358,15 +360,19 @@ impl<'m> IkSolver<'m> {
         let (mut cost, mut worst_p, mut worst_r): (Real, Real, Real) = (0.0, 0.0, 0.0);
         for (gi, g) in goals.iter().enumerate() {
             let f = &m.frames[g.frame];
-            // One call places the support and fills the Jacobian.
-            let _ = frame_jacobian(
-                m,
-                &mut self.data,
-                q,
-                g.frame,
-                Reference::LocalWorldAligned,
-                &mut self.jac,
-            );
+            if with_jacobian {
+                // One call places the support and fills the Jacobian.
+                let _ = frame_jacobian(
+                    m,
+                    &mut self.data,
+                    q,
+                    g.frame,
+                    Reference::LocalWorldAligned,
+                    &mut self.jac,
+                );
+            } else {
+                let _ = forward_kinematics_support(m, &mut self.data, q, f.parent_joint);
+            }
             let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
             let ep = g.target.translation - pose.translation;
             let er = g.target.rotation.mul_mat(&pose.rotation.transpose()).log();
@@ -385,15 +391,7 @@ impl<'m> IkSolver<'m> {
                 self.e_try[row] = w * x;
                 cost += 0.5 * (w * x) * (w * x);
                 if with_jacobian {
-                    // By columns: entry (row, c) at c·rows + row.
-                    let rows = self.rows;
-                    for (c, &dof) in self.dofs.iter().enumerate() {
-                        self.jm_try[c * rows + row] = w * self.jac.cols[dof][k];
-                    }
-                    // A mimic joint moves with its source: fold its column in.
-                    for &(mimic, c, mult) in &self.mimic_cols {
-                        self.jm_try[c * rows + row] += w * mult * self.jac.cols[mimic][k];
-                    }
+                    self.fill_row(row, k, w);
                 }
                 row += 1;
             }
@@ -406,6 +404,41 @@ impl<'m> IkSolver<'m> {
             cost,
             position: worst_p,
             rotation: worst_r,
+        }
+    }
+
+    /// Row `row` of `jm_try` from row `k` of `self.jac`, scaled by `w`.
+    #[inline]
+    fn fill_row(&mut self, row: usize, k: usize, w: Real) {
+        // By columns: entry (row, c) at c·rows + row.
+        let rows = self.rows;
+        for (c, &dof) in self.dofs.iter().enumerate() {
+            self.jm_try[c * rows + row] = w * self.jac.cols[dof][k];
+        }
+        // A mimic joint moves with its source: fold its column in.
+        for &(mimic, c, mult) in &self.mimic_cols {
+            self.jm_try[c * rows + row] += w * mult * self.jac.cols[mimic][k];
+        }
+    }
+
+    /// `jm_try` from the placements the last [`Self::evaluate`] left in
+    /// `data`: the Jacobian of an accepted trial, computed only once it is accepted.
+    fn jacobian_rows(&mut self, goals: &[Goal]) {
+        let mut row = 0;
+        for g in goals {
+            let _ = frame_jacobian_from_placements(
+                self.model,
+                &self.data,
+                g.frame,
+                Reference::LocalWorldAligned,
+                &mut self.jac,
+            );
+            for k in 0..6 {
+                if g.mask[k] {
+                    self.fill_row(row, k, g.weight);
+                    row += 1;
+                }
+            }
         }
     }
 
@@ -482,10 +515,14 @@ impl<'m> IkSolver<'m> {
             }
             self.apply_step();
             let q_try = std::mem::take(&mut self.q_try);
-            let trial = self.evaluate(goals, &q_try, true);
+            // Rejected trials (and the final one) need no Jacobian.
+            let trial = self.evaluate(goals, &q_try, false);
             self.q_try = q_try;
             let accept_always = !matches!(solver, Solver::LevenbergMarquardt);
             if trial.cost < cur.cost || (accept_always && trial.cost.is_finite()) {
+                if !met(&trial) {
+                    self.jacobian_rows(goals);
+                }
                 let gain = cur.cost - trial.cost;
                 if gain < 1e-14 * cur.cost.max(1e-300) || (accept_always && gain <= 0.0) {
                     stall += 1;
