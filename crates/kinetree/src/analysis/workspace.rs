@@ -128,30 +128,48 @@ fn merge_sorted(a: &[u64], b: &[u64]) -> Vec<u64> {
     out
 }
 
+/// Sorts by bytes, least significant first: one pass counts all eight
+/// histograms, then one stable scatter per byte that is not the same in every
+/// key (packed voxel keys vary in few bytes). Several times faster than a
+/// comparison sort on millions of keys.
+fn radix_sort(keys: &mut Vec<u64>) {
+    if keys.len() < 4096 {
+        keys.sort_unstable();
+        return;
+    }
+    let mut counts = vec![[0usize; 256]; 8];
+    for &k in keys.iter() {
+        for (b, c) in counts.iter_mut().enumerate() {
+            c[((k >> (8 * b)) & 0xFF) as usize] += 1;
+        }
+    }
+    let mut scratch = vec![0u64; keys.len()];
+    for (b, c) in counts.iter_mut().enumerate() {
+        if c.iter().any(|&n| n == keys.len()) {
+            continue;
+        }
+        let mut sum = 0;
+        for n in c.iter_mut() {
+            let here = *n;
+            *n = sum;
+            sum += here;
+        }
+        for &k in keys.iter() {
+            let d = ((k >> (8 * b)) & 0xFF) as usize;
+            scratch[c[d]] = k;
+            c[d] += 1;
+        }
+        std::mem::swap(keys, &mut scratch);
+    }
+}
+
 /// Samples per chunk: each chunk has its own generator, seeded by
 /// (seed, chunk), so that the result does not depend on the thread count.
 const CHUNK: usize = 16_384;
 
-/// Voxel keys packed into one integer (21 bits a coordinate), and with an
-/// orientation bin (18 bits a coordinate, 9 for the bin): sorting these is
-/// much faster than hashing every sample. `None` when out of range.
-fn pack(k: [i32; 3]) -> Option<u64> {
-    let mut x = 0u64;
-    for c in k {
-        let v = i64::from(c) + (1 << 20);
-        if !(0..1 << 21).contains(&v) {
-            return None;
-        }
-        x = (x << 21) | v as u64;
-    }
-    Some(x)
-}
-
-fn unpack(x: u64) -> [i32; 3] {
-    let c = |shift: u32| (((x >> shift) & ((1 << 21) - 1)) as i64 - (1 << 20)) as i32;
-    [c(42), c(21), c(0)]
-}
-
+/// A voxel key and an orientation bin packed into one integer (18 bits a
+/// coordinate, 9 for the bin): sorting these is much faster than hashing
+/// every sample. `None` when out of range.
 fn pack_oriented(k: [i32; 3], bin: u32) -> Option<u64> {
     let mut x = 0u64;
     for c in k {
@@ -165,12 +183,10 @@ fn pack_oriented(k: [i32; 3], bin: u32) -> Option<u64> {
 }
 
 /// Samples above which keys are hashed as they come instead of sorted at the
-/// end (the sorted lists take 16 bytes a sample).
+/// end (the sorted list takes 8 bytes a sample).
 const SORT_LIMIT: usize = 20_000_000;
 
 struct Partial {
-    /// Packed keys of every sample, and of every (voxel, orientation bin), when packing fits.
-    keys: Vec<u64>,
     oriented: Vec<u64>,
     counts: HashMap<[i32; 3], u32, BuildHasherDefault<FastHasher>>,
     orientations: HashMap<([i32; 3], u32), (), BuildHasherDefault<FastHasher>>,
@@ -235,10 +251,20 @@ pub fn sample_workspace(
     });
     let bins = o.orientation_bins.clamp(1, 8) as Real;
     let sort = o.samples <= SORT_LIMIT;
+    let inv_voxel = 1.0 / voxel;
+    // floor(x / voxel) by truncation: `floor` is a library call on the baseline x86-64 target.
+    let cell_of = |x: Real| {
+        let y = x * inv_voxel;
+        let t = y as i32;
+        if (t as Real) > y {
+            t - 1
+        } else {
+            t
+        }
+    };
     let run = |t: usize| -> Partial {
-        let mut data = Data::new(model);
+
         let mut part = Partial {
-            keys: Vec::new(),
             oriented: Vec::new(),
             counts: HashMap::default(),
             orientations: HashMap::default(),
@@ -250,6 +276,7 @@ pub fn sample_workspace(
             outer: Mat3::ZERO,
         };
         let f = &model.frames[frame];
+        let support = model.support(f.parent_joint);
         let mut q = neutral.clone();
         for chunk in (t..chunks).step_by(threads) {
             let mut rng = Rng::new(o.seed ^ (chunk as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
@@ -262,25 +289,26 @@ pub fn sample_workspace(
                     q[joint.idx_q..joint.idx_q + joint.nq]
                         .copy_from_slice(&neutral[joint.idx_q..joint.idx_q + joint.nq]);
                 }
-                let _ = forward_kinematics_support(model, &mut data, &q, f.parent_joint);
-                let world = data.world_from_joint[f.parent_joint].compose(&f.placement);
-                let pose = base_from_world.compose(&world);
+                // The chain's product only: nothing stored per joint.
+                let mut world = Pose::IDENTITY;
+                for &i in support {
+                    let j = &model.joints[i];
+                    world = j
+                        .motion
+                        .world_pose(&world, &j.placement, &q[j.idx_q..j.idx_q + j.nq]);
+                }
+                let pose = base_from_world.compose(&world.compose(&f.placement));
                 let p = pose.translation;
-                let key = [
-                    (p.x() / voxel).floor() as i32,
-                    (p.y() / voxel).floor() as i32,
-                    (p.z() / voxel).floor() as i32,
-                ];
+                let key = [cell_of(p.x()), cell_of(p.y()), cell_of(p.z())];
                 // Orientation bin: the unit quaternion (w ≥ 0) quantised on its x, y, z.
                 let r = Quat::from_rotation(&pose.rotation).0;
                 let cell =
                     |x: Real| (((x + 1.0) * 0.5 * bins) as i64).clamp(0, bins as i64 - 1) as u32;
                 let ob = cell(r[0]) + (bins as u32) * (cell(r[1]) + (bins as u32) * cell(r[2]));
-                match (sort, pack(key), pack_oriented(key, ob)) {
-                    (true, Some(k), Some(ok)) => {
-                        part.keys.push(k);
-                        part.oriented.push(ok);
-                    }
+                // One key holds voxel and orientation bin: sorted, its runs
+                // give both the count per voxel and the distinct bins.
+                match (sort, pack_oriented(key, ob)) {
+                    (true, Some(ok)) => part.oriented.push(ok),
                     _ => {
                         *part.counts.entry(key).or_insert(0) += 1;
                         part.orientations.insert((key, ob), ());
@@ -302,9 +330,7 @@ pub fn sample_workspace(
             }
         }
         // Sorted here, on every thread, so that merging is a linear pass.
-        part.keys.sort_unstable();
-        part.oriented.sort_unstable();
-        part.oriented.dedup();
+        radix_sort(&mut part.oriented);
         part
     };
     let parts: Vec<Partial> = if threads == 1 {
@@ -329,7 +355,7 @@ pub fn sample_workspace(
     };
     let (mut sum, mut outer) = (Vec3::ZERO, Mat3::ZERO);
     let mut chunks_points = Vec::new();
-    let (mut keys, mut oriented): (Vec<u64>, Vec<u64>) = (Vec::new(), Vec::new());
+    let mut oriented: Vec<u64> = Vec::new();
     let mut hashed: HashMap<[i32; 3], u32, BuildHasherDefault<FastHasher>> = HashMap::default();
     let mut hashed_orientations: HashMap<([i32; 3], u32), (), BuildHasherDefault<FastHasher>> =
         HashMap::default();
@@ -338,9 +364,11 @@ pub fn sample_workspace(
             *hashed.entry(k).or_insert(0) += c;
         }
         hashed_orientations.extend(part.orientations);
-        keys = merge_sorted(&keys, &part.keys);
-        oriented = merge_sorted(&oriented, &part.oriented);
-        oriented.dedup();
+        oriented = if oriented.is_empty() {
+            part.oriented
+        } else {
+            merge_sorted(&oriented, &part.oriented)
+        };
         for k in 0..3 {
             map.min.0[k] = map.min.0[k].min(part.min.0[k]);
             map.max.0[k] = map.max.0[k].max(part.max.0[k]);
@@ -354,25 +382,26 @@ pub fn sample_workspace(
         let k = ok >> 9;
         [0, 1, 2].map(|a| (((k >> (18 * (2 - a))) & ((1 << 18) - 1)) as i64 - (1 << 17)) as i32)
     };
+    // Runs of one voxel (high bits) hold its samples; distinct low bits are its orientations.
+    let voxel_runs = oriented.chunk_by(|a, b| a >> 9 == b >> 9);
+    let distinct = |run: &[u64]| 1 + run.windows(2).filter(|w| w[0] != w[1]).count() as u32;
     if hashed.is_empty() {
-        // Everything was packed: the runs are sorted and unique already.
-        map.counts = keys
-            .chunk_by(|a, b| a == b)
-            .map(|run| (unpack(run[0]), run.len() as u32))
-            .collect();
-        map.dexterity = oriented
-            .chunk_by(|a, b| a >> 9 == b >> 9)
-            .map(|run| (unpack_oriented(run[0]), run.len() as u32))
-            .collect();
+        // Everything was packed: the runs are sorted already.
+        for run in voxel_runs {
+            let k = unpack_oriented(run[0]);
+            map.counts.push((k, run.len() as u32));
+            map.dexterity.push((k, distinct(run)));
+        }
     } else {
-        for run in keys.chunk_by(|a, b| a == b) {
-            *hashed.entry(unpack(run[0])).or_insert(0) += run.len() as u32;
+        for run in voxel_runs {
+            let k = unpack_oriented(run[0]);
+            *hashed.entry(k).or_insert(0) += run.len() as u32;
+            for ok in run {
+                hashed_orientations.insert((k, (ok & 511) as u32), ());
+            }
         }
         map.counts = hashed.into_iter().collect();
         map.counts.sort_unstable_by_key(|(k, _)| *k);
-        for ok in &oriented {
-            hashed_orientations.insert((unpack_oriented(*ok), (ok & 511) as u32), ());
-        }
         let mut per_voxel: Vec<[i32; 3]> =
             hashed_orientations.into_keys().map(|(k, _)| k).collect();
         per_voxel.sort_unstable();

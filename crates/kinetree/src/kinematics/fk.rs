@@ -36,7 +36,8 @@ pub fn frames_forward_kinematics(
 }
 
 /// Places only `joint` and its ancestors (the others keep their placements):
-/// what a single frame's pose needs.
+/// what a single frame's pose needs. Writes `world_from_joint` only
+/// (`parent_from_joint` is left to [`forward_kinematics`] and the dynamics).
 pub fn forward_kinematics_support(
     model: &Model,
     data: &mut Data,
@@ -53,11 +54,11 @@ pub fn forward_kinematics_support(
     }
     for &i in model.support(joint) {
         let j = &model.joints[i];
-        let local = j
-            .motion
-            .local_pose(&j.placement, &q[j.idx_q..j.idx_q + j.nq]);
-        data.parent_from_joint[i] = local;
-        data.world_from_joint[i] = data.world_from_joint[j.parent].compose(&local);
+        data.world_from_joint[i] = j.motion.world_pose(
+            &data.world_from_joint[j.parent],
+            &j.placement,
+            &q[j.idx_q..j.idx_q + j.nq],
+        );
     }
     Ok(())
 }

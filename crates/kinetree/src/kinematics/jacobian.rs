@@ -87,11 +87,11 @@ pub fn frame_jacobian(
     check_frame(model, frame)?;
     for &i in model.support(model.frames[frame].parent_joint) {
         let j = &model.joints[i];
-        let local = j
-            .motion
-            .local_pose(&j.placement, &q[j.idx_q..j.idx_q + j.nq]);
-        data.parent_from_joint[i] = local;
-        data.world_from_joint[i] = data.world_from_joint[j.parent].compose(&local);
+        data.world_from_joint[i] = j.motion.world_pose(
+            &data.world_from_joint[j.parent],
+            &j.placement,
+            &q[j.idx_q..j.idx_q + j.nq],
+        );
     }
     frame_jacobian_from_placements(model, data, frame, reference, jacobian)
 }

@@ -129,6 +129,33 @@ impl Motion {
         }
     }
 
+    /// `world_from_parent · placement · M(q)`. For a rotation about a frame
+    /// axis the product only mixes two columns, so no local pose is formed:
+    /// what the kinematic chains (IK, workspace) spend their time on.
+    #[inline(always)]
+    pub(crate) fn world_pose(&self, world: &Pose, placement: &Pose, q: &[Real]) -> Pose {
+        let axis = match *self {
+            Motion::RevoluteX => 0,
+            Motion::RevoluteY => 1,
+            Motion::RevoluteZ => 2,
+            _ => return world.compose(&self.local_pose(placement, q)),
+        };
+        let t = world.translation + world.rotation.mul_vec(placement.translation);
+        let a = if placement.rotation == Mat3::IDENTITY {
+            world.rotation
+        } else {
+            world.rotation.mul_mat(&placement.rotation)
+        };
+        let (s, c) = crate::math::sin_cos(q[0]);
+        let (c0, c1, c2) = (a.col(0), a.col(1), a.col(2));
+        let r = match axis {
+            0 => Mat3::from_cols(c0, c1 * c + c2 * s, c2 * c - c1 * s),
+            1 => Mat3::from_cols(c0 * c - c2 * s, c1, c0 * s + c2 * c),
+            _ => Mat3::from_cols(c0 * c + c1 * s, c1 * c - c0 * s, c2),
+        };
+        Pose::new(r, t)
+    }
+
     /// `parent_from_child = placement · M(q)` for this joint's slice of `q`.
     #[inline(always)]
     pub(crate) fn local_pose(&self, placement: &Pose, q: &[Real]) -> Pose {
