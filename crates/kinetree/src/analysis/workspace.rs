@@ -263,7 +263,6 @@ pub fn sample_workspace(
         }
     };
     let run = |t: usize| -> Partial {
-
         let mut part = Partial {
             oriented: Vec::new(),
             counts: HashMap::default(),
@@ -293,9 +292,12 @@ pub fn sample_workspace(
                 let mut world = Pose::IDENTITY;
                 for &i in support {
                     let j = &model.joints[i];
-                    world = j
-                        .motion
-                        .world_pose(&world, &j.placement, &q[j.idx_q..j.idx_q + j.nq]);
+                    world = j.motion.world_pose(
+                        &world,
+                        &j.placement,
+                        j.placement_columns,
+                        &q[j.idx_q..j.idx_q + j.nq],
+                    );
                 }
                 let pose = base_from_world.compose(&world.compose(&f.placement));
                 let p = pose.translation;

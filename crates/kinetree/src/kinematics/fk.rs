@@ -57,6 +57,7 @@ pub fn forward_kinematics_support(
         data.world_from_joint[i] = j.motion.world_pose(
             &data.world_from_joint[j.parent],
             &j.placement,
+            j.placement_columns,
             &q[j.idx_q..j.idx_q + j.nq],
         );
     }

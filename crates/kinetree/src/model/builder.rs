@@ -642,6 +642,7 @@ fn universe() -> Joint {
         damping: 0.0,
         friction: 0.0,
         motion: Motion::Universe,
+        placement_columns: None,
     }
 }
 
@@ -668,6 +669,7 @@ fn push_joint(
         damping: spec.damping,
         friction: spec.friction,
         motion: Motion::new(kind, axis),
+        placement_columns: super::compiled::signed_permutation(&placement.rotation),
     };
     model.nq += nq;
     model.nv += nv;

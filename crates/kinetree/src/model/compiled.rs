@@ -1,7 +1,7 @@
 //! The compiled, immutable model: joints in topological order, frames, inertias.
 
 use super::joint::{JointKind, Motion};
-use crate::math::{DimError, Real, Vec3};
+use crate::math::{DimError, Mat3, Real, Vec3};
 use crate::spatial::{Inertia, Pose, SpatialInertia};
 
 /// Index of a joint in [`Model::joints`]; 0 is the universe (the world).
@@ -32,6 +32,31 @@ pub struct Joint {
     pub damping: Real,
     pub friction: Real,
     pub(crate) motion: Motion,
+    /// When the placement's rotation permutes axes with signs (the ±90° turns
+    /// URDF chains are full of): column k is `sign · e[index]`. Lets chain
+    /// products pick columns instead of multiplying matrices.
+    pub(crate) placement_columns: Option<[(usize, Real); 3]>,
+}
+
+/// The columns of `r` as `(index, sign)` when each is a signed unit axis
+/// (entries within 1e-12 of 0 or ±1, as a rotation written in degrees or
+/// by `rpy` multiples of π/2 gives them).
+pub(crate) fn signed_permutation(r: &Mat3) -> Option<[(usize, Real); 3]> {
+    let mut out = [(0, 1.0); 3];
+    for (k, slot) in out.iter_mut().enumerate() {
+        let col = r.col(k);
+        let big: Vec<usize> = (0..3).filter(|&m| col.0[m].abs() > 0.5).collect();
+        if big.len() != 1 {
+            return None;
+        }
+        let m = big[0];
+        if (col.0[m].abs() - 1.0).abs() > 1e-12 || (0..3).any(|i| i != m && col.0[i].abs() > 1e-12)
+        {
+            return None;
+        }
+        *slot = (m, col.0[m].signum());
+    }
+    Some(out)
 }
 
 /// A joint whose value follows another joint's.

@@ -133,7 +133,13 @@ impl Motion {
     /// axis the product only mixes two columns, so no local pose is formed:
     /// what the kinematic chains (IK, workspace) spend their time on.
     #[inline(always)]
-    pub(crate) fn world_pose(&self, world: &Pose, placement: &Pose, q: &[Real]) -> Pose {
+    pub(crate) fn world_pose(
+        &self,
+        world: &Pose,
+        placement: &Pose,
+        columns: Option<[(usize, Real); 3]>,
+        q: &[Real],
+    ) -> Pose {
         let axis = match *self {
             Motion::RevoluteX => 0,
             Motion::RevoluteY => 1,
@@ -141,10 +147,13 @@ impl Motion {
             _ => return world.compose(&self.local_pose(placement, q)),
         };
         let t = world.translation + world.rotation.mul_vec(placement.translation);
-        let a = if placement.rotation == Mat3::IDENTITY {
-            world.rotation
-        } else {
-            world.rotation.mul_mat(&placement.rotation)
+        let a = match columns {
+            Some(cols) => {
+                let w = &world.rotation;
+                let [c0, c1, c2] = cols.map(|(m, sign)| w.col(m) * sign);
+                Mat3::from_cols(c0, c1, c2)
+            }
+            None => world.rotation.mul_mat(&placement.rotation),
         };
         let (s, c) = crate::math::sin_cos(q[0]);
         let (c0, c1, c2) = (a.col(0), a.col(1), a.col(2));
