@@ -145,7 +145,7 @@ fn radix_sort(keys: &mut Vec<u64>) {
     }
     let mut scratch = vec![0u64; keys.len()];
     for (b, c) in counts.iter_mut().enumerate() {
-        if c.iter().any(|&n| n == keys.len()) {
+        if c.contains(&keys.len()) {
             continue;
         }
         let mut sum = 0;
