@@ -4,6 +4,8 @@
 
 mod batch;
 mod commands;
+mod picture;
+mod progress;
 mod source;
 
 use std::process::ExitCode;
@@ -201,6 +203,7 @@ fn cli() -> Command {
                 .arg(Arg::new("voxel").long("voxel").value_name("M").value_parser(clap::value_parser!(f64)).help("voxel edge (m); default 1% of the reach bound"))
                 .arg(Arg::new("seed").long("seed").value_name("S").default_value("1").value_parser(clap::value_parser!(u64)))
                 .arg(Arg::new("out").long("out").value_name("points.ply|points.csv").help("write every sampled point"))
+                .arg(Arg::new("plot").long("plot").value_name("OUT.png").help("draw the reached voxels: top, front and side views"))
                 .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print JSON")),
         )
         .subcommand(

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context};
 use clap::ArgMatches;
-use kinetree::analysis::{conditioning, sample_workspace, Rows, WorkspaceOptions};
+use kinetree::analysis::{conditioning, sample_workspace, Rows, WorkspaceMap, WorkspaceOptions};
 use kinetree::Data;
 use kinetree_formats::json::q_from_json;
 use serde_json::{json, Value};
@@ -41,7 +41,15 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         }
     }
     let out = m.get_one::<String>("out");
+    let plot = m.get_one::<String>("plot");
+    if let Some(p) = plot {
+        if !p.to_ascii_lowercase().ends_with(".png") {
+            bail!("--plot: expected a .png file, got {p}");
+        }
+    }
+    let progress = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
     let options = WorkspaceOptions {
+        progress: Some(progress.clone()),
         samples,
         voxel,
         seed: *m.get_one::<u64>("seed").unwrap_or(&1),
@@ -50,10 +58,21 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         ..Default::default()
     };
     let t0 = Instant::now();
-    let map = sample_workspace(model, tip, &options).map_err(|e| anyhow!("{e}"))?;
+    let bar = crate::progress::Bar::start(progress, samples, "samples");
+    let map = sample_workspace(model, tip, &options);
+    bar.finish();
+    let map = map.map_err(|e| anyhow!("{e}"))?;
     let seconds = t0.elapsed().as_secs_f64();
     if let Some(path) = out {
         write_points(path, &map.points)?;
+    }
+    if let Some(path) = plot {
+        let frame_name = m
+            .get_one::<String>("frame")
+            .map(String::as_str)
+            .unwrap_or("");
+        std::fs::write(path, plot_workspace(&map, frame_name).png())
+            .with_context(|| format!("{path}: cannot write"))?;
     }
     let mut result = json!({
         "samples": map.samples,
@@ -153,4 +172,158 @@ pub fn run_manipulability(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     write_readable(&v, 0, &mut text);
     println!("{text}");
     Ok(ExitCode::SUCCESS)
+}
+
+/// Three views of the reached voxels (top x–y, front x–z, side y–z), darker
+/// where more samples landed, with the extent of each axis in metres.
+pub fn plot_workspace(map: &WorkspaceMap, frame: &str) -> crate::picture::canvas::Canvas {
+    use crate::picture::canvas::{Canvas, BLACK, GREY, WHITE};
+    let (panel, margin, top) = (360i64, 60i64, 70i64);
+    let width = 3 * panel + 4 * margin;
+    let height = top + panel + margin + 20;
+    let mut c = Canvas::new(width as u32, height as u32, WHITE);
+    let size = match &map.planar {
+        Some(p) => format!("area {:.4} m2", p.area),
+        None => format!("volume {:.4} m3", map.volume),
+    };
+    let title = format!(
+        "workspace of {frame}: {size}, reach {:.3} m, {} samples",
+        map.reach, map.samples
+    );
+    c.text(margin, 20, &title, 2, BLACK);
+    let views = [
+        ("top (x, y)", 0usize, 1usize),
+        ("front (x, z)", 0, 2),
+        ("side (y, z)", 1, 2),
+    ];
+    for (v, (name, a, b)) in views.iter().enumerate() {
+        let x0 = margin + v as i64 * (panel + margin);
+        let (lo_a, hi_a) = (map.min.0[*a], map.max.0[*a]);
+        let (lo_b, hi_b) = (map.min.0[*b], map.max.0[*b]);
+        // Equal scale on both axes, the larger range filling the panel.
+        let span = (hi_a - lo_a).max(hi_b - lo_b).max(1e-9);
+        let px = panel as f64 / span;
+        let (ca, cb) = (0.5 * (lo_a + hi_a), 0.5 * (lo_b + hi_b));
+        let to_px = |pa: f64, pb: f64| {
+            (
+                x0 as f64 + panel as f64 / 2.0 + (pa - ca) * px,
+                top as f64 + panel as f64 / 2.0 - (pb - cb) * px,
+            )
+        };
+        let mut density = vec![0u64; (panel * panel) as usize];
+        for (k, n) in &map.counts {
+            let p = |i: usize| (k[i] as f64 + 0.5) * map.voxel;
+            let (x, y) = to_px(p(*a), p(*b));
+            let (xi, yi) = (x as i64 - x0, y as i64 - top);
+            if (0..panel).contains(&xi) && (0..panel).contains(&yi) {
+                density[(yi * panel + xi) as usize] += u64::from(*n);
+            }
+        }
+        let max = density.iter().copied().max().unwrap_or(1).max(1) as f64;
+        // A voxel can be larger than a pixel: paint each over its footprint.
+        let dot = (map.voxel * px).ceil().max(1.0) as i64;
+        for yi in 0..panel {
+            for xi in 0..panel {
+                let n = density[(yi * panel + xi) as usize];
+                if n > 0 {
+                    let t = ((1.0 + n as f64).ln() / (1.0 + max).ln()).clamp(0.0, 1.0);
+                    let shade = [
+                        (200.0 - 170.0 * t) as u8,
+                        (220.0 - 150.0 * t) as u8,
+                        (255.0 - 100.0 * t) as u8,
+                    ];
+                    c.fill_rect(x0 + xi, top + yi, dot, dot, shade);
+                }
+            }
+        }
+        // Frame, axis extents and the view's name.
+        c.line(
+            (x0 as f64, top as f64),
+            ((x0 + panel) as f64, top as f64),
+            1,
+            GREY,
+        );
+        c.line(
+            (x0 as f64, (top + panel) as f64),
+            ((x0 + panel) as f64, (top + panel) as f64),
+            1,
+            GREY,
+        );
+        c.line(
+            (x0 as f64, top as f64),
+            (x0 as f64, (top + panel) as f64),
+            1,
+            GREY,
+        );
+        c.line(
+            ((x0 + panel) as f64, top as f64),
+            ((x0 + panel) as f64, (top + panel) as f64),
+            1,
+            GREY,
+        );
+        let axis = ["x", "y", "z"];
+        let (la, _) = to_px(lo_a, cb);
+        let (ha, _) = to_px(hi_a, cb);
+        let (_, lb) = to_px(ca, lo_b);
+        let (_, hb) = to_px(ca, hi_b);
+        let below = top + panel + 6;
+        c.text(la as i64, below, &format!("{lo_a:.2}"), 1, BLACK);
+        let hi_label = format!("{hi_a:.2} m");
+        c.text(
+            ha as i64 - Canvas::text_width(&hi_label, 1),
+            below,
+            &hi_label,
+            1,
+            BLACK,
+        );
+        if lb - hb > 16.0 {
+            c.text(x0 - 44, lb as i64 - 8, &format!("{lo_b:.2}"), 1, BLACK);
+        }
+        c.text(x0 - 44, hb as i64, &format!("{hi_b:.2}"), 1, BLACK);
+        c.text(x0 + panel / 2 - 4, below + 12, axis[*a], 2, BLACK);
+        c.text(x0 - 20, top + panel / 2, axis[*b], 2, BLACK);
+        c.text(x0, top - 18, name, 2, BLACK);
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kinetree::model::builtin;
+
+    #[test]
+    fn the_plot_shows_the_reached_disc() {
+        let model = builtin::planar2();
+        let tip = model.frame_id("tip").expect("tip");
+        let options = WorkspaceOptions {
+            samples: 200_000,
+            ..Default::default()
+        };
+        let map = sample_workspace(&model, tip, &options).expect("map");
+        let png = plot_workspace(&map, "tip").png();
+        let (w, h, rgb) = crate::picture::png::tests::decode(&png);
+        assert_eq!((w, h), (3 * 360 + 4 * 60, 70 + 360 + 60 + 20));
+        let at = |x: u32, y: u32| {
+            let i = 3 * (y * w + x) as usize;
+            [rgb[i], rgb[i + 1], rgb[i + 2]]
+        };
+        // Top view: the disc of radius 2 m fills the panel (360 px for 4 m).
+        let (cx, cy) = (60 + 180, 70 + 180);
+        assert_ne!(
+            at(cx + 90, cy),
+            [255, 255, 255],
+            "1 m from the base is reached"
+        );
+        assert_ne!(
+            at(cx, cy - 170),
+            [255, 255, 255],
+            "1.9 m from the base is reached"
+        );
+        assert_eq!(
+            at(cx + 175, cy - 175),
+            [255, 255, 255],
+            "the panel's corner is not"
+        );
+    }
 }

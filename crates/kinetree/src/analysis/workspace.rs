@@ -12,7 +12,7 @@ use crate::random::Rng;
 use crate::spatial::Pose;
 
 /// How to sample.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct WorkspaceOptions {
     pub samples: usize,
     /// Edge of a voxel (m); `None`: 1 % of the chain's reach bound.
@@ -26,6 +26,8 @@ pub struct WorkspaceOptions {
     pub keep_points: bool,
     /// Orientation bins per axis for the dexterity map (1 to 8).
     pub orientation_bins: usize,
+    /// Samples done so far, updated after every chunk (for a progress bar).
+    pub progress: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
 }
 
 impl Default for WorkspaceOptions {
@@ -38,6 +40,7 @@ impl Default for WorkspaceOptions {
             base: None,
             keep_points: false,
             orientation_bins: 8,
+            progress: None,
         }
     }
 }
@@ -329,6 +332,9 @@ pub fn sample_workspace(
             }
             if o.keep_points {
                 part.points.push((chunk, pts));
+            }
+            if let Some(p) = &o.progress {
+                p.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
             }
         }
         // Sorted here, on every thread, so that merging is a linear pass.
