@@ -38,7 +38,8 @@ impl Rng {
 
     /// Uniform in [0, 1).
     pub fn next_f64(&mut self) -> Real {
-        (self.next_u64() >> 11) as Real * (1.0 / (1u64 << 53) as Real)
+        // 53 bits fit an i64: its conversion is one instruction, the u64 one is not.
+        ((self.next_u64() >> 11) as i64) as Real * (1.0 / (1u64 << 53) as Real)
     }
 
     /// Uniform in [lo, hi).

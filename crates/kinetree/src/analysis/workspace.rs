@@ -6,8 +6,8 @@ use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::data::Data;
 use crate::kinematics::forward_kinematics_support;
-use crate::math::{Mat3, Quat, Real, Vec3};
-use crate::model::{configuration, FrameId, Model};
+use crate::math::{sin_cos_lanes, Lanes, Mat3, Real, Vec3};
+use crate::model::{configuration, FrameId, JointKind, Model};
 use crate::random::Rng;
 use crate::spatial::Pose;
 
@@ -113,41 +113,27 @@ impl std::fmt::Display for WorkspaceError {
 
 impl std::error::Error for WorkspaceError {}
 
-/// Merges two sorted lists.
-fn merge_sorted(a: &[u64], b: &[u64]) -> Vec<u64> {
-    let mut out = Vec::with_capacity(a.len() + b.len());
-    let (mut i, mut j) = (0, 0);
-    while i < a.len() && j < b.len() {
-        if a[i] <= b[j] {
-            out.push(a[i]);
-            i += 1;
-        } else {
-            out.push(b[j]);
-            j += 1;
-        }
-    }
-    out.extend_from_slice(&a[i..]);
-    out.extend_from_slice(&b[j..]);
-    out
-}
-
-/// Sorts by bytes, least significant first: one pass counts all eight
-/// histograms, then one stable scatter per byte that is not the same in every
-/// key (packed voxel keys vary in few bytes). Several times faster than a
+/// Sorts keys by their bits `shift .. shift + width` (the rest of each key
+/// rides along, unsorted), by digits of at most 12 bits, least significant
+/// first: one pass counts every digit's histogram, then one stable scatter
+/// per digit that is not the same in every key. Several times faster than a
 /// comparison sort on millions of keys.
-fn radix_sort(keys: &mut Vec<u64>) {
+fn radix_sort(keys: &mut Vec<u64>, shift: u32, width: u32) {
     if keys.len() < 4096 {
-        keys.sort_unstable();
+        keys.sort_unstable_by_key(|k| k >> shift);
         return;
     }
-    let mut counts = vec![[0usize; 256]; 8];
+    let digits = width.div_ceil(12).max(1);
+    let digit = width.div_ceil(digits).max(1);
+    let mask = (1u64 << digit) - 1;
+    let mut counts = vec![vec![0usize; 1 << digit]; digits as usize];
     for &k in keys.iter() {
-        for (b, c) in counts.iter_mut().enumerate() {
-            c[((k >> (8 * b)) & 0xFF) as usize] += 1;
+        for (d, c) in counts.iter_mut().enumerate() {
+            c[((k >> (shift + digit * d as u32)) & mask) as usize] += 1;
         }
     }
     let mut scratch = vec![0u64; keys.len()];
-    for (b, c) in counts.iter_mut().enumerate() {
+    for (d, c) in counts.iter_mut().enumerate() {
         if c.contains(&keys.len()) {
             continue;
         }
@@ -157,12 +143,238 @@ fn radix_sort(keys: &mut Vec<u64>) {
             *n = sum;
             sum += here;
         }
+        let at = shift + digit * d as u32;
         for &k in keys.iter() {
-            let d = ((k >> (8 * b)) & 0xFF) as usize;
-            scratch[c[d]] = k;
-            c[d] += 1;
+            let b = ((k >> at) & mask) as usize;
+            scratch[c[b]] = k;
+            c[b] += 1;
         }
         std::mem::swap(keys, &mut scratch);
+    }
+}
+
+/// The orientation bin of a rotation: its unit quaternion (w ≥ 0)
+/// quantised on x, y, z. Shepperd's branches without the final
+/// normalisation (a rotation matrix gives a unit quaternion already).
+#[inline]
+fn orientation_bin(m: &Mat3, bins: Real) -> u32 {
+    let r = &m.0;
+    let tr = r[0][0] + r[1][1] + r[2][2];
+    let [x, y, z, w] = if tr > 0.0 {
+        let s = 0.5 / (tr + 1.0).sqrt();
+        [
+            (r[2][1] - r[1][2]) * s,
+            (r[0][2] - r[2][0]) * s,
+            (r[1][0] - r[0][1]) * s,
+            0.25 / s,
+        ]
+    } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
+        let s = 2.0 * (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt();
+        [
+            0.25 * s,
+            (r[0][1] + r[1][0]) / s,
+            (r[0][2] + r[2][0]) / s,
+            (r[2][1] - r[1][2]) / s,
+        ]
+    } else if r[1][1] > r[2][2] {
+        let s = 2.0 * (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt();
+        [
+            (r[0][1] + r[1][0]) / s,
+            0.25 * s,
+            (r[1][2] + r[2][1]) / s,
+            (r[0][2] - r[2][0]) / s,
+        ]
+    } else {
+        let s = 2.0 * (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt();
+        [
+            (r[0][2] + r[2][0]) / s,
+            (r[1][2] + r[2][1]) / s,
+            0.25 * s,
+            (r[1][0] - r[0][1]) / s,
+        ]
+    };
+    let sign = if w < 0.0 { -1.0 } else { 1.0 };
+    let cell = |v: Real| (((sign * v + 1.0) * 0.5 * bins) as i64).clamp(0, bins as i64 - 1) as u32;
+    let b = bins as u32;
+    cell(x) + b * (cell(y) + b * cell(z))
+}
+
+/// World poses of the chain's end for two configurations, every joint an
+/// axis rotation: `world_pose` of [`crate::model::joint`] on two lanes.
+#[inline(always)]
+fn chain_pair(model: &Model, support: &[usize], qa: &[Real], qb: &[Real]) -> (Pose, Pose) {
+    let splat = Lanes::splat;
+    let zero = splat(0.0);
+    let mut r = [[zero; 3]; 3];
+    for (k, row) in r.iter_mut().enumerate() {
+        row[k] = splat(1.0);
+    }
+    let mut t = [zero; 3];
+    for &i in support {
+        let j = &model.joints[i];
+        let (pr, pt) = (&j.placement.rotation.0, &j.placement.translation.0);
+        // t += R · placement.t
+        let mut nt = t;
+        for (row, out) in nt.iter_mut().enumerate() {
+            *out = t[row]
+                + (r[row][0] * splat(pt[0]) + r[row][1] * splat(pt[1]) + r[row][2] * splat(pt[2]));
+        }
+        // A = R · placement.R (columns picked when the placement permutes axes)
+        let mut a = [[zero; 3]; 3];
+        match j.placement_columns {
+            Some(cols) => {
+                for (c, (m, sign)) in cols.iter().enumerate() {
+                    for row in 0..3 {
+                        a[row][c] = r[row][*m] * splat(*sign);
+                    }
+                }
+            }
+            None => {
+                for row in 0..3 {
+                    for c in 0..3 {
+                        a[row][c] = r[row][0] * splat(pr[0][c])
+                            + r[row][1] * splat(pr[1][c])
+                            + r[row][2] * splat(pr[2][c]);
+                    }
+                }
+            }
+        }
+        let (s, c) = sin_cos_lanes(Lanes([qa[j.idx_q], qb[j.idx_q]]));
+        // Right-multiplying by the axis rotation mixes two columns of A.
+        let (u, v) = match j.motion.axis_index() {
+            0 => (1, 2),
+            1 => (2, 0),
+            _ => (0, 1),
+        };
+        for row in a.iter_mut() {
+            let (x, y) = (row[u], row[v]);
+            row[u] = x * c + y * s;
+            row[v] = y * c - x * s;
+        }
+        r = a;
+        t = nt;
+    }
+    let pose = |lane: usize| {
+        let mut p = Pose::IDENTITY;
+        for (row, (out, lanes)) in p.rotation.0.iter_mut().zip(&r).enumerate() {
+            for (x, l) in out.iter_mut().zip(lanes) {
+                *x = l.0[lane];
+            }
+            p.translation.0[row] = t[row].0[lane];
+        }
+        p
+    };
+    (pose(0), pose(1))
+}
+
+/// `(voxel, samples, distinct orientation bins)` of every voxel in key
+/// lists sorted by voxel, walked together in order (one list a sampling
+/// thread); the bins of a voxel are gathered in a 512-bit set.
+fn voxel_runs(lists: &[&[u64]], bits: u32) -> Vec<([i32; 3], u32, u32)> {
+    let mut runs: Vec<([i32; 3], u32, u32)> = Vec::new();
+    let (mut voxel, mut count, mut seen) = (u64::MAX, 0u32, [0u64; 8]);
+    let mut flush = |voxel: u64, count: u32, seen: &[u64; 8]| {
+        if count > 0 {
+            let distinct = seen.iter().map(|w| w.count_ones()).sum();
+            runs.push((unpack_oriented(voxel << 9, bits), count, distinct));
+        }
+    };
+    let mut at = vec![0usize; lists.len()];
+    loop {
+        // The list whose next key has the smallest voxel (a handful of lists).
+        let mut pick: Option<(usize, u64)> = None;
+        for (i, l) in lists.iter().enumerate() {
+            if let Some(&k) = l.get(at[i]) {
+                if pick.is_none_or(|(_, best)| k >> 9 < best) {
+                    pick = Some((i, k >> 9));
+                }
+            }
+        }
+        let Some((i, _)) = pick else { break };
+        // Take the stretch of this list up to the others' next voxels.
+        let limit = lists
+            .iter()
+            .enumerate()
+            .filter(|&(o, _)| o != i)
+            .filter_map(|(o, l)| l.get(at[o]).map(|k| k >> 9))
+            .min()
+            .unwrap_or(u64::MAX);
+        let l = lists[i];
+        let mut p = at[i];
+        while p < l.len() && (p == at[i] || l[p] >> 9 <= limit) {
+            let k = l[p];
+            if k >> 9 != voxel {
+                flush(voxel, count, &seen);
+                (voxel, count, seen) = (k >> 9, 0, [0; 8]);
+            }
+            count += 1;
+            let bin = (k & 511) as usize;
+            seen[bin / 64] |= 1 << (bin % 64);
+            p += 1;
+        }
+        at[i] = p;
+    }
+    flush(voxel, count, &seen);
+    runs
+}
+
+/// What [`record_sample`] needs to place a sample in the maps.
+struct RecordContext {
+    /// `joint_from_frame` of the sampled frame.
+    end: Pose,
+    base: Option<Pose>,
+    inv_voxel: Real,
+    bins: Real,
+    sort: bool,
+    bits: u32,
+    keep_points: bool,
+}
+
+/// Adds one sample (the world pose of the frame's joint) to a thread's maps.
+#[inline(always)]
+fn record_sample(c: &RecordContext, world: &Pose, part: &mut Partial, pts: &mut Vec<Vec3>) {
+    let end = world.compose(&c.end);
+    let pose = match &c.base {
+        Some(b) => b.compose(&end),
+        None => end,
+    };
+    let p = pose.translation;
+    // floor(x / voxel) by truncation: `floor` is a library call on the baseline x86-64 target.
+    let cell_of = |x: Real| {
+        let y = x * c.inv_voxel;
+        let t = y as i32;
+        if (t as Real) > y {
+            t - 1
+        } else {
+            t
+        }
+    };
+    let key = [cell_of(p.x()), cell_of(p.y()), cell_of(p.z())];
+    let ob = orientation_bin(&pose.rotation, c.bins);
+    // One key holds voxel and orientation bin: sorted, its runs give both
+    // the count per voxel and the distinct bins.
+    match (c.sort, pack_oriented(key, ob, c.bits)) {
+        (true, Some(ok)) => part.oriented.push(ok),
+        _ => {
+            *part.counts.entry(key).or_insert(0) += 1;
+            part.orientations.insert((key, ob), ());
+        }
+    }
+    for k in 0..3 {
+        part.min.0[k] = part.min.0[k].min(p.0[k]);
+        part.max.0[k] = part.max.0[k].max(p.0[k]);
+    }
+    // Squared here, rooted once per thread.
+    part.reach = part.reach.max(p.norm_squared());
+    part.sum += p;
+    // The upper triangle only: the lower is mirrored once per thread.
+    for a in 0..3 {
+        for b in a..3 {
+            part.outer.0[a][b] += p.0[a] * p.0[b];
+        }
+    }
+    if c.keep_points {
+        pts.push(p);
     }
 }
 
@@ -173,16 +385,37 @@ const CHUNK: usize = 16_384;
 /// A voxel key and an orientation bin packed into one integer (18 bits a
 /// coordinate, 9 for the bin): sorting these is much faster than hashing
 /// every sample. `None` when out of range.
-fn pack_oriented(k: [i32; 3], bin: u32) -> Option<u64> {
+fn pack_oriented(k: [i32; 3], bin: u32, bits: u32) -> Option<u64> {
     let mut x = 0u64;
     for c in k {
-        let v = i64::from(c) + (1 << 17);
-        if !(0..1 << 18).contains(&v) || bin >= 1 << 9 {
+        let v = i64::from(c) + (1 << (bits - 1));
+        if !(0..1 << bits).contains(&v) || bin >= 1 << 9 {
             return None;
         }
-        x = (x << 18) | v as u64;
+        x = (x << bits) | v as u64;
     }
     Some((x << 9) | u64::from(bin))
+}
+
+fn unpack_oriented(ok: u64, bits: u32) -> [i32; 3] {
+    let k = ok >> 9;
+    let mask = (1u64 << bits) - 1;
+    [0, 1, 2].map(|a| (((k >> (bits * (2 - a))) & mask) as i64 - (1 << (bits - 1))) as i32)
+}
+
+/// Bits a packed voxel coordinate needs when every point lies within
+/// `bound` of the origin (a margin of two voxels; at most 18). Small grids
+/// give short keys, which sort in fewer passes.
+fn coordinate_bits(bound: Real, voxel: Real) -> u32 {
+    let cells = (bound / voxel).ceil() + 2.0;
+    if !cells.is_finite() || cells >= (1 << 17) as Real {
+        return 18;
+    }
+    let mut bits = 2;
+    while ((1u64 << (bits - 1)) as Real) < cells + 1.0 {
+        bits += 1;
+    }
+    bits.min(18)
 }
 
 /// Samples above which keys are hashed as they come instead of sorted at the
@@ -228,7 +461,8 @@ pub fn sample_workspace(
     if o.samples == 0 {
         return Err(WorkspaceError::NoSamples);
     }
-    let voxel = o.voxel.unwrap_or(0.01 * reach_bound(model, frame));
+    let bound = reach_bound(model, frame);
+    let voxel = o.voxel.unwrap_or(0.01 * bound);
     if !(voxel.is_finite() && voxel > 0.0) {
         return Err(WorkspaceError::BadVoxel);
     }
@@ -249,25 +483,18 @@ pub fn sample_workspace(
             None => Pose::IDENTITY,
         }
     };
+    // Keys out of this range (a bound that is not one) are hashed instead: still counted.
+    let bits = coordinate_bits(bound + base_from_world.translation.norm(), voxel);
     let held: Vec<usize> = o.base.map_or(Vec::new(), |b| {
         model.support(model.frames[b].parent_joint).to_vec()
     });
     let bins = o.orientation_bins.clamp(1, 8) as Real;
     let sort = o.samples <= SORT_LIMIT;
     let inv_voxel = 1.0 / voxel;
-    // floor(x / voxel) by truncation: `floor` is a library call on the baseline x86-64 target.
-    let cell_of = |x: Real| {
-        let y = x * inv_voxel;
-        let t = y as i32;
-        if (t as Real) > y {
-            t - 1
-        } else {
-            t
-        }
-    };
     let run = |t: usize| -> Partial {
         let mut part = Partial {
-            oriented: Vec::new(),
+            // This thread's share of the samples, reserved once.
+            oriented: Vec::with_capacity(if sort { o.samples / threads + CHUNK } else { 0 }),
             counts: HashMap::default(),
             orientations: HashMap::default(),
             min: Vec3::new(Real::INFINITY, Real::INFINITY, Real::INFINITY),
@@ -279,55 +506,89 @@ pub fn sample_workspace(
         };
         let f = &model.frames[frame];
         let support = model.support(f.parent_joint);
+        let lanes = support
+            .iter()
+            .all(|&i| model.joints[i].motion.is_axis_rotation());
         let mut q = neutral.clone();
+        let mut q2 = neutral.clone();
+        // A chain of 1-DOF joints without mimics draws only its own joints,
+        // each uniform within its limits (as `random_into` draws them).
+        let simple: Option<Vec<(usize, Real, Real)>> = support
+            .iter()
+            .map(|&i| {
+                let j = &model.joints[i];
+                let default = match j.kind {
+                    JointKind::Revolute | JointKind::Continuous => std::f64::consts::PI,
+                    JointKind::Prismatic => 1.0,
+                    _ => return None,
+                };
+                if j.mimic.is_some() || held.contains(&i) {
+                    return None;
+                }
+                let (lo, hi) = (model.lower[j.idx_q], model.upper[j.idx_q]);
+                let lo = if lo.is_finite() { lo } else { -default };
+                let hi = if hi.is_finite() { hi } else { default };
+                Some((j.idx_q, lo, hi - lo))
+            })
+            .collect();
+        let simple = simple.filter(|_| model.joints.iter().all(|j| j.mimic.is_none()));
+        let draw = |rng: &mut Rng, q: &mut [Real]| {
+            if let Some(joints) = &simple {
+                for &(at, lo, span) in joints {
+                    q[at] = lo + span * rng.next_f64();
+                }
+                return;
+            }
+            configuration::random_into(model, rng, q);
+            for &j in &held {
+                let joint = &model.joints[j];
+                q[joint.idx_q..joint.idx_q + joint.nq]
+                    .copy_from_slice(&neutral[joint.idx_q..joint.idx_q + joint.nq]);
+            }
+        };
+        // The chain's product only: nothing stored per joint.
+        let chain = |q: &[Real]| {
+            let mut world = Pose::IDENTITY;
+            for &i in support {
+                let j = &model.joints[i];
+                world = j.motion.world_pose(
+                    &world,
+                    &j.placement,
+                    j.placement_columns,
+                    &q[j.idx_q..j.idx_q + j.nq],
+                );
+            }
+            world
+        };
+        let ctx = RecordContext {
+            end: f.placement,
+            base: o.base.map(|_| base_from_world),
+            inv_voxel,
+            bins,
+            sort,
+            bits,
+            keep_points: o.keep_points,
+        };
+        let record = |world: &Pose, part: &mut Partial, pts: &mut Vec<Vec3>| {
+            record_sample(&ctx, world, part, pts)
+        };
         for chunk in (t..chunks).step_by(threads) {
             let mut rng = Rng::new(o.seed ^ (chunk as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let n = CHUNK.min(o.samples - chunk * CHUNK);
             let mut pts = Vec::new();
-            for _ in 0..n {
-                configuration::random_into(model, &mut rng, &mut q);
-                for &j in &held {
-                    let joint = &model.joints[j];
-                    q[joint.idx_q..joint.idx_q + joint.nq]
-                        .copy_from_slice(&neutral[joint.idx_q..joint.idx_q + joint.nq]);
-                }
-                // The chain's product only: nothing stored per joint.
-                let mut world = Pose::IDENTITY;
-                for &i in support {
-                    let j = &model.joints[i];
-                    world = j.motion.world_pose(
-                        &world,
-                        &j.placement,
-                        j.placement_columns,
-                        &q[j.idx_q..j.idx_q + j.nq],
-                    );
-                }
-                let pose = base_from_world.compose(&world.compose(&f.placement));
-                let p = pose.translation;
-                let key = [cell_of(p.x()), cell_of(p.y()), cell_of(p.z())];
-                // Orientation bin: the unit quaternion (w ≥ 0) quantised on its x, y, z.
-                let r = Quat::from_rotation(&pose.rotation).0;
-                let cell =
-                    |x: Real| (((x + 1.0) * 0.5 * bins) as i64).clamp(0, bins as i64 - 1) as u32;
-                let ob = cell(r[0]) + (bins as u32) * (cell(r[1]) + (bins as u32) * cell(r[2]));
-                // One key holds voxel and orientation bin: sorted, its runs
-                // give both the count per voxel and the distinct bins.
-                match (sort, pack_oriented(key, ob)) {
-                    (true, Some(ok)) => part.oriented.push(ok),
-                    _ => {
-                        *part.counts.entry(key).or_insert(0) += 1;
-                        part.orientations.insert((key, ob), ());
-                    }
-                }
-                for k in 0..3 {
-                    part.min.0[k] = part.min.0[k].min(p.0[k]);
-                    part.max.0[k] = part.max.0[k].max(p.0[k]);
-                }
-                part.reach = part.reach.max(p.norm());
-                part.sum += p;
-                part.outer = part.outer.add(&Mat3::outer(p, p));
-                if o.keep_points {
-                    pts.push(p);
+            let mut done = 0;
+            while done < n {
+                draw(&mut rng, &mut q);
+                // Two samples at once where the chain allows it (same draws, same order).
+                if lanes && done + 1 < n {
+                    draw(&mut rng, &mut q2);
+                    let (a, b) = chain_pair(model, support, &q, &q2);
+                    record(&a, &mut part, &mut pts);
+                    record(&b, &mut part, &mut pts);
+                    done += 2;
+                } else {
+                    record(&chain(&q), &mut part, &mut pts);
+                    done += 1;
                 }
             }
             if o.keep_points {
@@ -338,7 +599,8 @@ pub fn sample_workspace(
             }
         }
         // Sorted here, on every thread, so that merging is a linear pass.
-        radix_sort(&mut part.oriented);
+        // By voxel only: bins within a voxel are told apart by a bit set.
+        radix_sort(&mut part.oriented, 9, 3 * bits);
         part
     };
     let parts: Vec<Partial> = if threads == 1 {
@@ -363,7 +625,8 @@ pub fn sample_workspace(
     };
     let (mut sum, mut outer) = (Vec3::ZERO, Mat3::ZERO);
     let mut chunks_points = Vec::new();
-    let mut oriented: Vec<u64> = Vec::new();
+    // Each thread's sorted keys, walked together below (no merged copy).
+    let mut lists: Vec<Vec<u64>> = Vec::new();
     let mut hashed: HashMap<[i32; 3], u32, BuildHasherDefault<FastHasher>> = HashMap::default();
     let mut hashed_orientations: HashMap<([i32; 3], u32), (), BuildHasherDefault<FastHasher>> =
         HashMap::default();
@@ -372,40 +635,75 @@ pub fn sample_workspace(
             *hashed.entry(k).or_insert(0) += c;
         }
         hashed_orientations.extend(part.orientations);
-        oriented = if oriented.is_empty() {
-            part.oriented
-        } else {
-            merge_sorted(&oriented, &part.oriented)
-        };
+        lists.push(part.oriented);
         for k in 0..3 {
             map.min.0[k] = map.min.0[k].min(part.min.0[k]);
             map.max.0[k] = map.max.0[k].max(part.max.0[k]);
         }
-        map.reach = map.reach.max(part.reach);
+        map.reach = map.reach.max(part.reach.sqrt());
         sum += part.sum;
-        outer = outer.add(&part.outer);
+        let mut full = part.outer;
+        for a in 0..3 {
+            for b in 0..a {
+                full.0[a][b] = full.0[b][a];
+            }
+        }
+        outer = outer.add(&full);
         chunks_points.extend(part.points);
     }
-    let unpack_oriented = |ok: u64| {
-        let k = ok >> 9;
-        [0, 1, 2].map(|a| (((k >> (18 * (2 - a))) & ((1 << 18) - 1)) as i64 - (1 << 17)) as i32)
-    };
+    let unpack_oriented = |ok: u64| unpack_oriented(ok, bits);
     // Runs of one voxel (high bits) hold its samples; distinct low bits are its orientations.
-    let voxel_runs = oriented.chunk_by(|a, b| a >> 9 == b >> 9);
-    let distinct = |run: &[u64]| 1 + run.windows(2).filter(|w| w[0] != w[1]).count() as u32;
+    // Split the key space at voxel boundaries, one range a thread, and find
+    // each range's runs over every thread's list in parallel.
+    let ranges = threads.min(lists.first().map_or(1, |l| l.len() / 65_536).max(1));
+    let mut cuts = vec![0u64];
+    if let Some(first) = lists.first() {
+        for r in 1..ranges {
+            cuts.push((first[first.len() * r / ranges] >> 9) << 9);
+        }
+    }
+    cuts.push(u64::MAX);
+    let slices_for = |r: usize| -> Vec<&[u64]> {
+        lists
+            .iter()
+            .map(|l| {
+                let a = l.partition_point(|&k| k < cuts[r]);
+                let b = if r + 1 == ranges {
+                    l.len()
+                } else {
+                    l.partition_point(|&k| k < cuts[r + 1])
+                };
+                &l[a..b.max(a)]
+            })
+            .collect()
+    };
+    let runs: Vec<([i32; 3], u32, u32)> = if ranges == 1 {
+        voxel_runs(&slices_for(0), bits)
+    } else {
+        std::thread::scope(|sc| {
+            let handles: Vec<_> = (0..ranges)
+                .map(|r| {
+                    let slices = slices_for(r);
+                    sc.spawn(move || voxel_runs(&slices, bits))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().unwrap_or_default())
+                .collect()
+        })
+    };
     if hashed.is_empty() {
         // Everything was packed: the runs are sorted already.
-        for run in voxel_runs {
-            let k = unpack_oriented(run[0]);
-            map.counts.push((k, run.len() as u32));
-            map.dexterity.push((k, distinct(run)));
-        }
+        map.counts = runs.iter().map(|&(k, count, _)| (k, count)).collect();
+        map.dexterity = runs.iter().map(|&(k, _, distinct)| (k, distinct)).collect();
     } else {
-        for run in voxel_runs {
-            let k = unpack_oriented(run[0]);
-            *hashed.entry(k).or_insert(0) += run.len() as u32;
-            for ok in run {
-                hashed_orientations.insert((k, (ok & 511) as u32), ());
+        for &(k, count, _) in &runs {
+            *hashed.entry(k).or_insert(0) += count;
+        }
+        for l in &lists {
+            for ok in l {
+                hashed_orientations.insert((unpack_oriented(*ok), (ok & 511) as u32), ());
             }
         }
         map.counts = hashed.into_iter().collect();

@@ -129,6 +129,23 @@ impl Motion {
         }
     }
 
+    /// A rotation about one of the joint frame's axes.
+    pub(crate) fn is_axis_rotation(&self) -> bool {
+        matches!(
+            self,
+            Motion::RevoluteX | Motion::RevoluteY | Motion::RevoluteZ
+        )
+    }
+
+    /// The axis of an axis rotation (0, 1, 2 for x, y, z; 2 otherwise).
+    pub(crate) fn axis_index(&self) -> usize {
+        match self {
+            Motion::RevoluteX => 0,
+            Motion::RevoluteY => 1,
+            _ => 2,
+        }
+    }
+
     /// `world_from_parent · placement · M(q)`. For a rotation about a frame
     /// axis the product only mixes two columns, so no local pose is formed:
     /// what the kinematic chains (IK, workspace) spend their time on.
