@@ -449,3 +449,43 @@ fn bad_clips_are_refused() {
         .sample(&model, 0.5, Interpolation::Linear, Wrap::Clamp, &mut short)
         .is_err());
 }
+
+#[test]
+fn frame_rows_play_like_tracks() {
+    // from_frames keeps whole rows for fast playback; tracks of the same keys agree.
+    let model = builtin::humanoid();
+    let mut rng = Rng::new(21);
+    let mut frames = Vec::new();
+    let mut q = configuration::neutral(&model);
+    let mut next = q.clone();
+    for _ in 0..50 {
+        let v: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-0.3, 0.3)).collect();
+        configuration::integrate(&model, &q, &v, &mut next).unwrap();
+        q.copy_from_slice(&next);
+        frames.extend_from_slice(&q);
+    }
+    let rows = Clip::from_frames(&model, "rows", 0.5, 0.04, &frames).unwrap();
+    let tracks = Clip::new(
+        &model,
+        "tracks",
+        rows.rest().to_vec(),
+        rows.tracks().to_vec(),
+    )
+    .unwrap();
+    let (mut a, mut b) = (vec![0.0; model.nq], vec![0.0; model.nq]);
+    for _ in 0..500 {
+        let t = rng.uniform(0.0, 3.0);
+        for interp in [Interpolation::Step, Interpolation::Linear] {
+            for wrap in [Wrap::Clamp, Wrap::Loop] {
+                rows.sample(&model, t, interp, wrap, &mut a).unwrap();
+                tracks.sample(&model, t, interp, wrap, &mut b).unwrap();
+                for (x, y) in a.iter().zip(&b) {
+                    assert!(
+                        (x - y).abs() < 1e-12,
+                        "t {t} {interp:?} {wrap:?}: {x} vs {y}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -387,6 +387,41 @@ pub fn slerp(a: Quat, b: Quat, u: Real) -> Quat {
     Quat(r.map(|x| x * inv))
 }
 
+/// [`slerp`] of two pairs at once (two joints' rotations), in SSE2 lanes
+/// where both arcs are small (the common case between neighbouring frames);
+/// equal to two calls of [`slerp`] bit for bit.
+#[inline(always)]
+fn slerp_pair(p: (Quat, Quat, Real), q: (Quat, Quat, Real)) -> (Quat, Quat) {
+    use crate::math::Lanes;
+    let mut d = Lanes([p.0.dot(&p.1), q.0.dot(&q.1)]);
+    let sign = Lanes(d.0.map(|v| if v < 0.0 { -1.0 } else { 1.0 }));
+    d = d * sign;
+    let x = Lanes::splat(1.0) - d;
+    if !(x.0[0] < 1e-2 && x.0[1] < 1e-2) {
+        return (slerp(p.0, p.1, p.2), slerp(q.0, q.1, q.2));
+    }
+    let k = Lanes::splat;
+    let p2 = x * (k(2.0) + x * (k(1.0 / 3.0) + x * k(8.0 / 45.0)));
+    let w = |a: Lanes| {
+        let b = k(1.0) - a * a;
+        a * (k(1.0)
+            + b * p2 * k(1.0 / 6.0)
+            + b * (k(7.0) - k(3.0) * a * a) * p2 * p2 * k(1.0 / 360.0))
+    };
+    let u = Lanes([p.2, q.2]);
+    let (wa, wb) = (w(k(1.0) - u), w(u) * sign);
+    let c = |i: usize| Lanes([p.0 .0[i], q.0 .0[i]]);
+    let e = |i: usize| Lanes([p.1 .0[i], q.1 .0[i]]);
+    let r = [0, 1, 2, 3].map(|i| wa * c(i) + wb * e(i));
+    let n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
+    if !((n2.0[0] - 1.0).abs() < 1e-6 && (n2.0[1] - 1.0).abs() < 1e-6) {
+        return (slerp(p.0, p.1, p.2), slerp(q.0, q.1, q.2));
+    }
+    let inv = k(1.5) - k(0.5) * n2;
+    let out = r.map(|v| v * inv);
+    (Quat(out.map(|v| v.0[0])), Quat(out.map(|v| v.0[1])))
+}
+
 /// Why a clip could not be made.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AnimationError {
@@ -436,6 +471,18 @@ pub struct Clip {
     rest: Vec<Real>,
     start: Real,
     end: Real,
+    /// For clips of whole configurations at uniform times (motion capture):
+    /// the same keys frame after frame, so that playback reads two
+    /// neighbouring rows instead of one place in every track.
+    frames: Option<Frames>,
+}
+
+/// Whole configurations at `start + k · step`, `count × nq` values.
+#[derive(Clone, Debug, PartialEq)]
+struct Frames {
+    times: Times,
+    nq: usize,
+    data: Vec<Real>,
 }
 
 impl Clip {
@@ -520,6 +567,7 @@ impl Clip {
             rest,
             start,
             end,
+            frames: None,
         })
     }
 
@@ -553,7 +601,24 @@ impl Clip {
                 Track::new(i + 1, Times::Uniform { start, step, count }, values)
             })
             .collect();
-        Clip::new(model, name, frames[..model.nq].to_vec(), tracks)
+        let mut clip = Clip::new(model, name, frames[..model.nq].to_vec(), tracks)?;
+        // Rows from the checked tracks (unit quaternions on one hemisphere).
+        let mut data = Vec::with_capacity(count * model.nq);
+        for k in 0..count {
+            let row = data.len();
+            data.extend_from_slice(&clip.rest);
+            for tr in &clip.tracks {
+                let j = &model.joints[tr.joint];
+                data[row + j.idx_q..row + j.idx_q + j.nq]
+                    .copy_from_slice(&tr.values[k * j.nq..(k + 1) * j.nq]);
+            }
+        }
+        clip.frames = Some(Frames {
+            times: Times::Uniform { start, step, count },
+            nq: model.nq,
+            data,
+        });
+        Ok(clip)
     }
 
     pub fn tracks(&self) -> &[Track] {
@@ -602,10 +667,17 @@ impl Clip {
                 got: self.rest.len(),
             });
         }
-        out.copy_from_slice(&self.rest);
         let t = self.wrap_time(t, wrap);
+        if let Some(f) = &self.frames {
+            if f.nq == model.nq && interp != Interpolation::Cubic {
+                self.sample_frames(model, f, t, interp, out);
+                return Ok(());
+            }
+        }
+        out.copy_from_slice(&self.rest);
         // Tracks of one recording share their times: find the segment once.
         let mut cached: Option<(&Times, (usize, Real))> = None;
+        let mut pending: Option<(Quat, Quat, Real, usize)> = None;
         for tr in &self.tracks {
             let Some(j) = model.joints.get(tr.joint) else {
                 continue;
@@ -621,10 +693,72 @@ impl Clip {
                     seg
                 }
             };
+            let (k, u) = segment;
+            if interp == Interpolation::Linear && j.kind == JointKind::Spherical && u != 0.0 {
+                // Rotations wait in pairs, to be interpolated two at a time.
+                let v = &tr.values;
+                let this = (quat(v, 4 * k), quat(v, 4 * k + 4), u, j.idx_q);
+                match pending.take() {
+                    None => pending = Some(this),
+                    Some(first) => {
+                        let (r0, r1) =
+                            slerp_pair((first.0, first.1, first.2), (this.0, this.1, this.2));
+                        out[first.3..first.3 + 4].copy_from_slice(&r0.0);
+                        out[this.3..this.3 + 4].copy_from_slice(&r1.0);
+                    }
+                }
+                continue;
+            }
             let o = &mut out[j.idx_q..j.idx_q + j.nq];
-            tr.sample_segment(j.kind, j.nq, segment.0, segment.1, interp, o);
+            tr.sample_segment(j.kind, j.nq, k, u, interp, o);
+        }
+        if let Some((a, b, u, at)) = pending {
+            out[at..at + 4].copy_from_slice(&slerp(a, b, u).0);
         }
         Ok(())
+    }
+}
+
+impl Clip {
+    /// Step or linear playback from whole frames (see [`Frames`]).
+    fn sample_frames(
+        &self,
+        model: &Model,
+        f: &Frames,
+        t: Real,
+        interp: Interpolation,
+        out: &mut [Real],
+    ) {
+        let nq = f.nq;
+        let (k, u) = f.times.segment(t);
+        let a = &f.data[k * nq..(k + 1) * nq];
+        if u == 0.0 || interp == Interpolation::Step || k + 1 >= f.times.len() {
+            out.copy_from_slice(a);
+            return;
+        }
+        let b = &f.data[(k + 1) * nq..(k + 2) * nq];
+        let mut pending: Option<(Quat, Quat, usize)> = None;
+        for j in &model.joints[1..] {
+            let at = j.idx_q;
+            let (ns, quat_at) = layout(j.kind);
+            for c in at..at + ns {
+                out[c] = a[c] + u * (b[c] - a[c]);
+            }
+            let Some(o) = quat_at else { continue };
+            let this = (quat(a, at + o), quat(b, at + o), at + o);
+            // Rotations are interpolated two at a time.
+            match pending.take() {
+                None => pending = Some(this),
+                Some(first) => {
+                    let (r0, r1) = slerp_pair((first.0, first.1, u), (this.0, this.1, u));
+                    out[first.2..first.2 + 4].copy_from_slice(&r0.0);
+                    out[this.2..this.2 + 4].copy_from_slice(&r1.0);
+                }
+            }
+        }
+        if let Some((qa, qb, at)) = pending {
+            out[at..at + 4].copy_from_slice(&slerp(qa, qb, u).0);
+        }
     }
 }
 
