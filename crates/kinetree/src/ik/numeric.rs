@@ -21,7 +21,7 @@ use crate::spatial::Pose;
 const RESTART_MARGIN: Real = 0.1;
 
 /// The share of `max_iterations` (in percent) that a random restart may take.
-const RESTART_ITERATIONS_PERCENT: usize = 50;
+const RESTART_ITERATIONS_PERCENT: usize = 85;
 
 /// A reusable solver for one model: sized once, it allocates nothing per
 /// iteration (buffers only grow when a problem is larger than any before).
@@ -186,7 +186,8 @@ impl<'m> IkSolver<'m> {
             options.max_restarts
         };
         'attempts: loop {
-            // Random restarts: most fail, so fail them fast and draw again.
+            // Random restarts get a little less than the first attempt (measured
+            // on the corpus chains: much less fails too many of them).
             let cap = if restarts == 0 {
                 options.max_iterations
             } else {
