@@ -323,7 +323,11 @@ impl Bvh {
             start += j.channels.len();
         }
         out.channel_count = start;
-        let count = (clip.duration() / frame_time + 1e-9).floor() as usize + 1;
+        let count = if self.frame_count == 0 {
+            0
+        } else {
+            (clip.duration() / frame_time + 1e-9).floor() as usize + 1
+        };
         out.frame_count = count;
         out.frame_time = frame_time;
         out.motion = vec![0.0; count * out.channel_count];

@@ -70,7 +70,8 @@ pub fn write_bvh(bvh: &Bvh) -> String {
                 if k > 0 {
                     s.push(' ');
                 }
-                let _ = write!(s, "{v}");
+                // `+ 0.0` turns -0 into 0.
+                let _ = write!(s, "{}", v + 0.0);
             }
             s.push('\n');
         }
