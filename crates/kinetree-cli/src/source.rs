@@ -29,6 +29,28 @@ pub fn read_text(spec: &str) -> anyhow::Result<String> {
     })
 }
 
+/// Whether an XML file is MuJoCo's (its root element is `<mujoco>`).
+fn is_mjcf(spec: &str) -> bool {
+    if spec.to_ascii_lowercase().ends_with(".mjcf") {
+        return true;
+    }
+    let Ok(text) = std::fs::read_to_string(spec) else {
+        return false;
+    };
+    // The first element after the prolog and comments.
+    let mut rest = text.as_str();
+    loop {
+        rest = rest.trim_start();
+        if let Some(r) = rest.strip_prefix("<?") {
+            rest = r.split_once("?>").map_or("", |(_, b)| b);
+        } else if let Some(r) = rest.strip_prefix("<!--") {
+            rest = r.split_once("-->").map_or("", |(_, b)| b);
+        } else {
+            return rest.starts_with("<mujoco");
+        }
+    }
+}
+
 /// Reads a BVH file.
 pub fn load_bvh(spec: &str) -> anyhow::Result<(Bvh, Vec<Warning>)> {
     let text = read_text(spec)?;
@@ -78,6 +100,30 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 bvh: Some(Box::new((bvh, skeleton))),
             })
         }
+        "xml" | "mjcf" if is_mjcf(spec) => {
+            let text = read_text(spec)?;
+            let dir = std::path::Path::new(spec)
+                .parent()
+                .map(std::path::Path::to_path_buf)
+                .unwrap_or_default();
+            let read = |name: &str| {
+                std::fs::read_to_string(dir.join(name))
+                    .map_err(|e| format!("{}: {e}", dir.join(name).display()))
+            };
+            let loaded = kinetree_formats::mjcf::parse_mjcf(&text, &read)
+                .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
+            if floating_base {
+                bail!(
+                    "{spec}: --floating-base does not apply to MJCF (give the body a free joint)"
+                );
+            }
+            Ok(Source {
+                model: loaded.model,
+                warnings: loaded.warnings,
+                label: spec.to_string(),
+                bvh: None,
+            })
+        }
         "urdf" | "xml" | "xacro" | "" => {
             let text = read_text(spec)?;
             let loaded = parse_urdf(&text, &UrdfOptions { floating_base })
@@ -90,7 +136,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             })
         }
         other => {
-            bail!("{spec}: unknown model format `.{other}`; expected a .urdf or .bvh file, or builtin:NAME")
+            bail!("{spec}: unknown model format `.{other}`; expected a .urdf, MJCF .xml or .bvh file, or builtin:NAME")
         }
     }
 }

@@ -1,14 +1,15 @@
 //! File formats for kinetree: parse from `&str`, build a [`kinetree::Model`],
 //! and the JSON conventions the `kinetree` command speaks.
 //!
-//! **Does**: URDF (every element that affects kinematics and dynamics) and
-//! BVH motion capture (read and write), with errors and warnings that name
+//! **Does**: URDF (every element that affects kinematics and dynamics), MJCF
+//! (MuJoCo's models) and BVH motion capture (read and write), with errors and warnings that name
 //! the line. **Does not**: open files; the
 //! caller reads them, so that errors can also name the file.
 
 pub mod bvh;
 pub mod diagnostics;
 pub mod json;
+pub mod mjcf;
 pub mod urdf;
 
 pub use diagnostics::{ParseError, Position, Warning};

@@ -176,3 +176,39 @@ fn mutated_bvh_never_panics() {
     eprintln!("{parsed} mutated BVH files parsed, {rejected} rejected with an error");
     assert!(parsed > 100 && rejected > 100, "{parsed} {rejected}");
 }
+
+#[test]
+fn mutated_mjcf_never_panics() {
+    use kinetree_formats::mjcf::parse_mjcf;
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let dir = corpus.join("mjcf");
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).map_err(|e| e.to_string());
+    let mut rng = Rng::new(2028);
+    let (mut parsed, mut rejected) = (0, 0);
+    for file in [
+        "humanoid.xml",
+        "cheetah.xml",
+        "ant.xml",
+        "model_with_ball_joints.xml",
+    ] {
+        let text = common::read(&dir.join(file));
+        for round in 0..250 {
+            let mut m = mutate(&text, &mut rng);
+            if round % 5 == 4 {
+                m = mutate(&m, &mut rng);
+            }
+            match std::panic::catch_unwind(|| parse_mjcf(&m, &read)) {
+                Ok(Ok(_)) => parsed += 1,
+                Ok(Err(e)) => {
+                    assert!(!e.message.is_empty());
+                    rejected += 1;
+                }
+                Err(_) => panic!("{file}: MJCF reading panicked on mutation round {round}"),
+            }
+        }
+    }
+    eprintln!("{parsed} mutated MJCF files parsed, {rejected} rejected with an error");
+    assert!(parsed > 100 && rejected > 100, "{parsed} {rejected}");
+}

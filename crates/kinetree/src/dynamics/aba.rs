@@ -60,6 +60,7 @@ pub fn aba<'d>(
                 let u = s.u_cols[j.idx_v + l];
                 d[k * nvj + l] = lin.dot(u.linear) + ang.dot(u.angular);
             }
+            d[k * nvj + k] += model.armature[j.idx_v + k];
         }
         if !invert_spd(&mut d, nvj, &mut s.d_inv[i]) {
             return Err(DynamicsError::Singular {

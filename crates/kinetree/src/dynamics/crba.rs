@@ -59,6 +59,12 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[Real]) -> Result<&'d [Re
             composite[j.parent].add_assign(&c);
         }
     }
+    // Rotor inertias (MJCF armature) on the diagonal.
+    for (k, &arm) in model.armature.iter().enumerate() {
+        if arm != 0.0 {
+            m[k * nv + k] += arm;
+        }
+    }
     // Entries between joints on different branches are never written: they
     // keep the zeros `Data::new` put there.
     Ok(&data.mass_matrix)

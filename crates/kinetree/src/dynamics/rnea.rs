@@ -23,6 +23,10 @@ pub fn rnea<'d>(
     model.check_v("a", a)?;
     check_external(model, external)?;
     run(model, data, q, Some(v), Some(a), external);
+    // Rotor inertias (MJCF armature) resist acceleration of their own DOF.
+    for ((t, &arm), &ak) in data.tau.iter_mut().zip(&model.armature).zip(a) {
+        *t += arm * ak;
+    }
     Ok(&data.tau)
 }
 

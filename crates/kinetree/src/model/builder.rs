@@ -59,6 +59,9 @@ pub struct JointSpec {
     pub mimic: Option<MimicSpec>,
     pub damping: Real,
     pub friction: Real,
+    /// Rotor inertia reflected to each degree of freedom (MJCF `armature`):
+    /// added to the mass matrix's diagonal.
+    pub armature: Real,
 }
 
 impl JointSpec {
@@ -82,6 +85,7 @@ impl JointSpec {
             mimic: None,
             damping: 0.0,
             friction: 0.0,
+            armature: 0.0,
         }
     }
     pub fn with_limits(mut self, lower: Real, upper: Real) -> Self {
@@ -426,6 +430,7 @@ impl ModelBuilder {
             upper: Vec::new(),
             velocity_limit: Vec::new(),
             effort_limit: Vec::new(),
+            armature: Vec::new(),
             gravity: self.gravity.unwrap_or(Vec3::new(0.0, 0.0, -9.81)),
             supports: vec![Vec::new()],
             body_inertias: Vec::new(),
@@ -690,6 +695,7 @@ fn push_joint(
     for _ in 0..nv {
         model.velocity_limit.push(limits.velocity);
         model.effort_limit.push(limits.effort);
+        model.armature.push(spec.armature);
     }
     model.joints.push(joint);
     model.inertias.push(Inertia::ZERO);

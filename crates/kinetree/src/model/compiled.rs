@@ -116,6 +116,9 @@ pub struct Model {
     /// Velocity and effort limits, per entry of `v` (`∞` where there is none).
     pub velocity_limit: Vec<Real>,
     pub effort_limit: Vec<Real>,
+    /// Per velocity DOF: rotor inertia added to the mass matrix's diagonal
+    /// (and so to inverse and forward dynamics), as MuJoCo's `armature`.
+    pub armature: Vec<Real>,
     /// Gravity in world axes (m/s²).
     pub gravity: Vec3,
     /// For each joint, its ancestors and itself, root first (universe excluded).
