@@ -8,6 +8,7 @@
 
 pub mod bvh;
 pub mod diagnostics;
+pub mod gltf;
 pub mod json;
 pub mod mjcf;
 pub mod urdf;

@@ -212,3 +212,63 @@ fn mutated_mjcf_never_panics() {
     eprintln!("{parsed} mutated MJCF files parsed, {rejected} rejected with an error");
     assert!(parsed > 100 && rejected > 100, "{parsed} {rejected}");
 }
+
+#[test]
+fn mutated_gltf_never_panics() {
+    use kinetree_formats::gltf::{parse_gltf, skin, SkinMethod};
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let dir = corpus.join("gltf");
+    let read = |uri: &str| std::fs::read(dir.join(uri)).map_err(|e| e.to_string());
+    let mut rng = Rng::new(2029);
+    let (mut parsed, mut rejected) = (0, 0);
+    for file in [
+        "simple_skin.gltf",
+        "Fox.gltf",
+        "RiggedSimple.glb",
+        "RiggedSimple_cubic.glb",
+    ] {
+        let bytes = std::fs::read(dir.join(file)).unwrap();
+        for round in 0..200 {
+            let m: Vec<u8> = if file.ends_with(".gltf") {
+                mutate(std::str::from_utf8(&bytes).unwrap(), &mut rng).into_bytes()
+            } else {
+                // Binary: truncate, or flip a few bytes (headers and JSON included).
+                let mut b = bytes.clone();
+                if round % 3 == 0 {
+                    b.truncate((rng.next_u64() as usize) % b.len());
+                } else {
+                    for _ in 0..1 + rng.next_u64() % 6 {
+                        let i = (rng.next_u64() as usize) % b.len();
+                        b[i] ^= 1 << (rng.next_u64() % 8);
+                    }
+                }
+                b
+            };
+            let result = std::panic::catch_unwind(|| {
+                let loaded = parse_gltf(&m, &read)?;
+                let g = &loaded.gltf;
+                for a in 0..g.animations.len() {
+                    let world = g.world(&g.locals_at(Some(a), 0.3));
+                    if let Some(p) = &g.skinned {
+                        let joints = g.joint_matrices(p.skin, &world);
+                        let mut out = vec![[0.0; 3]; p.positions.len()];
+                        skin(p, &joints, SkinMethod::DualQuaternion, &mut out);
+                    }
+                }
+                Ok::<_, kinetree_formats::ParseError>(())
+            });
+            match result {
+                Ok(Ok(())) => parsed += 1,
+                Ok(Err(e)) => {
+                    assert!(!e.message.is_empty());
+                    rejected += 1;
+                }
+                Err(_) => panic!("{file}: glTF reading panicked on mutation round {round}"),
+            }
+        }
+    }
+    eprintln!("{parsed} mutated glTF files parsed, {rejected} rejected with an error");
+    assert!(parsed > 50 && rejected > 50, "{parsed} {rejected}");
+}

@@ -1,0 +1,223 @@
+//! Every glTF asset of the corpus loads; node world matrices, skin joint
+//! matrices and linearly skinned vertices match the reference (which
+//! three.js agrees with to 2e-6) to 1e-5 of the model's size, STEP and
+//! CUBICSPLINE variants included; dual-quaternion skinning keeps a twisted
+//! cylinder's volume where linear blending collapses it.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use kinetree_formats::gltf::{parse_gltf, skin, Mat4, SkinMethod};
+use serde_json::Value;
+
+fn load(corpus: &std::path::Path, file: &str) -> kinetree_formats::gltf::LoadedGltf {
+    let dir = corpus.join("gltf");
+    let bytes = std::fs::read(dir.join(file)).unwrap();
+    let read = |uri: &str| std::fs::read(dir.join(uri)).map_err(|e| e.to_string());
+    parse_gltf(&bytes, &read).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+fn max_diff_matrix(m: &Mat4, r: &Value) -> f64 {
+    (0..4)
+        .flat_map(|i| (0..4).map(move |j| (i, j)))
+        .map(|(i, j)| (m[i][j] - r[i][j].as_f64().unwrap()).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn corpus_gltf_matches_the_reference() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    for file in [
+        "simple_skin.gltf",
+        "RiggedSimple.glb",
+        "RiggedSimple_step.glb",
+        "RiggedSimple_cubic.glb",
+        "Fox.gltf",
+    ] {
+        let loaded = load(&corpus, file);
+        let g = &loaded.gltf;
+        let name = file.rsplit_once('.').unwrap().0;
+        let reference: Value = serde_json::from_str(&common::read(
+            &corpus.join("gltf-reference").join(format!("{name}.json")),
+        ))
+        .unwrap();
+        assert_eq!(
+            g.nodes.len(),
+            reference["nodes"].as_array().unwrap().len(),
+            "{file}"
+        );
+        // The model's size: the largest translation of a rest world matrix, at least 1.
+        let rest = g.world(&g.locals_at(None, 0.0));
+        let size = rest
+            .iter()
+            .flat_map(|m| (0..3).map(move |r| m[r][3].abs()))
+            .fold(1.0, f64::max);
+        let tol = 1e-5 * size;
+        for (i, m) in rest.iter().enumerate() {
+            let d = max_diff_matrix(m, &reference["rest"]["nodes"][i.to_string()]);
+            assert!(d < tol, "{file} rest node {i}: {d}");
+        }
+        let skinned = g.skinned.as_ref().unwrap();
+        let vertices: Vec<usize> = reference["skinned"]["vertices"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap() as usize)
+            .collect();
+        let mut out = vec![[0.0; 3]; skinned.positions.len()];
+        let mut checked = 0;
+        for a in reference["animations"].as_array().unwrap() {
+            let ai = a["index"].as_u64().unwrap() as usize;
+            for s in a["samples"].as_array().unwrap() {
+                let t = s["time"].as_f64().unwrap();
+                let world = g.world(&g.locals_at(Some(ai), t));
+                for (i, m) in world.iter().enumerate() {
+                    let d = max_diff_matrix(m, &s["nodes"][i.to_string()]);
+                    assert!(d < tol, "{file} animation {ai} t {t} node {i}: {d}");
+                }
+                for (k, skin_ref) in s["skins"].as_array().unwrap().iter().enumerate() {
+                    let joints = g.joint_matrices(k, &world);
+                    for (j, m) in joints.iter().enumerate() {
+                        let d = max_diff_matrix(m, &skin_ref[j]);
+                        assert!(
+                            d < tol,
+                            "{file} animation {ai} t {t} skin {k} joint {j}: {d}"
+                        );
+                    }
+                }
+                let joints = g.joint_matrices(skinned.skin, &world);
+                skin(skinned, &joints, SkinMethod::Linear, &mut out);
+                for (n, &v) in vertices.iter().enumerate() {
+                    let r = &s["skinned_positions"][n];
+                    for c in 0..3 {
+                        let d = (out[v][c] - r[c].as_f64().unwrap()).abs();
+                        assert!(d < tol, "{file} animation {ai} t {t} vertex {v}: {d}");
+                    }
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked > 0, "{file}");
+    }
+}
+
+#[test]
+fn fox_warns_about_its_strides() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let loaded = load(&corpus, "Fox.gltf");
+    assert!(
+        loaded
+            .warnings
+            .iter()
+            .any(|w| w.message.contains("byteStride")),
+        "{:?}",
+        loaded.warnings
+    );
+    assert_eq!(loaded.gltf.animations.len(), 3);
+}
+
+/// A cylinder along z (radius 0.5, length 2) bound to two joints, the second
+/// twisted half a turn about z; weights move linearly from the first to the second.
+fn twisted_cylinder() -> (kinetree_formats::gltf::SkinnedPrimitive, Vec<Mat4>) {
+    let mut positions = Vec::new();
+    let (mut joints, mut weights) = (Vec::new(), Vec::new());
+    for ring in 0..=20 {
+        let z = ring as f64 * 0.1;
+        for k in 0..32 {
+            let a = k as f64 * std::f64::consts::TAU / 32.0;
+            positions.push([0.5 * a.cos(), 0.5 * a.sin(), z]);
+            joints.push([0, 1, 0, 0]);
+            let w = z / 2.0;
+            weights.push([1.0 - w, w, 0.0, 0.0]);
+        }
+    }
+    let prim = kinetree_formats::gltf::SkinnedPrimitive {
+        node: 0,
+        skin: 0,
+        mesh: 0,
+        positions,
+        joints,
+        weights,
+    };
+    let identity = kinetree_formats::gltf::IDENTITY4;
+    let mut turn = identity;
+    (turn[0][0], turn[0][1], turn[1][0], turn[1][1]) = (-1.0, 0.0, 0.0, -1.0);
+    (prim, vec![identity, turn])
+}
+
+#[test]
+fn dual_quaternions_keep_a_twisted_cylinder_round() {
+    let (prim, joints) = twisted_cylinder();
+    let mut lbs = vec![[0.0; 3]; prim.positions.len()];
+    let mut dqs = lbs.clone();
+    skin(&prim, &joints, SkinMethod::Linear, &mut lbs);
+    skin(&prim, &joints, SkinMethod::DualQuaternion, &mut dqs);
+    // The mid ring (weights ½, ½): linear blending collapses it to the axis.
+    let ring = |pts: &[[f64; 3]], r: usize| {
+        pts[r * 32..(r + 1) * 32]
+            .iter()
+            .map(|p| (p[0] * p[0] + p[1] * p[1]).sqrt())
+            .sum::<f64>()
+            / 32.0
+    };
+    assert!(ring(&lbs, 10) < 1e-9, "linear: {}", ring(&lbs, 10));
+    for r in 0..=20 {
+        assert!(
+            (ring(&dqs, r) - 0.5).abs() < 1e-9,
+            "ring {r}: {}",
+            ring(&dqs, r)
+        );
+    }
+    // Volume by rings: π r² per ring slice.
+    let volume = |pts: &[[f64; 3]]| {
+        (0..20)
+            .map(|r| std::f64::consts::PI * ring(pts, r).powi(2) * 0.1)
+            .sum::<f64>()
+    };
+    assert!(
+        volume(&lbs) < 0.75 * volume(&dqs),
+        "{} vs {}",
+        volume(&lbs),
+        volume(&dqs)
+    );
+    // One influence: both methods agree.
+    let mut one = prim.clone();
+    one.weights
+        .iter_mut()
+        .for_each(|w| *w = [0.0, 1.0, 0.0, 0.0]);
+    skin(&one, &joints, SkinMethod::Linear, &mut lbs);
+    skin(&one, &joints, SkinMethod::DualQuaternion, &mut dqs);
+    for (a, b) in lbs.iter().zip(&dqs) {
+        for c in 0..3 {
+            assert!((a[c] - b[c]).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn bad_gltf_inputs_are_refused() {
+    let none = |uri: &str| Err::<Vec<u8>, String>(format!("no {uri}"));
+    let cases: Vec<(Vec<u8>, &str)> = vec![
+        (b"glTF\x02\x00\x00\x00\xff\xff\x00\x00".to_vec(), "truncated GLB"),
+        (b"glTX\x02\x00\x00\x00".to_vec(), "bad magic"),
+        (b"{\"asset\": ".to_vec(), "invalid JSON"),
+        (br#"{"asset":{"version":"2.0"},"buffers":[{"uri":"missing.bin","byteLength":4}]}"#.to_vec(), "cannot read `missing.bin`"),
+        (br#"{"asset":{"version":"2.0"},"nodes":[{"children":[1]},{"children":[0]}]}"#.to_vec(), "loop"),
+        (br#"{"asset":{"version":"2.0"},"nodes":[{"children":[5]}]}"#.to_vec(), "index 5 does not exist"),
+        (br#"{"asset":{"version":"2.0"},"nodes":[{}],"skins":[{"joints":[3]}]}"#.to_vec(), "does not exist"),
+        (br#"{"asset":{"version":"2.0"},"buffers":[{"uri":"data:application/octet-stream;base64,AAAA","byteLength":3}],"bufferViews":[{"buffer":0,"byteLength":3}],"accessors":[{"bufferView":0,"componentType":5126,"count":2,"type":"VEC3"}],"nodes":[{}],"skins":[{"joints":[0],"inverseBindMatrices":0}]}"#.to_vec(), "past the end"),
+    ];
+    for (bytes, expected) in cases {
+        let e = parse_gltf(&bytes, &none).expect_err("should be refused");
+        assert!(
+            e.message.contains(expected),
+            "expected `{expected}`, got `{}`",
+            e.message
+        );
+    }
+}
