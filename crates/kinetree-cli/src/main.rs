@@ -217,12 +217,23 @@ fn cli() -> Command {
         )
         .subcommand(
             Command::new("sample")
-                .about("World positions and rotations of a BVH file's joints and End Sites at frames or times (JSON)")
-                .arg(Arg::new("file").value_name("FILE.bvh").required(true))
+                .about("BVH: world positions and rotations of joints and End Sites at frames or times; glTF: node world matrices and skin joint matrices at times (JSON)")
+                .arg(Arg::new("file").value_name("FILE.bvh|FILE.glb|FILE.gltf").required(true))
+                .arg(Arg::new("animation").long("animation").value_name("K|NAME").help("glTF: the animation, by index or name (default the first)"))
                 .arg(Arg::new("frames").long("frames").value_name("LIST").help("frame numbers from 0, e.g. 0,10,20-25 (default: all)"))
                 .arg(Arg::new("times").long("times").value_name("LIST").conflicts_with("frames").help("times in seconds, e.g. 0.5,1.25"))
                 .arg(Arg::new("interp").long("interp").default_value("linear").value_parser(["step", "linear", "cubic"]))
                 .arg(Arg::new("loop").long("loop").action(ArgAction::SetTrue).help("wrap times past the end (default: clamp)")),
+        )
+        .subcommand(
+            Command::new("skin")
+                .about("Skinned vertex positions of a glTF's first skinned primitive at times (JSON)")
+                .arg(Arg::new("file").value_name("FILE.glb|FILE.gltf").required(true))
+                .arg(Arg::new("animation").long("animation").value_name("K|NAME"))
+                .arg(Arg::new("times").long("times").value_name("LIST").help("times in seconds (default 0)"))
+                .arg(Arg::new("vertices").long("vertices").value_name("LIST").help("vertex numbers, e.g. 0,5,10-12 (default all)"))
+                .arg(Arg::new("method").long("method").default_value("linear").value_parser(["linear", "dual-quaternion"]))
+                .arg(Arg::new("out").long("out").value_name("mesh.obj").help("write the last time's vertices as OBJ")),
         )
         .subcommand(
             Command::new("convert")
@@ -273,6 +284,7 @@ fn run(matches: &ArgMatches) -> anyhow::Result<ExitCode> {
         Some(("jacobian", m)) => commands::kinematics::run_jacobian(m),
         Some(("bench", m)) => commands::bench::run(m),
         Some(("sample", m)) => commands::animation::run_sample(m),
+        Some(("skin", m)) => commands::gltf::run_skin(m),
         Some(("convert", m)) => commands::animation::run_convert(m),
         Some(("animate", m)) => commands::animation::run_animate(m),
         Some(("workspace", m)) => commands::analysis::run_workspace(m),

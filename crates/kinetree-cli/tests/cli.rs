@@ -1219,3 +1219,78 @@ fn mjcf_models_work_in_every_command() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn gltf_sample_and_skin_match_the_reference() {
+    let Some(c) = corpus() else { return };
+    let file = c.join("gltf/Fox.gltf");
+    let f = file.to_str().unwrap();
+    let reference: Value =
+        serde_json::from_str(&std::fs::read_to_string(c.join("gltf-reference/Fox.json")).unwrap())
+            .unwrap();
+    let anim = &reference["animations"][1];
+    let sample = &anim["samples"][3];
+    let t = sample["time"].as_f64().unwrap().to_string();
+    let o = kinetree(&["sample", f, "--animation", "Walk", "--times", &t], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o)
+            .matches("bufferViews[4] has a byteStride")
+            .count(),
+        1,
+        "one warning per cause"
+    );
+    let got: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let frame = &got["frames"][0];
+    for (node, m) in sample["nodes"].as_object().unwrap() {
+        for r in 0..4 {
+            for k in 0..4 {
+                let d = (frame["nodes"][node][r][k].as_f64().unwrap() - m[r][k].as_f64().unwrap())
+                    .abs();
+                assert!(d < 1e-3, "node {node}: {d}");
+            }
+        }
+    }
+    let vertices: Vec<String> = reference["skinned"]["vertices"].as_array().unwrap()[..5]
+        .iter()
+        .map(|v| v.to_string())
+        .collect();
+    let o = kinetree(
+        &[
+            "skin",
+            f,
+            "--animation",
+            "1",
+            "--times",
+            &t,
+            "--vertices",
+            &vertices.join(","),
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let got: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    for n in 0..5 {
+        for k in 0..3 {
+            let d = (got["frames"][0]["positions"][n][k].as_f64().unwrap()
+                - sample["skinned_positions"][n][k].as_f64().unwrap())
+            .abs();
+            assert!(d < 1e-3, "vertex {n}: {d}");
+        }
+    }
+    fails_with(
+        &["skin", f, "--animation", "Fly"],
+        None,
+        &["no animation `Fly`", "Walk"],
+    );
+    fails_with(
+        &["skin", f, "--vertices", "999999"],
+        None,
+        &["vertex 999999 does not exist"],
+    );
+    fails_with(
+        &["sample", "/nonexistent.glb"],
+        None,
+        &["/nonexistent.glb", "cannot read"],
+    );
+}

@@ -87,6 +87,9 @@ pub fn run_sample(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("file")
         .map(String::as_str)
         .unwrap_or("");
+    if super::gltf::is_gltf(path) {
+        return super::gltf::run_sample(m, path);
+    }
     let (bvh, warnings) = source::load_bvh(path)?;
     for w in &warnings {
         eprintln!("warning: {path}: {w}");

@@ -41,6 +41,9 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     if model_spec(m).to_ascii_lowercase().ends_with(".bvh") {
         return run_bvh(m);
     }
+    if super::gltf::is_gltf(model_spec(m)) {
+        return super::gltf::run_bench(model_spec(m));
+    }
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
     let model = &src.model;
     let iters = *m.get_one::<u32>("iters").unwrap_or(&20000) as usize;

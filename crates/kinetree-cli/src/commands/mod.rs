@@ -4,6 +4,7 @@ pub mod analysis;
 pub mod animation;
 pub mod bench;
 pub mod dynamics;
+pub mod gltf;
 pub mod ik;
 pub mod info;
 pub mod kinematics;

@@ -591,6 +591,9 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
         });
         break;
     }
+    // One warning per cause, however many accessors share it.
+    let mut seen = std::collections::HashSet::new();
+    warnings.retain(|w| seen.insert(w.message.clone()));
     Ok(LoadedGltf {
         gltf: Gltf {
             nodes,
@@ -728,37 +731,54 @@ pub enum SkinMethod {
 }
 
 /// Skinned positions of `prim` with joint matrices `joints`, into `out`
-/// (one per vertex). Allocates nothing.
+/// (one per vertex). Dual-quaternion skinning needs a [`Skinner`] to keep
+/// its per-joint dual quaternions; this convenience allocates them.
 pub fn skin(prim: &SkinnedPrimitive, joints: &[Mat4], method: SkinMethod, out: &mut [[f64; 3]]) {
-    match method {
-        SkinMethod::Linear => {
-            for ((p, (js, ws)), o) in prim
-                .positions
-                .iter()
-                .zip(prim.joints.iter().zip(&prim.weights))
-                .zip(out.iter_mut())
-            {
-                let mut acc = [0.0; 3];
-                for (&j, &w) in js.iter().zip(ws) {
-                    if w == 0.0 {
-                        continue;
+    Skinner::default().skin(prim, joints, method, out);
+}
+
+/// Reusable skinning state: allocation-free once warm.
+#[derive(Clone, Debug, Default)]
+pub struct Skinner {
+    duals: Vec<([f64; 4], [f64; 4])>,
+}
+
+impl Skinner {
+    /// Skinned positions of `prim` with joint matrices `joints`, into `out`.
+    pub fn skin(
+        &mut self,
+        prim: &SkinnedPrimitive,
+        joints: &[Mat4],
+        method: SkinMethod,
+        out: &mut [[f64; 3]],
+    ) {
+        let vertices = prim
+            .positions
+            .iter()
+            .zip(prim.joints.iter().zip(&prim.weights))
+            .zip(out.iter_mut());
+        match method {
+            SkinMethod::Linear => {
+                for ((p, (js, ws)), o) in vertices {
+                    let mut acc = [0.0; 3];
+                    for (&j, &w) in js.iter().zip(ws) {
+                        if w == 0.0 {
+                            continue;
+                        }
+                        let m = &joints[j];
+                        for (r, a) in acc.iter_mut().enumerate() {
+                            *a += w * (m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2] + m[r][3]);
+                        }
                     }
-                    let m = &joints[j];
-                    for (r, a) in acc.iter_mut().enumerate() {
-                        *a += w * (m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2] + m[r][3]);
-                    }
+                    *o = acc;
                 }
-                *o = acc;
             }
-        }
-        SkinMethod::DualQuaternion => {
-            for ((p, (js, ws)), o) in prim
-                .positions
-                .iter()
-                .zip(prim.joints.iter().zip(&prim.weights))
-                .zip(out.iter_mut())
-            {
-                *o = dual_quaternion_point(joints, js, ws, *p);
+            SkinMethod::DualQuaternion => {
+                self.duals.clear();
+                self.duals.extend(joints.iter().map(to_dual));
+                for ((p, (js, ws)), o) in vertices {
+                    *o = dual_quaternion_point(&self.duals, js, ws, *p);
+                }
             }
         }
     }
@@ -779,7 +799,12 @@ fn to_dual(m: &Mat4) -> ([f64; 4], [f64; 4]) {
     (q, d)
 }
 
-fn dual_quaternion_point(joints: &[Mat4], js: &[usize; 4], ws: &[f64; 4], p: [f64; 3]) -> [f64; 3] {
+fn dual_quaternion_point(
+    duals: &[([f64; 4], [f64; 4])],
+    js: &[usize; 4],
+    ws: &[f64; 4],
+    p: [f64; 3],
+) -> [f64; 3] {
     use kinetree::math::Quat;
     let (mut real, mut dual) = ([0.0; 4], [0.0; 4]);
     let mut first: Option<[f64; 4]> = None;
@@ -787,7 +812,7 @@ fn dual_quaternion_point(joints: &[Mat4], js: &[usize; 4], ws: &[f64; 4], p: [f6
         if w == 0.0 {
             continue;
         }
-        let (q, d) = to_dual(&joints[j]);
+        let (q, d) = duals[j];
         // Keep every rotation on the first one's hemisphere.
         let s = match first {
             None => {

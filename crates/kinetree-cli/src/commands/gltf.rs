@@ -1,0 +1,217 @@
+//! glTF in the CLI: `kinetree sample FILE.glb` (node world matrices and skin
+//! joint matrices at times), `kinetree skin` (deformed vertices), and the
+//! glTF part of `kinetree bench`.
+
+use std::io::Write;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{anyhow, bail, Context};
+use clap::ArgMatches;
+use kinetree_formats::gltf::{parse_gltf, Gltf, LoadedGltf, SkinMethod, Skinner};
+use serde_json::{json, Map, Value};
+
+use super::animation::parse_times;
+
+pub fn is_gltf(path: &str) -> bool {
+    let p = path.to_ascii_lowercase();
+    p.ends_with(".gltf") || p.ends_with(".glb")
+}
+
+pub fn load(path: &str) -> anyhow::Result<LoadedGltf> {
+    let bytes = std::fs::read(path).with_context(|| format!("{path}: cannot read the file"))?;
+    let dir = std::path::Path::new(path)
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default();
+    let read = |uri: &str| {
+        std::fs::read(dir.join(uri)).map_err(|e| format!("{}: {e}", dir.join(uri).display()))
+    };
+    let loaded = parse_gltf(&bytes, &read).map_err(|e| anyhow!("{path}: {e}"))?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {path}: {w}");
+    }
+    Ok(loaded)
+}
+
+/// `--animation K|NAME` (default: the first, or the rest pose without animations).
+fn animation(g: &Gltf, m: &ArgMatches, path: &str) -> anyhow::Result<Option<usize>> {
+    let Some(spec) = m.get_one::<String>("animation") else {
+        return Ok(if g.animations.is_empty() {
+            None
+        } else {
+            Some(0)
+        });
+    };
+    if let Ok(k) = spec.parse::<usize>() {
+        if k < g.animations.len() {
+            return Ok(Some(k));
+        }
+    }
+    g.animations
+        .iter()
+        .position(|a| a.name.as_deref() == Some(spec.as_str()))
+        .map(Some)
+        .ok_or_else(|| {
+            let names: Vec<String> = g
+                .animations
+                .iter()
+                .enumerate()
+                .map(|(i, a)| format!("{i} ({})", a.name.as_deref().unwrap_or("unnamed")))
+                .collect();
+            anyhow!(
+                "{path}: no animation `{spec}`; there are: {}",
+                names.join(", ")
+            )
+        })
+}
+
+fn times(m: &ArgMatches) -> anyhow::Result<Vec<f64>> {
+    match m.get_one::<String>("times") {
+        Some(t) => parse_times(t),
+        None => Ok(vec![0.0]),
+    }
+}
+
+pub fn run_sample(m: &ArgMatches, path: &str) -> anyhow::Result<ExitCode> {
+    let loaded = load(path)?;
+    let g = &loaded.gltf;
+    let anim = animation(g, m, path)?;
+    let mut frames = Vec::new();
+    for t in times(m)? {
+        let world = g.world(&g.locals_at(anim, t));
+        let mut nodes = Map::new();
+        for (i, w) in world.iter().enumerate() {
+            nodes.insert(i.to_string(), json!(w));
+        }
+        let skins: Vec<Value> = (0..g.skins.len())
+            .map(|s| json!(g.joint_matrices(s, &world)))
+            .collect();
+        frames.push(json!({"time": t, "nodes": nodes, "skins": skins}));
+    }
+    let mut text = String::new();
+    crate::batch::write_readable(&json!({ "frames": frames }), 0, &mut text);
+    crate::batch::print_out(&text)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run_skin(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let path = m
+        .get_one::<String>("file")
+        .map(String::as_str)
+        .unwrap_or("");
+    let loaded = load(path)?;
+    let g = &loaded.gltf;
+    let prim = g
+        .skinned
+        .as_ref()
+        .ok_or_else(|| anyhow!("{path}: no skinned mesh (a node with both a mesh and a skin)"))?;
+    let anim = animation(g, m, path)?;
+    let method = match m.get_one::<String>("method").map(String::as_str) {
+        Some("dual-quaternion") => SkinMethod::DualQuaternion,
+        _ => SkinMethod::Linear,
+    };
+    let vertices: Vec<usize> = match m.get_one::<String>("vertices") {
+        Some(list) => super::animation::parse_frames(list)
+            .map_err(|_| anyhow!("--vertices: expected vertex numbers, e.g. 0,5,10-12"))?,
+        None => (0..prim.positions.len()).collect(),
+    };
+    if let Some(v) = vertices.iter().find(|&&v| v >= prim.positions.len()) {
+        bail!(
+            "{path}: --vertices: vertex {v} does not exist (the mesh has {})",
+            prim.positions.len()
+        );
+    }
+    let mut out = vec![[0.0; 3]; prim.positions.len()];
+    let mut frames = Vec::new();
+    let mut skinner = Skinner::default();
+    let obj = m.get_one::<String>("out");
+    for t in times(m)? {
+        let world = g.world(&g.locals_at(anim, t));
+        let joints = g.joint_matrices(prim.skin, &world);
+        skinner.skin(prim, &joints, method, &mut out);
+        let positions: Vec<[f64; 3]> = vertices.iter().map(|&v| out[v]).collect();
+        frames.push(json!({"time": t, "positions": positions}));
+    }
+    if let Some(obj) = obj {
+        // The last time's mesh, every vertex, as Wavefront OBJ points.
+        let f = std::fs::File::create(obj).with_context(|| format!("{obj}: cannot create"))?;
+        let mut w = std::io::BufWriter::new(f);
+        writeln!(w, "# kinetree skin {path}")?;
+        for p in &out {
+            writeln!(w, "v {} {} {}", p[0], p[1], p[2])?;
+        }
+        w.flush()?;
+    }
+    let mut text = String::new();
+    crate::batch::write_readable(&json!({ "frames": frames }), 0, &mut text);
+    crate::batch::print_out(&text)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Load time (median of 9) and skinning throughput (vertex influences per second, one core).
+pub fn run_bench(path: &str) -> anyhow::Result<ExitCode> {
+    let bytes = std::fs::read(path).with_context(|| format!("{path}: cannot read the file"))?;
+    let dir = std::path::Path::new(path)
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default();
+    let read = |uri: &str| std::fs::read(dir.join(uri)).map_err(|e| e.to_string());
+    let mut loads = Vec::new();
+    let mut last = None;
+    for _ in 0..9 {
+        let t0 = Instant::now();
+        let l =
+            parse_gltf(std::hint::black_box(&bytes), &read).map_err(|e| anyhow!("{path}: {e}"))?;
+        loads.push(t0.elapsed().as_secs_f64());
+        last = Some(l);
+    }
+    loads.sort_by(f64::total_cmp);
+    let g = last.ok_or_else(|| anyhow!("no rounds"))?.gltf;
+    println!(
+        "load {:.3} ms ({} bytes read, median of 9)",
+        loads[4] * 1e3,
+        bytes.len()
+    );
+    let Some(prim) = &g.skinned else {
+        return Ok(ExitCode::SUCCESS);
+    };
+    let world = g.world(&g.locals_at(
+        if g.animations.is_empty() {
+            None
+        } else {
+            Some(0)
+        },
+        0.5,
+    ));
+    let joints = g.joint_matrices(prim.skin, &world);
+    let influences: usize = prim
+        .weights
+        .iter()
+        .map(|w| w.iter().filter(|&&x| x != 0.0).count())
+        .sum();
+    let mut out = vec![[0.0; 3]; prim.positions.len()];
+    let mut skinner = Skinner::default();
+    for (label, method) in [
+        ("linear", SkinMethod::Linear),
+        ("dual-quaternion", SkinMethod::DualQuaternion),
+    ] {
+        let rounds = (20_000_000 / influences.max(1)).clamp(3, 10_000);
+        let mut times = Vec::new();
+        for _ in 0..9 {
+            let t0 = Instant::now();
+            for _ in 0..rounds {
+                skinner.skin(prim, std::hint::black_box(&joints), method, &mut out);
+            }
+            times.push(t0.elapsed().as_secs_f64() / rounds as f64);
+        }
+        times.sort_by(f64::total_cmp);
+        println!(
+            "skin {label} {:.1} M vertex-influences/s ({} vertices, {influences} influences, {:.1} µs a pose)",
+            influences as f64 / times[4] / 1e6,
+            prim.positions.len(),
+            times[4] * 1e6
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
