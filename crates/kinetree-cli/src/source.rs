@@ -100,6 +100,25 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 bvh: Some(Box::new((bvh, skeleton))),
             })
         }
+        "gltf" | "glb" => {
+            let loaded = crate::commands::gltf::load(spec)?;
+            let mut warnings = loaded.warnings;
+            let skel = loaded
+                .gltf
+                .skeleton(&mut warnings)
+                .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
+            if floating_base {
+                bail!(
+                    "{spec}: --floating-base does not apply to glTF (animated roots already move)"
+                );
+            }
+            Ok(Source {
+                model: skel.model,
+                warnings,
+                label: spec.to_string(),
+                bvh: None,
+            })
+        }
         "xml" | "mjcf" if is_mjcf(spec) => {
             let text = read_text(spec)?;
             let dir = std::path::Path::new(spec)
@@ -136,7 +155,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             })
         }
         other => {
-            bail!("{spec}: unknown model format `.{other}`; expected a .urdf, MJCF .xml or .bvh file, or builtin:NAME")
+            bail!("{spec}: unknown model format `.{other}`; expected a .urdf, MJCF .xml, .bvh, .gltf or .glb file, or builtin:NAME")
         }
     }
 }

@@ -5,6 +5,8 @@
 //! cylinder's volume where linear blending collapses it.
 
 #![allow(clippy::unwrap_used)]
+// Matrices are compared entry by entry.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
@@ -219,5 +221,46 @@ fn bad_gltf_inputs_are_refused() {
             "expected `{expected}`, got `{}`",
             e.message
         );
+    }
+}
+
+#[test]
+fn a_gltf_skeleton_is_a_model() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    for file in ["Fox.gltf", "simple_skin.gltf"] {
+        let g = load(&corpus, file).gltf;
+        let mut warnings = Vec::new();
+        let skel = g.skeleton(&mut warnings).unwrap();
+        let model = &skel.model;
+        let mut data = kinetree::Data::new(model);
+        let mut q = kinetree::model::configuration::neutral(model);
+        for a in 0..g.animations.len() {
+            for t in [0.0, 0.37, 1.1] {
+                g.q_at(&skel, Some(a), t, &mut q);
+                kinetree::kinematics::frames_forward_kinematics(model, &mut data, &q).unwrap();
+                let world = g.world(&g.locals_at(Some(a), t));
+                for (i, w) in world.iter().enumerate() {
+                    let p = &data.world_from_frame[skel.frames[i]];
+                    for r in 0..3 {
+                        assert!(
+                            (p.translation.0[r] - w[r][3]).abs() < 1e-6,
+                            "{file} node {i} t {t}"
+                        );
+                        for c in 0..3 {
+                            assert!(
+                                (p.rotation.0[r][c] - w[r][c]).abs() < 1e-6,
+                                "{file} node {i} t {t}"
+                            );
+                        }
+                    }
+                }
+            }
+            // The clip plays the animation on the model, hitting its keys' poses.
+            let clip = g.clip(&skel, a, 30.0).unwrap();
+            assert!((clip.duration() - g.animations[a].duration()).abs() < 1.0 / 30.0 + 1e-9);
+        }
+        assert!(model.nq > 0, "{file}: animated nodes are joints");
     }
 }

@@ -27,7 +27,12 @@ pub fn load(path: &str) -> anyhow::Result<LoadedGltf> {
     let read = |uri: &str| {
         std::fs::read(dir.join(uri)).map_err(|e| format!("{}: {e}", dir.join(uri).display()))
     };
-    let loaded = parse_gltf(&bytes, &read).map_err(|e| anyhow!("{path}: {e}"))?;
+    parse_gltf(&bytes, &read).map_err(|e| anyhow!("{path}: {e}"))
+}
+
+/// [`load`], printing the warnings.
+fn load_noisy(path: &str) -> anyhow::Result<LoadedGltf> {
+    let loaded = load(path)?;
     for w in &loaded.warnings {
         eprintln!("warning: {path}: {w}");
     }
@@ -74,7 +79,7 @@ fn times(m: &ArgMatches) -> anyhow::Result<Vec<f64>> {
 }
 
 pub fn run_sample(m: &ArgMatches, path: &str) -> anyhow::Result<ExitCode> {
-    let loaded = load(path)?;
+    let loaded = load_noisy(path)?;
     let g = &loaded.gltf;
     let anim = animation(g, m, path)?;
     let mut frames = Vec::new();

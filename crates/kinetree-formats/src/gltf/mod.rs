@@ -16,6 +16,9 @@
 //! Matrices are 4×4, row-major (`m[row][col]`); the file's are column-major.
 
 mod accessor;
+mod model;
+
+pub use model::GltfSkeleton;
 
 use serde_json::Value;
 
