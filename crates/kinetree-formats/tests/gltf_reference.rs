@@ -264,3 +264,70 @@ fn a_gltf_skeleton_is_a_model() {
         assert!(model.nq > 0, "{file}: animated nodes are joints");
     }
 }
+
+#[test]
+fn a_bvh_motion_written_as_glb_reads_back() {
+    use kinetree::animation::{Interpolation, Wrap};
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let bvh = kinetree_formats::bvh::parse_bvh(&common::read(&corpus.join("bvh/walk_Male.bvh")))
+        .unwrap()
+        .bvh;
+    let skel = bvh.skeleton(0.01).unwrap();
+    let clip = bvh.clip(&skel).unwrap();
+    let fps = 1.0 / bvh.frame_time;
+    let glb = kinetree_formats::gltf::write_glb(&skel.model, Some(&clip), fps).unwrap();
+    let none = |uri: &str| Err::<Vec<u8>, String>(format!("no {uri}"));
+    let back = parse_gltf(&glb, &none).unwrap();
+    assert!(back.warnings.is_empty(), "{:?}", back.warnings);
+    let g = &back.gltf;
+    assert_eq!(g.animations.len(), 1);
+    let model = &skel.model;
+    let mut data = kinetree::Data::new(model);
+    let mut q = clip.rest().to_vec();
+    let size = 0.01 * bvh.rest_extent();
+    for f in [0, bvh.frame_count / 3, bvh.frame_count - 1] {
+        let t = f as f64 * bvh.frame_time;
+        clip.sample(model, t, Interpolation::Linear, Wrap::Clamp, &mut q)
+            .unwrap();
+        kinetree::kinematics::forward_kinematics(model, &mut data, &q).unwrap();
+        let world = g.world(&g.locals_at(Some(0), t));
+        for i in 1..model.njoints() {
+            for r in 0..3 {
+                let d = (world[i - 1][r][3] - data.world_from_joint[i].translation.0[r]).abs();
+                assert!(d < 1e-5 * size.max(1.0), "frame {f} joint {i}: {d}");
+            }
+        }
+    }
+}
+
+#[test]
+fn gltf_read_write_read_keeps_the_motion() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let g = load(&corpus, "Fox.gltf").gltf;
+    let mut warnings = Vec::new();
+    let skel = g.skeleton(&mut warnings).unwrap();
+    let clip = g.clip(&skel, 1, 30.0).unwrap();
+    let glb = kinetree_formats::gltf::write_glb(&skel.model, Some(&clip), 30.0).unwrap();
+    let none = |uri: &str| Err::<Vec<u8>, String>(format!("no {uri}"));
+    let back = parse_gltf(&glb, &none).unwrap().gltf;
+    for k in [0usize, 7, 20] {
+        let t = k as f64 / 30.0;
+        let original = g.world(&g.locals_at(Some(1), t));
+        let written = back.world(&back.locals_at(Some(0), t));
+        for (node, &joint) in skel.joints.iter().enumerate() {
+            if joint == 0 {
+                continue;
+            }
+            for r in 0..3 {
+                for c in 0..4 {
+                    let d = (written[joint - 1][r][c] - original[node][r][c]).abs();
+                    assert!(d < 1e-3, "frame {k} node {node} [{r}][{c}]: {d}");
+                }
+            }
+        }
+    }
+}

@@ -154,10 +154,17 @@ pub fn run_convert(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("output")
         .map(String::as_str)
         .unwrap_or("");
+    let (in_gltf, out_glb) = (
+        super::gltf::is_gltf(input),
+        output.to_ascii_lowercase().ends_with(".glb"),
+    );
+    if in_gltf || out_glb {
+        return convert_gltf(m, input, output, in_gltf, out_glb);
+    }
     if !input.to_ascii_lowercase().ends_with(".bvh")
         || !output.to_ascii_lowercase().ends_with(".bvh")
     {
-        bail!("convert reads and writes .bvh files (got {input} → {output})");
+        bail!("convert reads .bvh, .gltf or .glb and writes .bvh or .glb (got {input} → {output})");
     }
     let (mut bvh, warnings) = source::load_bvh(input)?;
     for w in &warnings {
@@ -475,5 +482,73 @@ pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     }
     std::fs::write(out, text).with_context(|| format!("{out}: cannot write"))?;
     println!("{summary}");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// BVH → glTF (`.glb`), glTF → BVH, glTF → glTF: through the model and a clip.
+fn convert_gltf(
+    m: &ArgMatches,
+    input: &str,
+    output: &str,
+    in_gltf: bool,
+    out_glb: bool,
+) -> anyhow::Result<ExitCode> {
+    let scale = m.get_one::<f64>("scale").copied().unwrap_or(1.0);
+    if !(scale.is_finite() && scale > 0.0) {
+        bail!("--scale: expected a positive number, got {scale}");
+    }
+    let (model, clip, fps) = if in_gltf {
+        if scale != 1.0 {
+            bail!("--scale applies to BVH input only");
+        }
+        let loaded = super::gltf::load(input)?;
+        let mut warnings = loaded.warnings;
+        let g = loaded.gltf;
+        let skel = g
+            .skeleton(&mut warnings)
+            .map_err(|e| anyhow!("{input}: {e}"))?;
+        for w in &warnings {
+            eprintln!("warning: {input}: {w}");
+        }
+        let fps = m.get_one::<f64>("fps").copied().unwrap_or(30.0);
+        let clip = if g.animations.is_empty() {
+            None
+        } else {
+            Some(g.clip(&skel, 0, fps).map_err(|e| anyhow!("{input}: {e}"))?)
+        };
+        (skel.model, clip, fps)
+    } else {
+        let (mut bvh, warnings) = source::load_bvh(input)?;
+        for w in &warnings {
+            eprintln!("warning: {input}: {w}");
+        }
+        bvh.scale(scale);
+        let skel = bvh.skeleton(1.0).map_err(|e| anyhow!("{input}: {e}"))?;
+        let clip = bvh.clip(&skel).map_err(|e| anyhow!("{input}: {e}"))?;
+        let fps = m
+            .get_one::<f64>("fps")
+            .copied()
+            .unwrap_or(1.0 / bvh.frame_time);
+        (skel.model, Some(clip), fps)
+    };
+    if !(fps.is_finite() && fps > 0.0) {
+        bail!("--fps: expected a positive frame rate, got {fps}");
+    }
+    let bytes = if out_glb {
+        kinetree_formats::gltf::write_glb(&model, clip.as_ref(), fps).map_err(|e| anyhow!("{e}"))?
+    } else if output.to_ascii_lowercase().ends_with(".bvh") {
+        let clip = clip.ok_or_else(|| anyhow!("{input}: no animation to write as BVH"))?;
+        let options = BvhFromModelOptions {
+            frame_time: 1.0 / fps,
+            interpolation: interp_arg(m),
+            scale: 1.0,
+        };
+        write_bvh(&Bvh::from_model(&model, &clip, &options).map_err(|e| anyhow!("{e}"))?)
+            .into_bytes()
+    } else {
+        bail!("convert writes .bvh or .glb (got {output})");
+    };
+    std::fs::write(output, bytes).with_context(|| format!("{output}: cannot write"))?;
+    eprintln!("{output}: {} joints, {} fps", model.njoints() - 1, fps);
     Ok(ExitCode::SUCCESS)
 }

@@ -17,6 +17,9 @@
 
 mod accessor;
 mod model;
+mod write;
+
+pub use write::write_glb;
 
 pub use model::GltfSkeleton;
 

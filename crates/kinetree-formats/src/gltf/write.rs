@@ -1,0 +1,229 @@
+//! Writing `.glb`: any model's hierarchy as nodes (one per moving joint, one
+//! per link frame hanging from it) and a clip as one animation, LINEAR
+//! samplers at a fixed frame rate, so that kinetree's motions open in
+//! Blender, three.js and game engines.
+
+use kinetree::animation::{AnimationError, Clip, Interpolation, Wrap};
+use kinetree::kinematics::forward_kinematics;
+use kinetree::math::Quat;
+use kinetree::model::{FrameKind, JointKind, Model};
+use kinetree::Data;
+use serde_json::{json, Value};
+
+/// Little-endian floats, accessor by accessor, each 4-byte aligned.
+struct Bin {
+    bytes: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+impl Bin {
+    /// Adds `values` (count × width floats) as an accessor; returns its index.
+    fn add(&mut self, values: &[f32], kind: &str, width: usize, bounds: bool) -> usize {
+        let offset = self.bytes.len();
+        for v in values {
+            self.bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        self.views
+            .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": values.len() * 4}));
+        let count = values.len() / width.max(1);
+        let mut a = json!({
+            "bufferView": self.views.len() - 1,
+            "componentType": 5126,
+            "count": count,
+            "type": kind,
+        });
+        if bounds && count > 0 {
+            let lo: Vec<f32> = (0..width)
+                .map(|c| {
+                    values
+                        .iter()
+                        .skip(c)
+                        .step_by(width)
+                        .copied()
+                        .fold(f32::INFINITY, f32::min)
+                })
+                .collect();
+            let hi: Vec<f32> = (0..width)
+                .map(|c| {
+                    values
+                        .iter()
+                        .skip(c)
+                        .step_by(width)
+                        .copied()
+                        .fold(f32::NEG_INFINITY, f32::max)
+                })
+                .collect();
+            a["min"] = json!(lo);
+            a["max"] = json!(hi);
+        }
+        self.accessors.push(a);
+        self.accessors.len() - 1
+    }
+}
+
+/// A binary glTF of `model`, with `clip` (when given) sampled every
+/// `1 / fps` seconds as its one animation.
+pub fn write_glb(model: &Model, clip: Option<&Clip>, fps: f64) -> Result<Vec<u8>, AnimationError> {
+    let mut data = Data::new(model);
+    let rest = clip.map_or_else(
+        || kinetree::model::configuration::neutral(model),
+        |c| c.rest().to_vec(),
+    );
+    let mut q = rest.clone();
+    if let Some(c) = clip {
+        c.sample(model, c.start(), Interpolation::Linear, Wrap::Clamp, &mut q)?;
+    }
+    forward_kinematics(model, &mut data, &q)?;
+    let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    // Nodes: joint i → node i - 1, then link frames.
+    let mut nodes: Vec<Value> = Vec::new();
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); model.njoints()];
+    let mut roots = Vec::new();
+    for (i, j) in model.joints.iter().enumerate().skip(1) {
+        let local = &data.parent_from_joint[i];
+        let r = Quat::from_rotation(&local.rotation).0;
+        nodes.push(json!({
+            "name": j.name,
+            "translation": f32s(&local.translation.0),
+            "rotation": f32s(&r),
+        }));
+        if j.parent == 0 {
+            roots.push(i - 1);
+        } else {
+            children[j.parent].push(i - 1);
+        }
+    }
+    for f in model
+        .frames
+        .iter()
+        .filter(|f| f.kind == FrameKind::Body && !f.placement.is_identity())
+    {
+        let r = Quat::from_rotation(&f.placement.rotation).0;
+        let k = nodes.len();
+        nodes.push(json!({
+            "name": f.name,
+            "translation": f32s(&f.placement.translation.0),
+            "rotation": f32s(&r),
+        }));
+        if f.parent_joint == 0 {
+            roots.push(k);
+        } else {
+            children[f.parent_joint].push(k);
+        }
+    }
+    for (i, c) in children.iter().enumerate().skip(1) {
+        if !c.is_empty() {
+            nodes[i - 1]["children"] = json!(c);
+        }
+    }
+    let mut bin = Bin {
+        bytes: Vec::new(),
+        views: Vec::new(),
+        accessors: Vec::new(),
+    };
+    let mut animations = Vec::new();
+    if let Some(c) = clip {
+        if !(fps.is_finite() && fps > 0.0) {
+            return Err(AnimationError::BadTimes {
+                joint: "glTF".into(),
+                reason: format!("need a positive frame rate, not {fps}"),
+            });
+        }
+        let count = (c.duration() * fps + 1e-9).floor() as usize + 1;
+        let times: Vec<f64> = (0..count).map(|k| k as f64 / fps).collect();
+        let moving: Vec<usize> = (1..model.njoints()).collect();
+        let (mut rotations, mut translations) = (
+            vec![Vec::new(); model.njoints()],
+            vec![Vec::new(); model.njoints()],
+        );
+        for &t in &times {
+            c.sample(
+                model,
+                c.start() + t,
+                Interpolation::Linear,
+                Wrap::Clamp,
+                &mut q,
+            )?;
+            forward_kinematics(model, &mut data, &q)?;
+            for &i in &moving {
+                let local = &data.parent_from_joint[i];
+                let mut r = Quat::from_rotation(&local.rotation).0;
+                // Keep each track on one hemisphere, so LINEAR takes the short path.
+                if let Some(p) = rotations[i].len().checked_sub(4).map(|k| {
+                    [
+                        rotations[i][k],
+                        rotations[i][k + 1],
+                        rotations[i][k + 2],
+                        rotations[i][k + 3],
+                    ]
+                }) {
+                    if (0..4).map(|k| p[k] * r[k]).sum::<f64>() < 0.0 {
+                        r = r.map(|x| -x);
+                    }
+                }
+                rotations[i].extend_from_slice(&r);
+                translations[i].extend_from_slice(&local.translation.0);
+            }
+        }
+        let input = bin.add(&f32s(&times), "SCALAR", 1, true);
+        let (mut channels, mut samplers) = (Vec::new(), Vec::new());
+        for &i in &moving {
+            let out = bin.add(&f32s(&rotations[i]), "VEC4", 4, false);
+            samplers.push(json!({"input": input, "output": out, "interpolation": "LINEAR"}));
+            channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": i - 1, "path": "rotation"}}));
+            if matches!(
+                model.joints[i].kind,
+                JointKind::Floating | JointKind::Prismatic | JointKind::Planar
+            ) {
+                let out = bin.add(&f32s(&translations[i]), "VEC3", 3, false);
+                samplers.push(json!({"input": input, "output": out, "interpolation": "LINEAR"}));
+                channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": i - 1, "path": "translation"}}));
+            }
+        }
+        animations.push(json!({"name": c.name, "channels": channels, "samplers": samplers}));
+    }
+    let mut doc = json!({
+        "asset": {"version": "2.0", "generator": "kinetree"},
+        "scene": 0,
+        "scenes": [{"nodes": roots}],
+        "nodes": nodes,
+    });
+    if !animations.is_empty() {
+        doc["animations"] = json!(animations);
+    }
+    if !bin.bytes.is_empty() {
+        doc["buffers"] = json!([{"byteLength": bin.bytes.len()}]);
+        doc["bufferViews"] = json!(bin.views);
+        doc["accessors"] = json!(bin.accessors);
+    }
+    let mut json_bytes = serde_json::to_vec(&doc).unwrap_or_default();
+    while !json_bytes.len().is_multiple_of(4) {
+        json_bytes.push(b' ');
+    }
+    let mut bin_bytes = bin.bytes;
+    while !bin_bytes.len().is_multiple_of(4) {
+        bin_bytes.push(0);
+    }
+    let mut out = Vec::with_capacity(28 + json_bytes.len() + bin_bytes.len());
+    let total = 12
+        + 8
+        + json_bytes.len()
+        + if bin_bytes.is_empty() {
+            0
+        } else {
+            8 + bin_bytes.len()
+        };
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
+    out.extend_from_slice(&0x4E4F_534Au32.to_le_bytes());
+    out.extend_from_slice(&json_bytes);
+    if !bin_bytes.is_empty() {
+        out.extend_from_slice(&(bin_bytes.len() as u32).to_le_bytes());
+        out.extend_from_slice(&0x004E_4942u32.to_le_bytes());
+        out.extend_from_slice(&bin_bytes);
+    }
+    Ok(out)
+}
