@@ -142,6 +142,10 @@ fn twisted_cylinder() -> (kinetree_formats::gltf::SkinnedPrimitive, Vec<Mat4>) {
         node: 0,
         skin: 0,
         mesh: 0,
+        normals: positions
+            .iter()
+            .map(|p| [2.0 * p[0], 2.0 * p[1], 0.0])
+            .collect(),
         positions,
         joints,
         weights,
@@ -187,6 +191,18 @@ fn dual_quaternions_keep_a_twisted_cylinder_round() {
         volume(&lbs),
         volume(&dqs)
     );
+    // Normals: the mid ring's outward normals turn a quarter turn with DQS.
+    let mut skinner = kinetree_formats::gltf::Skinner::default();
+    let mut normals = vec![[0.0; 3]; prim.positions.len()];
+    skinner.skin_normals(&prim, &joints, SkinMethod::DualQuaternion, &mut normals);
+    let v = 10 * 32;
+    let (p, n) = (dqs[v], normals[v]);
+    let radial = [p[0] / 0.5, p[1] / 0.5];
+    assert!(
+        (n[0] * radial[0] + n[1] * radial[1] - 1.0).abs() < 1e-9,
+        "the normal stays radial: {n:?} at {p:?}"
+    );
+    assert!(((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs() < 1e-12);
     // One influence: both methods agree.
     let mut one = prim.clone();
     one.weights
@@ -195,6 +211,15 @@ fn dual_quaternions_keep_a_twisted_cylinder_round() {
     skin(&one, &joints, SkinMethod::Linear, &mut lbs);
     skin(&one, &joints, SkinMethod::DualQuaternion, &mut dqs);
     for (a, b) in lbs.iter().zip(&dqs) {
+        for c in 0..3 {
+            assert!((a[c] - b[c]).abs() < 1e-12);
+        }
+    }
+    let mut n_lbs = vec![[0.0; 3]; one.positions.len()];
+    let mut n_dqs = n_lbs.clone();
+    skinner.skin_normals(&one, &joints, SkinMethod::Linear, &mut n_lbs);
+    skinner.skin_normals(&one, &joints, SkinMethod::DualQuaternion, &mut n_dqs);
+    for (a, b) in n_lbs.iter().zip(&n_dqs) {
         for c in 0..3 {
             assert!((a[c] - b[c]).abs() < 1e-12);
         }

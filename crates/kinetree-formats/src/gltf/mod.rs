@@ -156,6 +156,8 @@ pub struct SkinnedPrimitive {
     pub joints: Vec<[usize; 4]>,
     /// Renormalised to sum to one.
     pub weights: Vec<[f64; 4]>,
+    /// NORMAL, when the primitive has them (else empty).
+    pub normals: Vec<[f64; 3]>,
 }
 
 /// A glTF asset's scene graph.
@@ -556,6 +558,21 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
                 "{what}: POSITION, JOINTS_0 and WEIGHTS_0 do not match"
             )));
         }
+        let normals = if attr["NORMAL"].is_null() {
+            Vec::new()
+        } else {
+            let n = buffers.read(
+                &root,
+                &attr["NORMAL"],
+                &format!("{what}.NORMAL"),
+                true,
+                &mut warnings,
+            )?;
+            if n.components != 3 || n.count != pos.count {
+                return Err(err(format!("{what}: NORMAL does not match POSITION")));
+            }
+            n.values.chunks(3).map(|v| [v[0], v[1], v[2]]).collect()
+        };
         let nj = skins[s].joints.len();
         let mut joints = Vec::with_capacity(pos.count);
         let mut weights = Vec::with_capacity(pos.count);
@@ -594,6 +611,7 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
             positions: pos.values.chunks(3).map(|p| [p[0], p[1], p[2]]).collect(),
             joints,
             weights,
+            normals,
         });
         break;
     }
@@ -786,6 +804,59 @@ impl Skinner {
                     *o = dual_quaternion_point(&self.duals, js, ws, *p);
                 }
             }
+        }
+    }
+}
+
+impl Skinner {
+    /// Skinned normals of `prim` into `out` (one per vertex; nothing when the
+    /// primitive has none): the joints' rotations blended as the positions are
+    /// (the linear blend of the matrices' 3×3 parts, or the blended dual
+    /// quaternion's rotation), renormalised.
+    pub fn skin_normals(
+        &mut self,
+        prim: &SkinnedPrimitive,
+        joints: &[Mat4],
+        method: SkinMethod,
+        out: &mut [[f64; 3]],
+    ) {
+        if method == SkinMethod::DualQuaternion {
+            self.duals.clear();
+            self.duals.extend(joints.iter().map(to_dual));
+        }
+        let vertices = prim
+            .normals
+            .iter()
+            .zip(prim.joints.iter().zip(&prim.weights))
+            .zip(out.iter_mut());
+        for ((n, (js, ws)), o) in vertices {
+            let v = match method {
+                SkinMethod::Linear => {
+                    let mut acc = [0.0; 3];
+                    for (&j, &w) in js.iter().zip(ws) {
+                        if w == 0.0 {
+                            continue;
+                        }
+                        let m = &joints[j];
+                        for (r, a) in acc.iter_mut().enumerate() {
+                            *a += w * (m[r][0] * n[0] + m[r][1] * n[1] + m[r][2] * n[2]);
+                        }
+                    }
+                    acc
+                }
+                SkinMethod::DualQuaternion => {
+                    // A direction: the blended motion's rotation only (the translation cancels).
+                    let moved = dual_quaternion_point(&self.duals, js, ws, *n);
+                    let origin = dual_quaternion_point(&self.duals, js, ws, [0.0; 3]);
+                    [
+                        moved[0] - origin[0],
+                        moved[1] - origin[1],
+                        moved[2] - origin[2],
+                    ]
+                }
+            };
+            let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            *o = if len > 0.0 { v.map(|x| x / len) } else { *n };
         }
     }
 }
