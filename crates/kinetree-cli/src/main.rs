@@ -233,6 +233,8 @@ fn cli() -> Command {
                 .arg(Arg::new("times").long("times").value_name("LIST").help("times in seconds (default 0)"))
                 .arg(Arg::new("vertices").long("vertices").value_name("LIST").help("vertex numbers, e.g. 0,5,10-12 (default all)"))
                 .arg(Arg::new("method").long("method").default_value("linear").value_parser(["linear", "dual-quaternion"]))
+                .arg(Arg::new("mesh").long("mesh").value_name("K").value_parser(clap::value_parser!(usize)).help("the skinned mesh, by index (default the first)"))
+                .arg(Arg::new("primitive").long("primitive").value_name("K").value_parser(clap::value_parser!(usize)).help("its primitive, by index (default 0)"))
                 .arg(Arg::new("out").long("out").value_name("mesh.obj").help("write the last time's vertices as OBJ")),
         )
         .subcommand(

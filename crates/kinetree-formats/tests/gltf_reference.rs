@@ -142,6 +142,7 @@ fn twisted_cylinder() -> (kinetree_formats::gltf::SkinnedPrimitive, Vec<Mat4>) {
         node: 0,
         skin: 0,
         mesh: 0,
+        primitive: 0,
         normals: positions
             .iter()
             .map(|p| [2.0 * p[0], 2.0 * p[1], 0.0])

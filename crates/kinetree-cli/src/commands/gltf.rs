@@ -107,10 +107,30 @@ pub fn run_skin(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .unwrap_or("");
     let loaded = load(path)?;
     let g = &loaded.gltf;
-    let prim = g
-        .skinned
-        .as_ref()
-        .ok_or_else(|| anyhow!("{path}: no skinned mesh (a node with both a mesh and a skin)"))?;
+    let mesh = m.get_one::<usize>("mesh").copied();
+    let primitive = m.get_one::<usize>("primitive").copied().unwrap_or(0);
+    let prim = match mesh {
+        None if m.get_one::<usize>("primitive").is_none() => g.skinned.as_ref(),
+        _ => g
+            .all_skinned
+            .iter()
+            .find(|p| mesh.is_none_or(|k| p.mesh == k) && p.primitive == primitive),
+    }
+    .ok_or_else(|| {
+        let have: Vec<String> = g
+            .all_skinned
+            .iter()
+            .map(|p| format!("mesh {} primitive {}", p.mesh, p.primitive))
+            .collect();
+        anyhow!(
+            "{path}: no such skinned primitive; skinned: {}",
+            if have.is_empty() {
+                "none".to_string()
+            } else {
+                have.join(", ")
+            }
+        )
+    })?;
     let anim = animation(g, m, path)?;
     let method = match m.get_one::<String>("method").map(String::as_str) {
         Some("dual-quaternion") => SkinMethod::DualQuaternion,

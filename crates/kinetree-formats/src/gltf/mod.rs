@@ -146,12 +146,13 @@ pub struct Skin {
     pub inverse_bind: Vec<Mat4>,
 }
 
-/// The first primitive of a skinned mesh: positions and up to four influences each.
+/// A primitive of a skinned mesh: positions and up to four influences each.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SkinnedPrimitive {
     pub node: usize,
     pub skin: usize,
     pub mesh: usize,
+    pub primitive: usize,
     pub positions: Vec<[f64; 3]>,
     pub joints: Vec<[usize; 4]>,
     /// Renormalised to sum to one.
@@ -170,6 +171,8 @@ pub struct Gltf {
     pub skins: Vec<Skin>,
     pub animations: Vec<Animation>,
     pub skinned: Option<SkinnedPrimitive>,
+    /// Every skinned primitive, mesh by mesh.
+    pub all_skinned: Vec<SkinnedPrimitive>,
 }
 
 #[derive(Clone, Debug)]
@@ -512,8 +515,8 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
             channels,
         });
     }
-    // The first skinned primitive.
-    let mut skinned = None;
+    // Every primitive of every skinned mesh (the first is `skinned`).
+    let mut all_skinned = Vec::new();
     let meshes = list("meshes");
     for (ni, n) in nodes.iter().enumerate() {
         let (Some(m), Some(s)) = (n.mesh, n.skin) else {
@@ -522,99 +525,108 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
         let mesh = meshes
             .get(m)
             .ok_or_else(|| err(format!("nodes[{ni}].mesh: index {m} does not exist")))?;
-        let Some(prim) = mesh["primitives"].get(0) else {
-            continue;
-        };
-        let attr = &prim["attributes"];
-        let what = format!("meshes[{m}].primitives[0]");
-        let pos = buffers.read(
-            &root,
-            &attr["POSITION"],
-            &format!("{what}.POSITION"),
-            true,
-            &mut warnings,
-        )?;
-        let jts = buffers.read(
-            &root,
-            &attr["JOINTS_0"],
-            &format!("{what}.JOINTS_0"),
-            true,
-            &mut warnings,
-        )?;
-        let wts = buffers.read(
-            &root,
-            &attr["WEIGHTS_0"],
-            &format!("{what}.WEIGHTS_0"),
-            true,
-            &mut warnings,
-        )?;
-        if pos.components != 3
-            || jts.components != 4
-            || wts.components != 4
-            || jts.count != pos.count
-            || wts.count != pos.count
+        for (pi, prim) in mesh["primitives"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .enumerate()
         {
-            return Err(err(format!(
-                "{what}: POSITION, JOINTS_0 and WEIGHTS_0 do not match"
-            )));
-        }
-        let normals = if attr["NORMAL"].is_null() {
-            Vec::new()
-        } else {
-            let n = buffers.read(
+            let attr = &prim["attributes"];
+            if attr["JOINTS_0"].is_null() || attr["WEIGHTS_0"].is_null() {
+                continue;
+            }
+            let attr = &prim["attributes"];
+            let what = format!("meshes[{m}].primitives[{pi}]");
+            let pos = buffers.read(
                 &root,
-                &attr["NORMAL"],
-                &format!("{what}.NORMAL"),
+                &attr["POSITION"],
+                &format!("{what}.POSITION"),
                 true,
                 &mut warnings,
             )?;
-            if n.components != 3 || n.count != pos.count {
-                return Err(err(format!("{what}: NORMAL does not match POSITION")));
-            }
-            n.values.chunks(3).map(|v| [v[0], v[1], v[2]]).collect()
-        };
-        let nj = skins[s].joints.len();
-        let mut joints = Vec::with_capacity(pos.count);
-        let mut weights = Vec::with_capacity(pos.count);
-        let mut off = 0usize;
-        for v in 0..pos.count {
-            let j = [0, 1, 2, 3].map(|k| jts.values[4 * v + k] as usize);
-            let mut w = [0, 1, 2, 3].map(|k| wts.values[4 * v + k]);
-            let sum: f64 = w.iter().sum();
-            if (sum - 1.0).abs() > 2e-3 {
-                off += 1;
-            }
-            if sum > 0.0 {
-                w = w.map(|x| x / sum);
-            }
-            if j.iter().zip(&w).any(|(&jj, &ww)| ww != 0.0 && jj >= nj) {
+            let jts = buffers.read(
+                &root,
+                &attr["JOINTS_0"],
+                &format!("{what}.JOINTS_0"),
+                true,
+                &mut warnings,
+            )?;
+            let wts = buffers.read(
+                &root,
+                &attr["WEIGHTS_0"],
+                &format!("{what}.WEIGHTS_0"),
+                true,
+                &mut warnings,
+            )?;
+            if pos.components != 3
+                || jts.components != 4
+                || wts.components != 4
+                || jts.count != pos.count
+                || wts.count != pos.count
+            {
                 return Err(err(format!(
-                    "{what}: vertex {v} names joint {} of a skin with {nj}",
-                    j.iter().max().unwrap_or(&0)
+                    "{what}: POSITION, JOINTS_0 and WEIGHTS_0 do not match"
                 )));
             }
-            joints.push(j);
-            weights.push(w);
-        }
-        if off > 0 {
-            warnings.push(Warning {
-                position: None,
-                message: format!(
-                    "{what}: the weights of {off} vertices do not sum to one; renormalised"
-                ),
+            let normals = if attr["NORMAL"].is_null() {
+                Vec::new()
+            } else {
+                let n = buffers.read(
+                    &root,
+                    &attr["NORMAL"],
+                    &format!("{what}.NORMAL"),
+                    true,
+                    &mut warnings,
+                )?;
+                if n.components != 3 || n.count != pos.count {
+                    return Err(err(format!("{what}: NORMAL does not match POSITION")));
+                }
+                n.values.chunks(3).map(|v| [v[0], v[1], v[2]]).collect()
+            };
+            let nj = skins[s].joints.len();
+            let mut joints = Vec::with_capacity(pos.count);
+            let mut weights = Vec::with_capacity(pos.count);
+            let mut off = 0usize;
+            for v in 0..pos.count {
+                let j = [0, 1, 2, 3].map(|k| jts.values[4 * v + k] as usize);
+                let mut w = [0, 1, 2, 3].map(|k| wts.values[4 * v + k]);
+                let sum: f64 = w.iter().sum();
+                if (sum - 1.0).abs() > 2e-3 {
+                    off += 1;
+                }
+                if sum > 0.0 {
+                    w = w.map(|x| x / sum);
+                }
+                if j.iter().zip(&w).any(|(&jj, &ww)| ww != 0.0 && jj >= nj) {
+                    return Err(err(format!(
+                        "{what}: vertex {v} names joint {} of a skin with {nj}",
+                        j.iter().max().unwrap_or(&0)
+                    )));
+                }
+                joints.push(j);
+                weights.push(w);
+            }
+            if off > 0 {
+                warnings.push(Warning {
+                    position: None,
+                    message: format!(
+                        "{what}: the weights of {off} vertices do not sum to one; renormalised"
+                    ),
+                });
+            }
+            all_skinned.push(SkinnedPrimitive {
+                node: ni,
+                skin: s,
+                mesh: m,
+                primitive: pi,
+                positions: pos.values.chunks(3).map(|p| [p[0], p[1], p[2]]).collect(),
+                joints,
+                weights,
+                normals,
             });
         }
-        skinned = Some(SkinnedPrimitive {
-            node: ni,
-            skin: s,
-            mesh: m,
-            positions: pos.values.chunks(3).map(|p| [p[0], p[1], p[2]]).collect(),
-            joints,
-            weights,
-            normals,
-        });
-        break;
     }
+    let skinned = all_skinned.first().cloned();
     // One warning per cause, however many accessors share it.
     let mut seen = std::collections::HashSet::new();
     warnings.retain(|w| seen.insert(w.message.clone()));
@@ -626,6 +638,7 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
             skins,
             animations,
             skinned,
+            all_skinned,
         },
         warnings,
     })
