@@ -264,6 +264,9 @@ fn split_glb(bytes: &[u8]) -> Result<(&str, Option<&[u8]>), ParseError> {
 
 /// Reads a `.gltf` (text) or `.glb` (binary) asset.
 pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseError> {
+    if bytes.is_empty() {
+        return Err(err("empty file: expected glTF JSON or a GLB"));
+    }
     // JSON text starts with `{` (after a BOM or white space); anything else must be a GLB.
     let text_start = bytes
         .iter()

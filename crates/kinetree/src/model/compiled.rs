@@ -153,7 +153,8 @@ impl Model {
     /// Mass of the moving bodies (kg): what dynamics sees. Links welded to the
     /// world are left out, as Pinocchio does; see [`Model::base_mass`].
     pub fn total_mass(&self) -> Real {
-        self.inertias[1..].iter().map(|i| i.mass).sum()
+        // Folded from +0 so that a massless model weighs 0, not -0.
+        self.inertias[1..].iter().fold(0.0, |m, i| m + i.mass)
     }
 
     /// Mass of the links welded to the world (kg).
