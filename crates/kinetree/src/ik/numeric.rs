@@ -497,7 +497,8 @@ impl<'m> IkSolver<'m> {
             }
             it += 1;
             *iterations += 1;
-            if start.elapsed() >= o.max_time {
+            // The clock every fourth iteration: reading it costs a few percent of one.
+            if it % 4 == 1 && start.elapsed() >= o.max_time {
                 return (cur, false, true);
             }
             self.frozen.iter_mut().for_each(|f| *f = false);
