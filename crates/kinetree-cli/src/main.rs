@@ -2,6 +2,14 @@
 //! parses arguments and prints. Errors go to stderr as `error: …` with a
 //! non-zero exit code; a closed output pipe is not an error.
 
+/// `println!` that hands a closed pipe back as an error, which `main` takes
+/// as the end of the output, instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::batch::print_out(&format!($($arg)*))
+    };
+}
+
 mod batch;
 mod commands;
 mod picture;

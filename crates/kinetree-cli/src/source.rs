@@ -30,15 +30,9 @@ pub fn read_text(spec: &str) -> anyhow::Result<String> {
 }
 
 /// Whether an XML file is MuJoCo's (its root element is `<mujoco>`).
-fn is_mjcf(spec: &str) -> bool {
-    if spec.to_ascii_lowercase().ends_with(".mjcf") {
-        return true;
-    }
-    let Ok(text) = std::fs::read_to_string(spec) else {
-        return false;
-    };
+fn is_mjcf(text: &str) -> bool {
     // The first element after the prolog and comments.
-    let mut rest = text.as_str();
+    let mut rest = text;
     loop {
         rest = rest.trim_start();
         if let Some(r) = rest.strip_prefix("<?") {
@@ -119,32 +113,11 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 bvh: None,
             })
         }
-        "xml" | "mjcf" if is_mjcf(spec) => {
+        "urdf" | "xml" | "mjcf" | "xacro" | "" => {
             let text = read_text(spec)?;
-            let dir = std::path::Path::new(spec)
-                .parent()
-                .map(std::path::Path::to_path_buf)
-                .unwrap_or_default();
-            let read = |name: &str| {
-                std::fs::read_to_string(dir.join(name))
-                    .map_err(|e| format!("{}: {e}", dir.join(name).display()))
-            };
-            let loaded = kinetree_formats::mjcf::parse_mjcf(&text, &read)
-                .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
-            if floating_base {
-                bail!(
-                    "{spec}: --floating-base does not apply to MJCF (give the body a free joint)"
-                );
+            if ext == "mjcf" || (ext == "xml" && is_mjcf(&text)) {
+                return load_mjcf(spec, &text, floating_base);
             }
-            Ok(Source {
-                model: loaded.model,
-                warnings: loaded.warnings,
-                label: spec.to_string(),
-                bvh: None,
-            })
-        }
-        "urdf" | "xml" | "xacro" | "" => {
-            let text = read_text(spec)?;
             let loaded = parse_urdf(&text, &UrdfOptions { floating_base })
                 .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
             Ok(Source {
@@ -158,6 +131,29 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             bail!("{spec}: unknown model format `.{other}`; expected a .urdf, MJCF .xml, .bvh, .gltf or .glb file, or builtin:NAME")
         }
     }
+}
+
+/// An MJCF model; its includes are read relative to its folder.
+fn load_mjcf(spec: &str, text: &str, floating_base: bool) -> anyhow::Result<Source> {
+    let dir = std::path::Path::new(spec)
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default();
+    let read = |name: &str| {
+        std::fs::read_to_string(dir.join(name))
+            .map_err(|e| format!("{}: {e}", dir.join(name).display()))
+    };
+    let loaded = kinetree_formats::mjcf::parse_mjcf(text, &read)
+        .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
+    if floating_base {
+        bail!("{spec}: --floating-base does not apply to MJCF (give the body a free joint)");
+    }
+    Ok(Source {
+        model: loaded.model,
+        warnings: loaded.warnings,
+        label: spec.to_string(),
+        bvh: None,
+    })
 }
 
 impl Source {

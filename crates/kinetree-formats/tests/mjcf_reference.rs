@@ -78,9 +78,8 @@ fn corpus_mjcf_matches_mujoco() {
             frames_forward_kinematics(model, &mut data, &q).unwrap();
             for (body, pose) in sample["frames"].as_object().unwrap() {
                 let f = model
-                    .frames
-                    .iter()
-                    .position(|f| f.kind == FrameKind::Body && &f.name == body)
+                    .frame_id(body)
+                    .filter(|&f| model.frames[f].kind == FrameKind::Body)
                     .unwrap_or_else(|| panic!("{file}: no body `{body}`"));
                 poses += 1;
                 let got = &data.world_from_frame[f];

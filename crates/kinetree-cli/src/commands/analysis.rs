@@ -94,25 +94,26 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     if m.get_flag("json") {
         let mut text = String::new();
         write_readable(&result, 0, &mut text);
-        println!("{text}");
+        outln!("{text}")?;
     } else {
         match &map.planar {
-            Some(p) => println!(
+            Some(p) => outln!(
                 "area {:.6} m² (planar chain, normal {:?})",
-                p.area, p.normal.0
-            ),
-            None => println!("volume {:.6} m³", map.volume),
+                p.area,
+                p.normal.0
+            )?,
+            None => outln!("volume {:.6} m³", map.volume)?,
         }
-        println!("reach {:.6} m", map.reach);
-        println!("bounds min {:?} max {:?}", map.min.0, map.max.0);
-        println!(
+        outln!("reach {:.6} m", map.reach)?;
+        outln!("bounds min {:?} max {:?}", map.min.0, map.max.0)?;
+        outln!(
             "samples {} in {:.3} s ({:.2e} per second), voxel {} m, {} voxels",
             map.samples,
             seconds,
             map.samples as f64 / seconds.max(1e-12),
             map.voxel,
             map.counts.len()
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -170,7 +171,7 @@ pub fn run_manipulability(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     });
     let mut text = String::new();
     write_readable(&v, 0, &mut text);
-    println!("{text}");
+    outln!("{text}")?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -481,7 +481,7 @@ pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         bail!("--out: expected a .bvh file, got {out}");
     }
     std::fs::write(out, text).with_context(|| format!("{out}: cannot write"))?;
-    println!("{summary}");
+    outln!("{summary}")?;
     Ok(ExitCode::SUCCESS)
 }
 

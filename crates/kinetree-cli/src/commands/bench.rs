@@ -72,7 +72,7 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .ok_or_else(|| anyhow!("{}: the model has no link", src.label))?;
     let mut data = Data::new(model);
     let mut jac = Jacobian::zeros(model.nv);
-    println!(
+    outln!(
         "model {} nq={} nv={} frames={} ee={} depth={} iters={iters}",
         src.label,
         model.nq,
@@ -80,25 +80,26 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         model.frames.len(),
         model.frames[ee].name,
         model.frame_depth(ee)
-    );
+    )?;
     // Sizes were checked when the configurations were drawn; errors cannot occur.
     let t = median_ns(iters_for("fk_joints"), |i| {
         let _ = forward_kinematics(model, &mut data, black_box(&qs[i % N]));
     });
-    let show = |name: &str, t: f64| {
+    let show = |name: &str, t: f64| -> std::io::Result<()> {
         if only.as_deref().is_none_or(|o| o == name) {
-            println!("{name} {t:.1}");
+            outln!("{name} {t:.1}")?;
         }
+        Ok(())
     };
-    show("fk_joints", t);
+    show("fk_joints", t)?;
     let t = median_ns(iters_for("fk_frames"), |i| {
         let _ = frames_forward_kinematics(model, &mut data, black_box(&qs[i % N]));
     });
-    show("fk_frames", t);
+    show("fk_frames", t)?;
     let t = median_ns(iters_for("jacobian_all"), |i| {
         let _ = compute_joint_jacobians(model, &mut data, black_box(&qs[i % N]));
     });
-    show("jacobian_all", t);
+    show("jacobian_all", t)?;
     let t = median_ns(iters_for("frame_jacobian"), |i| {
         let _ = frame_jacobian(
             model,
@@ -109,30 +110,30 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             &mut jac,
         );
     });
-    show("frame_jacobian", t);
+    show("frame_jacobian", t)?;
     let t = median_ns(iters_for("rnea"), |i| {
         let k = i % N;
         let _ = rnea(model, &mut data, black_box(&qs[k]), &vs[k], &accs[k], None);
     });
-    show("rnea", t);
+    show("rnea", t)?;
     let mut singular = false;
     let t = median_ns(iters_for("aba"), |i| {
         let k = i % N;
         singular |= aba(model, &mut data, black_box(&qs[k]), &vs[k], &taus[k], None).is_err();
     });
     if singular {
-        println!("aba singular");
+        outln!("aba singular")?;
     } else {
-        show("aba", t);
+        show("aba", t)?;
     }
     let t = median_ns(iters_for("crba"), |i| {
         let _ = crba(model, &mut data, black_box(&qs[i % N]));
     });
-    show("crba", t);
+    show("crba", t)?;
     let t = median_ns(iters_for("com"), |i| {
         let _ = black_box(center_of_mass(model, &mut data, black_box(&qs[i % N])));
     });
-    show("com", t);
+    show("com", t)?;
     black_box(&data);
     Ok(ExitCode::SUCCESS)
 }
@@ -157,12 +158,12 @@ fn run_bvh(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     parse.sort_by(f64::total_cmp);
     let bvh = bvh.ok_or_else(|| anyhow!("no rounds"))?;
     let mb = text.len() as f64 / 1e6;
-    println!(
+    outln!(
         "parse {:.1} MB/s ({:.3} MB in {:.2} ms, median of {rounds})",
         mb / parse[rounds / 2],
         mb,
         parse[rounds / 2] * 1e3
-    );
+    )?;
     let skel = bvh.skeleton(1.0).map_err(|e| anyhow!("{path}: {e}"))?;
     let clip = bvh.clip(&skel).map_err(|e| anyhow!("{path}: {e}"))?;
     let model = &skel.model;
@@ -199,12 +200,12 @@ fn run_bvh(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             let _ = forward_kinematics(model, &mut data, black_box(&q));
             black_box(&data.world_from_joint);
         });
-        println!(
+        outln!(
             "{label} {:.1} M joints/s ({:.0} ns per pose of {} joints)",
             joints / ns * 1e3,
             ns,
             bvh.joints.len()
-        );
+        )?;
     }
     let sample_ns = median_ns(iters, |i| {
         let _ = clip.sample(
@@ -220,6 +221,6 @@ fn run_bvh(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         let _ = forward_kinematics(model, &mut data, black_box(&q));
         black_box(&data.world_from_joint);
     });
-    println!("of which: sample linear {sample_ns:.0} ns, fk {fk_ns:.0} ns");
+    outln!("of which: sample linear {sample_ns:.0} ns, fk {fk_ns:.0} ns")?;
     Ok(ExitCode::SUCCESS)
 }

@@ -20,14 +20,18 @@ pub fn is_gltf(path: &str) -> bool {
 
 pub fn load(path: &str) -> anyhow::Result<LoadedGltf> {
     let bytes = std::fs::read(path).with_context(|| format!("{path}: cannot read the file"))?;
+    parse_gltf(&bytes, &beside(path)).map_err(|e| anyhow!("{path}: {e}"))
+}
+
+/// Reads the files a glTF's URIs name, from the folder of `path`.
+fn beside(path: &str) -> impl Fn(&str) -> Result<Vec<u8>, String> {
     let dir = std::path::Path::new(path)
         .parent()
         .map(std::path::Path::to_path_buf)
         .unwrap_or_default();
-    let read = |uri: &str| {
+    move |uri: &str| {
         std::fs::read(dir.join(uri)).map_err(|e| format!("{}: {e}", dir.join(uri).display()))
-    };
-    parse_gltf(&bytes, &read).map_err(|e| anyhow!("{path}: {e}"))
+    }
 }
 
 /// [`load`], printing the warnings.
@@ -177,11 +181,7 @@ pub fn run_skin(m: &ArgMatches) -> anyhow::Result<ExitCode> {
 /// Load time (median of 9) and skinning throughput (vertex influences per second, one core).
 pub fn run_bench(path: &str) -> anyhow::Result<ExitCode> {
     let bytes = std::fs::read(path).with_context(|| format!("{path}: cannot read the file"))?;
-    let dir = std::path::Path::new(path)
-        .parent()
-        .map(std::path::Path::to_path_buf)
-        .unwrap_or_default();
-    let read = |uri: &str| std::fs::read(dir.join(uri)).map_err(|e| e.to_string());
+    let read = beside(path);
     let mut loads = Vec::new();
     let mut last = None;
     for _ in 0..9 {
@@ -193,11 +193,11 @@ pub fn run_bench(path: &str) -> anyhow::Result<ExitCode> {
     }
     loads.sort_by(f64::total_cmp);
     let g = last.ok_or_else(|| anyhow!("no rounds"))?.gltf;
-    println!(
+    outln!(
         "load {:.3} ms ({} bytes read, median of 9)",
         loads[4] * 1e3,
         bytes.len()
-    );
+    )?;
     let Some(prim) = &g.skinned else {
         return Ok(ExitCode::SUCCESS);
     };
@@ -231,12 +231,12 @@ pub fn run_bench(path: &str) -> anyhow::Result<ExitCode> {
             times.push(t0.elapsed().as_secs_f64() / rounds as f64);
         }
         times.sort_by(f64::total_cmp);
-        println!(
+        outln!(
             "skin {label} {:.1} M vertex-influences/s ({} vertices, {influences} influences, {:.1} µs a pose)",
             influences as f64 / times[4] / 1e6,
             prim.positions.len(),
             times[4] * 1e6
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -22,7 +22,7 @@ pub use write::{write_bvh, BvhFromModelOptions};
 use kinetree::animation::euler::{angles_from_rotation, axis_rotation, Axis};
 use kinetree::animation::{AnimationError, Clip, Interpolation, Wrap};
 use kinetree::math::{Mat3, Quat, Real, Vec3};
-use kinetree::model::{FrameId, FrameKind, JointId, JointKind, Model, ModelBuilder};
+use kinetree::model::{FrameId, JointId, JointKind, Model, ModelBuilder};
 use kinetree::spatial::Pose;
 
 use crate::diagnostics::{ParseError, Position, Warning};
@@ -207,10 +207,9 @@ impl Bvh {
         let mut frames = Vec::with_capacity(self.joints.len());
         let mut joints = Vec::with_capacity(self.joints.len());
         for j in &self.joints {
+            // `frame_id` finds the link (body) frame first.
             let f = model
-                .frames
-                .iter()
-                .position(|f| f.kind == FrameKind::Body && f.name == j.name)
+                .frame_id(&j.name)
                 .ok_or_else(|| ParseError::new(None, format!("joint `{}` lost", j.name)))?;
             frames.push(f);
             joints.push(model.joint_id(&j.name).unwrap_or(0));
@@ -222,7 +221,6 @@ impl Bvh {
                 model.add_operational_frame(&name, f, Pose::from_translation(e.scale(scale)))
             }));
         }
-        model.name = "bvh".into();
         Ok(BvhSkeleton {
             model,
             scale,
@@ -326,18 +324,19 @@ impl Bvh {
         let count = if self.frame_count == 0 {
             0
         } else {
-            (clip.duration() / frame_time + 1e-9).floor() as usize + 1
+            frames_over(clip.duration(), frame_time)
         };
         out.frame_count = count;
         out.frame_time = frame_time;
         out.motion = vec![0.0; count * out.channel_count];
         let mut q = clip.rest().to_vec();
         let mut previous: Vec<Real> = Vec::new();
+        let is_angle = rotation_mask(&out.joints);
         for f in 0..count {
             let t = clip.start() + f as Real * frame_time;
             clip.sample(&skeleton.model, t, interp, Wrap::Clamp, &mut q)?;
-            let row = out.q_to_row(skeleton, &q);
-            let row = unwrap_angles(&out, row, &previous);
+            let mut row = out.q_to_row(skeleton, &q);
+            unwrap_angles(&mut row, &previous, &is_angle);
             out.motion[f * out.channel_count..(f + 1) * out.channel_count].copy_from_slice(&row);
             previous = row;
         }
@@ -392,20 +391,28 @@ fn quat_rotation(v: &[Real]) -> Mat3 {
         .to_rotation()
 }
 
+/// Frames from 0 to `duration` every `step` seconds, both ends included.
+pub(crate) fn frames_over(duration: Real, step: Real) -> usize {
+    (duration / step + 1e-9).floor() as usize + 1
+}
+
+/// Per value of a frame row (joints in file order): whether it is a rotation channel.
+pub(crate) fn rotation_mask(joints: &[BvhJoint]) -> Vec<bool> {
+    joints
+        .iter()
+        .flat_map(|j| j.channels.iter().map(|c| matches!(c, Channel::Rotation(_))))
+        .collect()
+}
+
 /// Rotation channels moved by whole turns to lie within half a turn of the
 /// previous frame's, so curves do not jump at ±180°.
-fn unwrap_angles(bvh: &Bvh, mut row: Vec<Real>, previous: &[Real]) -> Vec<Real> {
+pub(crate) fn unwrap_angles(row: &mut [Real], previous: &[Real], is_angle: &[bool]) {
     if previous.len() != row.len() {
-        return row;
+        return;
     }
-    for j in &bvh.joints {
-        for (k, c) in j.channels.iter().enumerate() {
-            if let Channel::Rotation(_) = c {
-                let i = j.channel_start + k;
-                let turns = ((previous[i] - row[i]) / 360.0).round();
-                row[i] += 360.0 * turns;
-            }
+    for ((v, p), angle) in row.iter_mut().zip(previous).zip(is_angle) {
+        if *angle {
+            *v += 360.0 * ((p - *v) / 360.0).round();
         }
     }
-    row
 }

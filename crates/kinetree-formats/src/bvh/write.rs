@@ -151,11 +151,8 @@ impl Bvh {
             start += joints.last().map_or(0, |j: &BvhJoint| j.channels.len());
         }
         let channel_count = start;
-        let is_angle: Vec<bool> = joints
-            .iter()
-            .flat_map(|j| j.channels.iter().map(|c| matches!(c, Channel::Rotation(_))))
-            .collect();
-        let count = (clip.duration() / options.frame_time + 1e-9).floor() as usize + 1;
+        let is_angle = super::rotation_mask(&joints);
+        let count = super::frames_over(clip.duration(), options.frame_time);
         let mut motion = Vec::with_capacity(count * channel_count);
         let mut data = Data::new(model);
         let mut q = clip.rest().to_vec();
@@ -165,8 +162,9 @@ impl Bvh {
             clip.sample(model, t, options.interpolation, Wrap::Clamp, &mut q)?;
             kinematics::forward_kinematics(model, &mut data, &q)?;
             let mut row = Vec::with_capacity(channel_count);
+            // BVH joint i is model joint i + 1 (made in joint order above).
             for (i, bj) in joints.iter().enumerate() {
-                let local = &data.parent_from_joint[model.joint_id(&bj.name).unwrap_or(i + 1)];
+                let local = &data.parent_from_joint[i + 1];
                 if bj.channels.len() == 6 {
                     let p: Vec3 = local.translation.scale(options.scale);
                     row.extend_from_slice(&p.0);
@@ -174,13 +172,7 @@ impl Bvh {
                 let a = angles_from_rotation(order, &local.rotation).unwrap_or([0.0; 3]);
                 row.extend(a.map(|x| x.to_degrees()));
             }
-            if previous.len() == row.len() {
-                for ((v, p), angle) in row.iter_mut().zip(&previous).zip(&is_angle) {
-                    if *angle {
-                        *v += 360.0 * ((p - *v) / 360.0).round();
-                    }
-                }
-            }
+            super::unwrap_angles(&mut row, &previous, &is_angle);
             motion.extend_from_slice(&row);
             previous = row;
         }

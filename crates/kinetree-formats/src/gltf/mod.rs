@@ -37,6 +37,17 @@ pub const IDENTITY4: Mat4 = [
     [0.0, 0.0, 0.0, 1.0],
 ];
 
+/// A matrix from 16 numbers by columns, as glTF stores them.
+fn from_column_major(m: &[f64]) -> Mat4 {
+    let mut out = [[0.0; 4]; 4];
+    for (c, col) in m.chunks(4).enumerate() {
+        for (r, x) in col.iter().enumerate() {
+            out[r][c] = *x;
+        }
+    }
+    out
+}
+
 pub fn mul4(a: &Mat4, b: &Mat4) -> Mat4 {
     let mut m = [[0.0; 4]; 4];
     for (r, row) in m.iter_mut().enumerate() {
@@ -301,13 +312,7 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
         let what = format!("nodes[{i}]");
         let local = if !n["matrix"].is_null() {
             let m = floats(&n["matrix"], 16, &format!("{what}.matrix"))?;
-            let mut out = [[0.0; 4]; 4];
-            for (c, col) in m.chunks(4).enumerate() {
-                for r in 0..4 {
-                    out[r][c] = col[r];
-                }
-            }
-            Local::Matrix(out)
+            Local::Matrix(from_column_major(&m))
         } else {
             let t = match &n["translation"] {
                 Value::Null => vec![0.0; 3],
@@ -396,15 +401,7 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
                 a.values
                     .chunks(16)
                     .take(joints.len())
-                    .map(|m| {
-                        let mut out = [[0.0; 4]; 4];
-                        for (c, col) in m.chunks(4).enumerate() {
-                            for r in 0..4 {
-                                out[r][c] = col[r];
-                            }
-                        }
-                        out
-                    })
+                    .map(from_column_major)
                     .collect()
             }
         };
@@ -654,17 +651,20 @@ fn slerp4(a: [f64; 4], b: [f64; 4], u: f64) -> [f64; 4] {
 }
 
 impl Channel {
-    /// The channel's value at time `t` (clamped outside the keys).
-    pub fn sample(&self, t: f64) -> Vec<f64> {
+    /// The channel's value at time `t` (clamped outside the keys): three
+    /// numbers (translation, scale) or four (rotation), the rest zero.
+    pub fn sample(&self, t: f64) -> [f64; 4] {
         let w = if self.path == Path::Rotation { 4 } else { 3 };
         let n = self.times.len();
         let cubic = self.interpolation == Interp::CubicSpline;
-        let value = |k: usize| -> Vec<f64> {
+        let value = |k: usize| -> [f64; 4] {
             let base = if cubic { k * 3 * w + w } else { k * w };
-            self.values[base..base + w].to_vec()
+            let mut v = [0.0; 4];
+            v[..w].copy_from_slice(&self.values[base..base + w]);
+            v
         };
         if n == 0 {
-            return vec![0.0; w];
+            return [0.0; 4];
         }
         if t <= self.times[0] || n == 1 {
             return value(0);
@@ -680,34 +680,32 @@ impl Channel {
         let (t0, t1) = (self.times[k], self.times[k + 1]);
         let dt = t1 - t0;
         let u = if dt > 0.0 { (t - t0) / dt } else { 0.0 };
-        let out = match self.interpolation {
-            Interp::Step => value(k),
-            Interp::Linear if w == 4 => {
-                let (a, b) = (value(k), value(k + 1));
-                slerp4([a[0], a[1], a[2], a[3]], [b[0], b[1], b[2], b[3]], u).to_vec()
-            }
+        let mut out = [0.0; 4];
+        match self.interpolation {
+            Interp::Step => out = value(k),
+            Interp::Linear if w == 4 => out = slerp4(value(k), value(k + 1), u),
             Interp::Linear => {
                 let (a, b) = (value(k), value(k + 1));
-                a.iter().zip(&b).map(|(x, y)| x + u * (y - x)).collect()
+                for c in 0..w {
+                    out[c] = a[c] + u * (b[c] - a[c]);
+                }
             }
             Interp::CubicSpline => {
                 let at =
                     |key: usize, part: usize, c: usize| self.values[key * 3 * w + part * w + c];
                 let (u2, u3) = (u * u, u * u * u);
-                (0..w)
-                    .map(|c| {
-                        (2.0 * u3 - 3.0 * u2 + 1.0) * at(k, 1, c)
-                            + (u3 - 2.0 * u2 + u) * dt * at(k, 2, c)
-                            + (-2.0 * u3 + 3.0 * u2) * at(k + 1, 1, c)
-                            + (u3 - u2) * dt * at(k + 1, 0, c)
-                    })
-                    .collect()
-            }
-        };
-        if w == 4 && self.interpolation == Interp::CubicSpline {
-            let n2: f64 = out.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if n2 > 0.0 {
-                return out.iter().map(|x| x / n2).collect();
+                for (c, o) in out.iter_mut().enumerate().take(w) {
+                    *o = (2.0 * u3 - 3.0 * u2 + 1.0) * at(k, 1, c)
+                        + (u3 - 2.0 * u2 + u) * dt * at(k, 2, c)
+                        + (-2.0 * u3 + 3.0 * u2) * at(k + 1, 1, c)
+                        + (u3 - u2) * dt * at(k + 1, 0, c);
+                }
+                if w == 4 {
+                    let n2: f64 = out.iter().map(|x| x * x).sum::<f64>().sqrt();
+                    if n2 > 0.0 {
+                        out = out.map(|x| x / n2);
+                    }
+                }
             }
         }
         out

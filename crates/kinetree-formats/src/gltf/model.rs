@@ -8,7 +8,7 @@
 
 use kinetree::animation::{AnimationError, Clip};
 use kinetree::math::{Mat3, Quat, Vec3};
-use kinetree::model::{FrameId, FrameKind, JointKind, Model, ModelBuilder};
+use kinetree::model::{FrameId, JointKind, Model, ModelBuilder};
 use kinetree::spatial::Pose;
 
 use super::{Gltf, Local, Path};
@@ -24,35 +24,21 @@ pub struct GltfSkeleton {
     pub joints: Vec<usize>,
 }
 
-fn rigid(local: &Local, warnings: &mut Vec<Warning>, name: &str) -> (Vec3, Quat) {
+/// A local transform's translation and rotation, and its scale along the
+/// three axes (what a model cannot keep).
+fn rigid(local: &Local) -> (Vec3, Quat, [f64; 3]) {
     match *local {
-        Local::Trs(t, r, s) => {
-            if s.iter().any(|x| (x - 1.0).abs() > 1e-9) {
-                warnings.push(Warning {
-                    position: None,
-                    message: format!(
-                        "node `{name}` has scale {s:?}: the model places it without scale"
-                    ),
-                });
-            }
-            let q = Quat(r).normalized().unwrap_or(Quat::IDENTITY);
-            (Vec3(t), q)
-        }
+        Local::Trs(t, r, s) => (Vec3(t), Quat(r).normalized().unwrap_or(Quat::IDENTITY), s),
         Local::Matrix(m) => {
-            let cols: Vec<Vec3> = (0..3).map(|c| Vec3([m[0][c], m[1][c], m[2][c]])).collect();
-            let norms: Vec<f64> = cols.iter().map(|c| c.norm()).collect();
-            if norms.iter().any(|n| (n - 1.0).abs() > 1e-6) {
-                warnings.push(Warning {
-                    position: None,
-                    message: format!("node `{name}`'s matrix scales by {norms:?}: the model places it without scale"),
-                });
-            }
-            let unit: Vec<Vec3> = cols
-                .iter()
-                .map(|c| c.normalized().unwrap_or(Vec3::X))
-                .collect();
-            let r = Mat3::from_cols(unit[0], unit[1], unit[2]);
-            (Vec3([m[0][3], m[1][3], m[2][3]]), Quat::from_rotation(&r))
+            let cols = [0, 1, 2].map(|c| Vec3([m[0][c], m[1][c], m[2][c]]));
+            let scale = cols.map(|c| c.norm());
+            let [x, y, z] = cols.map(|c| c.normalized().unwrap_or(Vec3::X));
+            let r = Mat3::from_cols(x, y, z);
+            (
+                Vec3([m[0][3], m[1][3], m[2][3]]),
+                Quat::from_rotation(&r),
+                scale,
+            )
         }
     }
 }
@@ -91,7 +77,16 @@ impl Gltf {
         }
         let mut b = ModelBuilder::new("gltf").link("world");
         for &i in &self.order {
-            let (t, r) = rigid(&self.nodes[i].local, warnings, &names[i]);
+            let (t, r, scale) = rigid(&self.nodes[i].local);
+            if scale.iter().any(|x| (x - 1.0).abs() > 1e-6) {
+                warnings.push(Warning {
+                    position: None,
+                    message: format!(
+                        "node `{}` has scale {scale:?}: the model places it without scale",
+                        names[i]
+                    ),
+                });
+            }
             let parent = self.parents[i].map_or("world", |p| names[p].as_str());
             let (kind, origin) = if translates[i] {
                 (JointKind::Floating, Pose::IDENTITY)
@@ -109,13 +104,8 @@ impl Gltf {
             .map_err(|e| ParseError::new(None, format!("glTF hierarchy: {}", e.problem)))?;
         let frames = names
             .iter()
-            .map(|name| {
-                model
-                    .frames
-                    .iter()
-                    .position(|f| f.kind == FrameKind::Body && &f.name == name)
-                    .unwrap_or(0)
-            })
+            // `frame_id` finds the link (body) frame first.
+            .map(|name| model.frame_id(name).unwrap_or(0))
             .collect();
         let joints = names
             .iter()
@@ -131,13 +121,12 @@ impl Gltf {
     /// The configuration of the skeleton with animation `animation` at time `t`.
     pub fn q_at(&self, skel: &GltfSkeleton, animation: Option<usize>, t: f64, q: &mut [f64]) {
         let locals = self.locals_at(animation, t);
-        let mut quiet = Vec::new();
         for (i, &j) in skel.joints.iter().enumerate() {
             if j == 0 {
                 continue;
             }
             let joint = &skel.model.joints[j];
-            let (tr, r) = rigid(&locals[i], &mut quiet, "");
+            let (tr, r, _) = rigid(&locals[i]);
             let slot = &mut q[joint.idx_q..joint.idx_q + joint.nq];
             match joint.kind {
                 JointKind::Spherical => slot.copy_from_slice(&r.0),

@@ -677,7 +677,6 @@ impl Clip {
         out.copy_from_slice(&self.rest);
         // Tracks of one recording share their times: find the segment once.
         let mut cached: Option<(&Times, (usize, Real))> = None;
-        let mut pending: Option<(Quat, Quat, Real, usize)> = None;
         for tr in &self.tracks {
             let Some(j) = model.joints.get(tr.joint) else {
                 continue;
@@ -694,26 +693,8 @@ impl Clip {
                 }
             };
             let (k, u) = segment;
-            if interp == Interpolation::Linear && j.kind == JointKind::Spherical && u != 0.0 {
-                // Rotations wait in pairs, to be interpolated two at a time.
-                let v = &tr.values;
-                let this = (quat(v, 4 * k), quat(v, 4 * k + 4), u, j.idx_q);
-                match pending.take() {
-                    None => pending = Some(this),
-                    Some(first) => {
-                        let (r0, r1) =
-                            slerp_pair((first.0, first.1, first.2), (this.0, this.1, this.2));
-                        out[first.3..first.3 + 4].copy_from_slice(&r0.0);
-                        out[this.3..this.3 + 4].copy_from_slice(&r1.0);
-                    }
-                }
-                continue;
-            }
             let o = &mut out[j.idx_q..j.idx_q + j.nq];
             tr.sample_segment(j.kind, j.nq, k, u, interp, o);
-        }
-        if let Some((a, b, u, at)) = pending {
-            out[at..at + 4].copy_from_slice(&slerp(a, b, u).0);
         }
         Ok(())
     }
