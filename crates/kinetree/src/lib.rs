@@ -24,6 +24,7 @@
 
 pub mod analysis;
 pub mod animation;
+pub mod collision;
 pub mod data;
 pub mod dynamics;
 pub mod ik;

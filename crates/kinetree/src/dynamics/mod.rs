@@ -7,6 +7,7 @@
 //! external forces per joint in the joint's own frame.
 
 mod aba;
+pub mod contact;
 mod crba;
 mod energy;
 mod rnea;

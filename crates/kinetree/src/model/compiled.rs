@@ -179,6 +179,15 @@ impl Model {
             .or_else(|| find(FrameKind::FixedJoint))
     }
 
+    /// Replaces the inertia of a joint's body (in the joint frame), keeping
+    /// the form the recursions use in step. Out-of-range joints are ignored.
+    pub fn set_inertia(&mut self, joint: JointId, inertia: Inertia) {
+        if joint < self.inertias.len() && joint < self.body_inertias.len() {
+            self.inertias[joint] = inertia;
+            self.body_inertias[joint] = SpatialInertia::from(&inertia);
+        }
+    }
+
     /// The ancestors of `joint` and the joint itself, root first.
     pub fn support(&self, joint: JointId) -> &[JointId] {
         &self.supports[joint]

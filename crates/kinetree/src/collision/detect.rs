@@ -1,0 +1,521 @@
+//! The narrow phase: contacts between posed shapes.
+//!
+//! Every shape is a core (a point, a segment or a box) swept by a radius
+//! (sphere, capsule; a box's radius is 0), so one routine per pair of cores
+//! serves all shapes. Boxes against boxes are found vertex against face,
+//! both ways (edge-edge crossings are missed); cylinders count as capsules
+//! except against planes, where their rims rest exactly.
+
+use super::{Geometry, Obstacle, Shape};
+use crate::data::Data;
+use crate::math::{Real, Vec3};
+use crate::model::Model;
+use crate::spatial::Pose;
+
+/// What a collider touches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Other {
+    /// Another collider of the same model (its index).
+    Collider(usize),
+    /// An obstacle (its index).
+    Obstacle(usize),
+}
+
+/// One contact point, in world coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    pub collider: usize,
+    pub other: Other,
+    /// Midway between the two surfaces.
+    pub point: Vec3,
+    /// Unit, from `other` towards `collider`: the direction `collider` is pushed.
+    pub normal: Vec3,
+    /// Overlap (m): positive when penetrating, negative for a gap.
+    pub depth: Real,
+}
+
+/// The candidate pairs, fixed once, and the posed shapes of the last call.
+#[derive(Clone, Debug)]
+pub struct Detector {
+    pub pairs: Vec<(usize, usize)>,
+    posed: Vec<Posed>,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Core {
+    Point(Vec3),
+    Segment(Vec3, Vec3),
+    Box(Pose, Vec3),
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Posed {
+    core: Core,
+    radius: Real,
+    center: Vec3,
+    bound: Real,
+    pose: Pose,
+    shape: Shape,
+}
+
+fn posed(pose: Pose, shape: Shape) -> Posed {
+    let z = pose.rotation.col(2);
+    let c = pose.translation;
+    let (core, radius) = match shape {
+        Shape::Sphere { radius } => (Core::Point(c), radius),
+        Shape::Capsule {
+            radius,
+            half_length,
+        }
+        | Shape::Cylinder {
+            radius,
+            half_length,
+        } => (
+            Core::Segment(c - z.scale(half_length), c + z.scale(half_length)),
+            radius,
+        ),
+        Shape::Box { half_extents } => (Core::Box(pose, half_extents), 0.0),
+    };
+    Posed {
+        core,
+        radius,
+        center: c,
+        bound: shape.bounding_radius(),
+        pose,
+        shape,
+    }
+}
+
+/// Collects contacts into a caller-owned list (cleared first), reusing its memory.
+pub fn detect_contacts(
+    detector: &mut Detector,
+    data: &Data,
+    geometry: &Geometry,
+    obstacles: &[Obstacle],
+    margin: Real,
+    out: &mut Vec<Contact>,
+) {
+    out.clear();
+    detector.posed.clear();
+    for c in &geometry.colliders {
+        let pose = data.world_from_joint[c.joint].compose(&c.placement);
+        detector.posed.push(posed(pose, c.shape));
+    }
+    for (i, a) in detector.posed.iter().enumerate() {
+        for (k, o) in obstacles.iter().enumerate() {
+            let mut emit = Emitter {
+                out,
+                collider: i,
+                other: Other::Obstacle(k),
+                margin,
+            };
+            match *o {
+                Obstacle::Plane { normal, offset } => {
+                    if normal.dot(a.center) - offset - a.bound <= margin {
+                        plane(a, normal, offset, &mut emit);
+                    }
+                }
+                Obstacle::Box { pose, half_extents } => {
+                    if box_distance(&pose, half_extents, a.center).0 - a.bound <= margin {
+                        cores(
+                            &a.core,
+                            a.radius,
+                            &Core::Box(pose, half_extents),
+                            0.0,
+                            &mut emit,
+                        );
+                    }
+                }
+            }
+        }
+    }
+    for &(i, k) in &detector.pairs {
+        let (a, b) = (&detector.posed[i], &detector.posed[k]);
+        if (a.center - b.center).norm() - a.bound - b.bound > margin {
+            continue;
+        }
+        let mut emit = Emitter {
+            out,
+            collider: i,
+            other: Other::Collider(k),
+            margin,
+        };
+        cores(&a.core, a.radius, &b.core, b.radius, &mut emit);
+    }
+}
+
+impl Detector {
+    /// The pairs a simulation tests: `geometry`'s self-collision pairs when
+    /// `self_collision`, none otherwise.
+    pub fn new(model: &Model, geometry: &Geometry, self_collision: bool) -> Detector {
+        Detector {
+            pairs: if self_collision {
+                geometry.self_collision_pairs(model, true)
+            } else {
+                Vec::new()
+            },
+            posed: Vec::with_capacity(geometry.colliders.len()),
+        }
+    }
+
+    /// Drops the pairs that already overlap in the configuration whose poses
+    /// are in `data` (a rest pose whose capsules cross at the joints): they
+    /// would push apart a body that is meant to be that way.
+    pub fn drop_overlapping(&mut self, data: &Data, geometry: &Geometry) {
+        let mut contacts = Vec::new();
+        detect_contacts(self, data, geometry, &[], 0.0, &mut contacts);
+        self.pairs.retain(|&(i, k)| {
+            !contacts
+                .iter()
+                .any(|c| c.collider == i && c.other == Other::Collider(k) && c.depth > 0.0)
+        });
+    }
+}
+
+struct Emitter<'a> {
+    out: &'a mut Vec<Contact>,
+    collider: usize,
+    other: Other,
+    margin: Real,
+}
+
+impl Emitter<'_> {
+    /// `ca`, `cb`: the closest points of the cores; `n` from B to A; `s` their
+    /// signed distance along `n`.
+    fn emit(&mut self, ca: Vec3, cb: Vec3, n: Vec3, ra: Real, rb: Real, s: Real) {
+        let depth = ra + rb - s;
+        if depth < -self.margin || !depth.is_finite() {
+            return;
+        }
+        let point = ((ca - n.scale(ra)) + (cb + n.scale(rb))).scale(0.5);
+        self.out.push(Contact {
+            collider: self.collider,
+            other: self.other,
+            point,
+            normal: n,
+            depth,
+        });
+    }
+}
+
+fn plane(a: &Posed, n: Vec3, offset: Real, emit: &mut Emitter) {
+    let point = |p: Vec3, r: Real, emit: &mut Emitter| {
+        let s = n.dot(p) - offset;
+        emit.emit(p, p - n.scale(s), n, r, 0.0, s);
+    };
+    if let Shape::Cylinder {
+        radius,
+        half_length,
+    } = a.shape
+    {
+        let axis = a.pose.rotation.col(2);
+        let down = -(n - axis.scale(axis.dot(n)));
+        let ends = [
+            a.center + axis.scale(half_length),
+            a.center - axis.scale(half_length),
+        ];
+        match down.normalized() {
+            Some(d) if down.norm() > 0.3 => {
+                for e in ends {
+                    point(e + d.scale(radius), 0.0, emit);
+                }
+            }
+            _ => {
+                let (x, y) = (a.pose.rotation.col(0), a.pose.rotation.col(1));
+                for e in ends {
+                    for u in [x, -x, y, -y] {
+                        point(e + u.scale(radius), 0.0, emit);
+                    }
+                }
+            }
+        }
+        return;
+    }
+    match a.core {
+        Core::Point(p) => point(p, a.radius, emit),
+        Core::Segment(p, q) => {
+            point(p, a.radius, emit);
+            point(q, a.radius, emit);
+        }
+        Core::Box(pose, h) => {
+            for v in box_vertices(&pose, h) {
+                point(v, 0.0, emit);
+            }
+        }
+    }
+}
+
+fn box_vertices(pose: &Pose, h: Vec3) -> [Vec3; 8] {
+    let mut out = [Vec3::ZERO; 8];
+    for (k, v) in out.iter_mut().enumerate() {
+        let s = |bit: usize| if k & bit != 0 { 1.0 } else { -1.0 };
+        *v = pose.transform_point(Vec3::new(s(1) * h.0[0], s(2) * h.0[1], s(4) * h.0[2]));
+    }
+    out
+}
+
+/// The signed distance from a box to `p` (negative inside) and its outward
+/// unit gradient at `p`, both in world axes.
+fn box_distance(pose: &Pose, h: Vec3, p: Vec3) -> (Real, Vec3) {
+    let local = pose.rotation.tr_mul_vec(p - pose.translation);
+    let q: [Real; 3] = std::array::from_fn(|k| local.0[k].abs() - h.0[k]);
+    let sign = |k: usize| if local.0[k] < 0.0 { -1.0 } else { 1.0 };
+    let outside = Vec3::new(q[0].max(0.0), q[1].max(0.0), q[2].max(0.0));
+    let d = outside.norm();
+    let (s, g) = if d > 0.0 {
+        let g = Vec3::new(
+            sign(0) * outside.0[0],
+            sign(1) * outside.0[1],
+            sign(2) * outside.0[2],
+        )
+        .scale(1.0 / d);
+        (d, g)
+    } else {
+        let k = (0..3).max_by(|&a, &b| q[a].total_cmp(&q[b])).unwrap_or(0);
+        let mut g = Vec3::ZERO;
+        g.0[k] = sign(k);
+        (q[k], g)
+    };
+    (s, pose.rotation.mul_vec(g))
+}
+
+fn closest_on_segment(p: Vec3, a: Vec3, b: Vec3) -> Vec3 {
+    let d = b - a;
+    let l = d.norm_squared();
+    if l <= 0.0 {
+        return a;
+    }
+    a + d.scale(((p - a).dot(d) / l).clamp(0.0, 1.0))
+}
+
+/// Closest points of segments `p1 q1` and `p2 q2` (Ericson, Real-Time Collision Detection, 5.1.9).
+fn closest_segments(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> (Vec3, Vec3) {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(r));
+    const EPS: Real = 1e-18;
+    let (s, t) = if a <= EPS && e <= EPS {
+        (0.0, 0.0)
+    } else if a <= EPS {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(r);
+        if e <= EPS {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let mut s = if denom > EPS * a * e {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    (p1 + d1.scale(s), p2 + d2.scale(t))
+}
+
+/// Emits the contact of two points of the cores (A's, B's), normal from B to A.
+fn points(ca: Vec3, cb: Vec3, ra: Real, rb: Real, emit: &mut Emitter) {
+    let d = ca - cb;
+    let s = d.norm();
+    let n = if s > 1e-12 { d.scale(1.0 / s) } else { Vec3::Z };
+    emit.emit(ca, cb, n, ra, rb, s);
+}
+
+/// A point of A's core (radius `ra`) against a box B.
+fn point_box(p: Vec3, ra: Real, pose: &Pose, h: Vec3, emit: &mut Emitter, flip: bool) {
+    let (s, g) = box_distance(pose, h, p);
+    let on_box = p - g.scale(s);
+    if flip {
+        // The box is the collider, the point the other body.
+        emit.emit(on_box, p, -g, 0.0, ra, s);
+    } else {
+        emit.emit(p, on_box, g, ra, 0.0, s);
+    }
+}
+
+fn segment_box(p: Vec3, q: Vec3, ra: Real, pose: &Pose, h: Vec3, emit: &mut Emitter, flip: bool) {
+    point_box(p, ra, pose, h, emit, flip);
+    point_box(q, ra, pose, h, emit, flip);
+    // The signed distance is convex along the segment: golden-section search
+    // for an interior minimum deeper than both ends.
+    let f = |t: Real| box_distance(pose, h, p + (q - p).scale(t)).0;
+    let g = 0.618_033_988_749_894_9;
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..40 {
+        if f1 < f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - g * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + g * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    let t = 0.5 * (lo + hi);
+    let interior = f(t);
+    if t > 0.02 && t < 0.98 && interior < f(0.0).min(f(1.0)) - 1e-9 {
+        point_box(p + (q - p).scale(t), ra, pose, h, emit, flip);
+    }
+}
+
+fn cores(a: &Core, ra: Real, b: &Core, rb: Real, emit: &mut Emitter) {
+    match (*a, *b) {
+        (Core::Point(p), Core::Point(q)) => points(p, q, ra, rb, emit),
+        (Core::Point(p), Core::Segment(s0, s1)) => {
+            points(p, closest_on_segment(p, s0, s1), ra, rb, emit)
+        }
+        (Core::Segment(s0, s1), Core::Point(p)) => {
+            points(closest_on_segment(p, s0, s1), p, ra, rb, emit)
+        }
+        (Core::Segment(p1, q1), Core::Segment(p2, q2)) => {
+            let (d1, d2) = (q1 - p1, q2 - p2);
+            let parallel = d1.cross(d2).norm() < 0.05 * d1.norm() * d2.norm();
+            if parallel && d1.norm() > 1e-9 {
+                // A line contact: both ends of the overlap, so that lying
+                // capsules do not rock on a single point.
+                let u = d1.scale(1.0 / d1.norm_squared());
+                let (t0, t1) = ((p2 - p1).dot(u), (q2 - p1).dot(u));
+                let (lo, hi) = (t0.min(t1).max(0.0), t0.max(t1).min(1.0));
+                if lo < hi {
+                    for t in [lo, hi] {
+                        let ca = p1 + d1.scale(t);
+                        points(ca, closest_on_segment(ca, p2, q2), ra, rb, emit);
+                    }
+                    return;
+                }
+            }
+            let (ca, cb) = closest_segments(p1, q1, p2, q2);
+            points(ca, cb, ra, rb, emit);
+        }
+        (Core::Point(p), Core::Box(pose, h)) => point_box(p, ra, &pose, h, emit, false),
+        (Core::Box(pose, h), Core::Point(p)) => point_box(p, rb, &pose, h, emit, true),
+        (Core::Segment(p, q), Core::Box(pose, h)) => segment_box(p, q, ra, &pose, h, emit, false),
+        (Core::Box(pose, h), Core::Segment(p, q)) => segment_box(p, q, rb, &pose, h, emit, true),
+        (Core::Box(pa, ha), Core::Box(pb, hb)) => {
+            for v in box_vertices(&pa, ha) {
+                point_box(v, 0.0, &pb, hb, emit, false);
+            }
+            for v in box_vertices(&pb, hb) {
+                point_box(v, 0.0, &pa, ha, emit, true);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Mat3;
+
+    fn run(a: Posed, b: Posed) -> Vec<Contact> {
+        let mut out = Vec::new();
+        let mut e = Emitter {
+            out: &mut out,
+            collider: 0,
+            other: Other::Collider(1),
+            margin: 0.0,
+        };
+        cores(&a.core, a.radius, &b.core, b.radius, &mut e);
+        out
+    }
+
+    fn at(x: Real, y: Real, z: Real) -> Pose {
+        Pose::from_translation(Vec3::new(x, y, z))
+    }
+
+    #[test]
+    fn spheres_overlap_by_the_sum_of_radii_less_the_distance() {
+        let c = run(
+            posed(at(0.0, 0.0, 0.0), Shape::Sphere { radius: 0.5 }),
+            posed(at(0.8, 0.0, 0.0), Shape::Sphere { radius: 0.4 }),
+        );
+        assert_eq!(c.len(), 1);
+        assert!((c[0].depth - 0.1).abs() < 1e-12);
+        assert!((c[0].normal - Vec3::new(-1.0, 0.0, 0.0)).norm() < 1e-12);
+        assert!((c[0].point - Vec3::new(0.45, 0.0, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn crossed_capsules_touch_at_their_closest_points() {
+        let tilt = Pose::new(
+            Mat3::from_axis_angle(Vec3::X, std::f64::consts::FRAC_PI_2),
+            at(0.0, 0.0, 0.15).translation,
+        );
+        let cap = Shape::Capsule {
+            radius: 0.1,
+            half_length: 1.0,
+        };
+        let c = run(posed(Pose::IDENTITY, cap), posed(tilt, cap));
+        // Axes cross at z = 0 and z = 0.15 apart along x = 0: gap 0.15 - 0.2.
+        assert_eq!(c.len(), 1);
+        assert!((c[0].depth - 0.05).abs() < 1e-12, "{:?}", c);
+        assert!((c[0].normal - Vec3::new(0.0, 0.0, -1.0)).norm() < 1e-9);
+    }
+
+    #[test]
+    fn a_capsule_on_a_box_touches_along_its_length() {
+        let cap = Shape::Capsule {
+            radius: 0.1,
+            half_length: 0.5,
+        };
+        let lying = Pose::new(
+            Mat3::from_axis_angle(Vec3::Y, std::f64::consts::FRAC_PI_2),
+            at(0.0, 0.0, 1.09).translation,
+        );
+        let table = Shape::Box {
+            half_extents: Vec3::new(2.0, 2.0, 0.5),
+        };
+        let c = run(posed(lying, cap), posed(at(0.0, 0.0, 0.5), table));
+        assert!(c.len() >= 2);
+        for k in &c {
+            assert!((k.depth - 0.01).abs() < 1e-9);
+            assert!((k.normal - Vec3::Z).norm() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn a_box_inside_a_box_is_found_from_its_vertices() {
+        let small = Shape::Box {
+            half_extents: Vec3::new(0.1, 0.1, 0.1),
+        };
+        let big = Shape::Box {
+            half_extents: Vec3::new(1.0, 1.0, 1.0),
+        };
+        let c = run(posed(at(0.0, 0.0, 1.05), small), posed(Pose::IDENTITY, big));
+        // The four lower vertices are 0.05 inside the top face.
+        let deep: Vec<_> = c.iter().filter(|k| k.depth > 0.0).collect();
+        assert_eq!(deep.len(), 4);
+        assert!(deep
+            .iter()
+            .all(|k| (k.depth - 0.05).abs() < 1e-12 && k.normal == Vec3::Z));
+    }
+
+    #[test]
+    fn segments_closest_points_on_skew_lines() {
+        let (a, b) = closest_segments(
+            Vec3::new(-1.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.3, -1.0, 1.0),
+            Vec3::new(0.3, 1.0, 1.0),
+        );
+        assert!((a - Vec3::new(0.3, 0.0, 0.0)).norm() < 1e-12);
+        assert!((b - Vec3::new(0.3, 0.0, 1.0)).norm() < 1e-12);
+    }
+}

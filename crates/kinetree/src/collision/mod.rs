@@ -1,0 +1,382 @@
+//! Collision geometry: shapes fixed to joints (links), static obstacles, and
+//! the contacts between them at a configuration.
+//!
+//! Shapes live in their joint's frame, like inertias: capsules and cylinders
+//! run along their own z axis, boxes are given by half extents. A contact's
+//! normal points from the other body into the collider it pushes, and its
+//! depth is positive when the shapes overlap (negative: the gap, reported
+//! within a margin so that the solver can stop an approach in time).
+
+mod detect;
+
+pub use detect::{detect_contacts, Contact, Detector, Other};
+
+use std::fmt;
+
+use crate::math::{Mat3, Real, Vec3};
+use crate::model::{FrameKind, JointId, Model};
+use crate::spatial::{Inertia, Pose};
+
+/// A convex collision shape in its own frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    Sphere {
+        radius: Real,
+    },
+    /// A segment of length `2 half_length` along z, swept by a sphere.
+    Capsule {
+        radius: Real,
+        half_length: Real,
+    },
+    Box {
+        half_extents: Vec3,
+    },
+    /// Axis along z. Against the ground its rims are exact; against other
+    /// shapes it counts as the capsule of the same radius and length.
+    Cylinder {
+        radius: Real,
+        half_length: Real,
+    },
+}
+
+impl Shape {
+    /// Rejects non-finite, negative or zero sizes.
+    pub fn check(&self) -> Result<(), String> {
+        let (sizes, what): (Vec<Real>, &str) = match *self {
+            Shape::Sphere { radius } => (vec![radius], "sphere radius"),
+            Shape::Capsule {
+                radius,
+                half_length,
+            } => (
+                vec![radius, half_length + radius],
+                "capsule radius and length",
+            ),
+            Shape::Box { half_extents } => (half_extents.0.to_vec(), "box half extents"),
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => (vec![radius, half_length], "cylinder radius and length"),
+        };
+        let ok = sizes.iter().all(|x| x.is_finite() && *x > 0.0)
+            && match *self {
+                Shape::Capsule { half_length, .. } => half_length >= 0.0,
+                _ => true,
+            };
+        if ok {
+            Ok(())
+        } else {
+            Err(format!("{what} must be finite and positive, got {sizes:?}"))
+        }
+    }
+
+    /// The radius of a sphere about the shape's origin that contains it.
+    pub fn bounding_radius(&self) -> Real {
+        match *self {
+            Shape::Sphere { radius } => radius,
+            Shape::Capsule {
+                radius,
+                half_length,
+            } => radius + half_length,
+            Shape::Box { half_extents } => half_extents.norm(),
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => (radius * radius + half_length * half_length).sqrt(),
+        }
+    }
+
+    /// Volume (m³).
+    pub fn volume(&self) -> Real {
+        use std::f64::consts::PI;
+        match *self {
+            Shape::Sphere { radius: r } => 4.0 / 3.0 * PI * r * r * r,
+            Shape::Capsule {
+                radius: r,
+                half_length: h,
+            } => 4.0 / 3.0 * PI * r * r * r + PI * r * r * 2.0 * h,
+            Shape::Box { half_extents: e } => 8.0 * e.0[0] * e.0[1] * e.0[2],
+            Shape::Cylinder {
+                radius: r,
+                half_length: h,
+            } => PI * r * r * 2.0 * h,
+        }
+    }
+
+    /// The inertia of the solid shape of uniform `density` (kg/m³), in its own frame.
+    pub fn inertia(&self, density: Real) -> Inertia {
+        let m = density * self.volume();
+        let d = match *self {
+            Shape::Sphere { radius: r } => [0.4 * m * r * r; 3],
+            Shape::Capsule {
+                radius: r,
+                half_length,
+            } => {
+                let h = 2.0 * half_length;
+                let (vs, vc) = (4.0 / 3.0 * r * r * r, r * r * h);
+                let (ms, mc) = (m * vs / (vs + vc), m * vc / (vs + vc));
+                // Cylinder plus two hemispheres, each about the center.
+                let side = mc * (3.0 * r * r + h * h) / 12.0
+                    + ms * 0.4 * r * r
+                    + ms * h * (3.0 * r + 2.0 * h) / 8.0;
+                [side, side, mc * r * r / 2.0 + ms * 0.4 * r * r]
+            }
+            Shape::Box { half_extents: e } => {
+                let [a, b, c] = e.0;
+                [
+                    m * (b * b + c * c) / 3.0,
+                    m * (a * a + c * c) / 3.0,
+                    m * (a * a + b * b) / 3.0,
+                ]
+            }
+            Shape::Cylinder {
+                radius: r,
+                half_length,
+            } => {
+                let h = 2.0 * half_length;
+                let side = m * (3.0 * r * r + h * h) / 12.0;
+                [side, side, m * r * r / 2.0]
+            }
+        };
+        Inertia::new(
+            m,
+            Vec3::ZERO,
+            Mat3([[d[0], 0.0, 0.0], [0.0, d[1], 0.0], [0.0, 0.0, d[2]]]),
+        )
+    }
+}
+
+/// A shape fixed to a joint's body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Collider {
+    pub name: String,
+    pub joint: JointId,
+    /// `joint_from_shape`.
+    pub placement: Pose,
+    pub shape: Shape,
+    /// Two colliders may touch only if `a.group & b.mask` or `b.group & a.mask`
+    /// is non-zero (MJCF's contype and conaffinity).
+    pub group: u32,
+    pub mask: u32,
+}
+
+impl Collider {
+    pub fn new(name: &str, joint: JointId, placement: Pose, shape: Shape) -> Collider {
+        Collider {
+            name: name.to_string(),
+            joint,
+            placement,
+            shape,
+            group: 1,
+            mask: 1,
+        }
+    }
+}
+
+/// Something fixed in the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Obstacle {
+    /// The half-space `normal · x ≤ offset` is solid (`normal` unit).
+    Plane { normal: Vec3, offset: Real },
+    /// A box at `pose` (world from box) with half extents.
+    Box { pose: Pose, half_extents: Vec3 },
+}
+
+impl Obstacle {
+    /// The horizontal floor `z = 0` (kinetree's up is +z).
+    pub const GROUND: Obstacle = Obstacle::Plane {
+        normal: Vec3::Z,
+        offset: 0.0,
+    };
+
+    /// A plane through the origin tilted by `angle` (rad) about the world y axis.
+    pub fn slope(angle: Real) -> Obstacle {
+        Obstacle::Plane {
+            normal: Vec3::new(-angle.sin(), 0.0, angle.cos()),
+            offset: 0.0,
+        }
+    }
+}
+
+/// Why a collision set-up is not valid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeometryError(pub String);
+
+impl fmt::Display for GeometryError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for GeometryError {}
+
+/// The collision shapes of a model and which of their pairs may touch.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Geometry {
+    pub colliders: Vec<Collider>,
+    /// Joint pairs whose bodies never collide (MJCF `<contact><exclude>`).
+    pub excluded: Vec<(JointId, JointId)>,
+}
+
+impl Geometry {
+    /// Checks every shape and joint index against the model.
+    pub fn check(&self, model: &Model) -> Result<(), GeometryError> {
+        for c in &self.colliders {
+            if c.joint >= model.njoints() {
+                return Err(GeometryError(format!(
+                    "collider `{}` is on joint {} but the model has {} joints",
+                    c.name,
+                    c.joint,
+                    model.njoints()
+                )));
+            }
+            c.shape
+                .check()
+                .map_err(|e| GeometryError(format!("collider `{}`: {e}", c.name)))?;
+            if !(c.placement.translation.is_finite() && c.placement.rotation.is_finite()) {
+                return Err(GeometryError(format!(
+                    "collider `{}`: its placement is not finite",
+                    c.name
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The body a joint's collisions are judged from: the joint itself if it
+    /// carries shapes, otherwise the nearest ancestor that does (the joints of
+    /// a multi-joint MJCF body carry nothing but the last), or the world.
+    fn body_of(&self, model: &Model, carries: &[bool], joint: JointId) -> JointId {
+        let mut j = joint;
+        while j != 0 && !carries[j] {
+            j = model.joints[j].parent;
+        }
+        j
+    }
+
+    /// The collider pairs that may touch: different bodies, groups that
+    /// match, not excluded, and (when `skip_adjacent`) not a body and the
+    /// nearest body above it, as MuJoCo and most ragdoll set-ups do.
+    pub fn self_collision_pairs(&self, model: &Model, skip_adjacent: bool) -> Vec<(usize, usize)> {
+        let mut carries = vec![false; model.njoints()];
+        for c in &self.colliders {
+            if c.joint < carries.len() {
+                carries[c.joint] = true;
+            }
+        }
+        let parent_body = |j: JointId| -> JointId {
+            if j == 0 {
+                0
+            } else {
+                self.body_of(model, &carries, model.joints[j].parent)
+            }
+        };
+        let mut pairs = Vec::new();
+        for (i, a) in self.colliders.iter().enumerate() {
+            for (k, b) in self.colliders.iter().enumerate().skip(i + 1) {
+                let (ja, jb) = (a.joint, b.joint);
+                if ja == jb || (a.group & b.mask == 0 && b.group & a.mask == 0) {
+                    continue;
+                }
+                if self
+                    .excluded
+                    .iter()
+                    .any(|&(x, y)| (x, y) == (ja, jb) || (y, x) == (ja, jb))
+                {
+                    continue;
+                }
+                if skip_adjacent && (parent_body(ja) == jb || parent_body(jb) == ja) {
+                    continue;
+                }
+                pairs.push((i, k));
+            }
+        }
+        pairs
+    }
+}
+
+/// Capsules along the bones of a skeleton without geometry (BVH): one from
+/// each joint to each child joint and to each end frame (End Site) below
+/// it, of radius `radius_ratio` × the bone's length. Joints with no bone
+/// below them get nothing.
+pub fn bone_capsules(model: &Model, radius_ratio: Real) -> Result<Geometry, GeometryError> {
+    if !(radius_ratio.is_finite() && radius_ratio > 0.0) {
+        return Err(GeometryError(format!(
+            "the capsule radius ratio must be finite and positive, got {radius_ratio}"
+        )));
+    }
+    let mut colliders = Vec::new();
+    let mut add = |joint: JointId, name: &str, end: Vec3| {
+        let length = end.norm();
+        if length < 1e-9 {
+            return;
+        }
+        let z = end.scale(1.0 / length);
+        let placement = Pose::new(rotation_taking_z_to(z), end.scale(0.5));
+        let radius = radius_ratio * length;
+        colliders.push(Collider::new(
+            name,
+            joint,
+            placement,
+            Shape::Capsule {
+                radius,
+                half_length: (0.5 * length - radius).max(0.0),
+            },
+        ));
+    };
+    for j in model.joints.iter().skip(1) {
+        if j.parent != 0 {
+            let parent = &model.joints[j.parent];
+            add(
+                j.parent,
+                &format!("{}→{}", parent.name, j.name),
+                j.placement.translation,
+            );
+        }
+    }
+    for f in &model.frames {
+        let leaf = matches!(f.kind, FrameKind::Body | FrameKind::Operational)
+            && f.parent_joint != 0
+            && !model.joints.iter().any(|j| j.parent == f.parent_joint);
+        if leaf {
+            add(f.parent_joint, &f.name, f.placement.translation);
+        }
+    }
+    Ok(Geometry {
+        colliders,
+        excluded: Vec::new(),
+    })
+}
+
+/// A model whose inertias are those of its colliders as solids of uniform
+/// `density` (kg/m³; 1000 is water, about a human body's): masses for
+/// skeletons that state none.
+pub fn with_collider_inertias(
+    model: &Model,
+    geometry: &Geometry,
+    density: Real,
+) -> Result<Model, GeometryError> {
+    if !(density.is_finite() && density > 0.0) {
+        return Err(GeometryError(format!(
+            "the density must be finite and positive, got {density}"
+        )));
+    }
+    geometry.check(model)?;
+    let mut inertias = vec![Inertia::ZERO; model.njoints()];
+    for c in &geometry.colliders {
+        let i = c.shape.inertia(density).transformed(&c.placement);
+        inertias[c.joint] = inertias[c.joint].combined(&i);
+    }
+    let mut out = model.clone();
+    for (j, inertia) in inertias.into_iter().enumerate().skip(1) {
+        out.set_inertia(j, inertia);
+    }
+    Ok(out)
+}
+
+/// A rotation whose z axis is the unit vector `z`.
+pub(crate) fn rotation_taking_z_to(z: Vec3) -> Mat3 {
+    let helper = if z.0[0].abs() < 0.9 { Vec3::X } else { Vec3::Y };
+    let x = helper.cross(z).normalized().unwrap_or(Vec3::X);
+    let y = z.cross(x);
+    Mat3::from_cols(x, y, z)
+}

@@ -1,0 +1,344 @@
+//! Contact simulation against the analytic answers: a dropped sphere rests
+//! and rebounds to e²·h, a sliding box stops after v0²/(2μg), a box on a
+//! slope sticks below atan μ and slides above it, a pushed arm stops at
+//! the torso, and bad inputs are refused.
+
+#![allow(clippy::unwrap_used)]
+
+use kinetree::collision::{Collider, Geometry, Obstacle, Shape};
+use kinetree::dynamics::contact::{ContactOptions, ContactSimulation, Push};
+use kinetree::math::{Mat3, Real, Vec3};
+use kinetree::model::{JointKind, JointSpec, ModelBuilder};
+use kinetree::spatial::Pose;
+use kinetree::Model;
+
+const G: Real = 9.81;
+
+/// One free body carrying `shape`, of density 1000.
+fn free_body(shape: Shape) -> (Model, Geometry) {
+    let model = ModelBuilder::new("body")
+        .link_with_inertia("body", shape.inertia(1000.0))
+        .floating_base()
+        .build()
+        .unwrap();
+    let geometry = Geometry {
+        colliders: vec![Collider::new("shape", 1, Pose::IDENTITY, shape)],
+        excluded: vec![],
+    };
+    (model, geometry)
+}
+
+/// Floating-base q at position `p` with orientation `r`.
+fn q_at(p: Vec3, r: Mat3) -> Vec<Real> {
+    let q = kinetree::math::Quat::from_rotation(&r);
+    vec![p.x(), p.y(), p.z(), q.0[0], q.0[1], q.0[2], q.0[3]]
+}
+
+fn simulate_drop(restitution: Real, dt: Real) -> (Vec<Real>, Real) {
+    let r = 0.1;
+    let (model, geometry) = free_body(Shape::Sphere { radius: r });
+    let options = ContactOptions {
+        dt,
+        restitution,
+        ..Default::default()
+    };
+    let mut sim = ContactSimulation::new(
+        &model,
+        geometry,
+        vec![Obstacle::GROUND],
+        options,
+        q_at(Vec3::new(0.0, 0.0, 1.0 + r), Mat3::IDENTITY),
+        vec![0.0; 6],
+    )
+    .unwrap();
+    let mut heights = Vec::new();
+    let mut lowest = Real::INFINITY;
+    for _ in 0..(3.0 / dt) as usize {
+        sim.step().unwrap();
+        heights.push(sim.q[2]);
+        lowest = lowest.min(sim.q[2]);
+    }
+    (heights, lowest)
+}
+
+#[test]
+fn a_dropped_sphere_comes_to_rest_at_its_radius() {
+    for dt in [5e-4, 1e-3, 5e-3] {
+        let (h, lowest) = simulate_drop(0.0, dt);
+        let last = *h.last().unwrap();
+        assert!((last - 0.1).abs() <= 1e-3, "dt {dt}: rests at {last}");
+        assert!(lowest >= 0.1 - 1e-3, "dt {dt}: sank to {lowest}");
+    }
+}
+
+#[test]
+fn a_dropped_sphere_rebounds_to_e_squared_h() {
+    for e in [0.5, 0.8] {
+        let (h, _) = simulate_drop(e, 5e-4);
+        // The first apex after the first impact.
+        let rising = h.windows(2).position(|w| w[1] > w[0]).unwrap();
+        let mut apex: Real = 0.0;
+        for &z in &h[rising..] {
+            if z < apex {
+                break;
+            }
+            apex = z;
+        }
+        let rebound = apex - 0.1;
+        let expected = e * e * 1.0;
+        assert!(
+            (rebound - expected).abs() <= 0.02 * expected,
+            "e {e}: rebound {rebound}, expected {expected}"
+        );
+    }
+}
+
+fn slide(mu: Real, v0: Real, dt: Real) -> Real {
+    let shape = Shape::Box {
+        half_extents: Vec3::new(0.1, 0.1, 0.1),
+    };
+    let (model, geometry) = free_body(shape);
+    let options = ContactOptions {
+        dt,
+        friction: mu,
+        ..Default::default()
+    };
+    let mut v = vec![0.0; 6];
+    v[0] = v0;
+    let mut sim = ContactSimulation::new(
+        &model,
+        geometry,
+        vec![Obstacle::GROUND],
+        options,
+        q_at(Vec3::new(0.0, 0.0, 0.1), Mat3::IDENTITY),
+        v,
+    )
+    .unwrap();
+    for _ in 0..(3.0 / dt) as usize {
+        sim.step().unwrap();
+    }
+    assert!(
+        sim.v.iter().all(|x| x.abs() < 1e-6),
+        "still moving: {:?}",
+        sim.v
+    );
+    sim.q[0]
+}
+
+#[test]
+fn a_sliding_box_stops_after_v0_squared_over_2_mu_g() {
+    for (mu, v0, dt) in [(0.5, 2.0, 1e-3), (0.3, 1.5, 5e-3), (0.8, 3.0, 5e-4)] {
+        let d = slide(mu, v0, dt);
+        let expected = v0 * v0 / (2.0 * mu * G);
+        assert!(
+            (d - expected).abs() <= 0.02 * expected,
+            "μ {mu}, v0 {v0}, dt {dt}: {d} m, expected {expected}"
+        );
+    }
+}
+
+/// The distance a box slides along a slope of `angle` in `time` seconds.
+fn on_slope(angle: Real, mu: Real, time: Real) -> Real {
+    let h = 0.1;
+    let (model, geometry) = free_body(Shape::Box {
+        half_extents: Vec3::new(h, h, h),
+    });
+    let slope = Obstacle::slope(angle);
+    let Obstacle::Plane { normal, .. } = slope else {
+        unreachable!()
+    };
+    let tilt = Mat3::from_axis_angle(Vec3::Y, -angle);
+    let options = ContactOptions {
+        dt: 1e-3,
+        friction: mu,
+        ..Default::default()
+    };
+    let start = normal.scale(h);
+    let mut sim = ContactSimulation::new(
+        &model,
+        geometry,
+        vec![slope],
+        options,
+        q_at(start, tilt),
+        vec![0.0; 6],
+    )
+    .unwrap();
+    for _ in 0..(time / 1e-3) as usize {
+        sim.step().unwrap();
+    }
+    (Vec3::new(sim.q[0], sim.q[1], sim.q[2]) - start).norm()
+}
+
+#[test]
+fn a_box_sticks_on_a_slope_below_atan_mu_and_slides_above() {
+    let mu: Real = 0.5;
+    let critical = mu.atan();
+    let still = on_slope(critical - 0.1, mu, 1.0);
+    assert!(still < 1e-3, "slid {still} m below the friction angle");
+    let angle = critical + 0.1;
+    let slid = on_slope(angle, mu, 1.0);
+    let expected = 0.5 * G * (angle.sin() - mu * angle.cos());
+    assert!(
+        (slid - expected).abs() <= 0.03 * expected,
+        "slid {slid} m above the friction angle, expected {expected}"
+    );
+}
+
+/// A fixed torso (a capsule on the world) and a two-link arm beside it in the
+/// horizontal plane; a push swings the forearm into the torso.
+#[test]
+fn a_pushed_arm_stops_at_the_torso() {
+    let arm = Shape::Capsule {
+        radius: 0.04,
+        half_length: 0.11,
+    };
+    let link = || arm.inertia(1000.0).transformed(&along_x());
+    let model = ModelBuilder::new("arm")
+        .link("torso")
+        .link_with_inertia("upper", link())
+        .link_with_inertia("fore", link())
+        .joint_spec(
+            JointSpec::new(
+                "shoulder",
+                JointKind::Revolute,
+                "torso",
+                "upper",
+                Pose::from_translation(Vec3::new(0.0, 0.4, 0.0)),
+                Vec3::Z,
+            )
+            .with_limits(-0.2, 0.2),
+        )
+        .joint_spec(
+            JointSpec::new(
+                "elbow",
+                JointKind::Revolute,
+                "upper",
+                "fore",
+                Pose::from_translation(Vec3::new(0.3, 0.0, 0.0)),
+                Vec3::Z,
+            )
+            .with_limits(-3.0, 3.0),
+        )
+        .build()
+        .unwrap();
+    let torso = Shape::Capsule {
+        radius: 0.12,
+        half_length: 0.3,
+    };
+    let geometry = Geometry {
+        colliders: vec![
+            Collider::new(
+                "torso",
+                0,
+                Pose::from_translation(Vec3::new(0.3, 0.0, 0.0)),
+                torso,
+            ),
+            Collider::new("upper", 1, along_x(), arm),
+            Collider::new("fore", 2, along_x(), arm),
+        ],
+        excluded: vec![],
+    };
+    let run = |geometry: Geometry| {
+        let options = ContactOptions {
+            dt: 1e-3,
+            self_collision: true,
+            ..Default::default()
+        };
+        let mut sim = ContactSimulation::new(
+            &model,
+            geometry,
+            vec![],
+            options,
+            vec![0.0, 0.0],
+            vec![0.0, 0.0],
+        )
+        .unwrap();
+        sim.add_push(Push {
+            joint: 2,
+            point: Vec3::new(0.3, 0.0, 0.0),
+            force: Vec3::new(0.0, -20.0, 0.0),
+            start: 0.0,
+            end: 1.0,
+        })
+        .unwrap();
+        let mut deepest: Real = 0.0;
+        let mut touched = false;
+        let mut lowest: Real = 0.0;
+        for _ in 0..1000 {
+            sim.step().unwrap();
+            lowest = lowest.min(sim.q[1]);
+            for c in sim.contacts() {
+                deepest = deepest.max(c.contact.depth);
+                touched |= c.contact.depth > -1e-3 && c.force.norm() > 0.0;
+            }
+        }
+        (lowest, deepest, touched, sim.pair_count())
+    };
+    let (elbow, deepest, touched, pairs) = run(geometry.clone());
+    assert_eq!(pairs, 1, "only the forearm and the torso are not adjacent");
+    assert!(touched, "the forearm never reached the torso");
+    assert!(deepest < 2e-3, "penetrated {deepest} m");
+    let mut no_torso = geometry;
+    no_torso.colliders.remove(0);
+    let (free_elbow, _, _, _) = run(no_torso);
+    // Free, the push swings the forearm through -π/2 to its limit; the torso
+    // stops it where the capsules touch.
+    assert!(free_elbow < -2.2, "free elbow at {free_elbow}");
+    assert!(elbow > -1.9, "elbow at {elbow}, free {free_elbow}");
+}
+
+/// A capsule frame along x centred at 0.15 (the middle of a 0.3 m link).
+fn along_x() -> Pose {
+    Pose::new(
+        Mat3::from_axis_angle(Vec3::Y, std::f64::consts::FRAC_PI_2),
+        Vec3::new(0.15, 0.0, 0.0),
+    )
+}
+
+#[test]
+fn bad_inputs_are_refused_with_a_message() {
+    let (model, geometry) = free_body(Shape::Sphere { radius: 0.1 });
+    let q = q_at(Vec3::new(0.0, 0.0, 1.0), Mat3::IDENTITY);
+    let make = |g: Geometry, o: ContactOptions| {
+        ContactSimulation::new(
+            &model,
+            g,
+            vec![Obstacle::GROUND],
+            o,
+            q.clone(),
+            vec![0.0; 6],
+        )
+    };
+    for dt in [0.0, -1e-3, Real::NAN] {
+        let o = ContactOptions {
+            dt,
+            ..Default::default()
+        };
+        let e = make(geometry.clone(), o).err().unwrap();
+        assert!(e.to_string().contains("time step"), "{e}");
+    }
+    let mut negative = geometry.clone();
+    negative.colliders[0].shape = Shape::Sphere { radius: -0.1 };
+    let e = make(negative, ContactOptions::default()).err().unwrap();
+    assert!(e.to_string().contains("radius"), "{e}");
+    let o = ContactOptions {
+        restitution: 1.5,
+        ..Default::default()
+    };
+    assert!(make(geometry.clone(), o).is_err());
+    let mut sim = make(geometry, ContactOptions::default()).unwrap();
+    let nan_push = Push {
+        joint: 1,
+        point: Vec3::ZERO,
+        force: Vec3::new(Real::NAN, 0.0, 0.0),
+        start: 0.0,
+        end: 1.0,
+    };
+    assert!(sim.add_push(nan_push).is_err());
+    let no_joint = Push {
+        joint: 7,
+        force: Vec3::X,
+        ..nan_push
+    };
+    assert!(sim.add_push(no_joint).is_err());
+}
