@@ -462,8 +462,12 @@ mod tests {
             radius: 0.1,
             half_length: 1.0,
         };
-        let c = run(posed(Pose::IDENTITY, cap), posed(tilt, cap));
-        // Axes cross at z = 0 and z = 0.15 apart along x = 0: gap 0.15 - 0.2.
+        let along_x = Pose::new(
+            Mat3::from_axis_angle(Vec3::Y, std::f64::consts::FRAC_PI_2),
+            Vec3::ZERO,
+        );
+        let c = run(posed(along_x, cap), posed(tilt, cap));
+        // One along x at z = 0, one along y at z = 0.15: axes 0.15 apart, radii 0.2.
         assert_eq!(c.len(), 1);
         assert!((c[0].depth - 0.05).abs() < 1e-12, "{:?}", c);
         assert!((c[0].normal - Vec3::new(0.0, 0.0, -1.0)).norm() < 1e-9);
