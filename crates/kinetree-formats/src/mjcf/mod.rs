@@ -19,6 +19,7 @@
 
 use std::collections::HashMap;
 
+use kinetree::collision::{Collider, Geometry, Obstacle, Shape};
 use kinetree::math::{Mat3, Quat, Real, Vec3};
 use kinetree::model::{JointKind, JointSpec, Model, ModelBuilder};
 use kinetree::spatial::{Inertia, Pose};
@@ -298,8 +299,8 @@ impl Defaults {
     }
 }
 
-/// The mass and the inertia about its own center of a geom, in the geom's frame.
-fn geom_inertia(g: &El, c: &Compiler) -> Result<Option<(Inertia, Pose)>, ParseError> {
+/// A geom's type, sizes (with `fromto` turned into a half length) and frame in its body.
+fn geom_shape<'g>(g: &'g El, c: &Compiler) -> Result<(&'g str, Vec<Real>, Pose), ParseError> {
     let kind = g.get("type").unwrap_or("sphere");
     let size = numbers(g, "size", 0)?.unwrap_or_default();
     let mut frame = c.frame(g)?;
@@ -316,6 +317,12 @@ fn geom_inertia(g: &El, c: &Compiler) -> Result<Option<(Inertia, Pose)>, ParseEr
         }
         size[1] = 0.5 * d.norm();
     }
+    Ok((kind, size, frame))
+}
+
+/// The mass and the inertia about its own center of a geom, in the geom's frame.
+fn geom_inertia(g: &El, c: &Compiler) -> Result<Option<(Inertia, Pose)>, ParseError> {
+    let (kind, size, frame) = geom_shape(g, c)?;
     let need = |n: usize| -> Result<(), ParseError> {
         if size.len() < n || size[..n].iter().any(|&x| x < 0.0) {
             Err(g.err(format!("{kind} geom needs {n} non-negative sizes")))
@@ -392,6 +399,40 @@ fn geom_inertia(g: &El, c: &Compiler) -> Result<Option<(Inertia, Pose)>, ParseEr
     Ok(Some((inertia, frame)))
 }
 
+/// A geom as a collision shape in its body's frame, with a warning where
+/// the shape stands in for the geom; `Err(reason)` for types that do not collide.
+type GeomCollider = Result<(Shape, Pose, Option<String>), String>;
+
+fn geom_collider(g: &El, c: &Compiler) -> Result<GeomCollider, ParseError> {
+    let (kind, size, frame) = geom_shape(g, c)?;
+    let at = |k: usize| size.get(k).copied().unwrap_or(0.0);
+    let positive = |n: usize| (0..n).all(|k| at(k).is_finite() && at(k) > 0.0);
+    let shape = match kind {
+        "sphere" if positive(1) => Shape::Sphere { radius: at(0) },
+        "capsule" if positive(1) && at(1) >= 0.0 => Shape::Capsule {
+            radius: at(0),
+            half_length: at(1),
+        },
+        "cylinder" if positive(2) => Shape::Cylinder {
+            radius: at(0),
+            half_length: at(1),
+        },
+        "box" if positive(3) => Shape::Box {
+            half_extents: Vec3::new(at(0), at(1), at(2)),
+        },
+        "ellipsoid" if positive(3) => {
+            let radius = at(0).max(at(1)).max(at(2));
+            let note = "an ellipsoid geom collides as its bounding sphere".to_string();
+            return Ok(Ok((Shape::Sphere { radius }, frame, Some(note))));
+        }
+        "sphere" | "capsule" | "cylinder" | "box" | "ellipsoid" => {
+            return Err(g.err(format!("{kind} geom: sizes must be positive, got {size:?}")))
+        }
+        other => return Ok(Err(format!("{other} geoms do not collide in kinetree"))),
+    };
+    Ok(Ok((shape, frame, None)))
+}
+
 /// The inertia an `<inertial>` states, in the body frame.
 fn inertial(el: &El, c: &Compiler) -> Result<Inertia, ParseError> {
     let mass = numbers(el, "mass", 1)?.ok_or_else(|| el.err("<inertial> without a mass"))?[0];
@@ -411,12 +452,11 @@ fn inertial(el: &El, c: &Compiler) -> Result<Inertia, ParseError> {
 }
 
 /// Elements MuJoCo has that kinetree reads nothing from (warned about once each).
-const IGNORED: [&str; 10] = [
+const IGNORED: [&str; 9] = [
     "tendon",
     "actuator",
     "sensor",
     "equality",
-    "contact",
     "keyframe",
     "custom",
     "extension",
@@ -436,6 +476,13 @@ struct Reader {
     /// Per body link: its inertia (summed), for `settotalmass`.
     masses: Vec<(String, Inertia)>,
     sites: Vec<(String, String, Pose)>,
+    /// Collision geoms of bodies: the geom, its body and where it sits in it.
+    geoms: Vec<(Collider, String)>,
+    obstacles: Vec<Obstacle>,
+    /// Free joints and the world pose their body is stated at (MJCF's qpos0).
+    free_poses: Vec<(String, Pose)>,
+    /// `<contact><exclude>` body pairs, with where they were stated.
+    excludes: Vec<(String, String, Option<Position>)>,
 }
 
 /// Reads an MJCF document; `read` opens the files `<include>` names.
@@ -529,6 +576,10 @@ pub fn parse_mjcf(text: &str, read: IncludeReader) -> Result<Loaded, ParseError>
         body_count: 0,
         masses: Vec::new(),
         sites: Vec::new(),
+        geoms: Vec::new(),
+        obstacles: Vec::new(),
+        free_poses: Vec::new(),
+        excludes: Vec::new(),
     };
     reader.builder = std::mem::take(&mut reader.builder).link("world");
     let mut seen_world = false;
@@ -541,6 +592,7 @@ pub fn parse_mjcf(text: &str, read: IncludeReader) -> Result<Loaded, ParseError>
                 }
             }
             "compiler" | "default" => {}
+            "contact" => reader.contact(c),
             t if IGNORED.contains(&t) => reader.warnings.push(Warning {
                 position: c.pos(),
                 message: format!("<{t}> is not supported and was not read"),
@@ -574,8 +626,84 @@ impl Reader {
                 }
                 Ok(())
             }
-            // Geoms count in the body's inertia; cameras and lights carry nothing.
+            "geom" => self.geom(el, parent, childclass),
+            // Cameras and lights carry nothing.
             _ => Ok(()),
+        }
+    }
+
+    /// A geom as a collider of its body, or as an obstacle where it is a
+    /// plane or a box of the world body.
+    fn geom(&mut self, el: &El, parent: &str, childclass: &str) -> Result<(), ParseError> {
+        let g = self
+            .defaults
+            .apply(el, el.get("class").unwrap_or(childclass));
+        let name = g
+            .get("name")
+            .map_or_else(|| format!("geom{}", self.geoms.len()), str::to_string);
+        let kind = g.get("type").unwrap_or("sphere");
+        let bits = |key: &str| -> Result<u32, ParseError> {
+            match numbers(&g, key, 1)? {
+                None => Ok(1),
+                Some(v) if v[0] >= 0.0 && v[0] <= u32::MAX as Real && v[0].fract() == 0.0 => {
+                    Ok(v[0] as u32)
+                }
+                Some(v) => Err(g.err(format!(
+                    "{key}=\"{}\": expected a non-negative integer",
+                    v[0]
+                ))),
+            }
+        };
+        let (group, mask) = (bits("contype")?, bits("conaffinity")?);
+        if parent == "world" && (kind == "plane" || kind == "box") {
+            let frame = self.compiler.frame(&g)?;
+            if kind == "plane" {
+                let normal = frame.rotation.col(2);
+                self.obstacles.push(Obstacle::Plane {
+                    normal,
+                    offset: normal.dot(frame.translation),
+                });
+                return Ok(());
+            }
+            if let Ok((Shape::Box { half_extents }, pose, _)) = geom_collider(&g, &self.compiler)? {
+                self.obstacles.push(Obstacle::Box { pose, half_extents });
+                return Ok(());
+            }
+        }
+        match geom_collider(&g, &self.compiler)? {
+            Ok((shape, pose, note)) => {
+                if let Some(note) = note {
+                    self.warnings.push(Warning {
+                        position: g.pos(),
+                        message: format!("geom `{name}`: {note}"),
+                    });
+                }
+                let mut c = Collider::new(&name, 0, pose, shape);
+                c.group = group;
+                c.mask = mask;
+                c.frictionless = numbers(&g, "condim", 1)?.is_some_and(|d| d[0] == 1.0);
+                self.geoms.push((c, parent.to_string()));
+            }
+            Err(reason) => self.warnings.push(Warning {
+                position: g.pos(),
+                message: format!("geom `{name}`: {reason}"),
+            }),
+        }
+        Ok(())
+    }
+
+    /// `<contact>`: excluded body pairs; explicit pairs are not read.
+    fn contact(&mut self, el: &El) {
+        for c in &el.children {
+            match (c.tag.as_str(), c.get("body1"), c.get("body2")) {
+                ("exclude", Some(a), Some(b)) => {
+                    self.excludes.push((a.to_string(), b.to_string(), c.pos()))
+                }
+                (t, _, _) => self.warnings.push(Warning {
+                    position: c.pos(),
+                    message: format!("<contact><{t}> is not supported and was not read"),
+                }),
+            }
         }
     }
 
@@ -643,6 +771,7 @@ impl Reader {
                         )));
                     }
                     // Its q is the body's world pose: the placement is the world.
+                    self.free_poses.push((jname.clone(), body_frame));
                     Pose::IDENTITY
                 }
                 _ => origin.compose(&Pose::from_translation(anchor)),
@@ -819,9 +948,40 @@ impl Reader {
                 model.add_operational_frame(name, f, *pose);
             }
         }
+        let mut geometry = Geometry::default();
+        for (mut c, body) in self.geoms {
+            if let Some(f) = model.frame_id(&body) {
+                let frame = &model.frames[f];
+                c.joint = frame.parent_joint;
+                c.placement = frame.placement.compose(&c.placement);
+                geometry.colliders.push(c);
+            }
+        }
+        for (a, b, position) in self.excludes {
+            let joint = |name: &str| model.frame_id(name).map(|f| model.frames[f].parent_joint);
+            match (joint(&a), joint(&b)) {
+                (Some(ja), Some(jb)) => geometry.excluded.push((ja, jb)),
+                _ => self.warnings.push(Warning {
+                    position,
+                    message: format!("<exclude body1=\"{a}\" body2=\"{b}\">: no such body"),
+                }),
+            }
+        }
+        let mut initial = kinetree::model::configuration::neutral(&model);
+        for (name, pose) in &self.free_poses {
+            if let Some(j) = model.joint_id(name) {
+                let i = model.joints[j].idx_q;
+                let r = Quat::from_rotation(&pose.rotation);
+                initial[i..i + 3].copy_from_slice(&pose.translation.0);
+                initial[i + 3..i + 7].copy_from_slice(&r.0);
+            }
+        }
         Ok(Loaded {
             model,
             warnings: self.warnings,
+            geometry,
+            obstacles: self.obstacles,
+            initial_q: Some(initial),
         })
     }
 }

@@ -2,10 +2,12 @@
 //! every error, from the XML's or from the tree's, names the line it is about.
 //!
 //! Read: `<link>` (`<inertial>`), `<joint>` (`origin`, `parent`, `child`,
-//! `axis`, `limit`, `mimic`, `dynamics`), every joint type. Ignored quietly:
-//! visuals, collisions, materials, transmissions, gazebo and calibration
-//! tags. Anything else is a warning.
+//! `axis`, `limit`, `mimic`, `dynamics`), every joint type, `<collision>`
+//! shapes (box, cylinder, sphere, capsule; meshes stand in as capsules along
+//! the link, with a warning). Ignored quietly: visuals, materials,
+//! transmissions, gazebo and calibration tags. Anything else is a warning.
 
+use kinetree::collision::{Collider, Geometry, Obstacle, Shape};
 use kinetree::math::{Mat3, Real, Vec3};
 use kinetree::model::{
     JointKind, JointLimits, JointSpec, LinkSpec, MimicSpec, Model, ModelBuilder,
@@ -27,6 +29,13 @@ pub struct UrdfOptions {
 pub struct Loaded {
     pub model: Model,
     pub warnings: Vec<Warning>,
+    /// Collision shapes on the model's joints.
+    pub geometry: Geometry,
+    /// Fixed obstacles the file states (MJCF planes and boxes of the world body).
+    pub obstacles: Vec<Obstacle>,
+    /// The configuration the file starts from where it states one (MJCF:
+    /// free bodies where `pos` and `quat` put them); otherwise neutral.
+    pub initial_q: Option<Vec<Real>>,
 }
 
 /// Reads a URDF document.
@@ -47,6 +56,7 @@ pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseErro
     let mut reader = Reader {
         doc: &doc,
         warnings: Vec::new(),
+        collisions: Vec::new(),
     };
     let (mut builder, link_nodes, joint_nodes) = reader.read_robot()?;
     if options.floating_base {
@@ -59,10 +69,90 @@ pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseErro
             .or_else(|| e.link.and_then(|l| link_nodes.get(l)));
         ParseError::new(node.map(|n| reader.pos(*n)), e.problem.to_string())
     })?;
+    let geometry = collision_geometry(&model, &reader.collisions, &mut reader.warnings);
     Ok(Loaded {
         model,
         warnings: reader.warnings,
+        geometry,
+        obstacles: Vec::new(),
+        initial_q: None,
     })
+}
+
+/// Bone capsules are this thick for their length where a mesh stands in.
+const MESH_CAPSULE_RATIO: Real = 0.15;
+
+/// The links' shapes on the model's joints. A mesh (not read: kinetree
+/// reads no mesh files) stands in as capsules from the link's origin to
+/// the joints below it, with a warning.
+fn collision_geometry(
+    model: &Model,
+    collisions: &[LinkCollision],
+    warnings: &mut Vec<Warning>,
+) -> Geometry {
+    let mut geometry = Geometry::default();
+    for c in collisions {
+        let Some(f) = model.frame_id(&c.link) else {
+            continue;
+        };
+        let frame = &model.frames[f];
+        let joint = frame.parent_joint;
+        match c.shape {
+            Some(shape) => geometry.colliders.push(Collider::new(
+                &c.name,
+                joint,
+                frame.placement.compose(&c.origin),
+                shape,
+            )),
+            None => {
+                let start = frame.placement.translation;
+                let mut added = 0;
+                for child in model
+                    .joints
+                    .iter()
+                    .filter(|j| j.parent == joint && joint != 0)
+                {
+                    let bone = child.placement.translation - start;
+                    let length = bone.norm();
+                    if length < 1e-6 {
+                        continue;
+                    }
+                    let radius = MESH_CAPSULE_RATIO * length;
+                    let z = bone.scale(1.0 / length);
+                    let placement = Pose::new(
+                        kinetree::collision::rotation_taking_z_to(z),
+                        start + bone.scale(0.5),
+                    );
+                    geometry.colliders.push(Collider::new(
+                        &format!("{}→{}", c.name, child.name),
+                        joint,
+                        placement,
+                        Shape::Capsule {
+                            radius,
+                            half_length: (0.5 * length - radius).max(0.0),
+                        },
+                    ));
+                    added += 1;
+                }
+                let message = if added > 0 {
+                    format!(
+                        "link `{}`: collision mesh not read; {added} capsule(s) along the link stand in",
+                        c.link
+                    )
+                } else {
+                    format!(
+                        "link `{}`: collision mesh not read and no joint below it to span; it does not collide",
+                        c.link
+                    )
+                };
+                warnings.push(Warning {
+                    position: Some(c.position),
+                    message,
+                });
+            }
+        }
+    }
+    geometry
 }
 
 /// The position just after the last character of `text`.
@@ -78,6 +168,16 @@ fn end_of(text: &str) -> Position {
 struct Reader<'a, 'input> {
     doc: &'a Document<'input>,
     warnings: Vec<Warning>,
+    /// `<collision>` shapes per link, in the link frame; `None` for a mesh.
+    collisions: Vec<LinkCollision>,
+}
+
+struct LinkCollision {
+    link: String,
+    name: String,
+    shape: Option<Shape>,
+    origin: Pose,
+    position: Position,
 }
 
 type Robot<'a, 'input> = (ModelBuilder, Vec<Node<'a, 'input>>, Vec<Node<'a, 'input>>);
@@ -157,11 +257,99 @@ impl<'a, 'input> Reader<'a, 'input> {
                     seen_inertial = true;
                     inertia = self.read_inertial(child)?;
                 }
-                "visual" | "collision" | "self_collision_checking" => {}
+                "collision" => self.read_collision(child, &name)?,
+                "visual" | "self_collision_checking" => {}
                 other => self.warn(child, format!("ignored element <{other}> in link `{name}`")),
             }
         }
         Ok(LinkSpec { name, inertia })
+    }
+
+    fn read_collision(&mut self, node: Node, link: &str) -> Result<(), ParseError> {
+        let mut origin = Pose::IDENTITY;
+        let mut geometry = None;
+        for child in node.children().filter(Node::is_element) {
+            match child.tag_name().name() {
+                "origin" => origin = self.read_origin(child)?,
+                "geometry" => geometry = Some(child),
+                other => self.warn(child, format!("ignored element <{other}> in <collision>")),
+            }
+        }
+        let Some(g) = geometry else {
+            self.warn(
+                node,
+                format!("link `{link}`: <collision> without <geometry>"),
+            );
+            return Ok(());
+        };
+        let Some(shape_node) = g.children().find(Node::is_element) else {
+            return Err(self.error(g, "<geometry> names no shape"));
+        };
+        let positive = |this: &Self, attr: &str| -> Result<Real, ParseError> {
+            let v = this.number_attr(shape_node, attr)?;
+            if v > 0.0 {
+                Ok(v)
+            } else {
+                Err(this.error(
+                    shape_node,
+                    format!(
+                        "<{}> attribute `{attr}`: expected a positive number, got {v}",
+                        shape_node.tag_name().name()
+                    ),
+                ))
+            }
+        };
+        let shape = match shape_node.tag_name().name() {
+            "sphere" => Some(Shape::Sphere {
+                radius: positive(self, "radius")?,
+            }),
+            "cylinder" => Some(Shape::Cylinder {
+                radius: positive(self, "radius")?,
+                half_length: 0.5 * positive(self, "length")?,
+            }),
+            "capsule" => Some(Shape::Capsule {
+                radius: positive(self, "radius")?,
+                half_length: 0.5 * positive(self, "length")?,
+            }),
+            "box" => {
+                let size = self
+                    .optional_vec3(shape_node, "size")?
+                    .ok_or_else(|| self.error(shape_node, "<box> has no `size` attribute"))?;
+                if size.0.iter().any(|x| *x <= 0.0) {
+                    return Err(self.error(
+                        shape_node,
+                        format!(
+                            "<box> attribute `size`: expected positive sizes, got {:?}",
+                            size.0
+                        ),
+                    ));
+                }
+                Some(Shape::Box {
+                    half_extents: size.scale(0.5),
+                })
+            }
+            "mesh" => None,
+            other => {
+                self.warn(
+                    shape_node,
+                    format!("link `{link}`: unknown collision geometry <{other}> was not read"),
+                );
+                return Ok(());
+            }
+        };
+        let name = node.attribute("name").map_or_else(
+            || format!("{link}/collision{}", self.collisions.len()),
+            str::to_string,
+        );
+        let position = self.pos(node);
+        self.collisions.push(LinkCollision {
+            link: link.to_string(),
+            name,
+            shape,
+            origin,
+            position,
+        });
+        Ok(())
     }
 
     fn read_inertial(&mut self, node: Node) -> Result<Inertia, ParseError> {

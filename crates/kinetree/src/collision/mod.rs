@@ -157,6 +157,9 @@ pub struct Collider {
     /// is non-zero (MJCF's contype and conaffinity).
     pub group: u32,
     pub mask: u32,
+    /// No friction between two frictionless colliders (MJCF `condim="1"`);
+    /// against obstacles, or where either side has friction, it applies.
+    pub frictionless: bool,
 }
 
 impl Collider {
@@ -168,6 +171,7 @@ impl Collider {
             shape,
             group: 1,
             mask: 1,
+            frictionless: false,
         }
     }
 }
@@ -374,7 +378,7 @@ pub fn with_collider_inertias(
 }
 
 /// A rotation whose z axis is the unit vector `z`.
-pub(crate) fn rotation_taking_z_to(z: Vec3) -> Mat3 {
+pub fn rotation_taking_z_to(z: Vec3) -> Mat3 {
     let helper = if z.0[0].abs() < 0.9 { Vec3::X } else { Vec3::Y };
     let x = helper.cross(z).normalized().unwrap_or(Vec3::X);
     let y = z.cross(x);

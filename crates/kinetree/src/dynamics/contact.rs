@@ -20,7 +20,7 @@
 //! never add energy; the push-out adds at most `m g` times the depth beyond
 //! `slop` that it removes.
 
-use super::{aba, crba, mass_matrix_factor, mass_matrix_solve, DynamicsError};
+use super::{aba, crba, mass_matrix_factor, mass_matrix_solve, nonlinear_effects, DynamicsError};
 use crate::collision::{
     detect_contacts, Contact, Detector, Geometry, GeometryError, Obstacle, Other,
 };
@@ -53,7 +53,8 @@ pub struct ContactOptions {
     pub joint_limits: bool,
     /// Each joint's viscous damping (`Joint::damping`).
     pub damping: bool,
-    /// Gauss–Seidel sweeps at most, and the impulse change (N·s) that ends them.
+    /// Gauss–Seidel sweeps at most, and the impulse change (relative to the
+    /// largest impulse) that ends them.
     pub iterations: usize,
     pub tolerance: Real,
 }
@@ -72,7 +73,7 @@ impl Default for ContactOptions {
             joint_limits: true,
             damping: true,
             iterations: 100,
-            tolerance: 1e-10,
+            tolerance: 1e-5,
         }
     }
 }
@@ -133,8 +134,30 @@ struct Row {
     target: Real,
     /// Friction rows follow their normal row: Some(index of the normal row).
     friction_of: Option<usize>,
-    /// The contact this row belongs to (None: a joint limit).
-    contact: Option<usize>,
+    /// What the row holds: a contact's index, or a joint limit.
+    source: Source,
+    /// Its entries of `v` that can be non-zero: `paths[path.0..path.1]`,
+    /// ascending, closed under `Model::dof_parent` (the supports of its bodies).
+    path: (usize, usize),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Source {
+    Contact(usize),
+    /// The entry of `v` and the side (+1 lower, -1 upper).
+    Limit(usize, i8),
+}
+
+/// An impulse of the last step, kept to start the next step's solve from.
+#[derive(Clone, Copy, Debug)]
+enum Previous {
+    Contact {
+        collider: usize,
+        other: Other,
+        point: Vec3,
+        impulse: Vec3,
+    },
+    Limit(usize, i8, Real),
 }
 
 /// A running simulation with contacts: state, shapes, obstacles and the
@@ -151,14 +174,21 @@ pub struct ContactSimulation<'m> {
     pub v: Vec<Real>,
     /// Work (J) the pushes have done so far.
     pub push_work: Real,
+    /// Gauss–Seidel sweeps of the last step (0 without constraints).
+    pub sweeps: usize,
     detector: Detector,
     data: Data,
     contacts: Vec<Contact>,
     forces: Vec<ContactForce>,
     rows: Vec<Row>,
+    paths: Vec<usize>,
+    previous: Vec<Previous>,
     jac: Vec<Real>,
+    /// `Z = D^(-1/2) L⁻ᵀ Jᵀ`, row by row (nv each).
     minv_jt: Vec<Real>,
-    delassus: Vec<Real>,
+    diagonal: Vec<Real>,
+    coupling: Vec<Real>,
+    ends: Vec<usize>,
     lambda: Vec<Real>,
     free_speed: Vec<Real>,
     tau: Vec<Real>,
@@ -215,14 +245,19 @@ impl<'m> ContactSimulation<'m> {
             q: q0,
             v: v0,
             push_work: 0.0,
+            sweeps: 0,
             detector,
             data: Data::new(model),
             contacts: Vec::new(),
             forces: Vec::new(),
             rows: Vec::new(),
+            paths: Vec::new(),
+            previous: Vec::new(),
             jac: Vec::new(),
             minv_jt: Vec::new(),
-            delassus: Vec::new(),
+            diagonal: Vec::new(),
+            coupling: Vec::new(),
+            ends: Vec::new(),
             lambda: Vec::new(),
             free_speed: Vec::new(),
             tau: z(),
@@ -276,6 +311,11 @@ impl<'m> ContactSimulation<'m> {
         &mut self.data
     }
 
+    /// Kinetic energy (J).
+    pub fn kinetic_energy(&mut self) -> Result<Real, DimError> {
+        super::kinetic_energy(self.model, &mut self.data, &self.q, &self.v)
+    }
+
     /// Kinetic plus potential energy (J).
     pub fn energy(&mut self) -> Result<Real, DimError> {
         let ke = super::kinetic_energy(self.model, &mut self.data, &self.q, &self.v)?;
@@ -299,11 +339,25 @@ impl<'m> ContactSimulation<'m> {
             &mut self.contacts,
         );
         self.applied_torque();
-        self.build_rows();
-        let a = aba(model, &mut self.data, &self.q, &self.v, &self.tau, None)?;
-        for ((free, v), a) in self.v_free.iter_mut().zip(&self.v).zip(a) {
-            *free = v + dt * a;
+        if self.contacts.is_empty() && !self.near_limit() {
+            let a = aba(model, &mut self.data, &self.q, &self.v, &self.tau, None)?;
+            for ((free, v), a) in self.v_free.iter_mut().zip(&self.v).zip(a) {
+                *free = v + dt * a;
+            }
+        } else {
+            // The impulses need M's factor: with it, M⁻¹ (τ - c) is cheaper than ABA.
+            crba(model, &mut self.data, &self.q)?;
+            mass_matrix_factor(model, &mut self.data)?;
+            let c = nonlinear_effects(model, &mut self.data, &self.q, &self.v)?;
+            for ((free, tau), c) in self.v_free.iter_mut().zip(&self.tau).zip(c) {
+                *free = tau - c;
+            }
+            mass_matrix_solve(model, &self.data, &mut self.v_free)?;
+            for (free, v) in self.v_free.iter_mut().zip(&self.v) {
+                *free = v + dt * *free;
+            }
         }
+        self.build_rows();
         self.v.copy_from_slice(&self.v_free);
         if !self.rows.is_empty() {
             self.solve_impulses()?;
@@ -375,6 +429,21 @@ impl<'m> ContactSimulation<'m> {
         }
     }
 
+    /// Whether a joint limit row may be needed this step.
+    fn near_limit(&self) -> bool {
+        let model = self.model;
+        let o = &self.options;
+        o.joint_limits
+            && model.joints[1..].iter().any(|j| {
+                if j.nv != 1 || j.nq != 1 {
+                    return false;
+                }
+                let (iq, iv) = (j.idx_q, j.idx_v);
+                let reach = o.margin.max(self.v[iv].abs() * 2.0 * o.dt);
+                self.q[iq] - model.lower[iq] <= reach || model.upper[iq] - self.q[iq] <= reach
+            })
+    }
+
     /// One normal row (and two friction rows) per contact, one row per joint at a limit.
     fn build_rows(&mut self) {
         let model = self.model;
@@ -382,6 +451,7 @@ impl<'m> ContactSimulation<'m> {
         let nv = model.nv;
         self.rows.clear();
         self.jac.clear();
+        self.paths.clear();
         for (c_index, c) in self.contacts.iter().enumerate() {
             let (t1, t2) = tangents(c.normal);
             let ja = self.geometry.colliders[c.collider].joint;
@@ -389,30 +459,58 @@ impl<'m> ContactSimulation<'m> {
                 Other::Collider(k) => Some(self.geometry.colliders[k].joint),
                 Other::Obstacle(_) => None,
             };
-            let dirs: &[Vec3] = if o.friction > 0.0 {
+            let start = self.paths.len();
+            push_support(model, ja, &mut self.paths);
+            if let Some(jb) = jb {
+                push_support(model, jb, &mut self.paths);
+            }
+            self.paths[start..].sort_unstable();
+            let mut end = start;
+            for k in start..self.paths.len() {
+                if k == start || self.paths[k] != self.paths[end - 1] {
+                    self.paths[end] = self.paths[k];
+                    end += 1;
+                }
+            }
+            self.paths.truncate(end);
+            let path = (start, end);
+            let frictionless = match c.other {
+                Other::Collider(k) => {
+                    self.geometry.colliders[k].frictionless
+                        && self.geometry.colliders[c.collider].frictionless
+                }
+                Other::Obstacle(_) => false,
+            };
+            let dirs: &[Vec3] = if o.friction > 0.0 && !frictionless {
                 &[c.normal, t1, t2]
             } else {
                 &[c.normal]
             };
             let normal_row = self.rows.len();
-            for (k, &d) in dirs.iter().enumerate() {
-                let start = self.jac.len();
-                self.jac.resize(start + nv, 0.0);
-                let row = &mut self.jac[start..];
-                point_row(model, &self.data, ja, c.point, d, 1.0, row);
-                if let Some(jb) = jb {
-                    point_row(model, &self.data, jb, c.point, d, -1.0, row);
-                }
-                let speed: Real = row.iter().zip(&self.v).map(|(a, b)| a * b).sum();
-                let target = if k == 0 {
-                    normal_target(&o, c.depth, -speed)
-                } else {
-                    0.0
-                };
+            let jac_start = self.jac.len();
+            self.jac.resize(jac_start + dirs.len() * nv, 0.0);
+            let block = &mut self.jac[jac_start..];
+            point_rows(model, &self.data, ja, c.point, dirs, 1.0, block);
+            if let Some(jb) = jb {
+                point_rows(model, &self.data, jb, c.point, dirs, -1.0, block);
+            }
+            let on_path = &self.paths[path.0..path.1];
+            let normal = &block[..nv];
+            // A gap that twice the free closing speed cannot close this step
+            // is left out of the solve.
+            let closing = -sparse_dot(normal, &self.v_free, on_path);
+            if c.depth < 0.0 && -c.depth > 2.0 * o.dt * closing.max(0.0) + 1e-4 {
+                self.jac.truncate(jac_start);
+                self.paths.truncate(path.0);
+                continue;
+            }
+            let target = normal_target(&o, c.depth, -sparse_dot(normal, &self.v, on_path));
+            for k in 0..dirs.len() {
                 self.rows.push(Row {
-                    target,
+                    target: if k == 0 { target } else { 0.0 },
                     friction_of: (k > 0).then_some(normal_row),
-                    contact: Some(c_index),
+                    source: Source::Contact(c_index),
+                    path,
                 });
             }
         }
@@ -423,70 +521,212 @@ impl<'m> ContactSimulation<'m> {
                 }
                 let (iq, iv) = (j.idx_q, j.idx_v);
                 let (lo, hi) = (model.lower[iq], model.upper[iq]);
-                for (gap, sign) in [(self.q[iq] - lo, 1.0), (hi - self.q[iq], -1.0)] {
+                for (gap, sign) in [(self.q[iq] - lo, 1i8), (hi - self.q[iq], -1)] {
                     let reach = o.margin.max(self.v[iv].abs() * 2.0 * o.dt);
                     if !gap.is_finite() || gap > reach {
                         continue;
                     }
                     let start = self.jac.len();
                     self.jac.resize(start + nv, 0.0);
-                    self.jac[start + iv] = sign;
+                    self.jac[start + iv] = Real::from(sign);
+                    let path_start = self.paths.len();
+                    let mut k = iv;
+                    while k != usize::MAX {
+                        self.paths.push(k);
+                        k = model.dof_parent[k];
+                    }
+                    self.paths[path_start..].reverse();
                     let no_bounce = ContactOptions {
                         restitution: 0.0,
                         ..o
                     };
                     self.rows.push(Row {
-                        target: normal_target(&no_bounce, -gap, -sign * self.v[iv]),
+                        target: normal_target(&no_bounce, -gap, -Real::from(sign) * self.v[iv]),
                         friction_of: None,
-                        contact: None,
+                        source: Source::Limit(iv, sign),
+                        path: (path_start, self.paths.len()),
                     });
                 }
             }
         }
     }
 
-    /// Projected Gauss–Seidel on `A λ + J v* ≥ target`, then `v⁺ = v* + M⁻¹ Jᵀ λ`.
+    /// The impulses of the last step where the same contact (same pair,
+    /// within 2 cm) or limit is active again: Gauss–Seidel then starts near
+    /// its answer, which a resting contact barely changes.
+    fn warm_start(&mut self) {
+        let mu = self.options.friction;
+        let m = self.rows.len();
+        let mut r = 0;
+        while r < m {
+            let row = self.rows[r];
+            let has_friction = r + 2 < m && self.rows[r + 1].friction_of == Some(r);
+            match row.source {
+                Source::Contact(ci) => {
+                    let c = &self.contacts[ci];
+                    let mut best: Option<(Real, Vec3)> = None;
+                    for p in &self.previous {
+                        if let Previous::Contact {
+                            collider,
+                            other,
+                            point,
+                            impulse,
+                        } = *p
+                        {
+                            let d = (point - c.point).norm();
+                            if collider == c.collider
+                                && other == c.other
+                                && d < 0.02
+                                && best.is_none_or(|(bd, _)| d < bd)
+                            {
+                                best = Some((d, impulse));
+                            }
+                        }
+                    }
+                    let impulse = best.map_or(Vec3::ZERO, |(_, i)| i);
+                    let n = impulse.dot(c.normal).max(0.0);
+                    self.lambda[r] = n;
+                    if has_friction {
+                        let (t1, t2) = tangents(c.normal);
+                        let (mut a, mut b) = (impulse.dot(t1), impulse.dot(t2));
+                        let norm = (a * a + b * b).sqrt();
+                        if norm > mu * n {
+                            let k = if norm > 0.0 { mu * n / norm } else { 0.0 };
+                            a *= k;
+                            b *= k;
+                        }
+                        self.lambda[r + 1] = a;
+                        self.lambda[r + 2] = b;
+                    }
+                }
+                Source::Limit(dof, sign) => {
+                    self.lambda[r] = self
+                        .previous
+                        .iter()
+                        .find_map(|p| match *p {
+                            Previous::Limit(d, s, l) if d == dof && s == sign => Some(l),
+                            _ => None,
+                        })
+                        .unwrap_or(0.0);
+                }
+            }
+            r += if has_friction { 3 } else { 1 };
+        }
+    }
+
+    /// Projected Gauss–Seidel on `A λ + J v* ≥ target`, then `v⁺ = v* + M⁻¹ Jᵀ λ`
+    /// (`M` factored by `step`).
+    ///
+    /// With `M = Lᵀ D L` (the tree-sparse factor), `A = Zᵀ D⁻¹ Z` where
+    /// `Z = L⁻ᵀ Jᵀ`; a row's column of `Z` stays on its path (the supports of
+    /// its bodies), so `A` costs the overlap of two paths per entry.
     fn solve_impulses(&mut self) -> Result<(), DynamicsError> {
         let model = self.model;
         let nv = model.nv;
         let m = self.rows.len();
-        crba(model, &mut self.data, &self.q)?;
-        mass_matrix_factor(model, &mut self.data)?;
+        let factor = &self.data.dynamics.mass_factor;
+        let parent = &model.dof_parent;
+        // Z, row by row, in place of a copy of J.
         self.minv_jt.clear();
         self.minv_jt.extend_from_slice(&self.jac);
-        for r in 0..m {
-            mass_matrix_solve(model, &self.data, &mut self.minv_jt[r * nv..(r + 1) * nv])?;
+        for (r, row) in self.rows.iter().enumerate() {
+            let z = &mut self.minv_jt[r * nv..(r + 1) * nv];
+            let path = &self.paths[row.path.0..row.path.1];
+            // L is zero between DOFs that are not ancestor and descendant,
+            // so the ancestors of path[idx] may be taken as all of path[..idx].
+            for (idx, &k) in path.iter().enumerate().rev() {
+                let zk = z[k];
+                if zk == 0.0 {
+                    continue;
+                }
+                let lk = &factor[k * nv..(k + 1) * nv];
+                for &i in &path[..idx] {
+                    z[i] -= lk[i] * zk;
+                }
+            }
+            // Scaled by D^(-1/2), so that A is a plain product of two rows.
+            for &k in path {
+                z[k] /= factor[k * nv + k].sqrt();
+            }
         }
-        self.delassus.resize(m * m, 0.0);
+        // Each row's extent, |z_r|² (A's diagonal) and, for friction pairs,
+        // the coupling of the two tangents.
         self.free_speed.resize(m, 0.0);
+        self.diagonal.resize(m, 0.0);
+        self.coupling.resize(m, 0.0);
+        self.ends.resize(m, 0);
         for r in 0..m {
-            let jr = &self.jac[r * nv..(r + 1) * nv];
-            self.free_speed[r] = dot(jr, &self.v_free);
-            for c in r..m {
-                let value = dot(jr, &self.minv_jt[c * nv..(c + 1) * nv]);
-                self.delassus[r * m + c] = value;
-                self.delassus[c * m + r] = value;
+            let path = &self.paths[self.rows[r].path.0..self.rows[r].path.1];
+            let end = path.last().map_or(0, |&k| k + 1);
+            self.ends[r] = end;
+            let zr = &self.minv_jt[r * nv..r * nv + end];
+            self.free_speed[r] = sparse_dot(&self.jac[r * nv..(r + 1) * nv], &self.v_free, path);
+            self.diagonal[r] = dot(zr, zr);
+            if self.rows[r].friction_of.is_some_and(|n| n + 1 == r) {
+                self.coupling[r] = dot(zr, &self.minv_jt[(r + 1) * nv..(r + 1) * nv + end]);
             }
         }
         self.lambda.clear();
         self.lambda.resize(m, 0.0);
-        let a = &self.delassus;
+        self.warm_start();
+        self.gauss_seidel();
+        // v⁺ = v* + L⁻¹ D^(-1/2) Z λ (Z already holds one D^(-1/2));
+        // Gauss–Seidel left Z λ in `step`.
+        let factor = &self.data.dynamics.mass_factor;
+        for k in 0..nv {
+            self.step[k] /= factor[k * nv + k].sqrt();
+            let mut i = parent[k];
+            let mut x = self.step[k];
+            while i != usize::MAX {
+                x -= factor[k * nv + i] * self.step[i];
+                i = parent[i];
+            }
+            self.step[k] = x;
+            self.v[k] += x;
+        }
+        self.record_forces();
+        Ok(())
+    }
+
+    /// Sweeps until no impulse changes by more than the tolerance (relative
+    /// to the largest impulse) or the sweeps run out. It works in velocity
+    /// space: `u = Z λ` (in `step`) is kept up to date, so a row's speed is
+    /// `J v* + z_r · u`, a product over its path instead of over all rows.
+    fn gauss_seidel(&mut self) {
+        let m = self.rows.len();
+        let nv = self.model.nv;
+        let z = &self.minv_jt;
+        let u = &mut self.step;
+        u.iter_mut().for_each(|x| *x = 0.0);
+        for r in 0..m {
+            let l = self.lambda[r];
+            if l != 0.0 {
+                axpy(l, &z[r * nv..r * nv + self.ends[r]], u);
+            }
+        }
         let lambda = &mut self.lambda;
-        let speed = |lambda: &[Real], r: usize| -> Real {
-            self.free_speed[r] + dot(&a[r * m..(r + 1) * m], lambda)
-        };
         let mu = self.options.friction;
+        self.sweeps = 0;
         for _ in 0..self.options.iterations {
+            self.sweeps += 1;
             let mut change: Real = 0.0;
+            let mut largest: Real = 0.0;
             let mut r = 0;
             while r < m {
-                let row = self.rows[r];
                 let friction = r + 2 < m && self.rows[r + 1].friction_of == Some(r);
-                let d = a[r * m + r];
+                let end = self.ends[r];
+                let zr = &z[r * nv..r * nv + end];
+                let d = self.diagonal[r];
                 if d > 1e-12 {
-                    let new = (lambda[r] - (speed(lambda, r) - row.target) / d).max(0.0);
-                    change = change.max((new - lambda[r]).abs());
-                    lambda[r] = new;
+                    let speed = self.free_speed[r] + dot(zr, &u[..end]);
+                    let new = (lambda[r] - (speed - self.rows[r].target) / d).max(0.0);
+                    let delta = new - lambda[r];
+                    if delta != 0.0 {
+                        axpy(delta, zr, u);
+                        lambda[r] = new;
+                    }
+                    change = change.max(delta.abs());
+                    largest = largest.max(new);
                 }
                 if !friction {
                     r += 1;
@@ -498,12 +738,14 @@ impl<'m> ContactSimulation<'m> {
                 // (a full 2 × 2 solve skews it on anisotropic blocks), and it
                 // never raises the energy.
                 let (t1, t2) = (r + 1, r + 2);
-                let (s1, s2) = (speed(lambda, t1), speed(lambda, t2));
-                let (a11, a12, a22) = (a[t1 * m + t1], a[t1 * m + t2], a[t2 * m + t2]);
+                let (z1, z2) = (&z[t1 * nv..t1 * nv + end], &z[t2 * nv..t2 * nv + end]);
+                let s1 = self.free_speed[t1] + dot(z1, &u[..end]);
+                let s2 = self.free_speed[t2] + dot(z2, &u[..end]);
+                let (a11, a12, a22) = (self.diagonal[t1], self.coupling[t1], self.diagonal[t2]);
                 let half = 0.5 * (a11 + a22);
-                let largest = half + (0.25 * (a11 - a22) * (a11 - a22) + a12 * a12).sqrt();
-                let (d1, d2) = if largest > 1e-12 {
-                    (s1 / largest, s2 / largest)
+                let top = half + (0.25 * (a11 - a22) * (a11 - a22) + a12 * a12).sqrt();
+                let (d1, d2) = if top > 1e-12 {
+                    (s1 / top, s2 / top)
                 } else {
                     (0.0, 0.0)
                 };
@@ -515,25 +757,22 @@ impl<'m> ContactSimulation<'m> {
                     n1 *= k;
                     n2 *= k;
                 }
-                change = change
-                    .max((n1 - lambda[t1]).abs())
-                    .max((n2 - lambda[t2]).abs());
+                let (e1, e2) = (n1 - lambda[t1], n2 - lambda[t2]);
+                if e1 != 0.0 {
+                    axpy(e1, z1, u);
+                }
+                if e2 != 0.0 {
+                    axpy(e2, z2, u);
+                }
+                change = change.max(e1.abs()).max(e2.abs());
                 lambda[t1] = n1;
                 lambda[t2] = n2;
                 r += 3;
             }
-            if change <= self.options.tolerance {
+            if change <= self.options.tolerance * largest.max(1e-12) {
                 break;
             }
         }
-        for (r, &l) in lambda.iter().enumerate() {
-            if l != 0.0 {
-                let y = &self.minv_jt[r * nv..(r + 1) * nv];
-                self.v.iter_mut().zip(y).for_each(|(v, y)| *v += l * y);
-            }
-        }
-        self.record_forces();
-        Ok(())
     }
 
     fn record_forces(&mut self) {
@@ -544,17 +783,33 @@ impl<'m> ContactSimulation<'m> {
                 force: Vec3::ZERO,
             });
         }
+        self.previous.clear();
         let dt = self.options.dt;
         for (r, row) in self.rows.iter().enumerate() {
-            let Some(ci) = row.contact else { continue };
-            let c = &self.contacts[ci];
-            let (t1, t2) = tangents(c.normal);
-            let dir = match row.friction_of {
-                None => c.normal,
-                Some(n) if r == n + 1 => t1,
-                Some(_) => t2,
-            };
-            self.forces[ci].force += dir.scale(self.lambda[r] / dt);
+            match row.source {
+                Source::Contact(ci) => {
+                    let c = &self.contacts[ci];
+                    let (t1, t2) = tangents(c.normal);
+                    let dir = match row.friction_of {
+                        None => c.normal,
+                        Some(n) if r == n + 1 => t1,
+                        Some(_) => t2,
+                    };
+                    self.forces[ci].force += dir.scale(self.lambda[r] / dt);
+                }
+                Source::Limit(dof, sign) => {
+                    self.previous
+                        .push(Previous::Limit(dof, sign, self.lambda[r]))
+                }
+            }
+        }
+        for f in &self.forces {
+            self.previous.push(Previous::Contact {
+                collider: f.contact.collider,
+                other: f.contact.other,
+                point: f.contact.point,
+                impulse: f.force.scale(dt),
+            });
         }
     }
 }
@@ -575,7 +830,8 @@ fn normal_target(o: &ContactOptions, depth: Real, approach: Real) -> Real {
     target
 }
 
-/// Adds `sign · dᵀ J_p` (the row of `d · ṗ` for a point `p` on `joint`'s body) to `row`.
+/// Adds `sign · dᵀ J_p` (the row of `d · ṗ` for a point `p` on `joint`'s
+/// body) to `row`.
 fn point_row(
     model: &Model,
     data: &Data,
@@ -585,19 +841,65 @@ fn point_row(
     sign: Real,
     row: &mut [Real],
 ) {
+    point_rows(model, data, joint, p, &[d], sign, row);
+}
+
+/// [`point_row`] for several directions at once, into consecutive rows of `nv`.
+fn point_rows(
+    model: &Model,
+    data: &Data,
+    joint: JointId,
+    p: Vec3,
+    dirs: &[Vec3],
+    sign: Real,
+    rows: &mut [Real],
+) {
+    let nv = model.nv;
     for &i in model.support(joint) {
         let j = &model.joints[i];
         let pose = &data.world_from_joint[i];
         let arm = p - pose.translation;
         for k in 0..j.nv {
             let (lin, ang) = j.motion.world_column(pose, k);
-            row[j.idx_v + k] += sign * (d.dot(lin) + d.dot(ang.cross(arm)));
+            let column = lin + ang.cross(arm);
+            for (r, d) in dirs.iter().enumerate() {
+                rows[r * nv + j.idx_v + k] += sign * d.dot(column);
+            }
         }
     }
 }
 
+fn sparse_dot(a: &[Real], b: &[Real], path: &[usize]) -> Real {
+    path.iter().map(|&k| a[k] * b[k]).sum()
+}
+
+/// Appends the entries of `v` that move `joint`'s body.
+fn push_support(model: &Model, joint: JointId, out: &mut Vec<usize>) {
+    for &i in model.support(joint) {
+        let j = &model.joints[i];
+        out.extend(j.idx_v..j.idx_v + j.nv);
+    }
+}
+
+/// `y[..x.len()] += a x`.
+fn axpy(a: Real, x: &[Real], y: &mut [Real]) {
+    y.iter_mut().zip(x).for_each(|(y, x)| *y += a * x);
+}
+
+/// A dot product with four running sums: a plain sum waits on each addition.
 fn dot(a: &[Real], b: &[Real]) -> Real {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let tail: Real = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Two unit vectors completing `n` to a right-handed frame.
