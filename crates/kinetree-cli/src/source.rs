@@ -1,6 +1,7 @@
 //! Where models come from: a file (by its extension) or `builtin:NAME`.
 
 use anyhow::{bail, Context};
+use kinetree::collision::{Geometry, Obstacle};
 use kinetree::model::builtin;
 use kinetree::Model;
 use kinetree_formats::bvh::{parse_bvh, Bvh, BvhSkeleton};
@@ -13,6 +14,11 @@ pub struct Source {
     pub label: String,
     /// For a BVH file: the file as read and its skeleton (whose model is `model`).
     pub bvh: Option<Box<(Bvh, BvhSkeleton)>>,
+    /// Collision shapes and obstacles the file states (URDF, MJCF).
+    pub geometry: Geometry,
+    pub obstacles: Vec<Obstacle>,
+    /// The configuration the file starts from, where it states one (MJCF).
+    pub initial_q: Option<Vec<f64>>,
 }
 
 /// Reads a file as UTF-8 text, naming the file in errors.
@@ -71,6 +77,9 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             warnings: Vec::new(),
             label: spec.to_string(),
             bvh: None,
+            geometry: Geometry::default(),
+            obstacles: Vec::new(),
+            initial_q: None,
         });
     }
     let ext = std::path::Path::new(spec)
@@ -92,6 +101,9 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 warnings,
                 label: spec.to_string(),
                 bvh: Some(Box::new((bvh, skeleton))),
+                geometry: Geometry::default(),
+                obstacles: Vec::new(),
+                initial_q: None,
             })
         }
         "gltf" | "glb" => {
@@ -111,6 +123,9 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 warnings,
                 label: spec.to_string(),
                 bvh: None,
+                geometry: Geometry::default(),
+                obstacles: Vec::new(),
+                initial_q: None,
             })
         }
         "urdf" | "xml" | "mjcf" | "xacro" | "" => {
@@ -125,6 +140,9 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 warnings: loaded.warnings,
                 label: spec.to_string(),
                 bvh: None,
+                geometry: loaded.geometry,
+                obstacles: loaded.obstacles,
+                initial_q: loaded.initial_q,
             })
         }
         other => {
@@ -153,6 +171,9 @@ fn load_mjcf(spec: &str, text: &str, floating_base: bool) -> anyhow::Result<Sour
         warnings: loaded.warnings,
         label: spec.to_string(),
         bvh: None,
+        geometry: loaded.geometry,
+        obstacles: loaded.obstacles,
+        initial_q: loaded.initial_q,
     })
 }
 

@@ -141,6 +141,9 @@ fn read_schedule(model: &Model, path: &str) -> anyhow::Result<TorqueSchedule> {
 pub fn run_simulate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
     src.print_warnings();
+    if super::contact::wanted(m) {
+        return super::contact::run(m, src);
+    }
     let model = &src.model;
     let duration = positive(m, "duration")?;
     let dt = positive(m, "dt")?;

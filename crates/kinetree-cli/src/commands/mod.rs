@@ -3,6 +3,7 @@
 pub mod analysis;
 pub mod animation;
 pub mod bench;
+pub mod contact;
 pub mod dynamics;
 pub mod gltf;
 pub mod ik;

@@ -954,6 +954,7 @@ impl Reader {
                 let frame = &model.frames[f];
                 c.joint = frame.parent_joint;
                 c.placement = frame.placement.compose(&c.placement);
+                c.link = Some(f);
                 geometry.colliders.push(c);
             }
         }

@@ -98,12 +98,12 @@ fn collision_geometry(
         let frame = &model.frames[f];
         let joint = frame.parent_joint;
         match c.shape {
-            Some(shape) => geometry.colliders.push(Collider::new(
-                &c.name,
-                joint,
-                frame.placement.compose(&c.origin),
-                shape,
-            )),
+            Some(shape) => {
+                let mut collider =
+                    Collider::new(&c.name, joint, frame.placement.compose(&c.origin), shape);
+                collider.link = Some(f);
+                geometry.colliders.push(collider);
+            }
             None => {
                 let start = frame.placement.translation;
                 let mut added = 0;
@@ -123,7 +123,7 @@ fn collision_geometry(
                         kinetree::collision::rotation_taking_z_to(z),
                         start + bone.scale(0.5),
                     );
-                    geometry.colliders.push(Collider::new(
+                    let mut collider = Collider::new(
                         &format!("{}→{}", c.name, child.name),
                         joint,
                         placement,
@@ -131,7 +131,9 @@ fn collision_geometry(
                             radius,
                             half_length: (0.5 * length - radius).max(0.0),
                         },
-                    ));
+                    );
+                    collider.link = Some(f);
+                    geometry.colliders.push(collider);
                     added += 1;
                 }
                 let message = if added > 0 {

@@ -636,6 +636,30 @@ impl Clip {
     pub fn end(&self) -> Real {
         self.end
     }
+    /// The pose at `t` and its velocity (a central difference over ±`h`
+    /// seconds, one-sided at the clip's ends): what hands a motion over to
+    /// physics, as a ragdoll that starts moving the way the clip did.
+    pub fn state_at(
+        &self,
+        model: &Model,
+        t: Real,
+        interp: Interpolation,
+        h: Real,
+    ) -> Result<(Vec<Real>, Vec<Real>), DimError> {
+        let mut q = vec![0.0; model.nq];
+        self.sample(model, t, interp, Wrap::Clamp, &mut q)?;
+        let (a, b) = ((t - h).max(self.start()), (t + h).min(self.end()));
+        let mut v = vec![0.0; model.nv];
+        if b > a {
+            let (mut qa, mut qb) = (vec![0.0; model.nq], vec![0.0; model.nq]);
+            self.sample(model, a, interp, Wrap::Clamp, &mut qa)?;
+            self.sample(model, b, interp, Wrap::Clamp, &mut qb)?;
+            crate::model::configuration::difference(model, &qa, &qb, &mut v)?;
+            v.iter_mut().for_each(|x| *x /= b - a);
+        }
+        Ok((q, v))
+    }
+
     pub fn duration(&self) -> Real {
         self.end - self.start
     }

@@ -14,7 +14,7 @@ pub use detect::{detect_contacts, Contact, Detector, Other};
 use std::fmt;
 
 use crate::math::{Mat3, Real, Vec3};
-use crate::model::{FrameKind, JointId, Model};
+use crate::model::{FrameId, FrameKind, JointId, Model};
 use crate::spatial::{Inertia, Pose};
 
 /// A convex collision shape in its own frame.
@@ -160,6 +160,8 @@ pub struct Collider {
     /// No friction between two frictionless colliders (MJCF `condim="1"`);
     /// against obstacles, or where either side has friction, it applies.
     pub frictionless: bool,
+    /// The link (body frame) the shape was given on, for reports.
+    pub link: Option<FrameId>,
 }
 
 impl Collider {
@@ -172,6 +174,7 @@ impl Collider {
             group: 1,
             mask: 1,
             frictionless: false,
+            link: None,
         }
     }
 }
@@ -309,6 +312,12 @@ pub fn bone_capsules(model: &Model, radius_ratio: Real) -> Result<Geometry, Geom
         )));
     }
     let mut colliders = Vec::new();
+    let body_frame = |joint: JointId| {
+        model
+            .frames
+            .iter()
+            .position(|f| f.parent_joint == joint && f.kind == FrameKind::Body)
+    };
     let mut add = |joint: JointId, name: &str, end: Vec3| {
         let length = end.norm();
         if length < 1e-9 {
@@ -317,7 +326,7 @@ pub fn bone_capsules(model: &Model, radius_ratio: Real) -> Result<Geometry, Geom
         let z = end.scale(1.0 / length);
         let placement = Pose::new(rotation_taking_z_to(z), end.scale(0.5));
         let radius = radius_ratio * length;
-        colliders.push(Collider::new(
+        let mut c = Collider::new(
             name,
             joint,
             placement,
@@ -325,7 +334,9 @@ pub fn bone_capsules(model: &Model, radius_ratio: Real) -> Result<Geometry, Geom
                 radius,
                 half_length: (0.5 * length - radius).max(0.0),
             },
-        ));
+        );
+        c.link = body_frame(joint);
+        colliders.push(c);
     };
     for j in model.joints.iter().skip(1) {
         if j.parent != 0 {
@@ -353,7 +364,9 @@ pub fn bone_capsules(model: &Model, radius_ratio: Real) -> Result<Geometry, Geom
 
 /// A model whose inertias are those of its colliders as solids of uniform
 /// `density` (kg/m³; 1000 is water, about a human body's): masses for
-/// skeletons that state none.
+/// skeletons that state none. A moving body lighter than a 2 cm sphere (a
+/// finger bone of a BVH, or one without shapes) gets one added, so that no
+/// joint moves next to nothing.
 pub fn with_collider_inertias(
     model: &Model,
     geometry: &Geometry,
@@ -371,7 +384,13 @@ pub fn with_collider_inertias(
         inertias[c.joint] = inertias[c.joint].combined(&i);
     }
     let mut out = model.clone();
+    let nub = Shape::Sphere { radius: 0.02 }.inertia(density);
     for (j, inertia) in inertias.into_iter().enumerate().skip(1) {
+        let inertia = if inertia.mass < nub.mass {
+            inertia.combined(&nub)
+        } else {
+            inertia
+        };
         out.set_inertia(j, inertia);
     }
     Ok(out)

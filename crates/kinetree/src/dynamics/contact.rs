@@ -4,8 +4,10 @@
 //! 1. find contacts at `q` (shapes within `margin` of touching count, so an
 //!    approach is stopped at the surface instead of one step inside it: a
 //!    speculative contact allows the closing speed `gap / dt` and no more);
-//! 2. the free velocity `v* = v + dt M⁻¹ (τ - c)` (ABA) under gravity,
-//!    pushes and joint damping;
+//! 2. the free velocity `v* = v + dt M̃⁻¹ (τ - c - B v)` under gravity and
+//!    pushes, with joint damping `B` taken implicitly (`M̃ = M + dt B`, as
+//!    MuJoCo does), so that light bodies on damped joints stay stable; ABA
+//!    when nothing is damped or constrained;
 //! 3. impulses `λ` with `v⁺ = v* + M⁻¹ Jᵀ λ` such that every contact's normal
 //!    speed is at least its target (0, the restitution bounce `e·u`, or a
 //!    slow push-out of the depth beyond `slop`), the normal impulse is
@@ -51,7 +53,8 @@ pub struct ContactOptions {
     pub self_collision: bool,
     /// Joint position limits as one-sided constraints.
     pub joint_limits: bool,
-    /// Each joint's viscous damping (`Joint::damping`).
+    /// Each joint's viscous damping (`Joint::damping`, on every entry of
+    /// `v` of the joint but a floating base's), taken implicitly.
     pub damping: bool,
     /// Gauss–Seidel sweeps at most, and the impulse change (relative to the
     /// largest impulse) that ends them.
@@ -192,6 +195,9 @@ pub struct ContactSimulation<'m> {
     lambda: Vec<Real>,
     free_speed: Vec<Real>,
     tau: Vec<Real>,
+    /// `B`, the damping per entry of `v`, and whether any is non-zero.
+    damping: Vec<Real>,
+    damped: bool,
     v_free: Vec<Real>,
     step: Vec<Real>,
     q_next: Vec<Real>,
@@ -233,6 +239,17 @@ impl<'m> ContactSimulation<'m> {
             }
         }
         let detector = Detector::new(model, &geometry, options.self_collision);
+        let mut damping = vec![0.0; model.nv];
+        if options.damping {
+            for j in &model.joints[1..] {
+                if j.kind != crate::model::JointKind::Floating && j.damping.is_finite() {
+                    damping[j.idx_v..j.idx_v + j.nv]
+                        .iter_mut()
+                        .for_each(|b| *b = j.damping.max(0.0));
+                }
+            }
+        }
+        let damped = damping.iter().any(|b| *b > 0.0);
         let z = || vec![0.0; model.nv];
         Ok(ContactSimulation {
             model,
@@ -261,6 +278,8 @@ impl<'m> ContactSimulation<'m> {
             lambda: Vec::new(),
             free_speed: Vec::new(),
             tau: z(),
+            damping,
+            damped,
             v_free: z(),
             step: z(),
             q_next: vec![0.0; model.nq],
@@ -339,14 +358,17 @@ impl<'m> ContactSimulation<'m> {
             &mut self.contacts,
         );
         self.applied_torque();
-        if self.contacts.is_empty() && !self.near_limit() {
+        if self.contacts.is_empty() && !self.damped && !self.near_limit() {
             let a = aba(model, &mut self.data, &self.q, &self.v, &self.tau, None)?;
             for ((free, v), a) in self.v_free.iter_mut().zip(&self.v).zip(a) {
                 *free = v + dt * a;
             }
         } else {
-            // The impulses need M's factor: with it, M⁻¹ (τ - c) is cheaper than ABA.
+            // The impulses need M̃'s factor: with it, M̃⁻¹ (τ - c - B v) is cheaper than ABA.
             crba(model, &mut self.data, &self.q)?;
+            for (k, b) in self.damping.iter().enumerate() {
+                self.data.mass_matrix[k * nv + k] += dt * b;
+            }
             mass_matrix_factor(model, &mut self.data)?;
             let c = nonlinear_effects(model, &mut self.data, &self.q, &self.v)?;
             for ((free, tau), c) in self.v_free.iter_mut().zip(&self.tau).zip(c) {
@@ -376,7 +398,7 @@ impl<'m> ContactSimulation<'m> {
         Ok(())
     }
 
-    /// Pushes (`Jᵀ F`) and joint damping into `tau`, from the poses in `data`.
+    /// Pushes (`Jᵀ F`) and the damping torque `-B v` into `tau`, from the poses in `data`.
     fn applied_torque(&mut self) {
         let model = self.model;
         self.tau.iter_mut().for_each(|x| *x = 0.0);
@@ -395,14 +417,8 @@ impl<'m> ContactSimulation<'m> {
                 &mut self.tau,
             );
         }
-        if self.options.damping {
-            for j in &model.joints[1..] {
-                for k in j.idx_v..j.idx_v + j.nv {
-                    if j.nv == 1 {
-                        self.tau[k] -= j.damping * self.v[k];
-                    }
-                }
-            }
+        for (t, (b, v)) in self.tau.iter_mut().zip(self.damping.iter().zip(&self.v)) {
+            *t -= b * v;
         }
     }
 

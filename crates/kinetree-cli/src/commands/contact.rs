@@ -1,0 +1,404 @@
+//! `kinetree simulate` with contacts: ground, static boxes, self-collision,
+//! pushes and ragdolls from a clip's pose.
+
+use std::io::{BufWriter, Write};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{anyhow, bail, Context};
+use clap::ArgMatches;
+use kinetree::animation::Interpolation;
+use kinetree::collision::{bone_capsules, with_collider_inertias, Obstacle, Other};
+use kinetree::dynamics::contact::{ContactOptions, ContactSimulation, Push};
+use kinetree::math::{Mat3, Real, Vec3};
+use kinetree::model::{configuration, FrameKind, JointKind};
+use kinetree::spatial::Pose;
+use kinetree::Model;
+use kinetree_formats::bvh::{write_bvh, Bvh, BvhFromModelOptions};
+use kinetree_formats::json::{q_from_json, q_to_json, v_from_json, v_to_json};
+use serde_json::{json, Value};
+
+use crate::source::{self, Source};
+
+/// Whether the arguments ask for contacts (and so this simulation).
+pub fn wanted(m: &ArgMatches) -> bool {
+    m.get_flag("ground")
+        || m.get_flag("self-collision")
+        || m.get_many::<String>("box").is_some()
+        || m.get_many::<String>("push").is_some()
+}
+
+fn number(m: &ArgMatches, name: &str, lo: Real, hi: Real) -> anyhow::Result<Option<Real>> {
+    match m.get_one::<f64>(name) {
+        None => Ok(None),
+        Some(&x) if x.is_finite() && x >= lo && x <= hi => Ok(Some(x)),
+        Some(x) => bail!("--{name} must be a number within [{lo}, {hi}], got {x}"),
+    }
+}
+
+/// Three comma-separated finite numbers.
+fn vec3_text(text: &str, what: &str) -> anyhow::Result<Vec3> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        bail!("{what}: expected three numbers X,Y,Z, got `{text}`");
+    }
+    let mut v = Vec3::ZERO;
+    for (k, p) in parts.iter().enumerate() {
+        let x: Real = p
+            .parse()
+            .map_err(|_| anyhow!("{what}: `{p}` is not a number"))?;
+        if !x.is_finite() {
+            bail!("{what}: `{p}` is not a finite number");
+        }
+        v.0[k] = x;
+    }
+    Ok(v)
+}
+
+/// `LINK:FX,FY,FZ@T0-T1`: a force (N, world axes) on a link's origin.
+fn parse_push(model: &Model, label: &str, text: &str) -> anyhow::Result<Push> {
+    let what = format!("--push `{text}`");
+    let (link, rest) = text
+        .split_once(':')
+        .ok_or_else(|| anyhow!("{what}: expected LINK:FX,FY,FZ@T0-T1"))?;
+    let (force, times) = rest
+        .split_once('@')
+        .ok_or_else(|| anyhow!("{what}: expected LINK:FX,FY,FZ@T0-T1 (no @T0-T1)"))?;
+    let force = vec3_text(force, &what)?;
+    let (t0, t1) = times
+        .split_once('-')
+        .ok_or_else(|| anyhow!("{what}: expected a time interval T0-T1"))?;
+    let time = |t: &str| -> anyhow::Result<Real> {
+        let x: Real = t
+            .trim()
+            .parse()
+            .map_err(|_| anyhow!("{what}: `{t}` is not a time"))?;
+        if !(x.is_finite() && x >= 0.0) {
+            bail!("{what}: times must be finite and non-negative, got `{t}`");
+        }
+        Ok(x)
+    };
+    let (start, end) = (time(t0)?, time(t1)?);
+    if end < start {
+        bail!("{what}: the interval ends before it starts");
+    }
+    let f = source::frame_named(model, label, link)?;
+    let frame = &model.frames[f];
+    if frame.parent_joint == 0 {
+        bail!("{what}: `{link}` is fixed to the world; a push needs a moving link");
+    }
+    Ok(Push {
+        joint: frame.parent_joint,
+        point: frame.placement.translation,
+        force,
+        start,
+        end,
+    })
+}
+
+/// `CX,CY,CZ,HX,HY,HZ`: a static box by its center and half extents.
+fn parse_box(text: &str) -> anyhow::Result<Obstacle> {
+    let what = format!("--box `{text}`");
+    let parts: Vec<&str> = text.split(',').collect();
+    if parts.len() != 6 {
+        bail!("{what}: expected CX,CY,CZ,HX,HY,HZ (center and half extents, m)");
+    }
+    let c = vec3_text(&parts[..3].join(","), &what)?;
+    let h = vec3_text(&parts[3..].join(","), &what)?;
+    if h.0.iter().any(|x| *x <= 0.0) {
+        bail!("{what}: half extents must be positive");
+    }
+    Ok(Obstacle::Box {
+        pose: Pose::new(Mat3::IDENTITY, c),
+        half_extents: h,
+    })
+}
+
+/// The link a collider was given on (else its joint's first body frame).
+fn link_of<'a>(model: &'a Model, c: &kinetree::collision::Collider) -> &'a str {
+    c.link
+        .and_then(|f| model.frames.get(f))
+        .or_else(|| {
+            model
+                .frames
+                .iter()
+                .find(|f| f.parent_joint == c.joint && f.kind == FrameKind::Body)
+        })
+        .map_or(model.joints[c.joint].name.as_str(), |f| f.name.as_str())
+}
+
+/// A BVH source in metres: the file's own units are rescaled by `--scale`,
+/// or, for a figure taller than 3 units, to 1.7 m (with a warning).
+fn bvh_in_metres(src: &mut Source, m: &ArgMatches) -> anyhow::Result<Option<(Bvh, Real)>> {
+    let Some(b) = src.bvh.as_ref() else {
+        return Ok(None);
+    };
+    let mut bvh = b.0.clone();
+    let extent = bvh.rest_extent();
+    let scale = match number(m, "scale", 1e-9, 1e9)? {
+        Some(s) => s,
+        None if extent > 3.0 => {
+            let s = 1.7 / extent;
+            eprintln!(
+                "warning: {}: the skeleton is {extent:.1} units tall; taken as 1.7 m (scale {s:.5}); give --scale to choose",
+                src.label
+            );
+            s
+        }
+        None => 1.0,
+    };
+    bvh.scale(scale);
+    let skeleton = bvh
+        .skeleton(1.0)
+        .map_err(|e| anyhow!("{}: {e}", src.label))?;
+    src.model = skeleton.model.clone();
+    src.bvh = Some(Box::new((bvh.clone(), skeleton)));
+    Ok(Some((bvh, scale)))
+}
+
+pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
+    let label = src.label.clone();
+    let bvh = bvh_in_metres(&mut src, m)?;
+    let mut model = src.model.clone();
+    let dt = *m.get_one::<f64>("dt").unwrap_or(&1e-3);
+    let duration = *m.get_one::<f64>("duration").unwrap_or(&1.0);
+    for (name, x) in [("dt", dt), ("duration", duration)] {
+        if !(x.is_finite() && x > 0.0) {
+            bail!("--{name} must be a positive number, got {x}");
+        }
+    }
+    let steps = (duration / dt).round();
+    if steps > 1e9 {
+        bail!("--duration / --dt asks for {steps} steps; at most 1e9");
+    }
+    let ratio = number(m, "capsule-radius", 0.0, 10.0)?.unwrap_or(0.15);
+    let density = number(m, "density", 1e-9, 1e9)?.unwrap_or(1000.0);
+    let mut geometry = src.geometry.clone();
+    if geometry.colliders.is_empty() {
+        geometry = bone_capsules(&model, ratio).map_err(|e| anyhow!("{label}: {e}"))?;
+        eprintln!(
+            "warning: {label}: no collision shapes; {} capsules along the bones (radius {ratio} × length)",
+            geometry.colliders.len()
+        );
+    }
+    let mut joint_damping = number(m, "joint-damping", 0.0, 1e9)?;
+    if model.total_mass() <= 0.0 {
+        model = with_collider_inertias(&model, &geometry, density)
+            .map_err(|e| anyhow!("{label}: {e}"))?;
+        eprintln!(
+            "warning: {label}: no masses; the shapes are solids of {density} kg/m³ ({:.2} kg in all)",
+            model.total_mass()
+        );
+        // A generated ragdoll's fingers weigh grams: undamped, they spin.
+        joint_damping = joint_damping.or(Some(0.05));
+    }
+    if let Some(d) = joint_damping {
+        for j in model.joints.iter_mut().skip(1) {
+            if j.kind != JointKind::Floating {
+                j.damping = d;
+            }
+        }
+    }
+    // BVH and glTF are y-up; robots and MJCF z-up.
+    let y_up = match m.get_one::<String>("up").map(String::as_str) {
+        Some("y") => true,
+        Some(_) => false,
+        None => src.bvh.is_some() || label.ends_with(".gltf") || label.ends_with(".glb"),
+    };
+    let up = if y_up { Vec3::Y } else { Vec3::Z };
+    model.gravity = up.scale(-model.gravity.norm());
+    let mut obstacles = src.obstacles.clone();
+    let has_plane = obstacles
+        .iter()
+        .any(|o| matches!(o, Obstacle::Plane { .. }));
+    if m.get_flag("ground") && !has_plane {
+        obstacles.push(Obstacle::Plane {
+            normal: up,
+            offset: 0.0,
+        });
+    }
+    for b in m.get_many::<String>("box").into_iter().flatten() {
+        obstacles.push(parse_box(b)?);
+    }
+    let options = ContactOptions {
+        dt,
+        self_collision: m.get_flag("self-collision"),
+        friction: number(m, "friction", 0.0, 1e3)?.unwrap_or(0.8),
+        restitution: number(m, "restitution", 0.0, 1.0)?.unwrap_or(0.0),
+        damping: !m.get_flag("no-damping"),
+        ..Default::default()
+    };
+    let (mut q0, mut v0) = match (m.get_one::<f64>("from-clip"), &bvh) {
+        (Some(&t), Some(_)) => {
+            let (b, skeleton) = src.bvh.as_deref().ok_or_else(|| anyhow!("no BVH"))?;
+            let clip = b.clip(skeleton).map_err(|e| anyhow!("{label}: {e}"))?;
+            clip.state_at(&model, t, Interpolation::Linear, 1.0 / 120.0)
+                .map_err(|e| anyhow!("{e}"))?
+        }
+        (Some(_), None) => bail!("--from-clip needs a BVH file as the model"),
+        (None, _) => (
+            src.initial_q
+                .clone()
+                .unwrap_or_else(|| configuration::neutral(&model)),
+            vec![0.0; model.nv],
+        ),
+    };
+    if let Some(v) = json_arg(m, "q0")? {
+        q0 = q_from_json(&model, &v).map_err(|e| anyhow!("--q0: {e}"))?;
+    }
+    if let Some(v) = json_arg(m, "v0")? {
+        v0 = v_from_json(&model, "v0", &v).map_err(|e| anyhow!("--v0: {e}"))?;
+    }
+    if let Some(h) = number(m, "drop", -1e6, 1e6)? {
+        let Some(root) = model.joints.iter().find(|j| j.kind == JointKind::Floating) else {
+            bail!("--drop needs a floating base (--floating-base, or a free joint in the file)");
+        };
+        q0[root.idx_q + if y_up { 1 } else { 2 }] += h;
+    }
+    let mut sim = ContactSimulation::new(&model, geometry, obstacles, options, q0, v0)
+        .map_err(|e| anyhow!("{label}: {e}"))?;
+    for p in m.get_many::<String>("push").into_iter().flatten() {
+        sim.add_push(parse_push(&model, &label, p)?)
+            .map_err(|e| anyhow!("--push `{p}`: {e}"))?;
+    }
+    if sim.options.self_collision {
+        // Shapes that overlap at the start (capsules meeting at a joint) are
+        // meant to: they are not tested against each other.
+        sim.drop_overlapping_pairs().map_err(|e| anyhow!("{e}"))?;
+    }
+    let every = (*m.get_one::<u32>("every").unwrap_or(&1)).max(1) as u64;
+    let out_path = m
+        .get_one::<String>("out")
+        .map(String::as_str)
+        .unwrap_or("-");
+    let as_bvh = out_path.ends_with(".bvh");
+    let mut frames: Vec<Real> = Vec::new();
+    let sink: Box<dyn Write> = if out_path == "-" {
+        Box::new(std::io::stdout().lock())
+    } else {
+        Box::new(
+            std::fs::File::create(out_path)
+                .with_context(|| format!("{out_path}: cannot create"))?,
+        )
+    };
+    let mut out = BufWriter::new(sink);
+    let mut record = |sim: &mut ContactSimulation, out: &mut BufWriter<Box<dyn Write>>| {
+        if as_bvh {
+            frames.extend_from_slice(&sim.q);
+            return Ok(());
+        }
+        write_line(sim, out)
+    };
+    record(&mut sim, &mut out)?;
+    let started = Instant::now();
+    let mut deepest: Real = 0.0;
+    for k in 1..=steps as u64 {
+        sim.step().map_err(|e| anyhow!("{label}: {e}"))?;
+        for c in sim.contacts() {
+            if matches!(c.contact.other, Other::Obstacle(_)) {
+                deepest = deepest.max(c.contact.depth);
+            }
+        }
+        if k % every == 0 || k == steps as u64 {
+            record(&mut sim, &mut out)?;
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    if as_bvh {
+        let frame_time = dt * every as Real;
+        let clip =
+            kinetree::animation::Clip::from_frames(&model, "simulation", 0.0, frame_time, &frames)
+                .map_err(|e| anyhow!("{e}"))?;
+        let written = match (bvh, src.bvh.as_deref()) {
+            (Some((_, scale)), Some((b, skeleton))) => {
+                let mut warnings = Vec::new();
+                let mut back = b
+                    .resampled(
+                        skeleton,
+                        &clip,
+                        frame_time,
+                        Interpolation::Linear,
+                        &mut warnings,
+                    )
+                    .map_err(|e| anyhow!("{e}"))?;
+                back.scale(1.0 / scale);
+                back
+            }
+            _ => Bvh::from_model(
+                &model,
+                &clip,
+                &BvhFromModelOptions {
+                    frame_time,
+                    interpolation: Interpolation::Linear,
+                    scale: 1.0,
+                },
+            )
+            .map_err(|e| anyhow!("{e}"))?,
+        };
+        out.write_all(write_bvh(&written).as_bytes())?;
+    }
+    out.flush()?;
+    let energy = sim.energy().map_err(|e| anyhow!("{e}"))?;
+    eprintln!(
+        "simulated {:.3} s in {steps} steps of {dt} s: {:.2} µs/step ({:.0}× real time), \
+         {} self-collision pairs, deepest floor contact {:.2e} m, energy {energy:.4} J, pushes did {:.4} J",
+        sim.t,
+        wall / steps * 1e6,
+        sim.t / wall.max(1e-12),
+        sim.pair_count(),
+        deepest,
+        sim.push_work,
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn json_arg(m: &ArgMatches, name: &str) -> anyhow::Result<Option<Value>> {
+    m.get_one::<String>(name)
+        .map(|t| serde_json::from_str(t).map_err(|e| anyhow!("--{name}: not JSON: {e}")))
+        .transpose()
+}
+
+/// `{"t", "q", "v", "energy", "contacts": [{"link", "shape", "other", "point", "normal", "depth", "force"}]}`.
+fn write_line(sim: &mut ContactSimulation, out: &mut impl Write) -> anyhow::Result<()> {
+    let model = sim.model;
+    let energy = sim.energy().map_err(|e| anyhow!("{e}"))?;
+    let slop = sim.options.slop;
+    let contacts: Vec<Value> = sim
+        .contacts()
+        .iter()
+        .filter(|c| c.contact.depth > -slop || c.force.norm() > 0.0)
+        .map(|c| {
+            let k = &c.contact;
+            let collider = &sim.geometry.colliders[k.collider];
+            let other = match k.other {
+                Other::Collider(o) => {
+                    let oc = &sim.geometry.colliders[o];
+                    json!({"link": link_of(model, oc), "shape": oc.name})
+                }
+                Other::Obstacle(o) => match sim.obstacles[o] {
+                    Obstacle::Plane { .. } => json!({"obstacle": o, "kind": "plane"}),
+                    Obstacle::Box { .. } => json!({"obstacle": o, "kind": "box"}),
+                },
+            };
+            json!({
+                "link": link_of(model, collider),
+                "shape": collider.name,
+                "other": other,
+                "point": k.point.0,
+                "normal": k.normal.0,
+                "depth": k.depth,
+                "force": c.force.0,
+            })
+        })
+        .collect();
+    let line = json!({
+        "t": sim.t,
+        "q": q_to_json(model, &sim.q),
+        "v": v_to_json(model, &sim.v),
+        "energy": energy,
+        "contacts": contacts,
+    });
+    serde_json::to_writer(&mut *out, &line)?;
+    out.write_all(b"\n")?;
+    Ok(())
+}
