@@ -1294,3 +1294,120 @@ fn gltf_sample_and_skin_match_the_reference() {
         &["/nonexistent.glb", "cannot read"],
     );
 }
+
+#[test]
+fn simulate_with_contacts_writes_contacts_and_refuses_bad_input() {
+    // A floating humanoid (built in, bone capsules) dropped onto the ground.
+    let o = kinetree(
+        &[
+            "simulate",
+            "builtin:humanoid",
+            "--floating-base",
+            "--ground",
+            "--self-collision",
+            "--drop",
+            "1.2",
+            "--duration",
+            "1.5",
+            "--dt",
+            "0.002",
+            "--every",
+            "250",
+            "--push",
+            "chest:0,40,0@0.2-0.3",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<Value> = stdout(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 4, "t = 0, 0.5, 1, 1.5");
+    let last = lines.last().unwrap();
+    assert!((last["t"].as_f64().unwrap() - 1.5).abs() < 1e-9);
+    let contacts = last["contacts"].as_array().unwrap();
+    assert!(!contacts.is_empty(), "lying on the ground: {last}");
+    for c in contacts {
+        for key in ["link", "shape", "point", "normal", "depth", "force"] {
+            assert!(c.get(key).is_some(), "{key} missing in {c}");
+        }
+        assert!(c["depth"].as_f64().unwrap() < 2e-3, "{c}");
+    }
+    let err = stderr(&o);
+    assert!(
+        err.contains("µs/step") && err.contains("pushes did"),
+        "{err}"
+    );
+    // A sphere-less BVH skeleton becomes a ragdoll written back as BVH.
+    if let Some(c) = corpus() {
+        let bvh = c.join("bvh/01_01.bvh");
+        let out = std::env::temp_dir().join("kinetree-ragdoll.bvh");
+        let o = kinetree(
+            &[
+                "simulate",
+                bvh.to_str().unwrap(),
+                "--ground",
+                "--from-clip",
+                "0.5",
+                "--duration",
+                "0.5",
+                "--dt",
+                "0.002",
+                "--every",
+                "5",
+                "-o",
+                out.to_str().unwrap(),
+            ],
+            None,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).contains("capsules along the bones"));
+        let info = kinetree(&["info", out.to_str().unwrap()], None);
+        assert!(stdout(&info).contains("51 frames"), "{}", stdout(&info));
+    }
+    let sim = |extra: &[&str]| {
+        let mut a = vec![
+            "simulate",
+            "builtin:humanoid",
+            "--floating-base",
+            "--ground",
+            "--duration",
+            "0.1",
+        ];
+        a.extend_from_slice(extra);
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let check = |extra: &[&str], needles: &[&str]| {
+        let a = sim(extra);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        fails_with(&a, None, needles);
+    };
+    check(&["--dt", "0"], &["--dt", "positive"]);
+    check(&["--dt", "-0.001"], &["--dt"]);
+    check(
+        &["--dt", "0.001", "--push", "chest:nan,0,0@0-1"],
+        &["--push", "finite"],
+    );
+    check(
+        &["--dt", "0.001", "--push", "nose:1,0,0@0-1"],
+        &["no link or frame named `nose`"],
+    );
+    check(
+        &["--dt", "0.001", "--push", "chest:1,0,0@1-0"],
+        &["ends before it starts"],
+    );
+    check(
+        &["--dt", "0.001", "--push", "chest:1,0@0-1"],
+        &["three numbers"],
+    );
+    check(
+        &["--dt", "0.001", "--capsule-radius", "-0.1"],
+        &["--capsule-radius"],
+    );
+    check(&["--dt", "0.001", "--restitution", "2"], &["--restitution"]);
+    check(
+        &["--dt", "0.001", "--box", "0,0,0,1,-1,1"],
+        &["half extents must be positive"],
+    );
+}

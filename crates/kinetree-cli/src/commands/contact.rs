@@ -189,8 +189,16 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
             "warning: {label}: no masses; the shapes are solids of {density} kg/m³ ({:.2} kg in all)",
             model.total_mass()
         );
-        // A generated ragdoll's fingers weigh grams: undamped, they spin.
-        joint_damping = joint_damping.or(Some(0.05));
+    }
+    let undamped = model.joints[1..]
+        .iter()
+        .all(|j| j.kind == JointKind::Floating || j.damping == 0.0);
+    if undamped && joint_damping.is_none() {
+        // Light feet and fingers on free ball joints flop and spin without it.
+        eprintln!(
+            "warning: {label}: no joint damping; 0.05 N·m·s/rad taken (--joint-damping 0 for none)"
+        );
+        joint_damping = Some(0.05);
     }
     if let Some(d) = joint_damping {
         for j in model.joints.iter_mut().skip(1) {
