@@ -66,6 +66,7 @@ fn a_dropped_sphere_comes_to_rest_at_its_radius() {
     for dt in [5e-4, 1e-3, 5e-3] {
         let (h, lowest) = simulate_drop(0.0, dt);
         let last = *h.last().unwrap();
+        eprintln!("dt {dt}: rests at {last:.6} m, lowest {lowest:.6} m");
         assert!((last - 0.1).abs() <= 1e-3, "dt {dt}: rests at {last}");
         assert!(lowest >= 0.1 - 1e-3, "dt {dt}: sank to {lowest}");
     }
@@ -86,6 +87,7 @@ fn a_dropped_sphere_rebounds_to_e_squared_h() {
         }
         let rebound = apex - 0.1;
         let expected = e * e * 1.0;
+        eprintln!("e {e}: rebound {rebound:.5} m, e²h {expected:.5} m");
         assert!(
             (rebound - expected).abs() <= 0.02 * expected,
             "e {e}: rebound {rebound}, expected {expected}"
@@ -130,6 +132,7 @@ fn a_sliding_box_stops_after_v0_squared_over_2_mu_g() {
     for (mu, v0, dt) in [(0.5, 2.0, 1e-3), (0.3, 1.5, 5e-3), (0.8, 3.0, 5e-4)] {
         let d = slide(mu, v0, dt);
         let expected = v0 * v0 / (2.0 * mu * G);
+        eprintln!("μ {mu}, v0 {v0}, dt {dt}: stops after {d:.5} m, v0²/2μg {expected:.5} m");
         assert!(
             (d - expected).abs() <= 0.02 * expected,
             "μ {mu}, v0 {v0}, dt {dt}: {d} m, expected {expected}"
@@ -178,6 +181,7 @@ fn a_box_sticks_on_a_slope_below_atan_mu_and_slides_above() {
     let angle = critical + 0.1;
     let slid = on_slope(angle, mu, 1.0);
     let expected = 0.5 * G * (angle.sin() - mu * angle.cos());
+    eprintln!("slope: {still:.2e} m below, {slid:.5} m above (free {expected:.5} m)");
     assert!(
         (slid - expected).abs() <= 0.03 * expected,
         "slid {slid} m above the friction angle, expected {expected}"

@@ -14,7 +14,8 @@
 //!    non-negative and complementary to that speed, and the friction impulse
 //!    lies in the Coulomb disc `|λ_t| ≤ μ λ_n` opposing the sliding.
 //!    Joint limits are one-sided rows of the same kind. Solved by projected
-//!    Gauss–Seidel on the Delassus matrix `A = J M⁻¹ Jᵀ`;
+//!    Gauss–Seidel on `A = J M̃⁻¹ Jᵀ`, worked in velocity space with the
+//!    tree-sparse factor of `M̃`, warm-started from the last step's impulses;
 //! 4. `q ← q ⊕ dt v⁺`.
 //!
 //! Each Gauss–Seidel update minimises the kinetic energy of `v⁺` over one
