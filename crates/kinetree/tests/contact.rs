@@ -268,8 +268,16 @@ fn a_pushed_arm_stops_at_the_torso() {
         let mut deepest: Real = 0.0;
         let mut touched = false;
         let mut lowest: Real = 0.0;
+        let start = sim.energy().unwrap();
         for _ in 0..1000 {
             sim.step().unwrap();
+            // The push's work is the only energy coming in.
+            let e = sim.energy().unwrap();
+            assert!(
+                e <= start + sim.push_work + 1e-9,
+                "{e} J > {start} + {} J",
+                sim.push_work
+            );
             lowest = lowest.min(sim.q[1]);
             for c in sim.contacts() {
                 deepest = deepest.max(c.contact.depth);
