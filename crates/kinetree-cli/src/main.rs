@@ -186,6 +186,31 @@ fn cli() -> Command {
                 .arg(Arg::new("out").long("out").short('o').value_name("FILE").default_value("-").help("output JSON-lines file; - for stdout")),
         )
         .subcommand(
+            Command::new("render")
+                .about("Draws a pose, or a strip of a BVH clip's frames, to PNG or SVG")
+                .arg(model_arg())
+                .arg(floating_arg())
+                .arg(Arg::new("q").long("q").value_name("JSON").help("joint values keyed by name (default neutral, or the clip's first frame)"))
+                .arg(Arg::new("time").long("time").value_name("T").allow_negative_numbers(true).help("a clip's pose at T seconds"))
+                .arg(Arg::new("times").long("times").value_name("LIST").help("a strip: a clip's poses at these times (s), comma-separated"))
+                .arg(Arg::new("frames").long("frames").value_name("LIST").help("a strip: a BVH clip's frames by index, comma-separated"))
+                .arg(Arg::new("camera").long("camera").value_name("VIEW").default_value("iso").help("front, side, back, top, iso, or AZ,EL in degrees"))
+                .arg(Arg::new("size").long("size").value_name("WxH").default_value("800x600").help("pixels per panel"))
+                .arg(Arg::new("up").long("up").value_parser(["y", "z"]).help("the up axis (default y for BVH and glTF, z otherwise)"))
+                .arg(Arg::new("axes").long("axes").action(ArgAction::SetTrue).help("draw each joint's axes (x red, y green, z blue)"))
+                .arg(Arg::new("labels").long("labels").action(ArgAction::SetTrue).help("name the joints"))
+                .arg(Arg::new("no-grid").long("no-grid").action(ArgAction::SetTrue).help("no floor grid"))
+                .arg(Arg::new("out").long("out").short('o').value_name("OUT.png|OUT.svg").required(true)),
+        )
+        .subcommand(
+            Command::new("plot")
+                .about("Plots a BVH clip's joint angles over time (degrees), keys marked, to PNG or SVG")
+                .arg(model_arg())
+                .arg(Arg::new("joints").long("joints").value_name("LIST").help("joint names, comma-separated (default the first nine rotation channels)"))
+                .arg(Arg::new("size").long("size").value_name("WxH").default_value("1000x500"))
+                .arg(Arg::new("out").long("out").short('o').value_name("OUT.png|OUT.svg").required(true)),
+        )
+        .subcommand(
             Command::new("inverse-dynamics")
                 .about("Torques along a motion: lines {\"t\", \"q\"} in, {\"t\", \"tau\", \"v\", \"a\"} out")
                 .arg(model_arg())
@@ -316,6 +341,8 @@ fn run(matches: &ArgMatches) -> anyhow::Result<ExitCode> {
         Some(("ik-bench", m)) => commands::ik::run_ik_bench(m),
         Some(("dynamics", m)) => commands::dynamics::run_dynamics(m),
         Some(("simulate", m)) => commands::dynamics::run_simulate(m),
+        Some(("render", m)) => commands::render::run_render(m),
+        Some(("plot", m)) => commands::render::run_plot(m),
         Some(("inverse-dynamics", m)) => commands::dynamics::run_inverse_dynamics(m),
         _ => Ok(ExitCode::from(2)),
     }

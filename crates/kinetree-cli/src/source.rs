@@ -17,6 +17,8 @@ pub struct Source {
     /// Collision shapes and obstacles the file states (URDF, MJCF).
     pub geometry: Geometry,
     pub obstacles: Vec<Obstacle>,
+    /// Where shapes stand in for what the file states (printed by `simulate`).
+    pub collision_warnings: Vec<Warning>,
     /// The configuration the file starts from, where it states one (MJCF).
     pub initial_q: Option<Vec<f64>>,
 }
@@ -79,6 +81,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             bvh: None,
             geometry: Geometry::default(),
             obstacles: Vec::new(),
+            collision_warnings: Vec::new(),
             initial_q: None,
         });
     }
@@ -103,6 +106,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 bvh: Some(Box::new((bvh, skeleton))),
                 geometry: Geometry::default(),
                 obstacles: Vec::new(),
+                collision_warnings: Vec::new(),
                 initial_q: None,
             })
         }
@@ -125,6 +129,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 bvh: None,
                 geometry: Geometry::default(),
                 obstacles: Vec::new(),
+                collision_warnings: Vec::new(),
                 initial_q: None,
             })
         }
@@ -142,6 +147,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 bvh: None,
                 geometry: loaded.geometry,
                 obstacles: loaded.obstacles,
+                collision_warnings: loaded.collision_warnings,
                 initial_q: loaded.initial_q,
             })
         }
@@ -173,6 +179,7 @@ fn load_mjcf(spec: &str, text: &str, floating_base: bool) -> anyhow::Result<Sour
         bvh: None,
         geometry: loaded.geometry,
         obstacles: loaded.obstacles,
+        collision_warnings: loaded.collision_warnings,
         initial_q: loaded.initial_q,
     })
 }

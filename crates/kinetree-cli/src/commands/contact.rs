@@ -158,6 +158,9 @@ fn bvh_in_metres(src: &mut Source, m: &ArgMatches) -> anyhow::Result<Option<(Bvh
 
 pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
     let label = src.label.clone();
+    for w in &src.collision_warnings {
+        eprintln!("warning: {label}: {w}");
+    }
     let bvh = bvh_in_metres(&mut src, m)?;
     let mut model = src.model.clone();
     let dt = *m.get_one::<f64>("dt").unwrap_or(&1e-3);

@@ -9,3 +9,4 @@ pub mod gltf;
 pub mod ik;
 pub mod info;
 pub mod kinematics;
+pub mod render;

@@ -1,4 +1,4 @@
-//! A pixel canvas: filled rectangles, lines, and text in a 5×7 bitmap font,
+//! A pixel canvas: filled rectangles, lines, discs, and text in a 5×7 bitmap font,
 //! enough for plots and skeleton drawings without a graphics library.
 
 pub type Rgb = [u8; 3];
@@ -28,11 +28,11 @@ fn glyph(c: char) -> [u8; 7] {
         '9' => [0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C],
         '.' => [0, 0, 0, 0, 0, 0x0C, 0x0C],
         ',' => [0, 0, 0, 0, 0x0C, 0x04, 0x08],
-        '-' => [0, 0, 0, 0x1F, 0, 0, 0],
+        '-' | '−' => [0, 0, 0, 0x1F, 0, 0, 0],
         '+' => [0, 0x04, 0x04, 0x1F, 0x04, 0x04, 0],
         ':' => [0, 0x0C, 0x0C, 0, 0x0C, 0x0C, 0],
-        '(' => [0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02],
-        ')' => [0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08],
+        '(' | '[' => [0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02],
+        ')' | ']' => [0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08],
         '/' => [0, 0x01, 0x02, 0x04, 0x08, 0x10, 0],
         '=' => [0, 0, 0x1F, 0, 0x1F, 0, 0],
         'a' => [0, 0, 0x0E, 0x01, 0x0F, 0x11, 0x0F],
@@ -55,12 +55,17 @@ fn glyph(c: char) -> [u8; 7] {
         'r' => [0, 0, 0x16, 0x19, 0x10, 0x10, 0x10],
         's' => [0, 0, 0x0E, 0x10, 0x0E, 0x01, 0x1E],
         't' => [0x08, 0x08, 0x1C, 0x08, 0x08, 0x09, 0x06],
-        'u' => [0, 0, 0x11, 0x11, 0x11, 0x13, 0x0D],
+        'u' | 'µ' => [0, 0, 0x11, 0x11, 0x11, 0x13, 0x0D],
         'v' => [0, 0, 0x11, 0x11, 0x11, 0x0A, 0x04],
         'w' => [0, 0, 0x11, 0x11, 0x15, 0x15, 0x0A],
-        'x' => [0, 0, 0x11, 0x0A, 0x04, 0x0A, 0x11],
+        'x' | '×' => [0, 0, 0x11, 0x0A, 0x04, 0x0A, 0x11],
         'y' => [0, 0, 0x11, 0x11, 0x0F, 0x01, 0x0E],
         'z' => [0, 0, 0x1F, 0x02, 0x04, 0x08, 0x1F],
+        '_' => [0, 0, 0, 0, 0, 0, 0x1F],
+        '%' => [0x18, 0x19, 0x02, 0x04, 0x08, 0x13, 0x03],
+        '°' => [0x0C, 0x12, 0x12, 0x0C, 0, 0, 0],
+        '²' => glyph('2'),
+        '³' => glyph('3'),
         'A'..='Z' => glyph(c.to_ascii_lowercase()),
         _ => [0; 7],
     }
@@ -108,6 +113,35 @@ impl Canvas {
                 (y0 + t * (y1 - y0)).round() as i64,
             );
             self.fill_rect(x - half, y - half, width.max(1), width.max(1), c);
+        }
+    }
+
+    /// A filled disc.
+    pub fn disc(&mut self, (cx, cy): (f64, f64), r: f64, c: Rgb) {
+        if !(cx.is_finite() && cy.is_finite() && r.is_finite()) {
+            return;
+        }
+        let r = r.clamp(0.0, 10_000.0);
+        let (x0, x1) = ((cx - r).floor() as i64, (cx + r).ceil() as i64);
+        let (y0, y1) = ((cy - r).floor() as i64, (cy + r).ceil() as i64);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let (dx, dy) = (x as f64 - cx, y as f64 - cy);
+                if dx * dx + dy * dy <= r * r {
+                    self.set(x, y, c);
+                }
+            }
+        }
+    }
+
+    /// The color at (x, y), if inside.
+    #[cfg(test)]
+    pub fn get(&self, x: i64, y: i64) -> Option<Rgb> {
+        if x >= 0 && y >= 0 && (x as u32) < self.width && (y as u32) < self.height {
+            let i = 3 * (y as usize * self.width as usize + x as usize);
+            Some([self.pixels[i], self.pixels[i + 1], self.pixels[i + 2]])
+        } else {
+            None
         }
     }
 

@@ -1,4 +1,7 @@
-//! Pictures: a pixel canvas and PNG files, written by kinetree itself.
+//! Pictures: a pixel canvas, PNG and SVG files, skeleton drawings through
+//! cameras, all written by kinetree itself.
 
 pub mod canvas;
+pub mod drawing;
 pub mod png;
+pub mod skeleton;

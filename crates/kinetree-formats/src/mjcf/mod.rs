@@ -982,6 +982,7 @@ impl Reader {
             warnings: self.warnings,
             geometry,
             obstacles: self.obstacles,
+            collision_warnings: Vec::new(),
             initial_q: Some(initial),
         })
     }

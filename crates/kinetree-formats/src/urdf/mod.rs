@@ -33,6 +33,9 @@ pub struct Loaded {
     pub geometry: Geometry,
     /// Fixed obstacles the file states (MJCF planes and boxes of the world body).
     pub obstacles: Vec<Obstacle>,
+    /// What collision shapes stand in for (URDF meshes): shown by the tools
+    /// that collide, not by every reader of the file.
+    pub collision_warnings: Vec<Warning>,
     /// The configuration the file starts from where it states one (MJCF:
     /// free bodies where `pos` and `quat` put them); otherwise neutral.
     pub initial_q: Option<Vec<Real>>,
@@ -69,12 +72,14 @@ pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseErro
             .or_else(|| e.link.and_then(|l| link_nodes.get(l)));
         ParseError::new(node.map(|n| reader.pos(*n)), e.problem.to_string())
     })?;
-    let geometry = collision_geometry(&model, &reader.collisions, &mut reader.warnings);
+    let mut collision_warnings = Vec::new();
+    let geometry = collision_geometry(&model, &reader.collisions, &mut collision_warnings);
     Ok(Loaded {
         model,
         warnings: reader.warnings,
         geometry,
         obstacles: Vec::new(),
+        collision_warnings,
         initial_q: None,
     })
 }

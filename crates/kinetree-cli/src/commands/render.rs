@@ -1,0 +1,400 @@
+//! `kinetree render` (a pose, or a strip of a clip's frames) and
+//! `kinetree plot` (a clip's joint angles over time), as PNG or SVG.
+
+use std::process::ExitCode;
+
+use anyhow::{anyhow, bail};
+use clap::ArgMatches;
+use kinetree::animation::{Clip, Interpolation, Wrap};
+use kinetree::math::Real;
+use kinetree::model::configuration;
+use kinetree::Data;
+use kinetree_formats::bvh::Channel;
+use kinetree_formats::json::q_from_json;
+
+use super::kinematics::model_spec;
+use crate::picture::canvas::{BLACK, GREY, WHITE};
+use crate::picture::drawing::Drawing;
+use crate::picture::skeleton::{draw, extent, skeleton, Camera, Style, View};
+use crate::source::{self, Source};
+
+/// `WxH`, each within 16 ..= 8192.
+pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
+    let bad = || anyhow!("--size `{s}`: expected WxH in pixels, e.g. 800x600 (16 to 8192 each)");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// Whether the model is y-up: BVH and glTF, unless `--up` says.
+pub fn y_up(m: &ArgMatches, src: &Source) -> bool {
+    match m.get_one::<String>("up").map(String::as_str) {
+        Some(u) => u == "y",
+        None => src.bvh.is_some() || src.label.ends_with(".gltf") || src.label.ends_with(".glb"),
+    }
+}
+
+/// A BVH source's clip.
+pub fn clip_of(src: &Source) -> anyhow::Result<Option<Clip>> {
+    match src.bvh.as_deref() {
+        Some((bvh, skeleton)) => Ok(Some(
+            bvh.clip(skeleton)
+                .map_err(|e| anyhow!("{}: {e}", src.label))?,
+        )),
+        None => Ok(None),
+    }
+}
+
+fn numbers(m: &ArgMatches, name: &str) -> anyhow::Result<Option<Vec<Real>>> {
+    m.get_one::<String>(name)
+        .map(|s| {
+            s.split(',')
+                .map(|p| {
+                    p.trim()
+                        .parse::<Real>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| anyhow!("--{name}: `{p}` is not a finite number"))
+                })
+                .collect()
+        })
+        .transpose()
+}
+
+pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
+    src.print_warnings();
+    let model = &src.model;
+    let out = m
+        .get_one::<String>("out")
+        .ok_or_else(|| anyhow!("-o OUT.png|OUT.svg is required"))?;
+    let (w, h) = parse_size(
+        m.get_one::<String>("size")
+            .map_or("800x600", String::as_str),
+    )?;
+    let view = View::parse(m.get_one::<String>("camera").map_or("iso", String::as_str))?;
+    let style = Style {
+        axes: m.get_flag("axes"),
+        labels: m.get_flag("labels"),
+        grid: !m.get_flag("no-grid"),
+    };
+    let clip = clip_of(&src)?;
+    // The configurations to draw, one panel each.
+    let mut configurations: Vec<(Option<Real>, Vec<Real>)> = Vec::new();
+    let times: Option<Vec<Real>> = match (
+        numbers(m, "time")?,
+        numbers(m, "times")?,
+        numbers(m, "frames")?,
+    ) {
+        (Some(t), None, None) | (None, Some(t), None) => Some(t),
+        (None, None, Some(frames)) => {
+            let Some(b) = src.bvh.as_deref() else {
+                bail!("--frames needs a BVH clip; give --q for a model");
+            };
+            let ft = b.0.frame_time;
+            Some(frames.iter().map(|f| f * ft).collect())
+        }
+        (None, None, None) => None,
+        _ => bail!("give one of --time, --times or --frames"),
+    };
+    match (times, &clip) {
+        (Some(ts), Some(clip)) => {
+            if ts.len() > 64 {
+                bail!("at most 64 frames in a strip, got {}", ts.len());
+            }
+            for t in ts {
+                let mut q = vec![0.0; model.nq];
+                clip.sample(model, t, Interpolation::Linear, Wrap::Clamp, &mut q)
+                    .map_err(|e| anyhow!("{e}"))?;
+                configurations.push((Some(t), q));
+            }
+        }
+        (Some(_), None) => {
+            bail!("--time, --times and --frames need a clip (a BVH file); give --q for a model")
+        }
+        (None, _) => {
+            let q = match m.get_one::<String>("q") {
+                Some(text) => {
+                    let v: serde_json::Value =
+                        serde_json::from_str(text).map_err(|e| anyhow!("--q: not JSON: {e}"))?;
+                    q_from_json(model, &v).map_err(|e| anyhow!("--q: {e}"))?
+                }
+                None => match &clip {
+                    Some(c) => {
+                        let mut q = vec![0.0; model.nq];
+                        c.sample(model, c.start(), Interpolation::Linear, Wrap::Clamp, &mut q)
+                            .map_err(|e| anyhow!("{e}"))?;
+                        q
+                    }
+                    None => src
+                        .initial_q
+                        .clone()
+                        .unwrap_or_else(|| configuration::neutral(model)),
+                },
+            };
+            configurations.push((None, q));
+        }
+    }
+    let mut data = Data::new(model);
+    let skeletons: Vec<_> = configurations
+        .iter()
+        .map(|(_, q)| skeleton(model, &mut data, q))
+        .collect::<Result<_, _>>()?;
+    let all: Vec<_> = skeletons
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .collect();
+    let size = extent(&all);
+    let n = skeletons.len() as u32;
+    let mut d = Drawing::new(w * n, h, WHITE);
+    let up = y_up(m, &src);
+    for (k, (s, (t, _))) in skeletons.iter().zip(&configurations).enumerate() {
+        let origin = ((k as u32 * w) as Real, 0.0);
+        // Every panel frames the points of all frames, so they compare.
+        let cam = Camera::framing(view, up, &all, (w, h), origin);
+        draw(&mut d, &cam, s, style, size);
+        if let Some(t) = t {
+            d.text((origin.0 + 8.0, 8.0), &format!("t = {t:.3} s"), 14.0, BLACK);
+        }
+        if k > 0 {
+            d.line((origin.0, 0.0), (origin.0, h as Real), 1.0, GREY);
+        }
+    }
+    d.write(out)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+const SERIES: [[u8; 3]; 8] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [23, 190, 207],
+];
+
+/// "Nice" tick values covering [lo, hi].
+fn ticks(lo: Real, hi: Real) -> Vec<Real> {
+    let raw = ((hi - lo) / 5.0).max(1e-12);
+    let magnitude = (10.0 as Real).powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|k| k * magnitude)
+        .find(|s| *s >= raw)
+        .unwrap_or(raw);
+    let mut t = (lo / step).ceil() * step;
+    let mut out = Vec::new();
+    while t <= hi + 1e-9 * step && out.len() < 50 {
+        out.push(if t.abs() < 1e-12 * step { 0.0 } else { t });
+        t += step;
+    }
+    out
+}
+
+pub fn run_plot(m: &ArgMatches) -> anyhow::Result<ExitCode> {
+    let spec = model_spec(m);
+    let src = source::load(spec, false)?;
+    src.print_warnings();
+    let Some((bvh, _)) = src.bvh.as_deref() else {
+        bail!("{spec}: plot needs a clip (a BVH file)");
+    };
+    let out = m
+        .get_one::<String>("out")
+        .ok_or_else(|| anyhow!("-o OUT.png|OUT.svg is required"))?;
+    let (w, h) = parse_size(
+        m.get_one::<String>("size")
+            .map_or("1000x500", String::as_str),
+    )?;
+    let wanted: Option<Vec<&str>> = m
+        .get_one::<String>("joints")
+        .map(|s| s.split(',').map(str::trim).collect());
+    if let Some(names) = &wanted {
+        for n in names {
+            if !bvh.joints.iter().any(|j| j.name == *n) {
+                let all: Vec<&str> = bvh.joints.iter().map(|j| j.name.as_str()).collect();
+                bail!(
+                    "{spec}: no joint named `{n}`; joints are: {}",
+                    all.join(", ")
+                );
+            }
+        }
+    }
+    // Rotation channels (degrees) of the chosen joints (default: the first three with rotations).
+    let mut series: Vec<(String, usize)> = Vec::new();
+    for j in &bvh.joints {
+        let chosen = wanted.as_ref().is_none_or(|w| w.contains(&j.name.as_str()));
+        for (k, c) in j.channels.iter().enumerate() {
+            if chosen && matches!(c, Channel::Rotation(_)) {
+                series.push((format!("{}.{}", j.name, c.name()), j.channel_start + k));
+            }
+        }
+    }
+    if wanted.is_none() {
+        series.truncate(9);
+    }
+    if series.is_empty() {
+        bail!("{spec}: the chosen joints have no rotation channels");
+    }
+    if series.len() > SERIES.len() * 4 {
+        bail!(
+            "{spec}: {} curves is too many for one plot; choose --joints",
+            series.len()
+        );
+    }
+    let frames = bvh.frame_count;
+    let ft = bvh.frame_time;
+    let duration = (frames.max(1) - 1) as Real * ft;
+    let values = |col: usize| (0..frames).map(move |f| bvh.row(f)[col]);
+    let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
+    for (_, col) in &series {
+        for v in values(*col) {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        bail!("{spec}: no values to plot");
+    }
+    if hi - lo < 1e-9 {
+        lo -= 1.0;
+        hi += 1.0;
+    }
+    let legend_width = series
+        .iter()
+        .map(|(n, _)| Drawing::text_width(n, 14.0))
+        .fold(0.0, Real::max)
+        + 40.0;
+    let (left, right, top, bottom) = (
+        70.0,
+        w as Real - legend_width - 20.0,
+        50.0,
+        h as Real - 50.0,
+    );
+    if right - left < 100.0 {
+        bail!("--size is too small for the legend");
+    }
+    let mut d = Drawing::new(w, h, WHITE);
+    let x_of = |t: Real| left + (right - left) * t / duration.max(1e-12);
+    let y_of = |v: Real| bottom - (bottom - top) * (v - lo) / (hi - lo);
+    d.text((left, 12.0), &format!("{spec}: joint angles"), 14.0, BLACK);
+    for t in ticks(0.0, duration) {
+        d.line((x_of(t), bottom), (x_of(t), top), 1.0, [230, 230, 230]);
+        let label = format!("{t}");
+        d.text(
+            (
+                x_of(t) - Drawing::text_width(&label, 7.0) / 2.0,
+                bottom + 6.0,
+            ),
+            &label,
+            7.0,
+            BLACK,
+        );
+    }
+    for v in ticks(lo, hi) {
+        d.line((left, y_of(v)), (right, y_of(v)), 1.0, [230, 230, 230]);
+        let label = format!("{v}");
+        d.text(
+            (left - 8.0 - Drawing::text_width(&label, 7.0), y_of(v) - 3.0),
+            &label,
+            7.0,
+            BLACK,
+        );
+    }
+    d.line((left, bottom), (right, bottom), 1.5, BLACK);
+    d.line((left, bottom), (left, top), 1.5, BLACK);
+    d.text(
+        ((left + right) / 2.0 - 40.0, bottom + 24.0),
+        "time (s)",
+        14.0,
+        BLACK,
+    );
+    d.text((8.0, top - 16.0), "angle (deg)", 7.0, BLACK);
+    // Keys: the file's frames, marked where they are far enough apart to see.
+    let mark_keys = (right - left) / frames.max(1) as Real >= 4.0;
+    for (k, (name, col)) in series.iter().enumerate() {
+        let color = SERIES[k % SERIES.len()];
+        let pts: Vec<(Real, Real)> = values(*col)
+            .enumerate()
+            .map(|(f, v)| (x_of(f as Real * ft), y_of(v)))
+            .collect();
+        for p in pts.windows(2) {
+            d.line(p[0], p[1], 2.0, color);
+        }
+        if mark_keys {
+            for p in &pts {
+                d.disc(*p, 3.0, color);
+            }
+        }
+        let y = top + 8.0 + 20.0 * k as Real;
+        d.line((right + 15.0, y + 7.0), (right + 35.0, y + 7.0), 3.0, color);
+        d.text((right + 40.0, y), name, 14.0, BLACK);
+    }
+    d.write(out)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::picture::skeleton::{JOINT, ROOT};
+    use kinetree::model::builtin;
+
+    /// The planar arm straight along x: from the front, its root (the first
+    /// joint, at the origin) and tip lie on a horizontal line, drawn where
+    /// the camera puts them.
+    #[test]
+    fn the_root_and_joints_are_drawn_where_the_camera_puts_them() {
+        let model = builtin::planar2();
+        let mut data = Data::new(&model);
+        let s = skeleton(&model, &mut data, &[0.0, 0.0]).unwrap();
+        let view = View::parse("front").unwrap();
+        let cam = Camera::framing(view, false, &s.points, (400, 300), (0.0, 0.0));
+        let mut d = Drawing::new(400, 300, WHITE);
+        draw(&mut d, &cam, &s, Style::default(), extent(&s.points));
+        let c = d.canvas();
+        assert_eq!((c.width, c.height), (400, 300));
+        let (rx, ry) = cam.project(s.points[s.root]);
+        // The arm spans 2 m over 80 % of 400 px, centered: 160 px a metre,
+        // the root 160 px left of the middle.
+        assert!((rx - 40.0).abs() < 1.0, "root at {rx}");
+        assert!((ry - 150.0).abs() < 1.0, "root at {ry}");
+        assert_eq!(c.get(rx.round() as i64, ry.round() as i64), Some(ROOT));
+        let tip = s.points.last().unwrap();
+        let (tx, ty) = cam.project(*tip);
+        assert!(
+            (tx - 360.0).abs() < 1.0 && (ty - 150.0).abs() < 1.0,
+            "tip at {tx}, {ty}"
+        );
+        assert_eq!(c.get(tx.round() as i64, ty.round() as i64), Some(JOINT));
+        // Not blank: bones between.
+        let bone = c.get(((rx + tx) / 2.0) as i64, ty as i64).unwrap();
+        assert_ne!(bone, WHITE);
+        assert_eq!(c.get(5, 5), Some(WHITE));
+        let svg = d.svg();
+        assert!(svg.starts_with("<svg") && svg.contains("<circle") && svg.contains("<line"));
+    }
+
+    #[test]
+    fn sizes_and_views_are_checked() {
+        assert_eq!(parse_size("640x480").unwrap(), (640, 480));
+        for bad in ["640", "0x10", "10x99999", "axb", "-5x5"] {
+            assert!(parse_size(bad).is_err(), "{bad}");
+        }
+        assert!(View::parse("30,20").is_ok());
+        assert!(View::parse("sideways").is_err());
+        assert!(View::parse("0,95").is_err());
+        assert!(View::parse("nan,0").is_err());
+        assert_eq!(
+            ticks(0.0, 1.0),
+            vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]
+        );
+    }
+}
