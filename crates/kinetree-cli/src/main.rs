@@ -203,6 +203,14 @@ fn cli() -> Command {
                 .arg(Arg::new("out").long("out").short('o').value_name("OUT.png|OUT.svg").required(true)),
         )
         .subcommand(
+            Command::new("view")
+                .about("A live view in the browser on 127.0.0.1: orbit, joint sliders, drag a target solved by IK, play a BVH clip")
+                .arg(Arg::new("model").value_name("MODEL").help("a model or BVH clip (default builtin:humanoid)"))
+                .arg(floating_arg())
+                .arg(Arg::new("port").long("port").value_name("N").default_value("8080").value_parser(clap::value_parser!(u16)).help("the port (0: any free one; the address is printed)"))
+                .arg(Arg::new("up").long("up").value_parser(["y", "z"]).help("the up axis (default y for BVH and glTF, z otherwise)")),
+        )
+        .subcommand(
             Command::new("plot")
                 .about("Plots a BVH clip's joint angles over time (degrees), keys marked, to PNG or SVG")
                 .arg(model_arg())
@@ -343,6 +351,7 @@ fn run(matches: &ArgMatches) -> anyhow::Result<ExitCode> {
         Some(("simulate", m)) => commands::dynamics::run_simulate(m),
         Some(("render", m)) => commands::render::run_render(m),
         Some(("plot", m)) => commands::render::run_plot(m),
+        Some(("view", m)) => commands::view::run_view(m),
         Some(("inverse-dynamics", m)) => commands::dynamics::run_inverse_dynamics(m),
         _ => Ok(ExitCode::from(2)),
     }

@@ -10,3 +10,4 @@ pub mod ik;
 pub mod info;
 pub mod kinematics;
 pub mod render;
+pub mod view;

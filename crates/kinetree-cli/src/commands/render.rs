@@ -284,7 +284,10 @@ pub fn run_plot(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let mut d = Drawing::new(w, h, WHITE);
     let x_of = |t: Real| left + (right - left) * t / duration.max(1e-12);
     let y_of = |v: Real| bottom - (bottom - top) * (v - lo) / (hi - lo);
-    d.text((left, 12.0), &format!("{spec}: joint angles"), 14.0, BLACK);
+    let file = std::path::Path::new(spec)
+        .file_name()
+        .map_or(spec.into(), |f| f.to_string_lossy());
+    d.text((left, 12.0), &format!("{file}: joint angles"), 14.0, BLACK);
     for t in ticks(0.0, duration) {
         d.line((x_of(t), bottom), (x_of(t), top), 1.0, [230, 230, 230]);
         let label = format!("{t}");
