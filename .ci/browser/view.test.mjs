@@ -64,7 +64,7 @@ const settle = (page) => page.waitForFunction(() => !window.kinetree.state.busy 
   // The left knee slider moves the left ankle on screen.
   const ankle = await page.evaluate(() => window.kinetree.state.pose.names.indexOf("left_ankle"));
   const before = await page.evaluate((i) => window.kinetree.screenPoint(i), ankle);
-  await page.$eval('input[data-joint="left_knee"]', (el) => {
+  await page.$eval('input[data-joint="left_knee"][data-index]', (el) => {
     el.value = 1.5;
     el.dispatchEvent(new Event("input"));
   });
@@ -90,6 +90,10 @@ const settle = (page) => page.waitForFunction(() => !window.kinetree.state.busy 
   const changed = q0.some((x, k) => Math.abs(x - q1[k]) > 1e-6);
   check(changed, "dragging the target changes the pose");
   check(status1 !== status0 && /error [0-9.]+ mm/.test(status1), `the reported error changes: "${status1}"`);
+  // The workspace of the chosen frame as a point cloud.
+  await page.check("#show-workspace");
+  await page.waitForFunction(() => window.kinetree.state.workspace && window.kinetree.state.workspace.length > 1000);
+  check(true, "the workspace point cloud is shown");
   await page.screenshot({ path: `${outDir}/humanoid-reach.png` });
   check(errors.length === 0, `no console errors (${errors.join("; ")})`);
   await context.close();

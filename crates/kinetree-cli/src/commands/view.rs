@@ -263,7 +263,21 @@ fn route(scene: &mut Scene, method: &str, path: &str, body: &[u8]) -> Reply {
                 ..Default::default()
             };
             // Sized per request: the solver borrows the model, which /api/load replaces.
-            let report = IkSolver::new(scene.model()).solve(&[goal], &q, &options);
+            let model = scene.model();
+            let mut solver = IkSolver::new(model);
+            // A floating base stays put unless asked: the limbs reach, the body does not fly.
+            let hold = v.get("hold_base").and_then(Value::as_bool).unwrap_or(true);
+            let floating = model
+                .joints
+                .iter()
+                .position(|j| j.kind == JointKind::Floating);
+            if let (true, Some(root)) = (hold, floating) {
+                let base = model.frames.iter().position(|f| {
+                    f.parent_joint == root && f.kind == kinetree::model::FrameKind::Body
+                });
+                solver.set_base(base);
+            }
+            let report = solver.solve(&[goal], &q, &options);
             let mut out = scene.pose(&report.q)?;
             out["q"] = json!(report.q);
             out["converged"] = json!(report.converged);

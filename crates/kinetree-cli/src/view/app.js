@@ -136,7 +136,7 @@ function drawGrid() {
   const pts = state.pose.points.map(toZUp);
   const floor = Math.min(0, ...pts.map((p) => p[2]));
   const size = state.camera.distance / 1.6;
-  const step = Math.pow(10, Math.floor(Math.log10(size / 4)));
+  const step = Math.pow(10, Math.floor(Math.log10(size))) / 2;
   const n = Math.ceil(size / step);
   const [cx, cy] = state.camera.center;
   const x0 = Math.round(cx / step) * step;
@@ -220,11 +220,61 @@ function placeTargetAtFrame() {
   if (state.pose) state.target = framePoint().slice();
 }
 
+// A ball joint's quaternion [x, y, z, w] as a rotation vector, and back.
+function quatToVector(q) {
+  const s = Math.hypot(q[0], q[1], q[2]);
+  const angle = 2 * Math.atan2(s, q[3]);
+  const k = s > 1e-12 ? angle / s : 2;
+  return [q[0] * k, q[1] * k, q[2] * k];
+}
+function vectorToQuat(r) {
+  const angle = Math.hypot(r[0], r[1], r[2]);
+  const k = angle > 1e-12 ? Math.sin(angle / 2) / angle : 0.5;
+  return [r[0] * k, r[1] * k, r[2] * k, Math.cos(angle / 2)];
+}
+
 function updateSliders() {
   for (const input of document.querySelectorAll("#sliders input")) {
-    const k = Number(input.dataset.index);
-    input.value = state.q[k];
-    input.nextElementSibling.textContent = Number(state.q[k]).toFixed(2);
+    let value;
+    if (input.dataset.ball !== undefined) {
+      const i = Number(input.dataset.ball);
+      value = quatToVector(state.q.slice(i, i + 4))[Number(input.dataset.axis)];
+    } else {
+      value = state.q[Number(input.dataset.index)];
+    }
+    input.value = value;
+    input.nextElementSibling.textContent = Number(value).toFixed(2);
+  }
+}
+
+function ballSliders(box, j, start) {
+  const r = quatToVector(state.q.slice(start, start + 4));
+  const inputs = [];
+  for (let axis = 0; axis < 3; axis++) {
+    const row = document.createElement("label");
+    row.className = "slider";
+    const name = document.createElement("span");
+    name.textContent = `${j.name} r${"xyz"[axis]}`;
+    const input = document.createElement("input");
+    input.type = "range";
+    input.min = -Math.PI;
+    input.max = Math.PI;
+    input.step = 0.01;
+    input.dataset.ball = start;
+    input.dataset.axis = axis;
+    input.dataset.joint = j.name;
+    input.value = r[axis];
+    const value = document.createElement("span");
+    value.textContent = r[axis].toFixed(2);
+    inputs.push(input);
+    input.addEventListener("input", () => {
+      const v = inputs.map((el) => Number(el.value));
+      state.q.splice(start, 4, ...vectorToQuat(v));
+      value.textContent = Number(input.value).toFixed(2);
+      request(posture);
+    });
+    row.append(name, input, value);
+    box.append(row);
   }
 }
 
@@ -233,7 +283,13 @@ function posture() {
 }
 
 function solve() {
-  const body = { q: state.q, frame: $("frame").value, target: state.target, solver: $("solver").value };
+  const body = {
+    q: state.q,
+    frame: $("frame").value,
+    target: state.target,
+    solver: $("solver").value,
+    hold_base: $("hold-base").checked,
+  };
   return api("POST", "/api/ik", body).then((r) => {
     state.q = r.q;
     updateSliders();
@@ -245,14 +301,18 @@ function solve() {
 }
 
 function buildSliders() {
+  // Translations without limits range over twice the model's farthest point.
+  const reach = Math.max(2, ...state.pose.points.flat().map((x) => 2 * Math.abs(x)));
   const box = $("sliders");
   box.textContent = "";
   for (const j of state.model.joints) {
+    if (j.kind === "spherical") ballSliders(box, j, j.idx_q);
+    if (j.kind === "floating") ballSliders(box, j, j.idx_q + 3);
     for (let k = 0; k < j.nq; k++) {
       if (j.kind === "spherical" || (j.kind === "floating" && k >= 3)) continue;
       let [lo, hi] = j.limits[k];
       const linear = j.kind === "prismatic" || j.kind === "floating";
-      if (lo === null || hi === null) [lo, hi] = linear ? [-2, 2] : [-Math.PI, Math.PI];
+      if (lo === null || hi === null) [lo, hi] = linear ? [-reach, reach] : [-Math.PI, Math.PI];
       const row = document.createElement("label");
       row.className = "slider";
       const name = document.createElement("span");
@@ -303,9 +363,9 @@ async function load(model) {
     $("timeline").value = model.clip.start;
     state.time = model.clip.start;
   }
-  buildSliders();
   const pose = await api("POST", "/api/fk", { q: state.q });
   state.pose = pose;
+  buildSliders();
   frameTheModel();
   showPose(pose);
   window.kinetree.ready = true;
@@ -337,6 +397,9 @@ function showTime() {
       state.q = r.q;
       updateSliders();
       showPose(r);
+      // The target rides with its frame while the clip plays.
+      placeTargetAtFrame();
+      draw();
     }),
   );
 }
