@@ -284,6 +284,8 @@ fn a_pushed_arm_stops_at_the_torso() {
                 touched |= c.contact.depth > -1e-3 && c.force.norm() > 0.0;
             }
         }
+        // The shoulder's limits (±0.2 rad) hold as constraints.
+        assert!(sim.q[0].abs() <= 0.2 + 1e-3, "shoulder at {}", sim.q[0]);
         (lowest, deepest, touched, sim.pair_count())
     };
     let (elbow, deepest, touched, pairs) = run(geometry.clone());
@@ -353,4 +355,31 @@ fn bad_inputs_are_refused_with_a_message() {
         ..nan_push
     };
     assert!(sim.add_push(no_joint).is_err());
+}
+
+#[test]
+fn a_sphere_rests_on_a_static_box() {
+    let (model, geometry) = free_body(Shape::Sphere { radius: 0.1 });
+    let table = Obstacle::Box {
+        pose: Pose::from_translation(Vec3::new(0.0, 0.0, 0.4)),
+        half_extents: Vec3::new(0.5, 0.5, 0.1),
+    };
+    let mut sim = ContactSimulation::new(
+        &model,
+        geometry,
+        vec![Obstacle::GROUND, table],
+        ContactOptions::default(),
+        q_at(Vec3::new(0.05, 0.0, 1.0), Mat3::IDENTITY),
+        vec![0.0; 6],
+    )
+    .unwrap();
+    for _ in 0..2000 {
+        sim.step().unwrap();
+    }
+    // On the table top (z = 0.5), not the floor.
+    assert!((sim.q[2] - 0.6).abs() < 1e-3, "rests at {}", sim.q[2]);
+    assert!(sim
+        .contacts()
+        .iter()
+        .any(|c| c.contact.other == kinetree::collision::Other::Obstacle(1)));
 }
