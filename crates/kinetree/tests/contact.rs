@@ -383,3 +383,62 @@ fn a_sphere_rests_on_a_static_box() {
         .iter()
         .any(|c| c.contact.other == kinetree::collision::Other::Obstacle(1)));
 }
+
+/// kinetree's own humanoid on a floating base, capsules along its bones,
+/// joints damped 0.05 N·m·s/rad (what `kinetree simulate` takes for a model
+/// without damping), dropped from 0.2 m with self-collision: after 3 s (at
+/// 0.5 and 1 ms steps) no shape is more than 1 mm below the floor,
+/// the kinetic energy is below 1e-3 J, and the energy never rose.
+#[test]
+fn the_built_in_humanoid_dropped_from_20_cm_settles() {
+    use kinetree::collision::bone_capsules;
+    use kinetree::model::{builtin, configuration};
+    let mut model = builtin::builder("humanoid").unwrap().build().unwrap();
+    for j in model.joints.iter_mut().skip(2) {
+        j.damping = 0.05;
+    }
+    let geometry = bone_capsules(&model, 0.15).unwrap();
+    let mut q = configuration::neutral(&model);
+    // Neutral, the soles are 1 m below the root; 1.2 m up leaves them 0.2 m above the floor.
+    q[2] = 1.2;
+    // (At 5 ms this light-footed model still rocks at 4 s, above 1e-3 J: not checked.)
+    for (dt, settle) in [(5e-4, 3.0), (1e-3, 3.0)] {
+        let options = ContactOptions {
+            dt,
+            self_collision: true,
+            ..Default::default()
+        };
+        let mut sim = ContactSimulation::new(
+            &model,
+            geometry.clone(),
+            vec![Obstacle::GROUND],
+            options,
+            q.clone(),
+            vec![0.0; model.nv],
+        )
+        .unwrap();
+        sim.drop_overlapping_pairs().unwrap();
+        let start = sim.energy().unwrap();
+        let (mut highest, mut sank): (Real, Real) = (start, 0.0);
+        let mut touched = false;
+        for _ in 0..(settle / dt).round() as usize {
+            sim.step().unwrap();
+            highest = highest.max(sim.energy().unwrap());
+            touched |= !sim.contacts().is_empty();
+            if sim.t > settle - 0.5 {
+                for c in sim.contacts() {
+                    sank = sank.max(c.contact.depth);
+                }
+            }
+        }
+        let ke = sim.kinetic_energy().unwrap();
+        eprintln!("dt {dt}: kinetic energy at {settle} s {ke:.2e} J, deepest {sank:.2e} m, energy {start:.2} → {:.2} J (highest {highest:.2})", sim.energy().unwrap());
+        assert!(touched);
+        assert!(ke < 1e-3, "dt {dt}: kinetic energy {ke} J at {settle} s");
+        assert!(sank <= 1e-3, "dt {dt}: {sank} m into the floor");
+        assert!(
+            highest <= start + 1e-9,
+            "dt {dt}: energy rose to {highest} from {start}"
+        );
+    }
+}
