@@ -148,3 +148,14 @@ pub fn print_out(text: &str) -> std::io::Result<()> {
     out.write_all(b"\n")?;
     out.flush()
 }
+
+/// A buffered writer to `path`, or to stdout for `-`.
+pub fn open_output(path: &str) -> anyhow::Result<std::io::BufWriter<Box<dyn std::io::Write>>> {
+    use anyhow::Context;
+    let sink: Box<dyn std::io::Write> = if path == "-" {
+        Box::new(std::io::stdout().lock())
+    } else {
+        Box::new(std::fs::File::create(path).with_context(|| format!("{path}: cannot create"))?)
+    };
+    Ok(std::io::BufWriter::new(sink))
+}

@@ -5,7 +5,7 @@ use std::io::{BufWriter, Write};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{anyhow, bail, Context};
+use anyhow::{anyhow, bail};
 use clap::ArgMatches;
 use kinetree::animation::Interpolation;
 use kinetree::collision::{bone_capsules, with_collider_inertias, Obstacle, Other};
@@ -284,15 +284,7 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
         .unwrap_or("-");
     let as_bvh = out_path.ends_with(".bvh");
     let mut frames: Vec<Real> = Vec::new();
-    let sink: Box<dyn Write> = if out_path == "-" {
-        Box::new(std::io::stdout().lock())
-    } else {
-        Box::new(
-            std::fs::File::create(out_path)
-                .with_context(|| format!("{out_path}: cannot create"))?,
-        )
-    };
-    let mut out = BufWriter::new(sink);
+    let mut out = crate::batch::open_output(out_path)?;
     let mut record = |sim: &mut ContactSimulation, out: &mut BufWriter<Box<dyn Write>>| {
         if as_bvh {
             frames.extend_from_slice(&sim.q);

@@ -206,15 +206,7 @@ pub fn run_simulate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("out")
         .map(String::as_str)
         .unwrap_or("-");
-    let sink: Box<dyn Write> = if out_path == "-" {
-        Box::new(std::io::stdout().lock())
-    } else {
-        Box::new(
-            std::fs::File::create(out_path)
-                .with_context(|| format!("{out_path}: cannot create"))?,
-        )
-    };
-    let mut out = BufWriter::new(sink);
+    let mut out = crate::batch::open_output(out_path)?;
     let mut sim = Simulation::new(model, options, q0, v0).map_err(|e| anyhow!("{e}"))?;
     let mut write_state = |sim: &mut Simulation| -> anyhow::Result<()> {
         let (q, v, t) = (sim.q.clone(), sim.v.clone(), sim.t);

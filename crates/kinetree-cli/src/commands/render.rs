@@ -15,7 +15,7 @@ use kinetree_formats::json::q_from_json;
 use super::kinematics::model_spec;
 use crate::picture::canvas::{BLACK, GREY, WHITE};
 use crate::picture::drawing::Drawing;
-use crate::picture::skeleton::{draw, extent, skeleton, Camera, Style, View};
+use crate::picture::skeleton::{draw, extent, nice_step, skeleton, Camera, Style, View};
 use crate::source::{self, Source};
 
 /// `WxH`, each within 16 ..= 8192.
@@ -183,13 +183,7 @@ const SERIES: [[u8; 3]; 8] = [
 
 /// "Nice" tick values covering [lo, hi].
 fn ticks(lo: Real, hi: Real) -> Vec<Real> {
-    let raw = ((hi - lo) / 5.0).max(1e-12);
-    let magnitude = (10.0 as Real).powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|k| k * magnitude)
-        .find(|s| *s >= raw)
-        .unwrap_or(raw);
+    let step = nice_step((hi - lo) / 5.0);
     let mut t = (lo / step).ceil() * step;
     let mut out = Vec::new();
     while t <= hi + 1e-9 * step && out.len() < 50 {

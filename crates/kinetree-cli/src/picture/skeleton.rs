@@ -190,6 +190,18 @@ pub struct Style {
     pub grid: bool,
 }
 
+/// The smallest of 1, 2 or 5 × a power of ten that is at least `raw`: grid
+/// spacings and tick steps people read at a glance.
+pub fn nice_step(raw: Real) -> Real {
+    let raw = raw.max(1e-12);
+    let magnitude = (10.0 as Real).powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|k| k * magnitude)
+        .find(|s| *s >= raw)
+        .unwrap_or(raw)
+}
+
 /// A floor grid on the plane `up = height` under the points, in nice steps.
 fn grid(d: &mut Drawing, cam: &Camera, points: &[Vec3], height: Real) {
     let up = cam.world_up;
@@ -205,13 +217,7 @@ fn grid(d: &mut Drawing, cam: &Camera, points: &[Vec3], height: Real) {
         hi = (hi.0.max(p.dot(u)), hi.1.max(p.dot(w)));
     }
     let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-3);
-    let raw = span / 6.0;
-    let magnitude = (10.0 as Real).powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|k| k * magnitude)
-        .find(|s| *s >= raw)
-        .unwrap_or(raw);
+    let step = nice_step(span / 6.0);
     let snap = |x: Real, down: bool| {
         let k = x / step;
         (if down {

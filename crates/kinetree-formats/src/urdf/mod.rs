@@ -7,7 +7,7 @@
 //! the link, with a warning). Ignored quietly: visuals, materials,
 //! transmissions, gazebo and calibration tags. Anything else is a warning.
 
-use kinetree::collision::{Collider, Geometry, Obstacle, Shape};
+use kinetree::collision::{capsule_between, Collider, Geometry, Obstacle, Shape};
 use kinetree::math::{Mat3, Real, Vec3};
 use kinetree::model::{
     JointKind, JointLimits, JointSpec, LinkSpec, MimicSpec, Model, ModelBuilder,
@@ -117,29 +117,15 @@ fn collision_geometry(
                     .iter()
                     .filter(|j| j.parent == joint && joint != 0)
                 {
-                    let bone = child.placement.translation - start;
-                    let length = bone.norm();
-                    if length < 1e-6 {
-                        continue;
+                    let name = format!("{}→{}", c.name, child.name);
+                    let end = child.placement.translation;
+                    if let Some(mut collider) =
+                        capsule_between(&name, joint, start, end, MESH_CAPSULE_RATIO)
+                    {
+                        collider.link = Some(f);
+                        geometry.colliders.push(collider);
+                        added += 1;
                     }
-                    let radius = MESH_CAPSULE_RATIO * length;
-                    let z = bone.scale(1.0 / length);
-                    let placement = Pose::new(
-                        kinetree::collision::rotation_taking_z_to(z),
-                        start + bone.scale(0.5),
-                    );
-                    let mut collider = Collider::new(
-                        &format!("{}→{}", c.name, child.name),
-                        joint,
-                        placement,
-                        Shape::Capsule {
-                            radius,
-                            half_length: (0.5 * length - radius).max(0.0),
-                        },
-                    );
-                    collider.link = Some(f);
-                    geometry.colliders.push(collider);
-                    added += 1;
                 }
                 let message = if added > 0 {
                     format!(

@@ -319,24 +319,10 @@ pub fn bone_capsules(model: &Model, radius_ratio: Real) -> Result<Geometry, Geom
             .position(|f| f.parent_joint == joint && f.kind == FrameKind::Body)
     };
     let mut add = |joint: JointId, name: &str, end: Vec3| {
-        let length = end.norm();
-        if length < 1e-9 {
-            return;
+        if let Some(mut c) = capsule_between(name, joint, Vec3::ZERO, end, radius_ratio) {
+            c.link = body_frame(joint);
+            colliders.push(c);
         }
-        let z = end.scale(1.0 / length);
-        let placement = Pose::new(rotation_taking_z_to(z), end.scale(0.5));
-        let radius = radius_ratio * length;
-        let mut c = Collider::new(
-            name,
-            joint,
-            placement,
-            Shape::Capsule {
-                radius,
-                half_length: (0.5 * length - radius).max(0.0),
-            },
-        );
-        c.link = body_frame(joint);
-        colliders.push(c);
     };
     for j in model.joints.iter().skip(1) {
         if j.parent != 0 {
@@ -360,6 +346,37 @@ pub fn bone_capsules(model: &Model, radius_ratio: Real) -> Result<Geometry, Geom
         colliders,
         excluded: Vec::new(),
     })
+}
+
+/// A capsule on `joint` from `start` to `end` (joint frame) whose ends reach
+/// both points, of radius `radius_ratio` × the length; `None` for a bone
+/// shorter than a micrometre.
+pub fn capsule_between(
+    name: &str,
+    joint: JointId,
+    start: Vec3,
+    end: Vec3,
+    radius_ratio: Real,
+) -> Option<Collider> {
+    let bone = end - start;
+    let length = bone.norm();
+    if length < 1e-6 {
+        return None;
+    }
+    let placement = Pose::new(
+        rotation_taking_z_to(bone.scale(1.0 / length)),
+        start + bone.scale(0.5),
+    );
+    let radius = radius_ratio * length;
+    Some(Collider::new(
+        name,
+        joint,
+        placement,
+        Shape::Capsule {
+            radius,
+            half_length: (0.5 * length - radius).max(0.0),
+        },
+    ))
 }
 
 /// A model whose inertias are those of its colliders as solids of uniform
