@@ -19,6 +19,8 @@ pub struct Source {
     pub obstacles: Vec<Obstacle>,
     /// Where shapes stand in for what the file states (printed by `simulate`).
     pub collision_warnings: Vec<Warning>,
+    /// URDF collision meshes, read by `simulate` only.
+    pub meshes: Vec<kinetree_formats::urdf::MeshCollision>,
     /// The configuration the file starts from, where it states one (MJCF).
     pub initial_q: Option<Vec<f64>>,
 }
@@ -82,6 +84,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             geometry: Geometry::default(),
             obstacles: Vec::new(),
             collision_warnings: Vec::new(),
+            meshes: Vec::new(),
             initial_q: None,
         });
     }
@@ -107,6 +110,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 geometry: Geometry::default(),
                 obstacles: Vec::new(),
                 collision_warnings: Vec::new(),
+                meshes: Vec::new(),
                 initial_q: None,
             })
         }
@@ -130,6 +134,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 geometry: Geometry::default(),
                 obstacles: Vec::new(),
                 collision_warnings: Vec::new(),
+                meshes: Vec::new(),
                 initial_q: None,
             })
         }
@@ -148,6 +153,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 geometry: loaded.geometry,
                 obstacles: loaded.obstacles,
                 collision_warnings: loaded.collision_warnings,
+                meshes: loaded.meshes,
                 initial_q: loaded.initial_q,
             })
         }
@@ -180,6 +186,7 @@ fn load_mjcf(spec: &str, text: &str, floating_base: bool) -> anyhow::Result<Sour
         geometry: loaded.geometry,
         obstacles: loaded.obstacles,
         collision_warnings: loaded.collision_warnings,
+        meshes: loaded.meshes,
         initial_q: loaded.initial_q,
     })
 }
@@ -212,4 +219,42 @@ pub fn frame_named(
             links.join(", ")
         )
     })
+}
+
+/// Opens a mesh a URDF names: `package://PKG/rest` is looked for beside the
+/// URDF and in the folders above it (as `PKG/rest`, then `rest`), `file://`
+/// and absolute paths as they are, others relative to the URDF.
+pub fn read_mesh(urdf: &str, name: &str) -> Result<Vec<u8>, String> {
+    let dir = std::path::Path::new(urdf)
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default();
+    let mut candidates = Vec::new();
+    if let Some(rest) = name.strip_prefix("package://") {
+        let after_package = rest.split_once('/').map_or(rest, |(_, r)| r);
+        let mut d = Some(dir.as_path());
+        for _ in 0..4 {
+            let Some(here) = d else { break };
+            candidates.push(here.join(rest));
+            candidates.push(here.join(after_package));
+            d = here.parent();
+        }
+    } else if let Some(path) = name.strip_prefix("file://") {
+        candidates.push(std::path::PathBuf::from(path));
+    } else {
+        candidates.push(dir.join(name));
+    }
+    for c in &candidates {
+        if let Ok(bytes) = std::fs::read(c) {
+            return Ok(bytes);
+        }
+    }
+    Err(format!(
+        "not found (looked at {})",
+        candidates
+            .iter()
+            .map(|c| c.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    ))
 }

@@ -1631,3 +1631,70 @@ fn readme_images_are_made_by_kinetree() {
     let svg = std::fs::read_to_string(images.join("arm6.svg")).unwrap();
     assert!(svg.contains(r#"width="480" height="360""#) && svg.matches("<circle").count() >= 6);
 }
+
+/// A URDF whose collision is an STL mesh: `simulate` reads the mesh and the
+/// link collides as its bounding box (and rests on the floor by it).
+#[test]
+fn urdf_collision_meshes_collide_as_their_bounding_boxes() {
+    let dir = std::env::temp_dir().join(format!("kinetree-mesh-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    // Two triangles spanning x ∈ [-0.1, 0.1], y ∈ [-0.05, 0.05], z ∈ [-0.025, 0.025].
+    let mut stl = vec![0u8; 80];
+    stl.extend_from_slice(&2u32.to_le_bytes());
+    for tri in [
+        [
+            [-0.1f32, -0.05, -0.025],
+            [0.1, -0.05, -0.025],
+            [0.1, 0.05, 0.025],
+        ],
+        [
+            [-0.1, -0.05, -0.025],
+            [0.1, 0.05, 0.025],
+            [-0.1, 0.05, 0.025],
+        ],
+    ] {
+        stl.extend_from_slice(&[0u8; 12]);
+        for v in tri {
+            for x in v {
+                stl.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        stl.extend_from_slice(&[0, 0]);
+    }
+    std::fs::write(dir.join("meshes/slab.stl"), &stl).unwrap();
+    let urdf = dir.join("slab.urdf");
+    std::fs::write(
+        &urdf,
+        r#"<robot name="slab"><link name="slab">
+  <inertial><mass value="1"/><inertia ixx="0.001" iyy="0.004" izz="0.004"/></inertial>
+  <collision><geometry><mesh filename="package://slab/meshes/slab.stl"/></geometry></collision>
+</link></robot>"#,
+    )
+    .unwrap();
+    let o = kinetree(
+        &[
+            "simulate",
+            urdf.to_str().unwrap(),
+            "--floating-base",
+            "--ground",
+            "--q",
+            r#"{"root_joint": [0, 0, 0.3, 0, 0, 0, 1]}"#,
+            "--duration",
+            "1",
+            "--dt",
+            "0.002",
+            "--every",
+            "500",
+        ],
+        None,
+    );
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("collides as its bounding box (0.200 × 0.100 × 0.050 m)"),
+        "{err}"
+    );
+    let last: Value = serde_json::from_str(stdout(&o).lines().last().unwrap()).unwrap();
+    let z = last["q"]["root_joint"][2].as_f64().unwrap();
+    assert!((z - 0.025).abs() < 1e-3, "rests at {z}");
+}

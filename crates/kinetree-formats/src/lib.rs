@@ -10,6 +10,7 @@ pub mod bvh;
 pub mod diagnostics;
 pub mod gltf;
 pub mod json;
+pub mod mesh;
 pub mod mjcf;
 pub mod urdf;
 

@@ -158,6 +158,13 @@ fn bvh_in_metres(src: &mut Source, m: &ArgMatches) -> anyhow::Result<Option<(Bvh
 
 pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
     let label = src.label.clone();
+    let meshes = std::mem::take(&mut src.meshes);
+    kinetree_formats::urdf::read_collision_meshes(
+        &mut src.geometry,
+        &mut src.collision_warnings,
+        &meshes,
+        &|name| source::read_mesh(&label, name),
+    );
     for w in &src.collision_warnings {
         eprintln!("warning: {label}: {w}");
     }

@@ -983,6 +983,7 @@ impl Reader {
             geometry,
             obstacles: self.obstacles,
             collision_warnings: Vec::new(),
+            meshes: Vec::new(),
             initial_q: Some(initial),
         })
     }

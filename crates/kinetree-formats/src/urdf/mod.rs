@@ -3,8 +3,9 @@
 //!
 //! Read: `<link>` (`<inertial>`), `<joint>` (`origin`, `parent`, `child`,
 //! `axis`, `limit`, `mimic`, `dynamics`), every joint type, `<collision>`
-//! shapes (box, cylinder, sphere, capsule; meshes stand in as capsules along
-//! the link, with a warning). Ignored quietly: visuals, materials,
+//! shapes (box, cylinder, sphere, capsule; a mesh stands in as capsules
+//! along the link until [`read_collision_meshes`] puts its bounding box
+//! there; either way with a warning). Ignored quietly: visuals, materials,
 //! transmissions, gazebo and calibration tags. Anything else is a warning.
 
 use kinetree::collision::{capsule_between, Collider, Geometry, Obstacle, Shape};
@@ -36,6 +37,8 @@ pub struct Loaded {
     /// What collision shapes stand in for (URDF meshes): shown by the tools
     /// that collide, not by every reader of the file.
     pub collision_warnings: Vec<Warning>,
+    /// Collision meshes, for [`read_collision_meshes`].
+    pub meshes: Vec<MeshCollision>,
     /// The configuration the file starts from where it states one (MJCF:
     /// free bodies where `pos` and `quat` put them); otherwise neutral.
     pub initial_q: Option<Vec<Real>>,
@@ -72,14 +75,20 @@ pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseErro
             .or_else(|| e.link.and_then(|l| link_nodes.get(l)));
         ParseError::new(node.map(|n| reader.pos(*n)), e.problem.to_string())
     })?;
-    let mut collision_warnings = Vec::new();
-    let geometry = collision_geometry(&model, &reader.collisions, &mut collision_warnings);
+    let (mut collision_warnings, mut meshes) = (Vec::new(), Vec::new());
+    let geometry = collision_geometry(
+        &model,
+        &reader.collisions,
+        &mut collision_warnings,
+        &mut meshes,
+    );
     Ok(Loaded {
         model,
         warnings: reader.warnings,
         geometry,
         obstacles: Vec::new(),
         collision_warnings,
+        meshes,
         initial_q: None,
     })
 }
@@ -94,6 +103,7 @@ fn collision_geometry(
     model: &Model,
     collisions: &[LinkCollision],
     warnings: &mut Vec<Warning>,
+    meshes: &mut Vec<MeshCollision>,
 ) -> Geometry {
     let mut geometry = Geometry::default();
     for c in collisions {
@@ -111,6 +121,7 @@ fn collision_geometry(
             }
             None => {
                 let start = frame.placement.translation;
+                let first = geometry.colliders.len();
                 let mut added = 0;
                 for child in model
                     .joints
@@ -138,6 +149,18 @@ fn collision_geometry(
                         c.link
                     )
                 };
+                if let Some((filename, scale)) = &c.mesh {
+                    meshes.push(MeshCollision {
+                        filename: filename.clone(),
+                        scale: *scale,
+                        joint,
+                        placement: frame.placement.compose(&c.origin),
+                        link: f,
+                        name: c.name.clone(),
+                        stand_in: first..geometry.colliders.len(),
+                        warning: warnings.len(),
+                    });
+                }
                 warnings.push(Warning {
                     position: Some(c.position),
                     message,
@@ -169,8 +192,84 @@ struct LinkCollision {
     link: String,
     name: String,
     shape: Option<Shape>,
+    /// For a mesh: its file name and scale.
+    mesh: Option<(String, Vec3)>,
     origin: Pose,
     position: Position,
+}
+
+/// A collision mesh of a URDF, and the capsules standing in for it until
+/// [`read_collision_meshes`] puts its bounding box in their place.
+#[derive(Clone, Debug)]
+pub struct MeshCollision {
+    pub filename: String,
+    pub scale: Vec3,
+    pub joint: usize,
+    /// `joint_from_mesh`.
+    pub placement: Pose,
+    pub link: usize,
+    pub name: String,
+    /// The stand-in colliders, `geometry.colliders[range]`.
+    pub stand_in: std::ops::Range<usize>,
+    /// Its entry in `collision_warnings`.
+    pub warning: usize,
+}
+
+/// Replaces each mesh's stand-in capsules by the mesh's bounding box, for
+/// the meshes `read` can open (`read` gets the file name as the URDF states
+/// it, `package://` and all); the others keep their stand-ins and warnings.
+pub fn read_collision_meshes(
+    geometry: &mut Geometry,
+    warnings: &mut [Warning],
+    meshes: &[MeshCollision],
+    read: &dyn Fn(&str) -> Result<Vec<u8>, String>,
+) {
+    for m in meshes.iter().rev() {
+        let bounds =
+            read(&m.filename).and_then(|bytes| crate::mesh::mesh_bounds(&bytes, &m.filename));
+        let Some(warning) = warnings.get_mut(m.warning) else {
+            continue;
+        };
+        match bounds {
+            Ok((lo, hi)) => {
+                let s = m.scale;
+                let scaled = |v: Vec3| Vec3::new(v.0[0] * s.0[0], v.0[1] * s.0[1], v.0[2] * s.0[2]);
+                let (lo, hi) = (scaled(lo), scaled(hi));
+                let half = Vec3::new(
+                    0.5 * (hi.0[0] - lo.0[0]).abs(),
+                    0.5 * (hi.0[1] - lo.0[1]).abs(),
+                    0.5 * (hi.0[2] - lo.0[2]).abs(),
+                );
+                let center = (lo + hi).scale(0.5);
+                // A flat mesh still gets some thickness, so the box is a valid shape.
+                let floor = 1e-3 * half.norm().max(1e-3);
+                let half = Vec3::new(
+                    half.0[0].max(floor),
+                    half.0[1].max(floor),
+                    half.0[2].max(floor),
+                );
+                let placement = m.placement.compose(&Pose::from_translation(center));
+                let mut c = Collider::new(
+                    &m.name,
+                    m.joint,
+                    placement,
+                    Shape::Box { half_extents: half },
+                );
+                c.link = Some(m.link);
+                if m.stand_in.end <= geometry.colliders.len() {
+                    geometry.colliders.splice(m.stand_in.clone(), [c]);
+                }
+                warning.message = format!(
+                    "collision mesh `{}` collides as its bounding box ({:.3} × {:.3} × {:.3} m)",
+                    m.filename,
+                    2.0 * half.0[0],
+                    2.0 * half.0[1],
+                    2.0 * half.0[2]
+                );
+            }
+            Err(e) => warning.message = format!("{} ({e})", warning.message),
+        }
+    }
 }
 
 type Robot<'a, 'input> = (ModelBuilder, Vec<Node<'a, 'input>>, Vec<Node<'a, 'input>>);
@@ -292,6 +391,7 @@ impl<'a, 'input> Reader<'a, 'input> {
                 ))
             }
         };
+        let mut mesh = None;
         let shape = match shape_node.tag_name().name() {
             "sphere" => Some(Shape::Sphere {
                 radius: positive(self, "radius")?,
@@ -321,7 +421,14 @@ impl<'a, 'input> Reader<'a, 'input> {
                     half_extents: size.scale(0.5),
                 })
             }
-            "mesh" => None,
+            "mesh" => {
+                let filename = self.required_attr(shape_node, "filename")?.to_string();
+                let scale = self
+                    .optional_vec3(shape_node, "scale")?
+                    .unwrap_or(Vec3::new(1.0, 1.0, 1.0));
+                mesh = Some((filename, scale));
+                None
+            }
             other => {
                 self.warn(
                     shape_node,
@@ -339,6 +446,7 @@ impl<'a, 'input> Reader<'a, 'input> {
             link: link.to_string(),
             name,
             shape,
+            mesh,
             origin,
             position,
         });
