@@ -272,3 +272,29 @@ fn mutated_gltf_never_panics() {
     eprintln!("{parsed} mutated glTF files parsed, {rejected} rejected with an error");
     assert!(parsed > 50 && rejected > 50, "{parsed} {rejected}");
 }
+
+#[test]
+fn mutated_meshes_never_panic() {
+    let mut rng = Rng::new(11);
+    let ascii = "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid s\n";
+    let obj = "v 0 0 0\nv 1 2 3\nvn 0 0 1\nf 1 2 1\n";
+    let mut binary = vec![0u8; 80];
+    binary.extend_from_slice(&3u32.to_le_bytes());
+    binary.extend((0..150).map(|k| (k * 7 % 251) as u8));
+    for _ in 0..2000 {
+        for (text, name) in [(ascii, "m.stl"), (obj, "m.obj")] {
+            let m = mutate(text, &mut rng);
+            let _ = kinetree_formats::mesh::mesh_bounds(m.as_bytes(), name);
+        }
+        let mut b = binary.clone();
+        let cut = (rng.next_u64() as usize) % (b.len() + 1);
+        b.truncate(cut);
+        if !b.is_empty() {
+            let i = (rng.next_u64() as usize) % b.len();
+            b[i] = rng.next_u64() as u8;
+        }
+        if let Ok((lo, hi)) = kinetree_formats::mesh::mesh_bounds(&b, "m.stl") {
+            assert!(lo.is_finite() && hi.is_finite());
+        }
+    }
+}
