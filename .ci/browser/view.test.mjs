@@ -1,11 +1,11 @@
 // Browser tests of `kinetree view` in a real headless Chromium (Debian's),
-// driven by playwright-core. usage: node view.test.mjs KINETREE_BIN [BVH] [OUT_DIR]
-// Screenshots go to OUT_DIR (default target/browser).
+// driven by playwright-core. usage: node view.test.mjs KINETREE_BIN OUT_DIR [BVH]
+// Screenshots go to OUT_DIR; the clip checks run where a BVH file is given.
 import { chromium } from "playwright-core";
 import { spawn } from "node:child_process";
 import { mkdirSync } from "node:fs";
 
-const [bin, bvh, outDir = "target/browser"] = process.argv.slice(2);
+const [bin, outDir = "target/browser", bvh] = process.argv.slice(2);
 mkdirSync(outDir, { recursive: true });
 let failures = 0;
 const check = (ok, what) => {
