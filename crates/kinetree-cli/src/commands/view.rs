@@ -2,13 +2,14 @@
 //! CSS and JavaScript) showing a model in 3D with joint sliders, a target
 //! dragged and solved live by IK, a clip's playback and the workspace.
 //!
-//! The server listens on 127.0.0.1 only and answers one request at a time;
+//! The server listens on 127.0.0.1 only and computes one answer at a time;
 //! a malformed or unknown request gets a 4xx status with a JSON message
 //! `{"error"}`, and the next request is served as usual.
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::process::ExitCode;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use anyhow::{anyhow, Context};
@@ -404,7 +405,7 @@ fn read_request(stream: &TcpStream) -> Result<(String, String, Vec<u8>), (u16, S
     Ok((method, path, body))
 }
 
-fn serve_one(scene: &mut Scene, mut stream: TcpStream) -> std::io::Result<()> {
+fn serve_one(scene: &Mutex<Scene>, mut stream: TcpStream) -> std::io::Result<()> {
     stream.set_read_timeout(Some(Duration::from_secs(5)))?;
     let (method, path, body) = match read_request(&stream) {
         Ok(r) => r,
@@ -425,7 +426,9 @@ fn serve_one(scene: &mut Scene, mut stream: TcpStream) -> std::io::Result<()> {
     if path == "/favicon.ico" {
         return respond(&mut stream, 204, "text/plain", b"");
     }
-    match route(scene, &method, &path, &body) {
+    // A request that panicked before cannot poison the scene for good.
+    let mut scene = scene.lock().unwrap_or_else(|p| p.into_inner());
+    match route(&mut scene, &method, &path, &body) {
         Ok(v) => respond(
             &mut stream,
             200,
@@ -444,7 +447,7 @@ pub fn run_view(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("model")
         .map_or("builtin:humanoid", String::as_str);
     let up = m.get_one::<String>("up").map(String::as_str);
-    let mut scene = Scene::new(spec, m.get_flag("floating-base"), up)?;
+    let scene = Scene::new(spec, m.get_flag("floating-base"), up)?;
     let port = *m.get_one::<u16>("port").unwrap_or(&8080);
     let listener = TcpListener::bind(("127.0.0.1", port))
         .with_context(|| format!("cannot listen on 127.0.0.1:{port}"))?;
@@ -454,11 +457,18 @@ pub fn run_view(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         scene.src.label
     );
     std::io::stdout().flush()?;
+    let scene = Arc::new(Mutex::new(scene));
     for stream in listener.incoming() {
         match stream {
-            // A client that goes away mid-answer is its own business.
+            // A thread per connection reads its request, so that an idle
+            // socket (a browser's preconnect) holds up nobody; answers are
+            // computed one at a time under the lock.
             Ok(s) => {
-                let _ = serve_one(&mut scene, s);
+                let scene = Arc::clone(&scene);
+                std::thread::spawn(move || {
+                    // A client that goes away mid-answer is its own business.
+                    let _ = serve_one(&scene, s);
+                });
             }
             Err(e) => eprintln!("warning: a connection failed: {e}"),
         }
