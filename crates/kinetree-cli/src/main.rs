@@ -212,9 +212,10 @@ fn cli() -> Command {
         )
         .subcommand(
             Command::new("plot")
-                .about("Plots a BVH clip's joint angles over time (degrees), keys marked, to PNG or SVG")
+                .about("Plots a BVH clip's joint angles (degrees) or effector positions over time, keys marked, to PNG or SVG")
                 .arg(model_arg())
                 .arg(Arg::new("joints").long("joints").value_name("LIST").help("joint names, comma-separated (default the first nine rotation channels)"))
+                .arg(Arg::new("effectors").long("effectors").value_name("LINKS").conflicts_with("joints").help("plot these links' positions (x, y, z in the file's units) instead"))
                 .arg(Arg::new("size").long("size").value_name("WxH").default_value("1000x500"))
                 .arg(Arg::new("out").long("out").short('o').value_name("OUT.png|OUT.svg").required(true)),
         )

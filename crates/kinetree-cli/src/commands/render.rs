@@ -221,35 +221,71 @@ pub fn run_plot(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             }
         }
     }
-    // Rotation channels (degrees) of the chosen joints (default: the first three with rotations).
-    let mut series: Vec<(String, usize)> = Vec::new();
-    for j in &bvh.joints {
-        let chosen = wanted.as_ref().is_none_or(|w| w.contains(&j.name.as_str()));
-        for (k, c) in j.channels.iter().enumerate() {
-            if chosen && matches!(c, Channel::Rotation(_)) {
-                series.push((format!("{}.{}", j.name, c.name()), j.channel_start + k));
+    let frames = bvh.frame_count;
+    let ft = bvh.frame_time;
+    let duration = (frames.max(1) - 1) as Real * ft;
+    // Curves, one value per frame: effector positions, or rotation channels in degrees.
+    let mut series: Vec<(String, Vec<Real>)> = Vec::new();
+    let y_label;
+    if let Some(links) = m.get_one::<String>("effectors") {
+        let (_, skeleton) = src.bvh.as_deref().ok_or_else(|| anyhow!("no BVH"))?;
+        let model = &skeleton.model;
+        let mut ids = Vec::new();
+        for name in links.split(',').map(str::trim) {
+            ids.push((name, source::frame_named(model, spec, name)?));
+        }
+        let mut data = Data::new(model);
+        let mut q = vec![0.0; model.nq];
+        let mut curves = vec![Vec::with_capacity(frames); 3 * ids.len()];
+        for f in 0..frames {
+            bvh.frame_q(skeleton, f, &mut q);
+            kinetree::kinematics::frames_forward_kinematics(model, &mut data, &q)
+                .map_err(|e| anyhow!("{e}"))?;
+            for (k, (_, id)) in ids.iter().enumerate() {
+                let p = data.world_from_frame[*id].translation;
+                for a in 0..3 {
+                    curves[3 * k + a].push(p.0[a]);
+                }
             }
         }
-    }
-    if wanted.is_none() {
-        series.truncate(9);
+        for (k, (name, _)) in ids.iter().enumerate() {
+            for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+                series.push((
+                    format!("{name}.{axis}"),
+                    std::mem::take(&mut curves[3 * k + a]),
+                ));
+            }
+        }
+        y_label = "position (file units)";
+    } else {
+        // The chosen joints' rotation channels (default: the first nine).
+        for j in &bvh.joints {
+            let chosen = wanted.as_ref().is_none_or(|w| w.contains(&j.name.as_str()));
+            for (k, c) in j.channels.iter().enumerate() {
+                if chosen && matches!(c, Channel::Rotation(_)) {
+                    let col = j.channel_start + k;
+                    let values = (0..frames).map(|f| bvh.row(f)[col]).collect();
+                    series.push((format!("{}.{}", j.name, c.name()), values));
+                }
+            }
+        }
+        if wanted.is_none() {
+            series.truncate(9);
+        }
+        y_label = "angle (deg)";
     }
     if series.is_empty() {
         bail!("{spec}: the chosen joints have no rotation channels");
     }
     if series.len() > SERIES.len() * 4 {
         bail!(
-            "{spec}: {} curves is too many for one plot; choose --joints",
+            "{spec}: {} curves is too many for one plot; choose --joints or fewer --effectors",
             series.len()
         );
     }
-    let frames = bvh.frame_count;
-    let ft = bvh.frame_time;
-    let duration = (frames.max(1) - 1) as Real * ft;
-    let values = |col: usize| (0..frames).map(move |f| bvh.row(f)[col]);
     let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
-    for (_, col) in &series {
-        for v in values(*col) {
+    for (_, values) in &series {
+        for &v in values {
             lo = lo.min(v);
             hi = hi.max(v);
         }
@@ -281,7 +317,12 @@ pub fn run_plot(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let file = std::path::Path::new(spec)
         .file_name()
         .map_or(spec.into(), |f| f.to_string_lossy());
-    d.text((left, 12.0), &format!("{file}: joint angles"), 14.0, BLACK);
+    let what = if y_label.starts_with("angle") {
+        "joint angles"
+    } else {
+        "effector positions"
+    };
+    d.text((left, 12.0), &format!("{file}: {what}"), 14.0, BLACK);
     for t in ticks(0.0, duration) {
         d.line((x_of(t), bottom), (x_of(t), top), 1.0, [230, 230, 230]);
         let label = format!("{t}");
@@ -313,12 +354,14 @@ pub fn run_plot(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         14.0,
         BLACK,
     );
-    d.text((8.0, top - 16.0), "angle (deg)", 7.0, BLACK);
+    d.text((8.0, top - 16.0), y_label, 7.0, BLACK);
     // Keys: the file's frames, marked where they are far enough apart to see.
     let mark_keys = (right - left) / frames.max(1) as Real >= 4.0;
-    for (k, (name, col)) in series.iter().enumerate() {
+    for (k, (name, values)) in series.iter().enumerate() {
         let color = SERIES[k % SERIES.len()];
-        let pts: Vec<(Real, Real)> = values(*col)
+        let pts: Vec<(Real, Real)> = values
+            .iter()
+            .copied()
             .enumerate()
             .map(|(f, v)| (x_of(f as Real * ft), y_of(v)))
             .collect();
