@@ -21,6 +21,8 @@ pub struct Source {
     pub collision_warnings: Vec<Warning>,
     /// URDF collision meshes, read by `simulate` only.
     pub meshes: Vec<kinetree_formats::urdf::MeshCollision>,
+    /// A glTF file's first animation, resampled at 60 fps (BVH clips come from `bvh`).
+    pub clip: Option<kinetree::animation::Clip>,
     /// The configuration the file starts from, where it states one (MJCF).
     pub initial_q: Option<Vec<f64>>,
 }
@@ -85,6 +87,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             obstacles: Vec::new(),
             collision_warnings: Vec::new(),
             meshes: Vec::new(),
+            clip: None,
             initial_q: None,
         });
     }
@@ -111,6 +114,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 obstacles: Vec::new(),
                 collision_warnings: Vec::new(),
                 meshes: Vec::new(),
+                clip: None,
                 initial_q: None,
             })
         }
@@ -126,6 +130,16 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                     "{spec}: --floating-base does not apply to glTF (animated roots already move)"
                 );
             }
+            let clip = if loaded.gltf.animations.is_empty() {
+                None
+            } else {
+                Some(
+                    loaded
+                        .gltf
+                        .clip(&skel, 0, 60.0)
+                        .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?,
+                )
+            };
             Ok(Source {
                 model: skel.model,
                 warnings,
@@ -135,6 +149,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 obstacles: Vec::new(),
                 collision_warnings: Vec::new(),
                 meshes: Vec::new(),
+                clip,
                 initial_q: None,
             })
         }
@@ -154,6 +169,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                 obstacles: loaded.obstacles,
                 collision_warnings: loaded.collision_warnings,
                 meshes: loaded.meshes,
+                clip: None,
                 initial_q: loaded.initial_q,
             })
         }
@@ -187,6 +203,7 @@ fn load_mjcf(spec: &str, text: &str, floating_base: bool) -> anyhow::Result<Sour
         obstacles: loaded.obstacles,
         collision_warnings: loaded.collision_warnings,
         meshes: loaded.meshes,
+        clip: None,
         initial_q: loaded.initial_q,
     })
 }

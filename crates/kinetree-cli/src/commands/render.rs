@@ -40,14 +40,14 @@ pub fn y_up(m: &ArgMatches, src: &Source) -> bool {
     }
 }
 
-/// A BVH source's clip.
+/// A source's clip: a BVH's motion, or a glTF's first animation.
 pub fn clip_of(src: &Source) -> anyhow::Result<Option<Clip>> {
     match src.bvh.as_deref() {
         Some((bvh, skeleton)) => Ok(Some(
             bvh.clip(skeleton)
                 .map_err(|e| anyhow!("{}: {e}", src.label))?,
         )),
-        None => Ok(None),
+        None => Ok(src.clip.clone()),
     }
 }
 
