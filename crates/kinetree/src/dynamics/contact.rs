@@ -393,7 +393,9 @@ impl<'m> ContactSimulation<'m> {
         std::mem::swap(&mut self.q, &mut self.q_next);
         self.steps += 1;
         self.t = self.steps as Real * dt;
-        if !(self.q.iter().chain(&self.v).all(|x| x.is_finite())) {
+        // 1e5 m/s or rad/s is no motion a body makes: the step has blown up
+        // (said now, before the next factorization fails on its numbers).
+        if !(self.q.iter().all(|x| x.is_finite()) && self.v.iter().all(|x| x.abs() < 1e5)) {
             return Err(DynamicsError::Diverged { t: self.t });
         }
         Ok(())

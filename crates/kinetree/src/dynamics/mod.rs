@@ -43,7 +43,7 @@ impl fmt::Display for DynamicsError {
             DynamicsError::Dim(e) => e.fmt(f),
             DynamicsError::Diverged { t } => write!(
                 f,
-                "the simulation diverged at t = {t} s (the state is no longer finite): use a smaller time step or softer gains"
+                "the simulation diverged at t = {t} s (the state is no longer finite, or runs away): use a smaller time step, softer gains or some joint damping"
             ),
             DynamicsError::Singular { joint } => write!(
                 f,
