@@ -152,6 +152,9 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .collect();
     let size = extent(&all);
     let n = skeletons.len() as u32;
+    if u64::from(w) * u64::from(n) * u64::from(h) > 64 << 20 {
+        bail!("{n} panels of {w}x{h} is over 64 million pixels; make --size smaller or the strip shorter");
+    }
     let mut d = Drawing::new(w * n, h, WHITE);
     let up = y_up(m, &src);
     for (k, (s, (t, _))) in skeletons.iter().zip(&configurations).enumerate() {
