@@ -479,6 +479,8 @@ struct Reader {
     /// Collision geoms of bodies: the geom, its body and where it sits in it.
     geoms: Vec<(Collider, String)>,
     obstacles: Vec<Obstacle>,
+    /// Whether the unread joint stiffness was warned about (once a file).
+    warned_stiffness: bool,
     /// Free joints and the world pose their body is stated at (MJCF's qpos0).
     free_poses: Vec<(String, Pose)>,
     /// `<contact><exclude>` body pairs, with where they were stated.
@@ -578,6 +580,7 @@ pub fn parse_mjcf(text: &str, read: IncludeReader) -> Result<Loaded, ParseError>
         sites: Vec::new(),
         geoms: Vec::new(),
         obstacles: Vec::new(),
+        warned_stiffness: false,
         free_poses: Vec::new(),
         excludes: Vec::new(),
     };
@@ -817,6 +820,15 @@ impl Reader {
             spec.armature = numbers(j, "armature", 1)?.map_or(0.0, |a| a[0]);
             spec.damping = numbers(j, "damping", 1)?.map_or(0.0, |a| a[0]);
             spec.friction = numbers(j, "frictionloss", 1)?.map_or(0.0, |a| a[0]);
+            if numbers(j, "stiffness", 1)?.is_some_and(|k| k[0] != 0.0) && !self.warned_stiffness {
+                self.warned_stiffness = true;
+                self.warnings.push(Warning {
+                    position: j.pos(),
+                    message: format!(
+                        "joint `{jname}` (and maybe others): joint stiffness (springs) is not read"
+                    ),
+                });
+            }
             if spec.armature < 0.0 || spec.damping < 0.0 {
                 return Err(j.err(format!("joint `{jname}`: negative armature or damping")));
             }
