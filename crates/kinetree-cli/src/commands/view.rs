@@ -206,8 +206,32 @@ fn query(path: &str, key: &str) -> Option<String> {
     let (_, q) = path.split_once('?')?;
     q.split('&').find_map(|kv| {
         let (k, v) = kv.split_once('=')?;
-        (k == key).then(|| v.replace("%3A", ":").replace("%3a", ":"))
+        (k == key).then(|| percent_decode(v))
     })
+}
+
+/// `%XX` escapes and `+` (a space) of a query value; bad escapes stay as they are.
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = |c: u8| (c as char).to_digit(16);
+        match b[i] {
+            b'%' if i + 2 < b.len() => match (hex(b[i + 1]), hex(b[i + 2])) {
+                (Some(h), Some(l)) => {
+                    out.push((h * 16 + l) as u8);
+                    i += 3;
+                    continue;
+                }
+                _ => out.push(b'%'),
+            },
+            b'+' => out.push(b' '),
+            c => out.push(c),
+        }
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 fn route(scene: &mut Scene, method: &str, path: &str, body: &[u8]) -> Reply {
@@ -474,4 +498,24 @@ pub fn run_view(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         }
     }
     Err(anyhow!("the listener stopped"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn query_values_are_percent_decoded() {
+        assert_eq!(
+            query("/api/workspace?frame=RThumb%2Fend", "frame").unwrap(),
+            "RThumb/end"
+        );
+        assert_eq!(
+            query("/x?a=1&frame=left+hand%3a2", "frame").unwrap(),
+            "left hand:2"
+        );
+        assert_eq!(percent_decode("100%"), "100%");
+        assert_eq!(percent_decode("%zz%4"), "%zz%4");
+        assert_eq!(query("/x?a=1", "frame"), None);
+    }
 }
