@@ -192,6 +192,8 @@ pub struct ContactSimulation<'m> {
     minv_jt: Vec<Real>,
     diagonal: Vec<Real>,
     coupling: Vec<Real>,
+    /// `D^(-1/2)` of the factor, per entry of `v`.
+    inv_sqrt_d: Vec<Real>,
     ends: Vec<usize>,
     lambda: Vec<Real>,
     free_speed: Vec<Real>,
@@ -275,6 +277,7 @@ impl<'m> ContactSimulation<'m> {
             minv_jt: Vec::new(),
             diagonal: Vec::new(),
             coupling: Vec::new(),
+            inv_sqrt_d: vec![0.0; model.nv],
             ends: Vec::new(),
             lambda: Vec::new(),
             free_speed: Vec::new(),
@@ -480,18 +483,13 @@ impl<'m> ContactSimulation<'m> {
             };
             let start = self.paths.len();
             push_support(model, ja, &mut self.paths);
+            // One body's support is already ascending; two are merged.
             if let Some(jb) = jb {
                 push_support(model, jb, &mut self.paths);
+                self.paths[start..].sort_unstable();
+                self.paths.dedup_from(start);
             }
-            self.paths[start..].sort_unstable();
-            let mut end = start;
-            for k in start..self.paths.len() {
-                if k == start || self.paths[k] != self.paths[end - 1] {
-                    self.paths[end] = self.paths[k];
-                    end += 1;
-                }
-            }
-            self.paths.truncate(end);
+            let end = self.paths.len();
             let path = (start, end);
             let frictionless = match c.other {
                 Other::Collider(k) => {
@@ -648,6 +646,9 @@ impl<'m> ContactSimulation<'m> {
         // Z, row by row, in place of a copy of J.
         self.minv_jt.clear();
         self.minv_jt.extend_from_slice(&self.jac);
+        for (k, x) in self.inv_sqrt_d.iter_mut().enumerate() {
+            *x = 1.0 / factor[k * nv + k].sqrt();
+        }
         for (r, row) in self.rows.iter().enumerate() {
             let z = &mut self.minv_jt[r * nv..(r + 1) * nv];
             let path = &self.paths[row.path.0..row.path.1];
@@ -665,7 +666,7 @@ impl<'m> ContactSimulation<'m> {
             }
             // Scaled by D^(-1/2), so that A is a plain product of two rows.
             for &k in path {
-                z[k] /= factor[k * nv + k].sqrt();
+                z[k] *= self.inv_sqrt_d[k];
             }
         }
         // Each row's extent, |z_r|² (A's diagonal) and, for friction pairs,
@@ -693,7 +694,7 @@ impl<'m> ContactSimulation<'m> {
         // Gauss–Seidel left Z λ in `step`.
         let factor = &self.data.dynamics.mass_factor;
         for k in 0..nv {
-            self.step[k] /= factor[k * nv + k].sqrt();
+            self.step[k] *= self.inv_sqrt_d[k];
             let mut i = parent[k];
             let mut x = self.step[k];
             while i != usize::MAX {
@@ -890,6 +891,24 @@ fn point_rows(
 
 fn sparse_dot(a: &[Real], b: &[Real], path: &[usize]) -> Real {
     path.iter().map(|&k| a[k] * b[k]).sum()
+}
+
+/// Removing the repeats of a sorted tail of a vector.
+trait DedupFrom {
+    fn dedup_from(&mut self, start: usize);
+}
+
+impl DedupFrom for Vec<usize> {
+    fn dedup_from(&mut self, start: usize) {
+        let mut end = start;
+        for k in start..self.len() {
+            if k == start || self[k] != self[end - 1] {
+                self[end] = self[k];
+                end += 1;
+            }
+        }
+        self.truncate(end);
+    }
 }
 
 /// Appends the entries of `v` that move `joint`'s body.
