@@ -78,18 +78,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
         let model = b
             .build()
             .with_context(|| format!("{spec}: invalid built-in model"))?;
-        return Ok(Source {
-            model,
-            warnings: Vec::new(),
-            label: spec.to_string(),
-            bvh: None,
-            geometry: Geometry::default(),
-            obstacles: Vec::new(),
-            collision_warnings: Vec::new(),
-            meshes: Vec::new(),
-            clip: None,
-            initial_q: None,
-        });
+        return Ok(Source::of_model(model, Vec::new(), spec));
     }
     let ext = std::path::Path::new(spec)
         .extension()
@@ -105,18 +94,9 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             let skeleton = bvh
                 .skeleton(1.0)
                 .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
-            Ok(Source {
-                model: skeleton.model.clone(),
-                warnings,
-                label: spec.to_string(),
-                bvh: Some(Box::new((bvh, skeleton))),
-                geometry: Geometry::default(),
-                obstacles: Vec::new(),
-                collision_warnings: Vec::new(),
-                meshes: Vec::new(),
-                clip: None,
-                initial_q: None,
-            })
+            let mut src = Source::of_model(skeleton.model.clone(), warnings, spec);
+            src.bvh = Some(Box::new((bvh, skeleton)));
+            Ok(src)
         }
         "gltf" | "glb" => {
             let loaded = crate::commands::gltf::load(spec)?;
@@ -140,18 +120,9 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                         .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?,
                 )
             };
-            Ok(Source {
-                model: skel.model,
-                warnings,
-                label: spec.to_string(),
-                bvh: None,
-                geometry: Geometry::default(),
-                obstacles: Vec::new(),
-                collision_warnings: Vec::new(),
-                meshes: Vec::new(),
-                clip,
-                initial_q: None,
-            })
+            let mut src = Source::of_model(skel.model, warnings, spec);
+            src.clip = clip;
+            Ok(src)
         }
         "urdf" | "xml" | "mjcf" | "xacro" | "" => {
             let text = read_text(spec)?;
@@ -160,18 +131,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             }
             let loaded = parse_urdf(&text, &UrdfOptions { floating_base })
                 .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
-            Ok(Source {
-                model: loaded.model,
-                warnings: loaded.warnings,
-                label: spec.to_string(),
-                bvh: None,
-                geometry: loaded.geometry,
-                obstacles: loaded.obstacles,
-                collision_warnings: loaded.collision_warnings,
-                meshes: loaded.meshes,
-                clip: None,
-                initial_q: loaded.initial_q,
-            })
+            Ok(Source::of_loaded(loaded, spec))
         }
         other => {
             bail!("{spec}: unknown model format `.{other}`; expected a .urdf, MJCF .xml, .bvh, .gltf or .glb file, or builtin:NAME")
@@ -194,21 +154,72 @@ fn load_mjcf(spec: &str, text: &str, floating_base: bool) -> anyhow::Result<Sour
     if floating_base {
         bail!("{spec}: --floating-base does not apply to MJCF (give the body a free joint)");
     }
-    Ok(Source {
-        model: loaded.model,
-        warnings: loaded.warnings,
-        label: spec.to_string(),
-        bvh: None,
-        geometry: loaded.geometry,
-        obstacles: loaded.obstacles,
-        collision_warnings: loaded.collision_warnings,
-        meshes: loaded.meshes,
-        clip: None,
-        initial_q: loaded.initial_q,
-    })
+    Ok(Source::of_loaded(loaded, spec))
 }
 
 impl Source {
+    /// A model with nothing else the file states (built-ins, BVH, glTF).
+    fn of_model(model: Model, warnings: Vec<Warning>, spec: &str) -> Source {
+        Source {
+            model,
+            warnings,
+            label: spec.to_string(),
+            bvh: None,
+            geometry: Geometry::default(),
+            obstacles: Vec::new(),
+            collision_warnings: Vec::new(),
+            meshes: Vec::new(),
+            clip: None,
+            initial_q: None,
+        }
+    }
+
+    /// A URDF or MJCF reader's answer.
+    fn of_loaded(loaded: kinetree_formats::Loaded, spec: &str) -> Source {
+        Source {
+            geometry: loaded.geometry,
+            obstacles: loaded.obstacles,
+            collision_warnings: loaded.collision_warnings,
+            meshes: loaded.meshes,
+            initial_q: loaded.initial_q,
+            ..Source::of_model(loaded.model, loaded.warnings, spec)
+        }
+    }
+
+    /// Whether the model is y-up: `--up` where given, else BVH and glTF are
+    /// (their convention), robots and MJCF are not.
+    pub fn y_up(&self, up: Option<&str>) -> bool {
+        match up {
+            Some(u) => u == "y",
+            None => {
+                self.bvh.is_some() || self.label.ends_with(".gltf") || self.label.ends_with(".glb")
+            }
+        }
+    }
+
+    /// The configuration to show first: a clip's first frame, else the
+    /// file's own start, else neutral.
+    pub fn start_q(&self, clip: Option<&kinetree::animation::Clip>) -> Vec<f64> {
+        use kinetree::animation::{Interpolation, Wrap};
+        if let Some(c) = clip {
+            let mut q = vec![0.0; self.model.nq];
+            if c.sample(
+                &self.model,
+                c.start(),
+                Interpolation::Linear,
+                Wrap::Clamp,
+                &mut q,
+            )
+            .is_ok()
+            {
+                return q;
+            }
+        }
+        self.initial_q
+            .clone()
+            .unwrap_or_else(|| kinetree::model::configuration::neutral(&self.model))
+    }
+
     /// Prints the warnings to stderr, each naming the file.
     pub fn print_warnings(&self) {
         for w in &self.warnings {

@@ -11,13 +11,14 @@ use kinetree::animation::Interpolation;
 use kinetree::collision::{bone_capsules, with_collider_inertias, Obstacle, Other};
 use kinetree::dynamics::contact::{ContactOptions, ContactSimulation, Push};
 use kinetree::math::{Mat3, Real, Vec3};
-use kinetree::model::{configuration, FrameKind, JointKind};
+use kinetree::model::{FrameKind, JointKind};
 use kinetree::spatial::Pose;
 use kinetree::Model;
 use kinetree_formats::bvh::{write_bvh, Bvh, BvhFromModelOptions};
 use kinetree_formats::json::{q_from_json, q_to_json, v_from_json, v_to_json};
 use serde_json::{json, Value};
 
+use super::dynamics::parse_json_arg;
 use crate::source::{self, Source};
 
 /// Whether the arguments ask for contacts (and so this simulation).
@@ -218,11 +219,7 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
         }
     }
     // BVH and glTF are y-up; robots and MJCF z-up.
-    let y_up = match m.get_one::<String>("up").map(String::as_str) {
-        Some("y") => true,
-        Some(_) => false,
-        None => src.bvh.is_some() || label.ends_with(".gltf") || label.ends_with(".glb"),
-    };
+    let y_up = src.y_up(m.get_one::<String>("up").map(String::as_str));
     let up = if y_up { Vec3::Y } else { Vec3::Z };
     model.gravity = up.scale(-model.gravity.norm());
     let mut obstacles = src.obstacles.clone();
@@ -254,17 +251,12 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
                 .map_err(|e| anyhow!("{e}"))?
         }
         (Some(_), None) => bail!("--from-clip needs a BVH file as the model"),
-        (None, _) => (
-            src.initial_q
-                .clone()
-                .unwrap_or_else(|| configuration::neutral(&model)),
-            vec![0.0; model.nv],
-        ),
+        (None, _) => (src.start_q(None), vec![0.0; model.nv]),
     };
-    if let Some(v) = json_arg(m, "q0")? {
+    if let Some(v) = parse_json_arg(m, "q0")? {
         q0 = q_from_json(&model, &v).map_err(|e| anyhow!("--q0: {e}"))?;
     }
-    if let Some(v) = json_arg(m, "v0")? {
+    if let Some(v) = parse_json_arg(m, "v0")? {
         v0 = v_from_json(&model, "v0", &v).map_err(|e| anyhow!("--v0: {e}"))?;
     }
     if let Some(h) = number(m, "drop", -1e6, 1e6)? {
@@ -360,12 +352,6 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
         sim.push_work,
     );
     Ok(ExitCode::SUCCESS)
-}
-
-fn json_arg(m: &ArgMatches, name: &str) -> anyhow::Result<Option<Value>> {
-    m.get_one::<String>(name)
-        .map(|t| serde_json::from_str(t).map_err(|e| anyhow!("--{name}: not JSON: {e}")))
-        .transpose()
 }
 
 /// `{"t", "q", "v", "energy", "contacts": [{"link", "shape", "other", "point", "normal", "depth", "force"}]}`.

@@ -70,7 +70,8 @@ pub fn run_dynamics(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     for_each_input(m, |input| answer(model, &mut data, input))
 }
 
-fn parse_json_arg(m: &ArgMatches, name: &str) -> anyhow::Result<Option<Value>> {
+/// A JSON argument, if given.
+pub(crate) fn parse_json_arg(m: &ArgMatches, name: &str) -> anyhow::Result<Option<Value>> {
     m.get_one::<String>(name)
         .map(|t| serde_json::from_str(t).map_err(|e| anyhow!("--{name}: not JSON: {e}")))
         .transpose()

@@ -7,7 +7,6 @@ use anyhow::{anyhow, bail};
 use clap::ArgMatches;
 use kinetree::animation::{Clip, Interpolation, Wrap};
 use kinetree::math::Real;
-use kinetree::model::configuration;
 use kinetree::Data;
 use kinetree_formats::bvh::Channel;
 use kinetree_formats::json::q_from_json;
@@ -30,14 +29,6 @@ pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
         return Err(bad());
     }
     Ok((w, h))
-}
-
-/// Whether the model is y-up: BVH and glTF, unless `--up` says.
-pub fn y_up(m: &ArgMatches, src: &Source) -> bool {
-    match m.get_one::<String>("up").map(String::as_str) {
-        Some(u) => u == "y",
-        None => src.bvh.is_some() || src.label.ends_with(".gltf") || src.label.ends_with(".glb"),
-    }
 }
 
 /// A source's clip: a BVH's motion, or a glTF's first animation.
@@ -125,18 +116,7 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
                         serde_json::from_str(text).map_err(|e| anyhow!("--q: not JSON: {e}"))?;
                     q_from_json(model, &v).map_err(|e| anyhow!("--q: {e}"))?
                 }
-                None => match &clip {
-                    Some(c) => {
-                        let mut q = vec![0.0; model.nq];
-                        c.sample(model, c.start(), Interpolation::Linear, Wrap::Clamp, &mut q)
-                            .map_err(|e| anyhow!("{e}"))?;
-                        q
-                    }
-                    None => src
-                        .initial_q
-                        .clone()
-                        .unwrap_or_else(|| configuration::neutral(model)),
-                },
+                None => src.start_q(clip.as_ref()),
             };
             configurations.push((None, q));
         }
@@ -156,7 +136,7 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         bail!("{n} panels of {w}x{h} is over 64 million pixels; make --size smaller or the strip shorter");
     }
     let mut d = Drawing::new(w * n, h, WHITE);
-    let up = y_up(m, &src);
+    let up = src.y_up(m.get_one::<String>("up").map(String::as_str));
     for (k, (s, (t, _))) in skeletons.iter().zip(&configurations).enumerate() {
         let origin = ((k as u32 * w) as Real, 0.0);
         // Every panel frames the points of all frames, so they compare.

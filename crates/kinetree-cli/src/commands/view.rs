@@ -45,10 +45,7 @@ impl Scene {
         let src = source::load(spec, floating)?;
         src.print_warnings();
         let clip = clip_of(&src)?;
-        let y_up = match up {
-            Some(u) => u == "y",
-            None => src.bvh.is_some() || spec.ends_with(".gltf") || spec.ends_with(".glb"),
-        };
+        let y_up = src.y_up(up);
         let data = Data::new(&src.model);
         Ok(Scene {
             src,
@@ -61,22 +58,6 @@ impl Scene {
 
     fn model(&self) -> &Model {
         &self.src.model
-    }
-
-    fn start_q(&self) -> Vec<Real> {
-        let model = self.model();
-        if let Some(c) = &self.clip {
-            let mut q = vec![0.0; model.nq];
-            if c.sample(model, c.start(), Interpolation::Linear, Wrap::Clamp, &mut q)
-                .is_ok()
-            {
-                return q;
-            }
-        }
-        self.src
-            .initial_q
-            .clone()
-            .unwrap_or_else(|| configuration::neutral(model))
     }
 
     fn describe(&self) -> Value {
@@ -115,7 +96,7 @@ impl Scene {
             "nq": model.nq,
             "joints": joints,
             "frames": frames,
-            "q": self.start_q(),
+            "q": self.src.start_q(self.clip.as_ref()),
             "up": if self.y_up { "y" } else { "z" },
             "clip": self.clip.as_ref().map(|c| json!({"start": c.start(), "end": c.end()})),
             "solvers": ["auto", "lm", "dls", "adaptive-dls", "pinv", "sdls", "transpose"],

@@ -34,26 +34,21 @@ impl Bin {
             "type": kind,
         });
         if bounds && count > 0 {
-            let lo: Vec<f32> = (0..width)
-                .map(|c| {
-                    values
-                        .iter()
-                        .skip(c)
-                        .step_by(width)
-                        .copied()
-                        .fold(f32::INFINITY, f32::min)
-                })
-                .collect();
-            let hi: Vec<f32> = (0..width)
-                .map(|c| {
-                    values
-                        .iter()
-                        .skip(c)
-                        .step_by(width)
-                        .copied()
-                        .fold(f32::NEG_INFINITY, f32::max)
-                })
-                .collect();
+            // Per component, across the elements.
+            let column = |start: f32, pick: fn(f32, f32) -> f32| -> Vec<f32> {
+                (0..width)
+                    .map(|c| {
+                        values
+                            .iter()
+                            .skip(c)
+                            .step_by(width)
+                            .copied()
+                            .fold(start, pick)
+                    })
+                    .collect()
+            };
+            let lo = column(f32::INFINITY, f32::min);
+            let hi = column(f32::NEG_INFINITY, f32::max);
             a["min"] = json!(lo);
             a["max"] = json!(hi);
         }

@@ -28,6 +28,7 @@ use crate::collision::{
     detect_contacts, Contact, Detector, Geometry, GeometryError, Obstacle, Other,
 };
 use crate::data::Data;
+use crate::kinematics::for_each_point_column;
 use crate::kinematics::forward_kinematics;
 use crate::math::{DimError, Real, Vec3};
 use crate::model::{configuration, JointId, Model};
@@ -436,19 +437,19 @@ impl<'m> ContactSimulation<'m> {
             }
             let point = self.data.world_from_joint[p.joint].transform_point(p.point);
             let mut work = 0.0;
-            let model = self.model;
             // F · (J v), one column at a time.
-            for &i in model.support(p.joint) {
-                let j = &model.joints[i];
-                let pose = &self.data.world_from_joint[i];
-                for k in 0..j.nv {
-                    let (lin, ang) = j.motion.world_column(pose, k);
-                    let col = lin + ang.cross(point - pose.translation);
-                    work += p.force.dot(col) * self.v[j.idx_v + k];
-                }
-            }
+            for_each_point_column(self.model, &self.data, p.joint, point, |iv, col, _| {
+                work += p.force.dot(col) * self.v[iv];
+            });
             self.push_work += work * dt;
         }
+    }
+
+    /// How close to a limit a joint gets a row: the margin, or twice what it
+    /// can travel in a step.
+    fn limit_reach(&self, iv: usize) -> Real {
+        let o = &self.options;
+        o.margin.max(self.v[iv].abs() * 2.0 * o.dt)
     }
 
     /// Whether a joint limit row may be needed this step.
@@ -461,7 +462,7 @@ impl<'m> ContactSimulation<'m> {
                     return false;
                 }
                 let (iq, iv) = (j.idx_q, j.idx_v);
-                let reach = o.margin.max(self.v[iv].abs() * 2.0 * o.dt);
+                let reach = self.limit_reach(iv);
                 self.q[iq] - model.lower[iq] <= reach || model.upper[iq] - self.q[iq] <= reach
             })
     }
@@ -539,7 +540,7 @@ impl<'m> ContactSimulation<'m> {
                 let (iq, iv) = (j.idx_q, j.idx_v);
                 let (lo, hi) = (model.lower[iq], model.upper[iq]);
                 for (gap, sign) in [(self.q[iq] - lo, 1i8), (hi - self.q[iq], -1)] {
-                    let reach = o.margin.max(self.v[iv].abs() * 2.0 * o.dt);
+                    let reach = self.limit_reach(iv);
                     if !gap.is_finite() || gap > reach {
                         continue;
                     }
@@ -875,18 +876,11 @@ fn point_rows(
     rows: &mut [Real],
 ) {
     let nv = model.nv;
-    for &i in model.support(joint) {
-        let j = &model.joints[i];
-        let pose = &data.world_from_joint[i];
-        let arm = p - pose.translation;
-        for k in 0..j.nv {
-            let (lin, ang) = j.motion.world_column(pose, k);
-            let column = lin + ang.cross(arm);
-            for (r, d) in dirs.iter().enumerate() {
-                rows[r * nv + j.idx_v + k] += sign * d.dot(column);
-            }
+    for_each_point_column(model, data, joint, p, |iv, column, _| {
+        for (r, d) in dirs.iter().enumerate() {
+            rows[r * nv + iv] += sign * d.dot(column);
         }
-    }
+    });
 }
 
 fn sparse_dot(a: &[Real], b: &[Real], path: &[usize]) -> Real {

@@ -120,25 +120,40 @@ pub fn frame_jacobian_from_placements(
         Reference::World => Vec3::ZERO,
         _ => world_from_frame.translation,
     };
-    for &i in model.support(f.parent_joint) {
+    for_each_point_column(model, data, f.parent_joint, point, |iv, v, w| {
+        let (v, w) = if reference == Reference::Local {
+            (
+                world_from_frame.rotation.tr_mul_vec(v),
+                world_from_frame.rotation.tr_mul_vec(w),
+            )
+        } else {
+            (v, w)
+        };
+        put(&mut jacobian.cols[iv], v, w);
+    });
+    Ok(())
+}
+
+/// For each entry `iv` of `v` that moves `joint`'s body: the velocity (world
+/// axes) of the body's point at world position `p`, and the body's angular
+/// velocity, per unit of `v[iv]`; from the placements in `data`.
+#[inline]
+pub(crate) fn for_each_point_column(
+    model: &Model,
+    data: &Data,
+    joint: usize,
+    p: Vec3,
+    mut each: impl FnMut(usize, Vec3, Vec3),
+) {
+    for &i in model.support(joint) {
         let j = &model.joints[i];
         let pose = &data.world_from_joint[i];
-        let arm = point - pose.translation;
+        let arm = p - pose.translation;
         for k in 0..j.nv {
             let (v_joint, w) = j.motion.world_column(pose, k);
-            let v = v_joint + w.cross(arm);
-            let (v, w) = if reference == Reference::Local {
-                (
-                    world_from_frame.rotation.tr_mul_vec(v),
-                    world_from_frame.rotation.tr_mul_vec(w),
-                )
-            } else {
-                (v, w)
-            };
-            put(&mut jacobian.cols[j.idx_v + k], v, w);
+            each(j.idx_v + k, v_joint + w.cross(arm), w);
         }
     }
-    Ok(())
 }
 
 fn check_frame(model: &Model, frame: FrameId) -> Result<(), DimError> {
