@@ -831,12 +831,30 @@ fn ik_on_corpus_targets_with_a_base() {
         .collect();
     assert_eq!(lines.len(), 40);
     assert!(lines.iter().all(|l| l["converged"] == true));
-    let meta = c.join("ik/panda.meta.json");
-    let o = kinetree(&["ik-bench", meta.to_str().unwrap(), "--limit", "30"], None);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: Value = serde_json::from_str(stdout(&o).trim()).unwrap();
-    assert_eq!(v["targets"], 30);
-    assert!(v["success_rate"].as_f64().unwrap() >= 0.99);
+}
+
+/// The TRAC-IK protocol's goal, success ≥ 99.9 % on every corpus arm, on all
+/// 2000 targets each (checked by FK inside `ik-bench`; timing is BENCHMARKS.md's).
+#[test]
+fn ik_bench_solves_the_corpus_arms() {
+    let Some(c) = corpus() else { return };
+    // Mean iterations with uniform random restarts were 19.8, 20.0 and 11.8;
+    // restarts from the pool bring them to 14.4, 17.1 and 9.0.
+    for (arm, most_iterations) in [
+        ("panda", 16.0),
+        ("ur5_robot", 18.5),
+        ("talos_reduced", 10.5),
+    ] {
+        let meta = c.join(format!("ik/{arm}.meta.json"));
+        let o = kinetree(&["ik-bench", meta.to_str().unwrap()], None);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+        assert_eq!(v["targets"], 2000, "{arm}");
+        let rate = v["success_rate"].as_f64().unwrap();
+        assert!(rate >= 0.999, "{arm}: {rate}");
+        let iterations = v["mean_iterations"].as_f64().unwrap();
+        assert!(iterations < most_iterations, "{arm}: {iterations}");
+    }
 }
 
 #[test]

@@ -15,6 +15,7 @@ pub mod ccd;
 pub mod closed_form;
 pub mod fabrik;
 mod numeric;
+mod restart_pool;
 
 pub use numeric::IkSolver;
 

@@ -1,11 +1,13 @@
 //! The numerical (resolved-rate) IK solvers, sharing one loop: evaluate the
 //! goals' errors and Jacobian rows, take a step by the chosen rule, keep it
 //! within the joint limits (freezing joints that push against a limit, and
-//! wrapping angles whose range allows), restart from random configurations
-//! when an attempt stalls, and keep the best configuration seen.
+//! wrapping angles whose range allows), restart when an attempt stalls (from
+//! the configurations of a sample whose poses lie nearest the target, then
+//! from random ones), and keep the best configuration seen.
 
 use std::time::Instant;
 
+use super::restart_pool::{PoolTarget, RestartPool, POOL_SIZE};
 use super::{Goal, IkOptions, IkReport, IkStatus, Solver};
 use crate::data::Data;
 use crate::kinematics::{
@@ -65,6 +67,8 @@ pub struct IkSolver<'m> {
     refining: bool,
     scratch_rows: Vec<Real>,
     scratch_n: Vec<Real>,
+    /// Restart configurations of this chain, drawn once.
+    pool: RestartPool,
 }
 
 /// Errors of one configuration.
@@ -108,6 +112,7 @@ impl<'m> IkSolver<'m> {
             refining: false,
             scratch_rows: Vec::new(),
             scratch_n: Vec::new(),
+            pool: RestartPool::default(),
         }
     }
 
@@ -165,7 +170,6 @@ impl<'m> IkSolver<'m> {
                 seed,
             );
         }
-        let unreachable = self.beyond_reach(goals, seed, options.tolerance);
         let solver = match options.solver {
             Solver::Auto => Solver::LevenbergMarquardt,
             s => s,
@@ -173,6 +177,7 @@ impl<'m> IkSolver<'m> {
         let mut rng = Rng::new(options.seed);
         self.q.copy_from_slice(seed);
         self.clamp_into_limits_all();
+        self.q_best.copy_from_slice(&self.q);
         let mut best = Eval {
             cost: Real::INFINITY,
             position: Real::INFINITY,
@@ -180,11 +185,9 @@ impl<'m> IkSolver<'m> {
         };
         let (mut iterations, mut restarts) = (0usize, 0usize);
         let mut status;
-        let max_restarts = if unreachable {
-            options.max_restarts.min(2)
-        } else {
-            options.max_restarts
-        };
+        // Known only once the first attempt fails (most do not).
+        let mut unreachable = false;
+        let mut max_restarts = options.max_restarts;
         'attempts: loop {
             // Random restarts get a little less than the first attempt (measured
             // on the corpus chains: much less fails too many of them).
@@ -207,23 +210,42 @@ impl<'m> IkSolver<'m> {
                 status = IkStatus::TimeBudget;
                 break 'attempts;
             }
+            if restarts == 0 {
+                unreachable = self.beyond_reach(goals, seed, options.tolerance);
+                if unreachable {
+                    max_restarts = max_restarts.min(2);
+                }
+            }
             if restarts >= max_restarts {
                 status = IkStatus::IterationCap;
                 break 'attempts;
             }
             restarts += 1;
+            if restarts == 1 {
+                self.rank_restarts(goals, seed, options.seed);
+            }
             self.q.copy_from_slice(seed);
-            self.randomize(&mut rng);
+            if !self.restart_from_pool(restarts - 1) {
+                self.randomize(&mut rng);
+            }
         }
         if unreachable && status != IkStatus::Converged {
             status = IkStatus::Unreachable;
         }
-        if status == IkStatus::Converged && options.rest_pose.is_some() {
+        let q;
+        let refine = status == IkStatus::Converged && options.rest_pose.is_some();
+        if refine {
             self.refine_towards_rest(goals, options, start);
         }
-        // Report the errors of the returned configuration, measured afresh.
-        let q = self.q_best.clone();
-        let measured = self.evaluate(goals, &q, false);
+        let measured = if refine || !best.cost.is_finite() {
+            // Report the errors of the returned configuration, measured afresh.
+            q = self.q_best.clone();
+            self.evaluate(goals, &q, false)
+        } else {
+            // `best` was measured by FK of `q_best`.
+            q = self.q_best.clone();
+            best
+        };
         IkReport {
             converged: status == IkStatus::Converged,
             status,
@@ -911,6 +933,79 @@ impl<'m> IkSolver<'m> {
             }
         }
         configuration::apply_mimic(m, &mut self.q);
+    }
+
+    /// Ranks the restart pool's entries by nearness to the goals, drawing the
+    /// pool first where it was drawn for another chain.
+    fn rank_restarts(&mut self, goals: &[Goal], seed: &[Real], rng_seed: u64) {
+        let m = self.model;
+        // With a floating or planar joint moving, poses below the base depend
+        // on the seed's translation too: no pool.
+        if self
+            .joints
+            .iter()
+            .any(|&j| matches!(m.joints[j].kind, JointKind::Floating | JointKind::Planar))
+        {
+            self.pool.targets.clear();
+            self.pool.rank();
+            return;
+        }
+        let frames = || goals.iter().map(|g| g.frame);
+        if !self.pool.is_for(self.base, frames(), rng_seed) {
+            let width = self.joints.iter().map(|&j| m.joints[j].nq).sum();
+            self.pool.reset(self.base, frames(), rng_seed, width);
+            // Its own stream, so the restarts after the pool do not repeat its draws.
+            let mut rng = Rng::new(rng_seed ^ 0x9e37_79b9_7f4a_7c15);
+            let mut q = std::mem::take(&mut self.q);
+            let mut active = std::mem::take(&mut self.scratch_n);
+            for _ in 0..POOL_SIZE {
+                q.copy_from_slice(seed);
+                self.q = q;
+                self.randomize(&mut rng);
+                q = std::mem::take(&mut self.q);
+                active.clear();
+                for &j in &self.joints {
+                    let joint = &m.joints[j];
+                    active.extend_from_slice(&q[joint.idx_q..joint.idx_q + joint.nq]);
+                }
+                let base = self.world_from_base(&q);
+                for g in goals {
+                    let f = &m.frames[g.frame];
+                    let _ = forward_kinematics_support(m, &mut self.data, &q, f.parent_joint);
+                    let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
+                    self.pool.push_pose(base.inverse_compose(&pose));
+                }
+                self.pool.push_q(&active);
+            }
+            self.pool.finish();
+            self.q = q;
+            active.resize(self.dofs.len(), 0.0);
+            self.scratch_n = active;
+        }
+        let base = self.world_from_base(seed);
+        self.pool.targets.clear();
+        self.pool.targets.extend(goals.iter().map(|g| PoolTarget {
+            pose: base.inverse_compose(&g.target),
+            weight2: g.weight * g.weight,
+            position: g.constrains_position(),
+            rotation: g.constrains_rotation(),
+        }));
+        self.pool.rank();
+    }
+
+    /// Sets the active joints of `self.q` to the `k`-th nearest pool entry; false if there is none.
+    fn restart_from_pool(&mut self, k: usize) -> bool {
+        let Some(values) = self.pool.nearest(k) else {
+            return false;
+        };
+        let mut c = 0;
+        for &j in &self.joints {
+            let joint = &self.model.joints[j];
+            self.q[joint.idx_q..joint.idx_q + joint.nq].copy_from_slice(&values[c..c + joint.nq]);
+            c += joint.nq;
+        }
+        configuration::apply_mimic(self.model, &mut self.q);
+        true
     }
 
     /// Whether some position goal lies farther from the first moving joint
