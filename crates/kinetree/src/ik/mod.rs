@@ -155,7 +155,7 @@ pub struct IkOptions {
     /// Success: every goal's position error norm (m) and rotation angle (rad) at most this.
     pub tolerance: Real,
     /// Iterations of one attempt before it restarts (an attempt still
-    /// closing in fast may run up to twice this).
+    /// closing in may run up to eight times this).
     pub max_iterations: usize,
     /// The time budget of the whole solve, restarts included.
     pub max_time: Duration,

@@ -25,6 +25,15 @@ const RESTART_MARGIN: Real = 0.1;
 /// The share of `max_iterations` (in percent) that a random restart may take.
 const RESTART_ITERATIONS_PERCENT: usize = 85;
 
+/// An attempt may run past its cap while its cost keeps falling below this
+/// share of what it was four iterations before...
+const CLOSING_IN: Real = 0.7;
+
+/// ...up to this many times the cap. Near-singular solutions (a limb almost
+/// straight) converge linearly: measured on human.urdf's leg, 99.8 % solved
+/// with (0.1, 2) and 99.95 % with (0.7, 8), the corpus arms unchanged or better.
+const ATTEMPT_EXTENSION: usize = 8;
+
 /// A reusable solver for one model: sized once, it allocates nothing per
 /// iteration (buffers only grow when a problem is larger than any before).
 pub struct IkSolver<'m> {
@@ -39,6 +48,8 @@ pub struct IkSolver<'m> {
     active: Vec<bool>,
     /// Joints whose DOFs are active, in joint order.
     joints: Vec<usize>,
+    /// The column (index in `dofs`) of each of `joints`' first DOF.
+    joint_cols: Vec<usize>,
     frozen: Vec<bool>,
     q: Vec<Real>,
     q_try: Vec<Real>,
@@ -89,6 +100,7 @@ impl<'m> IkSolver<'m> {
             dofs: Vec::new(),
             active: vec![false; model.nv],
             joints: Vec::new(),
+            joint_cols: Vec::new(),
             frozen: vec![false; model.nv],
             q: vec![0.0; model.nq],
             q_try: vec![0.0; model.nq],
@@ -330,6 +342,12 @@ impl<'m> IkSolver<'m> {
         self.joints.extend(
             (1..m.njoints()).filter(|&j| m.joints[j].nv > 0 && self.active[m.joints[j].idx_v]),
         );
+        self.joint_cols.clear();
+        for &j in &self.joints {
+            let iv = m.joints[j].idx_v;
+            self.joint_cols
+                .push(self.dofs.iter().position(|&d| d == iv).unwrap_or(0));
+        }
         let n = self.dofs.len();
         self.groups.clear();
         let mut rows = 0;
@@ -383,6 +401,7 @@ impl<'m> IkSolver<'m> {
         let (mut cost, mut worst_p, mut worst_r): (Real, Real, Real) = (0.0, 0.0, 0.0);
         for (gi, g) in goals.iter().enumerate() {
             let f = &m.frames[g.frame];
+            let row0 = row;
             if with_jacobian {
                 // One call places the support and fills the Jacobian.
                 let _ = frame_jacobian(
@@ -413,10 +432,10 @@ impl<'m> IkSolver<'m> {
                 let w = g.weight;
                 self.e_try[row] = w * x;
                 cost += 0.5 * (w * x) * (w * x);
-                if with_jacobian {
-                    self.fill_row(row, k, w);
-                }
                 row += 1;
+            }
+            if with_jacobian {
+                self.fill_goal_rows(row0, g);
             }
             let (np, nr) = (np.sqrt(), nr.sqrt());
             self.goal_errors[gi] = (np, nr);
@@ -430,17 +449,25 @@ impl<'m> IkSolver<'m> {
         }
     }
 
-    /// Row `row` of `jm_try` from row `k` of `self.jac`, scaled by `w`.
-    #[inline]
-    fn fill_row(&mut self, row: usize, k: usize, w: Real) {
+    /// Rows `row0..` of `jm_try` from the rows of `self.jac` that `g` constrains, scaled by its weight.
+    fn fill_goal_rows(&mut self, row0: usize, g: &Goal) {
         // By columns: entry (row, c) at c·rows + row.
-        let rows = self.rows;
+        let (rows, w) = (self.rows, g.weight);
         for (c, &dof) in self.dofs.iter().enumerate() {
-            self.jm_try[c * rows + row] = w * self.jac.cols[dof][k];
+            let src = &self.jac.cols[dof];
+            let dst = &mut self.jm_try[c * rows + row0..];
+            let constrained = src.iter().zip(&g.mask).filter(|(_, m)| **m);
+            for (d, (x, _)) in dst.iter_mut().zip(constrained) {
+                *d = w * x;
+            }
         }
         // A mimic joint moves with its source: fold its column in.
         for &(mimic, c, mult) in &self.mimic_cols {
-            self.jm_try[c * rows + row] += w * mult * self.jac.cols[mimic][k];
+            let src = &self.jac.cols[mimic];
+            let constrained = src.iter().zip(&g.mask).filter(|(_, m)| **m);
+            for (r, (x, _)) in (row0..).zip(constrained) {
+                self.jm_try[c * rows + r] += w * mult * x;
+            }
         }
     }
 
@@ -456,12 +483,8 @@ impl<'m> IkSolver<'m> {
                 Reference::LocalWorldAligned,
                 &mut self.jac,
             );
-            for k in 0..6 {
-                if g.mask[k] {
-                    self.fill_row(row, k, g.weight);
-                    row += 1;
-                }
-            }
+            self.fill_goal_rows(row, g);
+            row += g.mask.iter().filter(|x| **x).count();
         }
     }
 
@@ -501,15 +524,15 @@ impl<'m> IkSolver<'m> {
         };
         let mut nu = 2.0;
         let mut stall = 0;
-        // An attempt that is still closing in fast may run past the cap, up to twice it.
+        // An attempt still closing in may run past the cap, up to ATTEMPT_EXTENSION times it.
         let mut it = 0;
         let mut last_cost = cur.cost;
         loop {
-            if it >= 2 * cap {
+            if it >= ATTEMPT_EXTENSION * cap {
                 break;
             }
             if it >= cap {
-                let closing_in = cur.cost < 0.1 * last_cost;
+                let closing_in = cur.cost < CLOSING_IN * last_cost;
                 if !closing_in {
                     break;
                 }
@@ -812,15 +835,12 @@ impl<'m> IkSolver<'m> {
     fn freeze_blocked(&mut self) -> bool {
         let m = self.model;
         let mut any = false;
-        for &j in &self.joints {
+        for (&j, &c) in self.joints.iter().zip(&self.joint_cols) {
             let joint = &m.joints[j];
             if joint.nv != 1 {
                 continue;
             }
             let (iq, iv) = (joint.idx_q, joint.idx_v);
-            let Some(c) = self.dofs.iter().position(|&d| d == iv) else {
-                continue;
-            };
             let (lo, hi, x, s) = (m.lower[iq], m.upper[iq], self.q[iq], self.step[c]);
             let wraps = joint.kind == JointKind::Revolute && hi - lo >= std::f64::consts::TAU;
             if !wraps && !self.frozen[iv] && ((x <= lo && s < 0.0) || (x >= hi && s > 0.0)) {
