@@ -4,7 +4,7 @@
 //! softened reach.
 
 use crate::data::Data;
-use crate::kinematics::frames_forward_kinematics;
+use crate::kinematics::forward_kinematics_support;
 use crate::math::{Mat3, Quat, Real, Vec3};
 use crate::model::{FrameId, JointId, JointKind, Model};
 
@@ -154,12 +154,16 @@ pub fn two_bone(
         return Err(TwoBoneError::NotAChain);
     }
     let mut q = q.to_vec();
+    // Only the tip's path to the root of the tree moves: place just that.
+    let tip_placement = model.frames[limb.tip].placement;
     let place = |data: &mut Data, q: &[Real]| {
-        let _ = frames_forward_kinematics(model, data, q);
+        let _ = forward_kinematics_support(model, data, q, tip_joint);
         (
             data.world_from_joint[limb.root].translation,
             data.world_from_joint[limb.mid],
-            data.world_from_frame[limb.tip].translation,
+            data.world_from_joint[tip_joint]
+                .compose(&tip_placement)
+                .translation,
         )
     };
     let (p_root, mid_pose, p_tip) = place(data, &q);
