@@ -235,7 +235,9 @@ fn cli() -> Command {
                 .arg(Arg::new("target").long("target").value_name("POSE").help("{\"translation\": [x, y, z], \"rotation\": [[…], […], […]]}; batch lines may give their own"))
                 .arg(Arg::new("base").long("base").value_name("LINK").help("solve the chain base→frame only; targets are in the base link's frame"))
                 .arg(Arg::new("position-only").long("position-only").action(ArgAction::SetTrue).help("only the position counts"))
-                .arg(Arg::new("seed").long("seed").value_name("Q").help("starting joint values (default: the middle of the limits)")),
+                .arg(Arg::new("seed").long("seed").value_name("Q").help("starting joint values (default: the middle of the limits)"))
+                .arg(Arg::new("secondary").long("secondary").value_name("LINK").help("a second link to place, in the null space of the first goal (numerical solvers)"))
+                .arg(Arg::new("secondary-target").long("secondary-target").value_name("POSE").requires("secondary").help("its target, in the same frame as --target (position only without \"rotation\"); batch lines may give \"secondary_target\"")),
         )))
         .subcommand(ik_options(
             Command::new("ik-bench")

@@ -833,6 +833,46 @@ fn ik_on_corpus_targets_with_a_base() {
     assert!(lines.iter().all(|l| l["converged"] == true));
 }
 
+#[test]
+fn ik_with_a_secondary_goal() {
+    let args = |solver: &str| {
+        vec![
+            "ik".to_string(),
+            "builtin:chain10".into(),
+            "--frame".into(),
+            "tip".into(),
+            "--target".into(),
+            r#"{"translation": [0.5, 0.3, 0.2]}"#.into(),
+            "--position-only".into(),
+            "--secondary".into(),
+            "l5".into(),
+            "--secondary-target".into(),
+            r#"{"translation": [0.3, 0.2, 0.0]}"#.into(),
+            "--solver".into(),
+            solver.into(),
+        ]
+    };
+    let a = args("lm");
+    let o = kinetree(&a.iter().map(String::as_str).collect::<Vec<_>>(), None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["converged"], true);
+    assert!(v["position_error"].as_f64().unwrap() <= 1e-5);
+    // Reachable together: l5 0.36 m from the root, the tip 0.30 m from l5.
+    assert!(
+        v["secondary_position_error"].as_f64().unwrap() <= 1e-5,
+        "{v}"
+    );
+    let a = args("ccd");
+    let o = kinetree(&a.iter().map(String::as_str).collect::<Vec<_>>(), None);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("--secondary needs a numerical solver"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 /// The TRAC-IK protocol's goal, success ≥ 99.9 % on every corpus arm, on all
 /// 2000 targets each (checked by FK inside `ik-bench`; timing is BENCHMARKS.md's).
 #[test]

@@ -420,3 +420,77 @@ fn several_effectors_on_a_tree() {
         assert_eq!(&r.q[..7], &q[..7]);
     }
 }
+
+#[test]
+fn a_secondary_goal_is_met_in_the_null_space_of_the_first() {
+    // chain10: ten hinges; the tip's position leaves seven DOF of redundancy,
+    // enough to place the middle link too (both targets from one configuration).
+    let model = builtin::by_name("chain10").unwrap();
+    let (tip, middle) = (
+        model.frame_id("tip").unwrap(),
+        model.frame_id("l5").unwrap(),
+    );
+    let mut solver = IkSolver::new(&model);
+    let seed = configuration::neutral(&model);
+    let options = IkOptions::default();
+    let mut rng = Rng::new(5);
+    let mut data = Data::new(&model);
+    let (mut met, mut closer) = (0, 0);
+    for _ in 0..20 {
+        let q_true = configuration::random(&model, &mut rng);
+        frames_forward_kinematics(&model, &mut data, &q_true).unwrap();
+        let primary = [Goal::new(
+            tip,
+            data.world_from_frame[tip],
+            GoalKind::Position,
+        )];
+        let secondary = [Goal::new(
+            middle,
+            data.world_from_frame[middle],
+            GoalKind::Position,
+        )];
+        let plain = solver.solve(&primary, &seed, &options);
+        let r = solver.solve_prioritized(&primary, &secondary, &seed, &options);
+        check_report(&model, &primary, &r);
+        assert!(r.converged, "{:?}", r.status);
+        assert!(
+            r.position_error <= 1e-5,
+            "primary kept: {}",
+            r.position_error
+        );
+        // The secondary error is reported truthfully, by FK.
+        let (p2, a2) = r.secondary_errors.unwrap();
+        frames_forward_kinematics(&model, &mut data, &r.q).unwrap();
+        let truth =
+            (data.world_from_frame[middle].translation - secondary[0].target.translation).norm();
+        assert!((p2 - truth).abs() < 1e-12 && a2 == 0.0, "{p2} vs {truth}");
+        frames_forward_kinematics(&model, &mut data, &plain.q).unwrap();
+        let before =
+            (data.world_from_frame[middle].translation - secondary[0].target.translation).norm();
+        met += (p2 < 1e-4) as usize;
+        closer += (p2 < before) as usize;
+        assert!(p2 <= before + 1e-12, "never worse: {p2} vs {before}");
+    }
+    // A local method: from the branch the primary solve lands on, the
+    // limits (±1.5 rad) do not always let the middle link reach its target
+    // (measured: met to < 1e-5 m in 12 of 20, closer in all 20).
+    assert!(met >= 10, "secondary met in {met} of 20");
+    assert!(closer >= 18, "secondary closer in {closer} of 20");
+    // Bad secondary goals are invalid input, like primary ones.
+    let bad = [Goal::new(
+        middle,
+        Pose::from_translation(Vec3::new(f64::NAN, 0.0, 0.0)),
+        GoalKind::Position,
+    )];
+    let primary = [Goal::new(
+        tip,
+        Pose::from_translation(Vec3::new(0.5, 0.0, 0.0)),
+        GoalKind::Position,
+    )];
+    let r = solver.solve_prioritized(&primary, &bad, &seed, &options);
+    assert!(
+        matches!(r.status, IkStatus::InvalidInput(ref m) if m.contains("secondary goal 0")),
+        "{:?}",
+        r.status
+    );
+}

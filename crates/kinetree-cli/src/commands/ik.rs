@@ -84,6 +84,10 @@ fn report_json(model: &Model, r: &IkReport) -> Value {
     if let kinetree::ik::IkStatus::InvalidInput(msg) = &r.status {
         v["message"] = json!(msg);
     }
+    if let Some((p, a)) = r.secondary_errors {
+        v["secondary_position_error"] = json!(p);
+        v["secondary_rotation_error"] = json!(a);
+    }
     v
 }
 
@@ -130,6 +134,20 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     if m.get_one::<String>("batch").is_none() && default_target.is_none() {
         bail!("give --target POSE (or --batch FILE.jsonl)");
     }
+    let secondary = m
+        .get_one::<String>("secondary")
+        .map(|s| source::frame_named(model, &src.label, s))
+        .transpose()?;
+    let default_secondary_target = m
+        .get_one::<String>("secondary-target")
+        .map(|t| {
+            serde_json::from_str::<Value>(t)
+                .map_err(|e| anyhow!("--secondary-target: not JSON: {e}"))
+        })
+        .transpose()?;
+    if secondary.is_some() && character.is_some() {
+        bail!("--secondary needs a numerical solver (not ccd or fabrik)");
+    }
     let mut solver = IkSolver::new(model);
     solver.set_base(base);
     for_each_input(m, |input| {
@@ -142,8 +160,22 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             Some(s) if !s.is_null() => q_from_json(model, s)?,
             _ => default_seed_q.clone(),
         };
-        let world_target = solver.world_from_base(&seed).compose(&target);
-        let goal = Goal::new(frame, world_target, kind);
+        let world_from_base = solver.world_from_base(&seed);
+        let goal = Goal::new(frame, world_from_base.compose(&target), kind);
+        let mut second = Vec::new();
+        if let Some(frame2) = secondary {
+            let t = input
+                .get("secondary_target")
+                .or(default_secondary_target.as_ref())
+                .ok_or("--secondary needs --secondary-target (or \"secondary_target\")")?;
+            let kind2 = if t.get("rotation").is_none() {
+                GoalKind::Position
+            } else {
+                GoalKind::Pose
+            };
+            let t = target_from_json(t, kind2).map_err(|e| format!("secondary {e}"))?;
+            second.push(Goal::new(frame2, world_from_base.compose(&t), kind2));
+        }
         let report = match character {
             Some(Character::Ccd) => {
                 kinetree::ik::ccd::ccd(model, &mut data, &seed, &[goal], &character_options)
@@ -151,7 +183,7 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             Some(Character::Fabrik) => {
                 kinetree::ik::fabrik::fabrik(model, &mut data, &seed, &[goal], &character_options)
             }
-            None => solver.solve(&[goal], &seed, &options),
+            None => solver.solve_prioritized(&[goal], &second, &seed, &options),
         };
         if let kinetree::ik::IkStatus::InvalidInput(msg) = &report.status {
             return Err(msg.clone());

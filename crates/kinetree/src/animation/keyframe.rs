@@ -286,6 +286,7 @@ pub fn solve_goal_motion(
                 iterations: 0,
                 restarts: 0,
                 time: std::time::Duration::ZERO,
+                secondary_errors: None,
             }
         } else {
             solver.solve(&active, &q, &ik)

@@ -181,6 +181,7 @@ pub(crate) fn finish(
         iterations,
         restarts: 0,
         time: start.elapsed(),
+        secondary_errors: None,
     }
 }
 
@@ -204,6 +205,7 @@ pub(crate) fn check(
             iterations: 0,
             restarts: 0,
             time: start.elapsed(),
+            secondary_errors: None,
         })
     };
     if seed.len() != model.nq || seed.iter().any(|x| !x.is_finite()) {

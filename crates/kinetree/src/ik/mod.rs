@@ -227,4 +227,7 @@ pub struct IkReport {
     pub iterations: usize,
     pub restarts: usize,
     pub time: Duration,
+    /// With secondary goals ([`IkSolver::solve_prioritized`]): their largest
+    /// position and rotation errors at `q` (m, rad), measured by FK.
+    pub secondary_errors: Option<(Real, Real)>,
 }

@@ -80,6 +80,14 @@ pub struct IkSolver<'m> {
     scratch_n: Vec<Real>,
     /// Restart configurations of this chain, drawn once.
     pool: RestartPool,
+    /// Secondary goals: Jacobian rows (each over the active DOFs), residuals,
+    /// rows projected into the primary null space, what the primary correction
+    /// leaves of the residuals, and the projected task matrix.
+    sec_j: Vec<Real>,
+    sec_e: Vec<Real>,
+    sec_p: Vec<Real>,
+    sec_r: Vec<Real>,
+    sec_g: Vec<Real>,
 }
 
 /// Errors of one configuration.
@@ -125,6 +133,11 @@ impl<'m> IkSolver<'m> {
             scratch_rows: Vec::new(),
             scratch_n: Vec::new(),
             pool: RestartPool::default(),
+            sec_j: Vec::new(),
+            sec_e: Vec::new(),
+            sec_p: Vec::new(),
+            sec_r: Vec::new(),
+            sec_g: Vec::new(),
         }
     }
 
@@ -157,6 +170,20 @@ impl<'m> IkSolver<'m> {
 
     /// Solves for `goals` from `seed`.
     pub fn solve(&mut self, goals: &[Goal], seed: &[Real], options: &IkOptions) -> IkReport {
+        self.solve_prioritized(goals, &[], seed, options)
+    }
+
+    /// Solves for `goals` from `seed`, then, with every goal met, moves in
+    /// their null space towards the `secondary` goals (which never cost the
+    /// primary ones their tolerance). The secondary task takes the place of
+    /// the rest pose's pull, which applies only without secondary goals.
+    pub fn solve_prioritized(
+        &mut self,
+        goals: &[Goal],
+        secondary: &[Goal],
+        seed: &[Real],
+        options: &IkOptions,
+    ) -> IkReport {
         let start = Instant::now();
         let invalid = |msg: String, seed: &[Real]| IkReport {
             status: IkStatus::InvalidInput(msg),
@@ -167,15 +194,19 @@ impl<'m> IkSolver<'m> {
             iterations: 0,
             restarts: 0,
             time: start.elapsed(),
+            secondary_errors: None,
         };
-        if let Err(msg) = self.check(goals, seed, options) {
+        let checked = self
+            .check(goals, seed, options)
+            .and_then(|()| check_goals(self.model, secondary, "secondary goal"));
+        if let Err(msg) = checked {
             let mut q = seed.to_vec();
             if q.len() != self.model.nq || q.iter().any(|x| !x.is_finite()) {
                 q = configuration::neutral(self.model);
             }
             return invalid(msg, &q);
         }
-        self.setup(goals);
+        self.setup(goals, secondary);
         if self.dofs.is_empty() {
             return invalid(
                 "no joint between the base and the goal frames moves them".into(),
@@ -234,7 +265,7 @@ impl<'m> IkSolver<'m> {
             }
             restarts += 1;
             if restarts == 1 {
-                self.rank_restarts(goals, seed, options.seed);
+                self.rank_restarts(goals, secondary, seed, options.seed);
             }
             self.q.copy_from_slice(seed);
             if !self.restart_from_pool(restarts - 1) {
@@ -245,8 +276,11 @@ impl<'m> IkSolver<'m> {
             status = IkStatus::Unreachable;
         }
         let q;
-        let refine = status == IkStatus::Converged && options.rest_pose.is_some();
-        if refine {
+        let converged = status == IkStatus::Converged;
+        let refine = converged && (!secondary.is_empty() || options.rest_pose.is_some());
+        if converged && !secondary.is_empty() {
+            self.refine_secondary(goals, secondary, options, start);
+        } else if refine {
             self.refine_towards_rest(goals, options, start);
         }
         let measured = if refine || !best.cost.is_finite() {
@@ -258,6 +292,10 @@ impl<'m> IkSolver<'m> {
             q = self.q_best.clone();
             best
         };
+        let secondary_errors = (!secondary.is_empty()).then(|| {
+            let e = self.secondary_rows(secondary, &q);
+            (e.position, e.rotation)
+        });
         IkReport {
             converged: status == IkStatus::Converged,
             status,
@@ -267,6 +305,7 @@ impl<'m> IkSolver<'m> {
             iterations,
             restarts,
             time: start.elapsed(),
+            secondary_errors,
         }
     }
 
@@ -296,19 +335,7 @@ impl<'m> IkSolver<'m> {
                 return Err(format!("base frame index {b} does not exist"));
             }
         }
-        for (k, g) in goals.iter().enumerate() {
-            if g.frame >= m.frames.len() {
-                return Err(format!("goal {k}: frame index {} does not exist", g.frame));
-            }
-            if !g.target.is_finite() || !g.weight.is_finite() || g.weight <= 0.0 {
-                return Err(format!(
-                    "goal {k}: the target or weight is not finite (or the weight not positive)"
-                ));
-            }
-            if g.constrains_rotation() && !is_rotation(&g.target.rotation) {
-                return Err(format!("goal {k}: the target rotation is not a rotation matrix (orthonormal, determinant 1)"));
-            }
-        }
+        check_goals(m, goals, "goal")?;
         if let Some(r) = &options.rest_pose {
             if r.len() != m.nq || r.iter().any(|x| !x.is_finite()) {
                 return Err(format!("the rest pose must have {} finite values", m.nq));
@@ -317,15 +344,16 @@ impl<'m> IkSolver<'m> {
         Ok(())
     }
 
-    /// The active DOFs and the buffer sizes for these goals.
-    fn setup(&mut self, goals: &[Goal]) {
+    /// The active DOFs (those moving any goal, secondary ones included) and
+    /// the buffer sizes for these goals.
+    fn setup(&mut self, goals: &[Goal], secondary: &[Goal]) {
         let m = self.model;
         self.active.iter_mut().for_each(|a| *a = false);
         let held: &[usize] = match self.base {
             Some(b) => m.support(m.frames[b].parent_joint),
             None => &[],
         };
-        for g in goals {
+        for g in goals.iter().chain(secondary) {
             for &j in m.support(m.frames[g.frame].parent_joint) {
                 let joint = &m.joints[j];
                 if held.contains(&j) || joint.mimic.is_some() {
@@ -759,6 +787,212 @@ impl<'m> IkSolver<'m> {
         Some(predicted)
     }
 
+    /// The secondary goals' errors at `q`, with their weighted residuals in
+    /// `sec_e` and Jacobian rows (each over the active DOFs) in `sec_j`.
+    fn secondary_rows(&mut self, secondary: &[Goal], q: &[Real]) -> Eval {
+        let m = self.model;
+        let n = self.dofs.len();
+        self.sec_j.clear();
+        self.sec_e.clear();
+        let (mut cost, mut worst_p, mut worst_r): (Real, Real, Real) = (0.0, 0.0, 0.0);
+        for g in secondary {
+            let f = &m.frames[g.frame];
+            let _ = frame_jacobian(
+                m,
+                &mut self.data,
+                q,
+                g.frame,
+                Reference::LocalWorldAligned,
+                &mut self.jac,
+            );
+            let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
+            let ep = g.target.translation - pose.translation;
+            let er = g.target.rotation.mul_mat(&pose.rotation.transpose()).log();
+            let err = [ep.0[0], ep.0[1], ep.0[2], er.0[0], er.0[1], er.0[2]];
+            let (mut np, mut nr): (Real, Real) = (0.0, 0.0);
+            for (k, &x) in err.iter().enumerate() {
+                if !g.mask[k] {
+                    continue;
+                }
+                if k < 3 {
+                    np += x * x;
+                } else {
+                    nr += x * x;
+                }
+                let w = g.weight;
+                self.sec_e.push(w * x);
+                cost += 0.5 * (w * x) * (w * x);
+                let start = self.sec_j.len();
+                self.sec_j
+                    .extend(self.dofs.iter().map(|&dof| w * self.jac.cols[dof][k]));
+                for &(mimic, c, mult) in &self.mimic_cols {
+                    self.sec_j[start + c] += w * mult * self.jac.cols[mimic][k];
+                }
+            }
+            debug_assert_eq!(self.sec_j.len(), self.sec_e.len() * n);
+            worst_p = worst_p.max(np.sqrt());
+            worst_r = worst_r.max(nr.sqrt());
+        }
+        Eval {
+            cost,
+            position: worst_p,
+            rotation: worst_r,
+        }
+    }
+
+    /// Task priority, after convergence: each step is the primary correction
+    /// `A⁻¹J₁ᵀe₁` plus `P J₂ᵀ (J₂ P J₂ᵀ + μI)⁻¹ r₂` (P the primary goals'
+    /// null-space projector, r₂ the secondary residual the correction
+    /// leaves), followed by up to four Gauss–Newton corrections of the
+    /// primary goals alone (the projection is first order). A step is kept
+    /// when every primary goal is back within tolerance and the secondary
+    /// cost fell; μ adapts as in Levenberg–Marquardt.
+    fn refine_secondary(
+        &mut self,
+        goals: &[Goal],
+        secondary: &[Goal],
+        o: &IkOptions,
+        start: Instant,
+    ) {
+        let (m, n) = (self.rows, self.dofs.len());
+        let tol = o.tolerance;
+        let max_step = o.max_step.min(0.3);
+        let mut mu_scale: Real = 1e-3;
+        let mut current: Option<Eval> = None;
+        for _ in 0..100 {
+            if start.elapsed() >= o.max_time {
+                break;
+            }
+            // The anchor: the best configuration so far, every primary goal met.
+            self.q.copy_from_slice(&self.q_best);
+            let q = std::mem::take(&mut self.q);
+            self.set_current(goals, q);
+            let q = std::mem::take(&mut self.q);
+            let here = self.secondary_rows(secondary, &q);
+            self.q = q;
+            if here.position <= tol && here.rotation <= tol {
+                break;
+            }
+            let current_cost = current.map_or(here.cost, |c| c.cost);
+            // A = J₁ᵀJ₁ + λI, factored; the primary correction A⁻¹J₁ᵀe₁.
+            for r in 0..n {
+                for c in 0..=r {
+                    let x: Real = (0..m)
+                        .map(|k| self.jm[r * m + k] * self.jm[c * m + k])
+                        .sum();
+                    self.a[r * n + c] = x;
+                    self.a[c * n + r] = x;
+                }
+                self.a[r * n + r] += 1e-9;
+            }
+            if !cholesky_factor(&mut self.a, n) {
+                break;
+            }
+            for c in 0..n {
+                self.step[c] = (0..m).map(|k| self.jm[c * m + k] * self.e[k]).sum();
+            }
+            cholesky_substitute(&self.a, n, &mut self.step[..n]);
+            // p_r = P J₂[r]ᵀ = J₂[r]ᵀ - A⁻¹J₁ᵀJ₁ J₂[r]ᵀ, and r₂ = e₂ - J₂ (primary correction).
+            let m2 = self.sec_e.len();
+            self.sec_p.clear();
+            self.sec_r.clear();
+            for r in 0..m2 {
+                let row = &self.sec_j[r * n..(r + 1) * n];
+                for k in 0..m {
+                    self.scratch_rows[k] = (0..n).map(|c| self.jm[c * m + k] * row[c]).sum();
+                }
+                for c in 0..n {
+                    self.scratch_n[c] = (0..m)
+                        .map(|k| self.jm[c * m + k] * self.scratch_rows[k])
+                        .sum();
+                }
+                cholesky_substitute(&self.a, n, &mut self.scratch_n[..n]);
+                self.sec_p
+                    .extend(row.iter().zip(&self.scratch_n[..n]).map(|(a, b)| a - b));
+                let done: Real = row.iter().zip(&self.step[..n]).map(|(a, b)| a * b).sum();
+                self.sec_r.push(self.sec_e[r] - done);
+            }
+            // G = J₂ P J₂ᵀ + μI, μ relative to its largest diagonal entry.
+            self.sec_g.clear();
+            let mut largest: Real = 0.0;
+            for r in 0..m2 {
+                for s in 0..m2 {
+                    let x: Real = (0..n)
+                        .map(|c| self.sec_j[r * n + c] * self.sec_p[s * n + c])
+                        .sum();
+                    self.sec_g.push(x);
+                }
+                largest = largest.max(self.sec_g[r * m2 + r]);
+            }
+            if largest <= 1e-18 {
+                // The primary goals leave no freedom that moves the secondary ones.
+                break;
+            }
+            for r in 0..m2 {
+                self.sec_g[r * m2 + r] += mu_scale * largest + 1e-12;
+            }
+            if !cholesky_factor(&mut self.sec_g, m2) {
+                break;
+            }
+            cholesky_substitute(&self.sec_g, m2, &mut self.sec_r);
+            for c in 0..n {
+                self.step[c] += (0..m2)
+                    .map(|r| self.sec_r[r] * self.sec_p[r * n + c])
+                    .sum::<Real>();
+            }
+            let largest_step = self.step[..n].iter().fold(0.0, |a: Real, b| a.max(b.abs()));
+            if largest_step > max_step {
+                let k = max_step / largest_step;
+                self.step[..n].iter_mut().for_each(|x| *x *= k);
+            }
+            if self.step[..n].iter().any(|x| !x.is_finite()) {
+                break;
+            }
+            self.apply_step();
+            std::mem::swap(&mut self.q, &mut self.q_try);
+            // Back onto the primary goals.
+            let mut back = false;
+            for _ in 0..4 {
+                let q = std::mem::take(&mut self.q);
+                let primary = self.evaluate(goals, &q, true);
+                self.q = q;
+                if primary.position <= tol && primary.rotation <= tol {
+                    back = true;
+                    break;
+                }
+                std::mem::swap(&mut self.jm, &mut self.jm_try);
+                std::mem::swap(&mut self.e, &mut self.e_try);
+                self.frozen.iter_mut().for_each(|f| *f = false);
+                if self
+                    .compute_step(Solver::LevenbergMarquardt, 1e-12, o)
+                    .is_none()
+                {
+                    break;
+                }
+                self.apply_step();
+                std::mem::swap(&mut self.q, &mut self.q_try);
+            }
+            let q = std::mem::take(&mut self.q);
+            let trial = self.secondary_rows(secondary, &q);
+            self.q = q;
+            if back && trial.cost < current_cost * (1.0 - 1e-9) {
+                self.q_best.copy_from_slice(&self.q);
+                let gain = 1.0 - trial.cost / current_cost;
+                current = Some(trial);
+                mu_scale = (mu_scale * 0.3).max(1e-9);
+                if gain < 1e-9 {
+                    break;
+                }
+            } else {
+                current = Some(here);
+                mu_scale *= 10.0;
+                if mu_scale > 1e6 {
+                    break;
+                }
+            }
+        }
+    }
+
     /// Redundancy, after convergence: steps in the goals' null space towards
     /// the rest pose, kept only while every goal stays within tolerance.
     fn refine_towards_rest(&mut self, goals: &[Goal], o: &IkOptions, start: Instant) {
@@ -957,7 +1191,7 @@ impl<'m> IkSolver<'m> {
 
     /// Ranks the restart pool's entries by nearness to the goals, drawing the
     /// pool first where it was drawn for another chain.
-    fn rank_restarts(&mut self, goals: &[Goal], seed: &[Real], rng_seed: u64) {
+    fn rank_restarts(&mut self, goals: &[Goal], secondary: &[Goal], seed: &[Real], rng_seed: u64) {
         let m = self.model;
         // With a floating or planar joint moving, poses below the base depend
         // on the seed's translation too: no pool.
@@ -970,7 +1204,8 @@ impl<'m> IkSolver<'m> {
             self.pool.rank();
             return;
         }
-        let frames = || goals.iter().map(|g| g.frame);
+        // The active joints depend on the secondary goals' frames too.
+        let frames = || goals.iter().chain(secondary).map(|g| g.frame);
         if !self.pool.is_for(self.base, frames(), rng_seed) {
             let width = self.joints.iter().map(|&j| m.joints[j].nq).sum();
             self.pool.reset(self.base, frames(), rng_seed, width);
@@ -989,7 +1224,7 @@ impl<'m> IkSolver<'m> {
                     active.extend_from_slice(&q[joint.idx_q..joint.idx_q + joint.nq]);
                 }
                 let base = self.world_from_base(&q);
-                for g in goals {
+                for g in goals.iter().chain(secondary) {
                     let f = &m.frames[g.frame];
                     let _ = forward_kinematics_support(m, &mut self.data, &q, f.parent_joint);
                     let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
@@ -1004,12 +1239,22 @@ impl<'m> IkSolver<'m> {
         }
         let base = self.world_from_base(seed);
         self.pool.targets.clear();
-        self.pool.targets.extend(goals.iter().map(|g| PoolTarget {
-            pose: base.inverse_compose(&g.target),
-            weight2: g.weight * g.weight,
-            position: g.constrains_position(),
-            rotation: g.constrains_rotation(),
-        }));
+        // Restarts are for the primary goals: secondary ones do not rank.
+        let primary = goals.len();
+        self.pool
+            .targets
+            .extend(
+                goals
+                    .iter()
+                    .chain(secondary)
+                    .enumerate()
+                    .map(|(k, g)| PoolTarget {
+                        pose: base.inverse_compose(&g.target),
+                        weight2: g.weight * g.weight,
+                        position: k < primary && g.constrains_position(),
+                        rotation: k < primary && g.constrains_rotation(),
+                    }),
+            );
         self.pool.rank();
     }
 
@@ -1069,6 +1314,30 @@ impl<'m> IkSolver<'m> {
         }
         false
     }
+}
+
+/// Each goal names a frame of `m`, has a finite target and positive weight,
+/// and a rotation matrix where it constrains rotation.
+fn check_goals(m: &Model, goals: &[Goal], what: &str) -> Result<(), String> {
+    for (k, g) in goals.iter().enumerate() {
+        if g.frame >= m.frames.len() {
+            return Err(format!(
+                "{what} {k}: frame index {} does not exist",
+                g.frame
+            ));
+        }
+        if !g.target.is_finite() || !g.weight.is_finite() || g.weight <= 0.0 {
+            return Err(format!(
+                "{what} {k}: the target or weight is not finite (or the weight not positive)"
+            ));
+        }
+        if g.constrains_rotation() && !is_rotation(&g.target.rotation) {
+            return Err(format!(
+                "{what} {k}: the target rotation is not a rotation matrix (orthonormal, determinant 1)"
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn is_rotation(r: &crate::math::Mat3) -> bool {
