@@ -73,9 +73,9 @@ fn ik_options(cmd: Command) -> Command {
         Arg::new("max-iterations")
             .long("max-iterations")
             .value_name("N")
-            .default_value("12")
+            .default_value("6")
             .value_parser(clap::value_parser!(usize))
-            .help("iterations of one attempt before a random restart"),
+            .help("iterations of one attempt before a restart (more while it is still closing in)"),
     )
     .arg(
         Arg::new("max-step")

@@ -60,7 +60,7 @@ fn options_from(m: &ArgMatches) -> anyhow::Result<IkOptions> {
         tolerance,
         max_time: Duration::from_secs_f64(ms / 1000.0),
         seed: *m.get_one::<u64>("random-seed").unwrap_or(&1),
-        max_iterations: (*m.get_one::<usize>("max-iterations").unwrap_or(&12)).max(1),
+        max_iterations: (*m.get_one::<usize>("max-iterations").unwrap_or(&6)).max(1),
         max_step: m
             .get_one::<f64>("max-step")
             .copied()

@@ -176,7 +176,7 @@ impl Default for IkOptions {
         IkOptions {
             solver: Solver::Auto,
             tolerance: 1e-5,
-            max_iterations: 12,
+            max_iterations: 6,
             max_time: Duration::from_millis(5),
             max_restarts: usize::MAX,
             seed: 1,

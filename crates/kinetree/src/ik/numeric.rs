@@ -22,16 +22,14 @@ use crate::spatial::Pose;
 /// The share of each joint's range kept clear of its limits by random restarts.
 const RESTART_MARGIN: Real = 0.1;
 
-/// The share of `max_iterations` (in percent) that a random restart may take.
-const RESTART_ITERATIONS_PERCENT: usize = 85;
-
 /// An attempt may run past its cap while its cost keeps falling below this
 /// share of what it was four iterations before...
 const CLOSING_IN: Real = 0.7;
 
 /// ...up to this many times the cap. Near-singular solutions (a limb almost
 /// straight) converge linearly: measured on human.urdf's leg, 99.8 % solved
-/// with (0.1, 2) and 99.95 % with (0.7, 8), the corpus arms unchanged or better.
+/// with (0.1, 2) and 99.95 % with (0.7, 8), the corpus arms unchanged or better;
+/// it also lets the default cap be short (6) without cutting converging attempts.
 const ATTEMPT_EXTENSION: usize = 8;
 
 /// A reusable solver for one model: sized once, it allocates nothing per
@@ -232,13 +230,9 @@ impl<'m> IkSolver<'m> {
         let mut unreachable = false;
         let mut max_restarts = options.max_restarts;
         'attempts: loop {
-            // Random restarts get a little less than the first attempt (measured
-            // on the corpus chains: much less fails too many of them).
-            let cap = if restarts == 0 {
-                options.max_iterations
-            } else {
-                (options.max_iterations * RESTART_ITERATIONS_PERCENT / 100).max(3)
-            };
+            // Short attempts (6 iterations by default) and restarts from the pool:
+            // an attempt still closing in runs on (see CLOSING_IN).
+            let cap = options.max_iterations.max(1);
             let done = self.attempt(goals, options, solver, cap, &mut iterations, start);
             let (eval, converged, timed_out) = done;
             if eval.cost < best.cost {

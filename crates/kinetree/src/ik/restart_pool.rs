@@ -8,7 +8,7 @@
 //! from the nearest of 256 entries converges about twice as often as one from
 //! a uniform random draw, and in fewer iterations.
 
-use crate::math::{Mat3, Real, Vec3};
+use crate::math::Real;
 use crate::model::FrameId;
 use crate::spatial::Pose;
 
@@ -42,10 +42,15 @@ pub(crate) struct RestartPool {
     /// q values of the active joints, `width` per entry.
     width: usize,
     qs: Vec<Real>,
-    /// Goal frames' positions and rotations, `frames.len()` per entry.
-    positions: Vec<Vec3>,
-    rotations: Vec<Mat3>,
-    /// This solve's nearest entries, nearest first: (score, entry).
+    /// Goal frames' poses while the pool is drawn, `frames.len()` per entry.
+    poses: Vec<Pose>,
+    /// The same by component, for a scoring loop that vectorizes: goal k's
+    /// component c (x, y, z, then the rotation row by row) of entry e at
+    /// `(k·12 + c)·entries + e`.
+    components: Vec<Real>,
+    entries: usize,
+    /// This solve's scores, and its nearest entries, nearest first: (score, entry).
+    scores: Vec<Real>,
     nearest: Vec<(Real, usize)>,
     pub targets: Vec<PoolTarget>,
 }
@@ -78,8 +83,9 @@ impl RestartPool {
         self.seed = seed;
         self.width = width;
         self.qs.clear();
-        self.positions.clear();
-        self.rotations.clear();
+        self.poses.clear();
+        self.components.clear();
+        self.entries = 0;
         self.nearest.clear();
         self.filled = false;
     }
@@ -91,12 +97,29 @@ impl RestartPool {
 
     /// Adds one goal frame's pose (base frame) of the entry being added.
     pub fn push_pose(&mut self, pose: Pose) {
-        self.positions.push(pose.translation);
-        self.rotations.push(pose.rotation);
+        self.poses.push(pose);
     }
 
-    /// Marks the pool complete.
+    /// Marks the pool complete, laying its poses out by component.
     pub fn finish(&mut self) {
+        let goals = self.frames.len();
+        self.entries = self.poses.len().checked_div(goals).unwrap_or(0);
+        let entries = self.entries;
+        self.components.clear();
+        self.components.resize(goals * 12 * entries, 0.0);
+        for (i, pose) in self.poses.iter().enumerate() {
+            let (e, k) = (i / goals, i % goals);
+            let t = pose.translation.0;
+            let r = &pose.rotation.0;
+            let values = [
+                t[0], t[1], t[2], r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0],
+                r[2][1], r[2][2],
+            ];
+            for (c, v) in values.into_iter().enumerate() {
+                self.components[(k * 12 + c) * entries + e] = v;
+            }
+        }
+        self.poses.clear();
         self.filled = true;
     }
 
@@ -104,31 +127,37 @@ impl RestartPool {
     pub fn rank(&mut self) {
         self.nearest.clear();
         let goals = self.frames.len();
+        let entries = self.entries;
         if !self.filled || goals == 0 || self.targets.len() != goals {
             return;
         }
         let l2 = ROTATION_LENGTH * ROTATION_LENGTH;
-        let entries = self.positions.len() / goals;
-        for e in 0..entries {
-            let mut score = 0.0;
-            for (k, t) in self.targets.iter().enumerate() {
-                let mut s = 0.0;
-                if t.position {
-                    let d = t.pose.translation - self.positions[e * goals + k];
-                    s += d.dot(d);
+        self.scores.clear();
+        self.scores.resize(entries, 0.0);
+        let component = |k: usize, c: usize| &self.components[(k * 12 + c) * entries..][..entries];
+        for (k, t) in self.targets.iter().enumerate() {
+            if t.position {
+                let p = t.pose.translation.0;
+                let (x, y, z) = (component(k, 0), component(k, 1), component(k, 2));
+                for (e, s) in self.scores.iter_mut().enumerate() {
+                    let (dx, dy, dz) = (p[0] - x[e], p[1] - y[e], p[2] - z[e]);
+                    *s += t.weight2 * (dx * dx + dy * dy + dz * dz);
                 }
-                if t.rotation {
-                    let (a, b) = (&t.pose.rotation.0, &self.rotations[e * goals + k].0);
-                    let mut trace = 0.0;
-                    for r in 0..3 {
-                        for c in 0..3 {
-                            trace += a[r][c] * b[r][c];
-                        }
-                    }
-                    s += l2 * (3.0 - trace);
-                }
-                score += t.weight2 * s;
             }
+            if t.rotation {
+                // 3 - tr(R_tᵀ R) = 3 - Σ R_t[i][j] R[i][j].
+                let w = t.weight2 * l2;
+                for s in self.scores.iter_mut() {
+                    *s += 3.0 * w;
+                }
+                for (c, &tc) in t.pose.rotation.0.iter().flatten().enumerate() {
+                    for (s, r) in self.scores.iter_mut().zip(component(k, 3 + c)) {
+                        *s -= w * tc * r;
+                    }
+                }
+            }
+        }
+        for (e, &score) in self.scores.iter().enumerate() {
             let full = self.nearest.len() == RANKED;
             if !full || score < self.nearest[RANKED - 1].0 {
                 if full {
@@ -150,6 +179,7 @@ impl RestartPool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::{Mat3, Vec3};
 
     fn at(x: Real) -> Pose {
         Pose::new(Mat3::IDENTITY, Vec3([x, 0.0, 0.0]))
