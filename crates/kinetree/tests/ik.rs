@@ -494,3 +494,26 @@ fn a_secondary_goal_is_met_in_the_null_space_of_the_first() {
         r.status
     );
 }
+
+#[test]
+fn huge_targets_are_unreachable_with_finite_errors() {
+    let model = builtin::arm6();
+    let tool = model.frame_id("tool0").unwrap();
+    let mut solver = IkSolver::new(&model);
+    let seed = default_seed(&model);
+    for x in [1e6, 1e300, -1e307] {
+        let goals = [Goal::new(
+            tool,
+            Pose::from_translation(Vec3::new(x, x, 0.0)),
+            GoalKind::Position,
+        )];
+        let r = solver.solve(&goals, &seed, &IkOptions::default());
+        assert_eq!(r.status, IkStatus::Unreachable, "{x}");
+        assert!(
+            r.position_error.is_finite() && r.position_error >= x.abs(),
+            "{x}: {}",
+            r.position_error
+        );
+        assert!(configuration::within_limits(&model, &r.q, 0.0));
+    }
+}

@@ -165,7 +165,10 @@ pub(crate) fn finish(
     let _ = frames_forward_kinematics(model, data, &q);
     let worst = goals
         .iter()
-        .map(|g| (effector(model, data, g.frame) - g.target.translation).norm())
+        .map(|g| {
+            let d = (effector(model, data, g.frame) - g.target.translation).0;
+            super::finite_norm(d.iter().map(|x| x * x).sum(), &d)
+        })
         .fold(0.0, Real::max);
     let converged = worst <= tolerance;
     IkReport {

@@ -29,6 +29,20 @@ pub(crate) fn jacobian_svd(jt: &[Real], n: usize, rows: usize) -> (Vec<Real>, Ve
 
 use std::time::Duration;
 
+/// `sqrt(sum_of_squares)` of `v`'s entries, or where the squares overflowed
+/// (a target at 1e300 m), the norm of `v` scaled first: reports stay finite.
+pub(crate) fn finite_norm(sum_of_squares: Real, v: &[Real]) -> Real {
+    if sum_of_squares.is_finite() {
+        return sum_of_squares.sqrt();
+    }
+    let scale = v.iter().fold(0.0, |a: Real, b| a.max(b.abs()));
+    scale
+        * v.iter()
+            .map(|x| (x / scale) * (x / scale))
+            .sum::<Real>()
+            .sqrt()
+}
+
 use crate::math::Real;
 use crate::model::FrameId;
 use crate::spatial::Pose;

@@ -8,7 +8,7 @@
 use std::time::Instant;
 
 use super::restart_pool::{PoolTarget, RestartPool, POOL_SIZE};
-use super::{Goal, IkOptions, IkReport, IkStatus, Solver};
+use super::{finite_norm, Goal, IkOptions, IkReport, IkStatus, Solver};
 use crate::data::Data;
 use crate::kinematics::{
     forward_kinematics_support, frame_jacobian, frame_jacobian_from_placements, Jacobian, Reference,
@@ -459,7 +459,8 @@ impl<'m> IkSolver<'m> {
             if with_jacobian {
                 self.fill_goal_rows(row0, g);
             }
-            let (np, nr) = (np.sqrt(), nr.sqrt());
+            let np = finite_norm(np, &err[..3]);
+            let nr = nr.sqrt();
             self.goal_errors[gi] = (np, nr);
             worst_p = worst_p.max(np);
             worst_r = worst_r.max(nr);
@@ -824,7 +825,7 @@ impl<'m> IkSolver<'m> {
                 }
             }
             debug_assert_eq!(self.sec_j.len(), self.sec_e.len() * n);
-            worst_p = worst_p.max(np.sqrt());
+            worst_p = worst_p.max(finite_norm(np, &err[..3]));
             worst_r = worst_r.max(nr.sqrt());
         }
         Eval {
