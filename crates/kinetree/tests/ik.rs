@@ -517,3 +517,46 @@ fn huge_targets_are_unreachable_with_finite_errors() {
         assert!(configuration::within_limits(&model, &r.q, 0.0));
     }
 }
+
+#[test]
+fn the_time_budget_holds_while_restarting() {
+    // planar2 moves its tip in the xy plane only: a point 0.5 m above it is
+    // within the reach bound but never reached, so restarts go on until the budget ends.
+    let model = builtin::planar2();
+    let tip = model.frame_id("tip").unwrap();
+    let goals = [Goal::new(
+        tip,
+        Pose::from_translation(Vec3::new(1.0, 0.0, 0.5)),
+        GoalKind::Position,
+    )];
+    for ms in [0.05, 1.0] {
+        let options = IkOptions {
+            max_time: Duration::from_secs_f64(ms / 1000.0),
+            ..Default::default()
+        };
+        // A fresh solver: its restart pool is drawn within this solve's budget.
+        let mut solver = IkSolver::new(&model);
+        let r = solver.solve(&goals, &default_seed(&model), &options);
+        check_report(&model, &goals, &r);
+        assert_eq!(r.status, IkStatus::TimeBudget, "{ms} ms");
+        // The seed (stretched along x, a stationary point) is 1.118 m away, the best 0.5 m.
+        assert!(
+            r.position_error >= 0.5 - 1e-9 && r.position_error <= 1.1181,
+            "{ms} ms: {}",
+            r.position_error
+        );
+        if ms >= 1.0 {
+            assert!(
+                (r.position_error - 0.5).abs() < 1e-6,
+                "{}",
+                r.position_error
+            );
+        }
+        // Generous: tests share the cores.
+        assert!(
+            r.time.as_secs_f64() * 1e3 < ms + 5.0,
+            "{:?} for {ms} ms",
+            r.time
+        );
+    }
+}

@@ -259,7 +259,7 @@ impl<'m> IkSolver<'m> {
             }
             restarts += 1;
             if restarts == 1 {
-                self.rank_restarts(goals, secondary, seed, options.seed);
+                self.rank_restarts(goals, secondary, seed, options, start);
             }
             self.q.copy_from_slice(seed);
             if !self.restart_from_pool(restarts - 1) {
@@ -1185,9 +1185,17 @@ impl<'m> IkSolver<'m> {
     }
 
     /// Ranks the restart pool's entries by nearness to the goals, drawing the
-    /// pool first where it was drawn for another chain.
-    fn rank_restarts(&mut self, goals: &[Goal], secondary: &[Goal], seed: &[Real], rng_seed: u64) {
-        let m = self.model;
+    /// pool first where it was drawn for another chain (left undrawn, and the
+    /// restarts random, if the time budget runs out while drawing).
+    fn rank_restarts(
+        &mut self,
+        goals: &[Goal],
+        secondary: &[Goal],
+        seed: &[Real],
+        o: &IkOptions,
+        start: Instant,
+    ) {
+        let (m, rng_seed) = (self.model, o.seed);
         // With a floating or planar joint moving, poses below the base depend
         // on the seed's translation too: no pool.
         if self
@@ -1208,7 +1216,12 @@ impl<'m> IkSolver<'m> {
             let mut rng = Rng::new(rng_seed ^ 0x9e37_79b9_7f4a_7c15);
             let mut q = std::mem::take(&mut self.q);
             let mut active = std::mem::take(&mut self.scratch_n);
-            for _ in 0..POOL_SIZE {
+            let mut complete = true;
+            for i in 0..POOL_SIZE {
+                if i % 32 == 31 && start.elapsed() >= o.max_time {
+                    complete = false;
+                    break;
+                }
                 q.copy_from_slice(seed);
                 self.q = q;
                 self.randomize(&mut rng);
@@ -1227,7 +1240,9 @@ impl<'m> IkSolver<'m> {
                 }
                 self.pool.push_q(&active);
             }
-            self.pool.finish();
+            if complete {
+                self.pool.finish();
+            }
             self.q = q;
             active.resize(self.dofs.len(), 0.0);
             self.scratch_n = active;
