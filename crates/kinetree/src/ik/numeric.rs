@@ -438,19 +438,8 @@ impl<'m> IkSolver<'m> {
                 let _ = forward_kinematics_support(m, &mut self.data, q, f.parent_joint);
             }
             let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
-            let ep = g.target.translation - pose.translation;
-            let er = g.target.rotation.mul_mat(&pose.rotation.transpose()).log();
-            let err = [ep.0[0], ep.0[1], ep.0[2], er.0[0], er.0[1], er.0[2]];
-            let (mut np, mut nr) = (0.0, 0.0);
-            for (k, &x) in err.iter().enumerate() {
-                if !g.mask[k] {
-                    continue;
-                }
-                if k < 3 {
-                    np += x * x;
-                } else {
-                    nr += x * x;
-                }
+            let (err, np, nr) = goal_error(g, &pose);
+            for (&x, _) in err.iter().zip(&g.mask).filter(|(_, m)| **m) {
                 let w = g.weight;
                 self.e_try[row] = w * x;
                 cost += 0.5 * (w * x) * (w * x);
@@ -801,18 +790,10 @@ impl<'m> IkSolver<'m> {
                 &mut self.jac,
             );
             let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
-            let ep = g.target.translation - pose.translation;
-            let er = g.target.rotation.mul_mat(&pose.rotation.transpose()).log();
-            let err = [ep.0[0], ep.0[1], ep.0[2], er.0[0], er.0[1], er.0[2]];
-            let (mut np, mut nr): (Real, Real) = (0.0, 0.0);
+            let (err, np, nr) = goal_error(g, &pose);
             for (k, &x) in err.iter().enumerate() {
                 if !g.mask[k] {
                     continue;
-                }
-                if k < 3 {
-                    np += x * x;
-                } else {
-                    nr += x * x;
                 }
                 let w = g.weight;
                 self.sec_e.push(w * x);
@@ -1324,6 +1305,26 @@ impl<'m> IkSolver<'m> {
         }
         false
     }
+}
+
+/// Goal `g`'s error with its frame at `pose` (target minus pose: position,
+/// then rotation vector, in world axes), and the squared norms of the parts
+/// its mask constrains.
+fn goal_error(g: &Goal, pose: &Pose) -> ([Real; 6], Real, Real) {
+    let ep = g.target.translation - pose.translation;
+    let er = g.target.rotation.mul_mat(&pose.rotation.transpose()).log();
+    let err = [ep.0[0], ep.0[1], ep.0[2], er.0[0], er.0[1], er.0[2]];
+    let (mut np, mut nr) = (0.0, 0.0);
+    for (k, &x) in err.iter().enumerate() {
+        if g.mask[k] {
+            if k < 3 {
+                np += x * x;
+            } else {
+                nr += x * x;
+            }
+        }
+    }
+    (err, np, nr)
 }
 
 /// Each goal names a frame of `m`, has a finite target and positive weight,
