@@ -169,9 +169,24 @@ impl Vec3 {
     pub fn norm_squared(self) -> Real {
         self.dot(self)
     }
+    /// The length; finite wherever it is representable (the squares of
+    /// coordinates past 1e154 overflow, so those are scaled first).
     #[inline(always)]
     pub fn norm(self) -> Real {
-        self.norm_squared().sqrt()
+        let s = self.norm_squared();
+        if s.is_finite() {
+            s.sqrt()
+        } else {
+            self.norm_scaled()
+        }
+    }
+    #[cold]
+    fn norm_scaled(self) -> Real {
+        let m = self.0.iter().fold(0.0, |a: Real, b| a.max(b.abs()));
+        if !m.is_finite() || m == 0.0 {
+            return self.norm_squared().sqrt();
+        }
+        m * self.scale(1.0 / m).norm_squared().sqrt()
     }
     #[inline(always)]
     pub fn scale(self, s: Real) -> Vec3 {

@@ -560,3 +560,36 @@ fn the_time_budget_holds_while_restarting() {
         );
     }
 }
+
+#[test]
+fn character_solvers_report_targets_beyond_reach() {
+    // chain10: ten 0.1 m links, so 1.5 m along x is 0.5 m beyond the stretched tip.
+    let model = builtin::by_name("chain10").unwrap();
+    let tip = model.frame_id("tip").unwrap();
+    let mut data = Data::new(&model);
+    let seed = configuration::neutral(&model);
+    let options = CharacterOptions::default();
+    for far in [1.5, 1e300] {
+        let goals = [Goal::new(
+            tip,
+            Pose::from_translation(Vec3::new(far, 0.0, 0.0)),
+            GoalKind::Position,
+        )];
+        for r in [
+            ccd(&model, &mut data, &seed, &goals, &options),
+            fabrik(&model, &mut data, &seed, &goals, &options),
+        ] {
+            check_report(&model, &goals, &r);
+            assert_eq!(r.status, IkStatus::Unreachable, "{far}");
+            assert!(r.position_error.is_finite() && r.position_error >= far - 1.0 - 1e-9);
+        }
+    }
+    // Reachable: not called unreachable, whatever the outcome.
+    let near = [Goal::new(
+        tip,
+        Pose::from_translation(Vec3::new(0.5, 0.2, 0.1)),
+        GoalKind::Position,
+    )];
+    let r = ccd(&model, &mut data, &seed, &near, &options);
+    assert_ne!(r.status, IkStatus::Unreachable);
+}

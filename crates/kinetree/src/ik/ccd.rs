@@ -153,27 +153,35 @@ pub(crate) fn effector(model: &Model, data: &Data, frame: FrameId) -> Vec3 {
     data.world_from_joint[f.parent_joint].transform_point(f.placement.translation)
 }
 
+/// The report of a character solve ending at `q`: errors by FK, and
+/// `Unreachable` where a goal lies beyond its chain's reach.
 pub(crate) fn finish(
     model: &Model,
     data: &mut Data,
     q: Vec<Real>,
     goals: &[Goal],
     iterations: usize,
-    tolerance: Real,
+    options: &CharacterOptions,
     start: Instant,
 ) -> IkReport {
+    let tolerance = options.tolerance;
     let _ = frames_forward_kinematics(model, data, &q);
     let worst = goals
         .iter()
-        .map(|g| {
-            let d = (effector(model, data, g.frame) - g.target.translation).0;
-            super::finite_norm(d.iter().map(|x| x * x).sum(), &d)
-        })
+        .map(|g| (effector(model, data, g.frame) - g.target.translation).norm())
         .fold(0.0, Real::max);
     let converged = worst <= tolerance;
+    let unreachable = || {
+        goals.iter().any(|g| {
+            let moving = chain(model, g.frame, options.base);
+            super::beyond_reach(model, data, g, tolerance, |j| moving.contains(&j))
+        })
+    };
     IkReport {
         status: if converged {
             IkStatus::Converged
+        } else if unreachable() {
+            IkStatus::Unreachable
         } else {
             IkStatus::IterationCap
         },
@@ -321,5 +329,5 @@ pub fn ccd(
             );
         }
     }
-    finish(model, data, q, goals, iterations, options.tolerance, start)
+    finish(model, data, q, goals, iterations, options, start)
 }

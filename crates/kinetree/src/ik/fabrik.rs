@@ -186,5 +186,5 @@ pub fn fabrik(
         let _ = frames_forward_kinematics(model, data, &q);
         positions(data, &mut p);
     }
-    finish(model, data, q, goals, iterations, options.tolerance, start)
+    finish(model, data, q, goals, iterations, options, start)
 }

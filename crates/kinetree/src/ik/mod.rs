@@ -29,6 +29,49 @@ pub(crate) fn jacobian_svd(jt: &[Real], n: usize, rows: usize) -> (Vec<Real>, Ve
 
 use std::time::Duration;
 
+/// Whether goal `g` asks for a position farther from the first joint that
+/// moves it (`moving`) than the chain below can stretch, whatever q: the
+/// frame's offsets and prismatic ranges summed. `data` holds the placements
+/// of the frame's support. False where no bound is known (a floating or
+/// planar joint moves it) or the goal leaves a position axis free.
+pub(crate) fn beyond_reach(
+    model: &crate::Model,
+    data: &crate::Data,
+    g: &Goal,
+    tol: Real,
+    moving: impl Fn(usize) -> bool,
+) -> bool {
+    use crate::model::JointKind;
+    if !g.mask[..3].iter().all(|x| *x) {
+        return false;
+    }
+    let f = &model.frames[g.frame];
+    let path = model.support(f.parent_joint);
+    let Some(first) = path.iter().position(|&j| moving(j)) else {
+        return false;
+    };
+    let mut reach = f.placement.translation.norm();
+    for &j in &path[first..] {
+        let joint = &model.joints[j];
+        match joint.kind {
+            JointKind::Revolute
+            | JointKind::Continuous
+            | JointKind::Spherical
+            | JointKind::Fixed => {}
+            JointKind::Prismatic => {
+                let i = joint.idx_q;
+                reach += model.lower[i].abs().max(model.upper[i].abs());
+            }
+            JointKind::Floating | JointKind::Planar => return false,
+        }
+    }
+    for &j in &path[first + 1..] {
+        reach += model.joints[j].placement.translation.norm();
+    }
+    let origin = data.world_from_joint[path[first]].translation;
+    (g.target.translation - origin).norm() > reach + tol
+}
+
 /// `sqrt(sum_of_squares)` of `v`'s entries, or where the squares overflowed
 /// (a target at 1e300 m), the norm of `v` scaled first: reports stay finite.
 pub(crate) fn finite_norm(sum_of_squares: Real, v: &[Real]) -> Real {

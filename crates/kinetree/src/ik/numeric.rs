@@ -14,7 +14,7 @@ use crate::kinematics::{
     forward_kinematics_support, frame_jacobian, frame_jacobian_from_placements, Jacobian, Reference,
 };
 use crate::linalg::{cholesky_factor, cholesky_substitute, jacobi_svd, row_space_step};
-use crate::math::{Quat, Real, Vec3};
+use crate::math::{Quat, Real};
 use crate::model::{configuration, FrameId, JointKind, Model};
 use crate::random::Rng;
 use crate::spatial::Pose;
@@ -1268,42 +1268,13 @@ impl<'m> IkSolver<'m> {
     /// than the chain can stretch (a bound that holds for any q).
     fn beyond_reach(&mut self, goals: &[Goal], seed: &[Real], tol: Real) -> bool {
         let m = self.model;
-        for g in goals {
-            if !g.mask[..3].iter().all(|x| *x) {
-                continue;
-            }
+        goals.iter().any(|g| {
             let f = &m.frames[g.frame];
-            if forward_kinematics_support(m, &mut self.data, seed, f.parent_joint).is_err() {
-                return false;
-            }
-            let path = m.support(f.parent_joint);
-            let Some(first) = path
-                .iter()
-                .position(|&j| self.active.get(m.joints[j].idx_v).copied().unwrap_or(false))
-            else {
-                continue;
-            };
-            let mut reach = f.placement.translation.norm();
-            for &j in &path[first..] {
-                let joint = &m.joints[j];
-                match joint.kind {
-                    JointKind::Revolute | JointKind::Continuous | JointKind::Spherical => {}
-                    JointKind::Prismatic => {
-                        let i = joint.idx_q;
-                        reach += m.lower[i].abs().max(m.upper[i].abs());
-                    }
-                    _ => return false,
-                }
-            }
-            for &j in &path[first + 1..] {
-                reach += m.joints[j].placement.translation.norm();
-            }
-            let origin: Vec3 = self.data.world_from_joint[path[first]].translation;
-            if (g.target.translation - origin).norm() > reach + tol {
-                return true;
-            }
-        }
-        false
+            forward_kinematics_support(m, &mut self.data, seed, f.parent_joint).is_ok()
+                && super::beyond_reach(m, &self.data, g, tol, |j| {
+                    self.active.get(m.joints[j].idx_v).copied().unwrap_or(false)
+                })
+        })
     }
 }
 
