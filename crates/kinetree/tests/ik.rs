@@ -593,3 +593,63 @@ fn character_solvers_report_targets_beyond_reach() {
     let r = ccd(&model, &mut data, &seed, &near, &options);
     assert_ne!(r.status, IkStatus::Unreachable);
 }
+
+#[test]
+fn two_bone_and_the_numerical_solver_agree_on_a_leg() {
+    // The humanoid's left leg: a ball hip, a hinge knee, 0.88 m long.
+    let model = builtin::humanoid();
+    let (hip, knee) = (
+        model.joint_id("left_hip").unwrap(),
+        model.joint_id("left_knee").unwrap(),
+    );
+    let ankle = model.frame_id("left_ankle").unwrap();
+    let limb = TwoBone {
+        root: hip,
+        mid: knee,
+        tip: ankle,
+    };
+    let mut data = Data::new(&model);
+    let mut q = configuration::neutral(&model);
+    q[2] = 1.0;
+    frames_forward_kinematics(&model, &mut data, &q).unwrap();
+    let hip_at = data.world_from_joint[hip].translation;
+    let options = TwoBoneOptions {
+        pole: hip_at + Vec3::new(1.0, 0.0, -0.4),
+        twist: 0.0,
+        soften: 0.0,
+    };
+    let mut solver = IkSolver::new(&model);
+    solver.set_base(model.frame_id("pelvis"));
+    let mut rng = Rng::new(9);
+    let mut both = 0;
+    for _ in 0..20 {
+        let target = hip_at
+            + Vec3::new(
+                rng.uniform(-0.3, 0.3),
+                rng.uniform(-0.2, 0.2),
+                rng.uniform(-0.8, -0.4),
+            );
+        let closed = two_bone(&model, &mut data, &q, &limb, target, &options).unwrap();
+        let goals = [Goal::new(
+            ankle,
+            Pose::from_translation(target),
+            GoalKind::Position,
+        )];
+        let numeric = solver.solve(&goals, &q, &IkOptions::default());
+        check_report(&model, &goals, &numeric);
+        // Where the closed form reaches, so does the numerical solver, and the knee
+        // bends the same amount (the distance hip–ankle fixes it; the swing is free).
+        if closed.reached {
+            assert!(numeric.converged, "{:?}", numeric.status);
+            let bend = |x: &[f64]| x[model.joints[knee].idx_q].abs();
+            assert!(
+                (bend(&closed.q) - bend(&numeric.q)).abs() < 1e-3,
+                "{} vs {}",
+                bend(&closed.q),
+                bend(&numeric.q)
+            );
+            both += 1;
+        }
+    }
+    assert!(both >= 15, "both reached {both} of 20");
+}
