@@ -15,7 +15,6 @@ pub mod ccd;
 pub mod closed_form;
 pub mod fabrik;
 mod numeric;
-mod restart_pool;
 
 pub use numeric::IkSolver;
 
