@@ -466,9 +466,17 @@ impl<'m> IkSolver<'m> {
     fn fill_goal_rows(&mut self, row0: usize, g: &Goal) {
         // By columns: entry (row, c) at c·rows + row.
         let (rows, w) = (self.rows, g.weight);
+        let full = g.mask == [true; 6];
         for (c, &dof) in self.dofs.iter().enumerate() {
             let src = &self.jac.cols[dof];
             let dst = &mut self.jm_try[c * rows + row0..];
+            if full {
+                // The common full-pose goal: six rows straight across.
+                for (d, x) in dst[..6].iter_mut().zip(src) {
+                    *d = w * x;
+                }
+                continue;
+            }
             let constrained = src.iter().zip(&g.mask).filter(|(_, m)| **m);
             for (d, (x, _)) in dst.iter_mut().zip(constrained) {
                 *d = w * x;
