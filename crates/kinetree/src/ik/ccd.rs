@@ -10,7 +10,7 @@ use super::{Goal, IkReport, IkStatus};
 use crate::data::Data;
 use crate::kinematics::frames_forward_kinematics;
 use crate::math::{Quat, Real, Vec3};
-use crate::model::{configuration, FrameId, JointId, JointKind, Model};
+use crate::model::{FrameId, JointId, JointKind, Model};
 
 /// Options of [`ccd`] and [`super::fabrik::fabrik`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -202,23 +202,7 @@ pub(crate) fn check(
     goals: &[Goal],
     start: Instant,
 ) -> Option<IkReport> {
-    let bad = |msg: &str| {
-        Some(IkReport {
-            status: IkStatus::InvalidInput(msg.to_string()),
-            converged: false,
-            q: if seed.len() == model.nq && seed.iter().all(|x| x.is_finite()) {
-                seed.to_vec()
-            } else {
-                configuration::neutral(model)
-            },
-            position_error: Real::INFINITY,
-            rotation_error: Real::INFINITY,
-            iterations: 0,
-            restarts: 0,
-            time: start.elapsed(),
-            secondary_errors: None,
-        })
-    };
+    let bad = |msg: &str| Some(IkReport::invalid(model, seed, msg.to_string(), start));
     if seed.len() != model.nq || seed.iter().any(|x| !x.is_finite()) {
         return bad("the seed has the wrong size or a non-finite value");
     }

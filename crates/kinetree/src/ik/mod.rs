@@ -243,6 +243,34 @@ impl Default for IkOptions {
     }
 }
 
+impl IkReport {
+    /// The report of a problem that could not be posed: `q` is the seed, or
+    /// the neutral configuration where the seed itself is unusable.
+    pub(crate) fn invalid(
+        model: &crate::Model,
+        seed: &[Real],
+        msg: String,
+        start: std::time::Instant,
+    ) -> IkReport {
+        let usable = seed.len() == model.nq && seed.iter().all(|x| x.is_finite());
+        IkReport {
+            status: IkStatus::InvalidInput(msg),
+            converged: false,
+            q: if usable {
+                seed.to_vec()
+            } else {
+                crate::model::configuration::neutral(model)
+            },
+            position_error: Real::INFINITY,
+            rotation_error: Real::INFINITY,
+            iterations: 0,
+            restarts: 0,
+            time: start.elapsed(),
+            secondary_errors: None,
+        }
+    }
+}
+
 /// Why a solve ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum IkStatus {

@@ -184,33 +184,16 @@ impl<'m> IkSolver<'m> {
         options: &IkOptions,
     ) -> IkReport {
         let start = Instant::now();
-        let invalid = |msg: String, seed: &[Real]| IkReport {
-            status: IkStatus::InvalidInput(msg),
-            converged: false,
-            q: seed.to_vec(),
-            position_error: Real::INFINITY,
-            rotation_error: Real::INFINITY,
-            iterations: 0,
-            restarts: 0,
-            time: start.elapsed(),
-            secondary_errors: None,
-        };
         let checked = self
             .check(goals, seed, options)
             .and_then(|()| check_goals(self.model, secondary, "secondary goal"));
         if let Err(msg) = checked {
-            let mut q = seed.to_vec();
-            if q.len() != self.model.nq || q.iter().any(|x| !x.is_finite()) {
-                q = configuration::neutral(self.model);
-            }
-            return invalid(msg, &q);
+            return IkReport::invalid(self.model, seed, msg, start);
         }
         self.setup(goals, secondary);
         if self.dofs.is_empty() {
-            return invalid(
-                "no joint between the base and the goal frames moves them".into(),
-                seed,
-            );
+            let msg = "no joint between the base and the goal frames moves them";
+            return IkReport::invalid(self.model, seed, msg.into(), start);
         }
         let solver = match options.solver {
             Solver::Auto => Solver::LevenbergMarquardt,
@@ -656,18 +639,7 @@ impl<'m> IkSolver<'m> {
                 };
                 return ok.then_some(());
             }
-            for r in 0..n {
-                for c in 0..=r {
-                    let x = dot(
-                        &s.jm_work[r * m..(r + 1) * m],
-                        &s.jm_work[c * m..(c + 1) * m],
-                    );
-                    s.a[r * n + c] = x;
-                    s.a[c * n + r] = x;
-                }
-                s.a[r * n + r] += damping;
-            }
-            if !cholesky_factor(&mut s.a, n) {
+            if !factor_normal_equations(&s.jm_work, m, n, damping, &mut s.a) {
                 return None;
             }
             s.step[..n].copy_from_slice(&s.g[..n]);
@@ -866,6 +838,24 @@ impl<'m> IkSolver<'m> {
         }
         configuration::apply_mimic(m, &mut self.q);
     }
+}
+
+/// `a = JᵀJ + damping·I` (J `m × n`, stored by columns), Cholesky-factored
+/// in place; false if it is not positive definite.
+fn factor_normal_equations(j: &[Real], m: usize, n: usize, damping: Real, a: &mut [Real]) -> bool {
+    for r in 0..n {
+        for c in 0..=r {
+            let x: Real = j[r * m..(r + 1) * m]
+                .iter()
+                .zip(&j[c * m..(c + 1) * m])
+                .map(|(p, q)| p * q)
+                .sum();
+            a[r * n + c] = x;
+            a[c * n + r] = x;
+        }
+        a[r * n + r] += damping;
+    }
+    cholesky_factor(a, n)
 }
 
 /// Goal `g`'s error with its frame at `pose` (target minus pose: position,

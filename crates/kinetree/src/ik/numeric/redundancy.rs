@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use super::{goal_error, Eval, IkSolver};
+use super::{factor_normal_equations, goal_error, Eval, IkSolver};
 use crate::ik::{finite_norm, Goal, IkOptions, Solver};
 use crate::kinematics::{frame_jacobian, Reference};
 use crate::linalg::{cholesky_factor, cholesky_substitute};
@@ -73,7 +73,6 @@ impl IkSolver<'_> {
         let tol = o.tolerance;
         let max_step = o.max_step.min(0.3);
         let mut mu_scale: Real = 1e-3;
-        let mut current: Option<Eval> = None;
         for _ in 0..100 {
             if start.elapsed() >= o.max_time {
                 break;
@@ -88,19 +87,10 @@ impl IkSolver<'_> {
             if here.position <= tol && here.rotation <= tol {
                 break;
             }
-            let current_cost = current.map_or(here.cost, |c| c.cost);
+            // The anchor is the last kept step, so `here` is the cost to beat.
+            let current_cost = here.cost;
             // A = J₁ᵀJ₁ + λI, factored; the primary correction A⁻¹J₁ᵀe₁.
-            for r in 0..n {
-                for c in 0..=r {
-                    let x: Real = (0..m)
-                        .map(|k| self.jm[r * m + k] * self.jm[c * m + k])
-                        .sum();
-                    self.a[r * n + c] = x;
-                    self.a[c * n + r] = x;
-                }
-                self.a[r * n + r] += 1e-9;
-            }
-            if !cholesky_factor(&mut self.a, n) {
+            if !factor_normal_equations(&self.jm, m, n, 1e-9, &mut self.a) {
                 break;
             }
             for c in 0..n {
@@ -193,13 +183,11 @@ impl IkSolver<'_> {
             if back && trial.cost < current_cost * (1.0 - 1e-9) {
                 self.q_best.copy_from_slice(&self.q);
                 let gain = 1.0 - trial.cost / current_cost;
-                current = Some(trial);
                 mu_scale = (mu_scale * 0.3).max(1e-9);
                 if gain < 1e-9 {
                     break;
                 }
             } else {
-                current = Some(here);
                 mu_scale *= 10.0;
                 if mu_scale > 1e6 {
                     break;

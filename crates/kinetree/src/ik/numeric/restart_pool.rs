@@ -123,6 +123,11 @@ impl RestartPool {
         self.filled = true;
     }
 
+    /// Forgets the last ranking: restarts are random until the next.
+    pub fn clear_nearest(&mut self) {
+        self.nearest.clear();
+    }
+
     /// Ranks the entries against `self.targets`, keeping the [`RANKED`] nearest.
     pub fn rank(&mut self) {
         self.nearest.clear();

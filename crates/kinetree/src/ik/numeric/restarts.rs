@@ -80,8 +80,7 @@ impl IkSolver<'_> {
             .iter()
             .any(|&j| matches!(m.joints[j].kind, JointKind::Floating | JointKind::Planar))
         {
-            self.pool.targets.clear();
-            self.pool.rank();
+            self.pool.clear_nearest();
             return;
         }
         // The active joints depend on the secondary goals' frames too.
