@@ -235,22 +235,28 @@ fn closed_form_two_link_agrees_with_the_numerical_solver() {
     }
 }
 
-#[test]
-fn two_bone_reaches_with_the_knee_towards_the_pole() {
+/// The humanoid's left leg (a ball hip, a hinge knee, 0.88 m long), the
+/// humanoid standing 1 m up, and where its hip is then.
+fn humanoid_left_leg() -> (Model, TwoBone, Vec<f64>, Vec3) {
     let model = builtin::humanoid();
-    let hip = model.joint_id("left_hip").unwrap();
-    let knee = model.joint_id("left_knee").unwrap();
-    let ankle_frame = model.frame_id("left_ankle").unwrap();
     let limb = TwoBone {
-        root: hip,
-        mid: knee,
-        tip: ankle_frame,
+        root: model.joint_id("left_hip").unwrap(),
+        mid: model.joint_id("left_knee").unwrap(),
+        tip: model.frame_id("left_ankle").unwrap(),
     };
     let mut data = Data::new(&model);
     let mut q = configuration::neutral(&model);
     q[2] = 1.0;
     frames_forward_kinematics(&model, &mut data, &q).unwrap();
-    let hip_at = data.world_from_joint[hip].translation;
+    let hip_at = data.world_from_joint[limb.root].translation;
+    (model, limb, q, hip_at)
+}
+
+#[test]
+fn two_bone_reaches_with_the_knee_towards_the_pole() {
+    let (model, limb, q, hip_at) = humanoid_left_leg();
+    let (hip, knee, ankle_frame) = (limb.root, limb.mid, limb.tip);
+    let mut data = Data::new(&model);
     // A point 0.7 m below and a bit forward of the hip: reachable (legs 0.88 m).
     let target = hip_at + Vec3::new(0.2, 0.05, -0.65);
     let pole = hip_at + Vec3::new(1.0, 0.0, -0.4);
@@ -596,23 +602,9 @@ fn character_solvers_report_targets_beyond_reach() {
 
 #[test]
 fn two_bone_and_the_numerical_solver_agree_on_a_leg() {
-    // The humanoid's left leg: a ball hip, a hinge knee, 0.88 m long.
-    let model = builtin::humanoid();
-    let (hip, knee) = (
-        model.joint_id("left_hip").unwrap(),
-        model.joint_id("left_knee").unwrap(),
-    );
-    let ankle = model.frame_id("left_ankle").unwrap();
-    let limb = TwoBone {
-        root: hip,
-        mid: knee,
-        tip: ankle,
-    };
+    let (model, limb, q, hip_at) = humanoid_left_leg();
+    let (knee, ankle) = (limb.mid, limb.tip);
     let mut data = Data::new(&model);
-    let mut q = configuration::neutral(&model);
-    q[2] = 1.0;
-    frames_forward_kinematics(&model, &mut data, &q).unwrap();
-    let hip_at = data.world_from_joint[hip].translation;
     let options = TwoBoneOptions {
         pole: hip_at + Vec3::new(1.0, 0.0, -0.4),
         twist: 0.0,
