@@ -78,6 +78,13 @@ fn ik_options(cmd: Command) -> Command {
             .help("iterations of one attempt before a restart (more while it is still closing in)"),
     )
     .arg(
+        Arg::new("max-restarts")
+            .long("max-restarts")
+            .value_name("N")
+            .value_parser(clap::value_parser!(usize))
+            .help("attempts after the first (default: as many as the time budget allows); with a large --max-time-ms, a budget that does not depend on the clock"),
+    )
+    .arg(
         Arg::new("max-step")
             .long("max-step")
             .value_name("RAD")

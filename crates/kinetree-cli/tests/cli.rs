@@ -10,17 +10,12 @@ use std::process::{Command, Output, Stdio};
 use serde_json::Value;
 
 fn corpus() -> Option<PathBuf> {
-    let dir = match std::env::var_os("KINETREE_CORPUS") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
-    };
-    if dir.join("urdf").is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("skipping: corpus not found at {}", dir.display());
-        None
-    }
+    kinetree_testkit::corpus()
 }
+
+/// A time budget (ms) for IK runs whose answers are asserted: they are bounded
+/// by `--max-restarts`, never by the clock of a loaded machine.
+const GENEROUS_MS: &str = "60000";
 
 fn kinetree(args: &[&str], stdin: Option<&str>) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_kinetree"))
@@ -694,7 +689,18 @@ fn ik_single_batch_and_errors() {
     );
     let t = target.to_string();
     let o = kinetree(
-        &["ik", "builtin:arm6", "--frame", "tool0", "--target", &t],
+        &[
+            "ik",
+            "builtin:arm6",
+            "--frame",
+            "tool0",
+            "--target",
+            &t,
+            "--max-time-ms",
+            GENEROUS_MS,
+            "--max-restarts",
+            "200",
+        ],
         None,
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -728,7 +734,9 @@ fn ik_single_batch_and_errors() {
                 "--solver",
                 solver,
                 "--max-time-ms",
-                "50",
+                GENEROUS_MS,
+                "--max-restarts",
+                "2000",
             ],
             None,
         );
@@ -741,7 +749,18 @@ fn ik_single_batch_and_errors() {
         "{{\"id\": \"a\", \"target\": {t}}}\n{{\"id\": \"b\", \"target\": {far}}}\n{{\"id\": \"c\", \"target\": {skew}}}\n{{\"id\": \"d\", \"target\": {t}, \"seed\": {{\"elbow_joint\": 1.0}}}}\n"
     );
     let o = kinetree(
-        &["ik", "builtin:arm6", "--frame", "tool0", "--batch", "-"],
+        &[
+            "ik",
+            "builtin:arm6",
+            "--frame",
+            "tool0",
+            "--batch",
+            "-",
+            "--max-time-ms",
+            GENEROUS_MS,
+            "--max-restarts",
+            "200",
+        ],
         Some(&batch),
     );
     assert_eq!(
@@ -821,6 +840,10 @@ fn ik_on_corpus_targets_with_a_base() {
             "base_link",
             "--batch",
             "-",
+            "--max-time-ms",
+            GENEROUS_MS,
+            "--max-restarts",
+            "200",
         ],
         Some(&targets),
     );
@@ -850,6 +873,10 @@ fn ik_with_a_secondary_goal() {
             r#"{"translation": [0.3, 0.2, 0.0]}"#.into(),
             "--solver".into(),
             solver.into(),
+            "--max-time-ms".into(),
+            GENEROUS_MS.into(),
+            "--max-restarts".into(),
+            "200".into(),
         ]
     };
     let a = args("lm");
@@ -886,7 +913,18 @@ fn ik_bench_solves_the_corpus_arms() {
         ("talos_reduced", 10.5),
     ] {
         let meta = c.join(format!("ik/{arm}.meta.json"));
-        let o = kinetree(&["ik-bench", meta.to_str().unwrap()], None);
+        // A budget of restarts, not of time: the rate must not depend on the load.
+        let o = kinetree(
+            &[
+                "ik-bench",
+                meta.to_str().unwrap(),
+                "--max-time-ms",
+                GENEROUS_MS,
+                "--max-restarts",
+                "200",
+            ],
+            None,
+        );
         assert!(o.status.success(), "{}", stderr(&o));
         let v: Value = serde_json::from_str(stdout(&o).trim()).unwrap();
         assert_eq!(v["targets"], 2000, "{arm}");
@@ -1398,7 +1436,7 @@ fn simulate_with_contacts_writes_contacts_and_refuses_bad_input() {
         "{err}"
     );
     // A sphere-less BVH skeleton becomes a ragdoll written back as BVH.
-    if let Some(c) = corpus() {
+    if let Some(c) = kinetree_testkit::corpus_for("the BVH ragdoll") {
         let bvh = c.join("bvh/01_01.bvh");
         let out = std::env::temp_dir().join("kinetree-ragdoll.bvh");
         let o = kinetree(
@@ -1603,7 +1641,7 @@ fn the_view_server_answers_bad_requests_and_keeps_serving() {
 #[test]
 fn readme_images_are_made_by_kinetree() {
     let images = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/images");
-    let corpus = corpus();
+    let corpus = kinetree_testkit::corpus_for("the pictures of the corpus walk");
     let walk = corpus.as_ref().map(|c| c.join("bvh/01_01.bvh"));
     let walk = walk.as_ref().map(|p| p.to_str().unwrap().to_string());
     let mut cases: Vec<(&str, Vec<String>)> = vec![

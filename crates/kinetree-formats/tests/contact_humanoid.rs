@@ -10,15 +10,8 @@ use kinetree_formats::mjcf::parse_mjcf;
 use kinetree_formats::Loaded;
 
 fn humanoid() -> Option<Loaded> {
-    let corpus = std::env::var_os("KINETREE_CORPUS")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
-            std::path::PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/corpus"
-            ))
-        });
-    let text = std::fs::read_to_string(corpus.join("mjcf/humanoid.xml")).ok()?;
+    let corpus = kinetree_testkit::corpus()?;
+    let text = kinetree_testkit::read(&corpus.join("mjcf/humanoid.xml"));
     Some(parse_mjcf(&text, &|_: &str| Err("no includes".to_string())).unwrap())
 }
 

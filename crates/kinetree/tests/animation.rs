@@ -315,7 +315,8 @@ fn a_planted_foot_stays_put_while_the_body_moves() {
         ik: IkOptions {
             max_restarts: 0,
             max_iterations: 100,
-            max_time: std::time::Duration::from_millis(50),
+            // An iteration budget; time enough for it on a loaded machine.
+            max_time: std::time::Duration::from_secs(60),
             ..IkOptions::default()
         },
     };
@@ -375,7 +376,9 @@ fn example_based_ik_looks_like_its_examples() {
     solver.set_base(model.frame_id("chest"));
     let mut data = Data::new(&model);
     let options = IkOptions {
-        max_time: std::time::Duration::from_millis(50),
+        // A budget of restarts; time enough for it on a loaded machine.
+        max_restarts: 200,
+        max_time: std::time::Duration::from_secs(60),
         ..IkOptions::default()
     };
     let (mut plain_sum, mut example_sum) = (0.0, 0.0);

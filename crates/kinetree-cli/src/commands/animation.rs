@@ -417,8 +417,9 @@ pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     if goals.is_empty() && contacts.is_empty() {
         clip = base.ok_or_else(|| anyhow!("no keys"))?;
     } else {
+        // The budget is the iterations; the time only guards against a runaway.
         let mut ik = IkOptions {
-            max_time: std::time::Duration::from_millis(20),
+            max_time: std::time::Duration::from_secs(1),
             max_restarts: 0,
             max_iterations: 100,
             ..IkOptions::default()

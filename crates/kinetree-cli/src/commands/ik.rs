@@ -66,6 +66,10 @@ fn options_from(m: &ArgMatches) -> anyhow::Result<IkOptions> {
             .copied()
             .filter(|s| s.is_finite() && *s > 0.0)
             .unwrap_or(1.0),
+        max_restarts: m
+            .get_one::<usize>("max-restarts")
+            .copied()
+            .unwrap_or(usize::MAX),
         ..Default::default()
     })
 }

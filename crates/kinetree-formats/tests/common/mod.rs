@@ -4,24 +4,12 @@
 
 use std::path::PathBuf;
 
-/// The corpus folder: `KINETREE_CORPUS`, else `../shared/corpus` beside the
-/// repository. `None` (with a message) when it is not there.
+/// The corpus folder, or `None` (said on the terminal; a failure with `CI`
+/// set) when it is not there.
 pub fn corpus_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("KINETREE_CORPUS") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
-    };
-    if dir.join("urdf").is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "skipping: corpus not found at {} (set KINETREE_CORPUS)",
-            dir.display()
-        );
-        None
-    }
+    kinetree_testkit::corpus()
 }
 
 pub fn read(path: &std::path::Path) -> String {
-    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    kinetree_testkit::read(path)
 }
