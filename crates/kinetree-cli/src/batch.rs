@@ -1,5 +1,5 @@
 //! Inputs one at a time (`--q`) or a JSON-lines batch (`--batch`): each line
-//! answered in order; a bad line is answered with an error and reported on
+//! answered in order, and flushed as soon as it is answered; a bad line is answered with an error and reported on
 //! stderr with its line number, and the run ends with a non-zero code.
 
 use std::io::{BufRead, BufWriter, Write};
@@ -61,6 +61,9 @@ pub fn for_each_input(
             }
             serde_json::to_writer(&mut out, &Value::Object(ordered))?;
             out.write_all(b"\n")?;
+            // Each answer goes out as soon as it is known: a script can keep
+            // one process as a co-process, sending a line and reading its answer.
+            out.flush()?;
         }
         out.flush()?;
         return Ok(if failed > 0 {

@@ -150,6 +150,7 @@ fn twisted_cylinder() -> (kinetree_formats::gltf::SkinnedPrimitive, Vec<Mat4>) {
         positions,
         joints,
         weights,
+        triangles: Vec::new(),
     };
     let identity = kinetree_formats::gltf::IDENTITY4;
     let mut turn = identity;

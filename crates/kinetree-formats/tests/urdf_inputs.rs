@@ -284,12 +284,7 @@ fn bad_inputs_name_line_and_problem() {
         "lower limit 1 above upper limit -1",
         7,
     );
-    // Mimic of a joint that does not exist; a mimic cycle.
-    check_error(
-        &with_joint("  <joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/>\n<limit lower=\"-1\" upper=\"1\"/><mimic joint=\"ghost\"/></joint>"),
-        "mimics joint `ghost`",
-        7,
-    );
+    // A mimic cycle.
     check_error(
         "<robot name=\"t\">\n<link name=\"a\"/>\n<link name=\"b\"/>\n<link name=\"c\"/>\n\
          <joint name=\"j1\" type=\"continuous\"><parent link=\"a\"/><child link=\"b\"/><mimic joint=\"j2\"/></joint>\n\
@@ -309,6 +304,26 @@ fn bad_inputs_name_line_and_problem() {
         "no `value`",
         3,
     );
+}
+
+/// As urdfdom and Pinocchio read it: a mimic of a joint the file lacks
+/// leaves the joint independent, and says so.
+#[test]
+fn a_mimic_of_a_missing_joint_warns_and_leaves_the_joint_independent() {
+    let text = with_joint("  <joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/>\n<limit lower=\"-1\" upper=\"1\"/><mimic joint=\"ghost\"/></joint>");
+    let loaded = parse_urdf(&text, &UrdfOptions::default()).unwrap();
+    let model = &loaded.model;
+    let j = model.joint_id("j").unwrap();
+    assert!(model.joints[j].mimic.is_none());
+    assert_eq!(model.nq, 1, "j has its own value");
+    let w: Vec<_> = loaded
+        .warnings
+        .iter()
+        .filter(|w| w.message.contains("mimics joint `ghost`"))
+        .collect();
+    assert_eq!(w.len(), 1, "{:?}", loaded.warnings);
+    assert!(w[0].message.contains("independently"));
+    assert_eq!(w[0].position.unwrap().line, 8, "the <mimic> element");
 }
 
 #[test]

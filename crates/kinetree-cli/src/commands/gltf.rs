@@ -163,19 +163,63 @@ pub fn run_skin(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         frames.push(json!({"time": t, "positions": positions}));
     }
     if let Some(obj) = obj {
-        // The last time's mesh, every vertex, as Wavefront OBJ points.
-        let f = std::fs::File::create(obj).with_context(|| format!("{obj}: cannot create"))?;
-        let mut w = std::io::BufWriter::new(f);
-        writeln!(w, "# kinetree skin {path}")?;
-        for p in &out {
-            writeln!(w, "v {} {} {}", p[0], p[1], p[2])?;
+        write_obj(obj, path, &out, &prim.triangles)?;
+        if prim.triangles.is_empty() {
+            eprintln!("warning: {path}: the primitive has no triangles (points or lines): {obj} holds vertices only");
         }
-        w.flush()?;
     }
     let mut text = String::new();
     crate::batch::write_readable(&json!({ "frames": frames }), 0, &mut text);
     crate::batch::print_out(&text)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The skinned mesh as Wavefront OBJ: vertices, per-vertex normals of the
+/// skinned surface (area-weighted face normals), and faces (1-based).
+fn write_obj(
+    obj: &str,
+    path: &str,
+    positions: &[[f64; 3]],
+    triangles: &[[usize; 3]],
+) -> anyhow::Result<()> {
+    let f = std::fs::File::create(obj).with_context(|| format!("{obj}: cannot create"))?;
+    let mut w = std::io::BufWriter::new(f);
+    writeln!(w, "# kinetree skin {path}")?;
+    for p in positions {
+        writeln!(w, "v {} {} {}", p[0], p[1], p[2])?;
+    }
+    let normals = vertex_normals(positions, triangles);
+    if !triangles.is_empty() {
+        for n in &normals {
+            writeln!(w, "vn {} {} {}", n[0], n[1], n[2])?;
+        }
+    }
+    for t in triangles {
+        let [a, b, c] = t.map(|v| v + 1);
+        writeln!(w, "f {a}//{a} {b}//{b} {c}//{c}")?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Unit normals at the vertices: the sum of the cross products of the faces
+/// around each (so larger faces weigh more); `[0, 0, 1]` where none is defined.
+fn vertex_normals(positions: &[[f64; 3]], triangles: &[[usize; 3]]) -> Vec<[f64; 3]> {
+    use kinetree::math::Vec3;
+    let at = |i: usize| Vec3::new(positions[i][0], positions[i][1], positions[i][2]);
+    let mut sums = vec![Vec3::ZERO; positions.len()];
+    for &[a, b, c] in triangles {
+        let n = (at(b) - at(a)).cross(at(c) - at(a));
+        for v in [a, b, c] {
+            sums[v] += n;
+        }
+    }
+    sums.iter()
+        .map(|n| match n.normalized() {
+            Some(u) => u.0,
+            None => [0.0, 0.0, 1.0],
+        })
+        .collect()
 }
 
 /// Load time (median of 9) and skinning throughput (vertex influences per second, one core).

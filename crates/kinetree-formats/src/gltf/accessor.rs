@@ -34,6 +34,10 @@ fn base64(text: &str) -> Result<Vec<u8>, ParseError> {
     Ok(out)
 }
 
+/// The most elements an accessor without a buffer view (all zeros, or
+/// sparse) may declare: enough for any mesh, too few to exhaust memory.
+const MAX_VIEWLESS_COUNT: usize = 1 << 24;
+
 pub struct Buffers {
     data: Vec<Vec<u8>>,
 }
@@ -165,23 +169,48 @@ impl Buffers {
             }
         };
         let elem = components * size;
+        // The span is checked before anything is allocated: a count from the
+        // file is only trusted once the bytes it needs are there.
+        let view = match a["bufferView"].as_u64() {
+            Some(bv) => {
+                let (bytes, stride) = self.view(root, bv as usize, i, elem, vertex, warnings)?;
+                let offset = a["byteOffset"].as_u64().unwrap_or(0) as usize;
+                let end = count
+                    .checked_sub(1)
+                    .map(|last| {
+                        last.checked_mul(stride)
+                            .and_then(|x| x.checked_add(offset))
+                            .and_then(|x| x.checked_add(elem))
+                    })
+                    .unwrap_or(Some(0));
+                match end {
+                    Some(end) if end <= bytes.len() => {}
+                    _ => {
+                        return Err(err(format!(
+                            "accessors[{i}] ({what}): {count} elements of {elem} bytes from byte {offset} (stride {stride}) lie past the end of its buffer view ({} bytes)",
+                            bytes.len()
+                        )))
+                    }
+                }
+                Some((bytes, stride, offset))
+            }
+            None if count > MAX_VIEWLESS_COUNT => {
+                return Err(err(format!(
+                    "accessors[{i}] ({what}): {count} elements without a buffer view (at most {MAX_VIEWLESS_COUNT})"
+                )))
+            }
+            None => None,
+        };
         let mut values = vec![
             0.0;
-            count
-                .checked_mul(components)
-                .ok_or_else(|| err("accessor too large"))?
+            count.checked_mul(components).ok_or_else(|| err(format!(
+                "accessors[{i}] ({what}): count {count} too large"
+            )))?
         ];
-        if let Some(bv) = a["bufferView"].as_u64() {
-            let (bytes, stride) = self.view(root, bv as usize, i, elem, vertex, warnings)?;
-            let offset = a["byteOffset"].as_u64().unwrap_or(0) as usize;
+        if let Some((bytes, stride, offset)) = view {
             for e in 0..count {
                 let start = offset + e * stride;
-                let chunk = bytes.get(start..start + elem).ok_or_else(|| {
-                    err(format!(
-                        "accessors[{i}] ({what}): element {e} lies past the end of its buffer view ({} bytes)",
-                        bytes.len()
-                    ))
-                })?;
+                let chunk = &bytes[start..start + elem];
                 for c in 0..components {
                     values[e * components + c] = decode(&chunk[c * size..(c + 1) * size]);
                 }
@@ -189,6 +218,11 @@ impl Buffers {
         }
         if let Some(sparse) = a.get("sparse") {
             let n = sparse["count"].as_u64().unwrap_or(0) as usize;
+            if n > count {
+                return Err(err(format!(
+                    "accessors[{i}].sparse: count {n} exceeds the accessor's {count}"
+                )));
+            }
             let ind = &sparse["indices"];
             let isize = match ind["componentType"].as_u64() {
                 Some(5121) => 1,
@@ -220,8 +254,8 @@ impl Buffers {
             )?;
             let voff = vals["byteOffset"].as_u64().unwrap_or(0) as usize;
             for s in 0..n {
-                let at = ioff + s * isize;
-                let b = ib.get(at..at + isize).ok_or_else(|| {
+                let at = ioff.saturating_add(s * isize);
+                let b = ib.get(at..at.saturating_add(isize)).ok_or_else(|| {
                     err(format!("accessors[{i}].sparse: index {s} past its buffer"))
                 })?;
                 let target = match isize {
@@ -234,8 +268,8 @@ impl Buffers {
                         "accessors[{i}].sparse: index {target} ≥ count {count}"
                     )));
                 }
-                let at = voff + s * elem;
-                let chunk = vb.get(at..at + elem).ok_or_else(|| {
+                let at = voff.saturating_add(s * elem);
+                let chunk = vb.get(at..at.saturating_add(elem)).ok_or_else(|| {
                     err(format!("accessors[{i}].sparse: value {s} past its buffer"))
                 })?;
                 for c in 0..components {
@@ -303,5 +337,52 @@ impl Buffers {
             None => elem,
         };
         Ok((bytes, stride))
+    }
+}
+
+impl Buffers {
+    /// Checks every buffer view and accessor of the file, used or not: a
+    /// range past its buffer, a dangling index or a non-finite value is an
+    /// error naming the accessor or view, whatever later reads it.
+    pub fn validate_all(&self, root: &Value) -> Result<(), ParseError> {
+        let views = root["bufferViews"]
+            .as_array()
+            .map_or(&[][..], |a| a.as_slice());
+        for (v, bv) in views.iter().enumerate() {
+            let b = bv["buffer"]
+                .as_u64()
+                .ok_or_else(|| err(format!("bufferViews[{v}]: no buffer index")))?
+                as usize;
+            let data = self.data.get(b).ok_or_else(|| {
+                err(format!(
+                    "bufferViews[{v}]: buffer {b} does not exist (there are {})",
+                    self.data.len()
+                ))
+            })?;
+            let offset = bv["byteOffset"].as_u64().unwrap_or(0);
+            let length = bv["byteLength"]
+                .as_u64()
+                .ok_or_else(|| err(format!("bufferViews[{v}]: no byteLength")))?;
+            let end = offset.saturating_add(length);
+            if end > data.len() as u64 {
+                return Err(err(format!(
+                    "bufferViews[{v}]: bytes {offset}..{end} lie past the end of buffer {b} ({} bytes)",
+                    data.len()
+                )));
+            }
+        }
+        let count = root["accessors"].as_array().map_or(0, Vec::len);
+        // Strides are judged where the accessor is used (vertex or not).
+        let mut ignored = Vec::new();
+        for i in 0..count {
+            self.read(
+                root,
+                &Value::from(i),
+                &format!("accessors[{i}]"),
+                true,
+                &mut ignored,
+            )?;
+        }
+        Ok(())
     }
 }

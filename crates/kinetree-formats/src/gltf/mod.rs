@@ -16,6 +16,8 @@
 //! Matrices are 4×4, row-major (`m[row][col]`); the file's are column-major.
 
 mod accessor;
+mod extensions;
+mod mesh;
 mod model;
 mod write;
 
@@ -170,6 +172,9 @@ pub struct SkinnedPrimitive {
     pub weights: Vec<[f64; 4]>,
     /// NORMAL, when the primitive has them (else empty).
     pub normals: Vec<[f64; 3]>,
+    /// Faces as vertex indices, from `indices` (or the vertices in order)
+    /// and the primitive's mode; empty for points and lines.
+    pub triangles: Vec<[usize; 3]>,
 }
 
 /// A glTF asset's scene graph.
@@ -301,8 +306,10 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
             format!("invalid JSON: {e}"),
         )
     })?;
-    let mut warnings = Vec::new();
+    let mut warnings = extensions::check(&root)?;
     let buffers = Buffers::load(&root, bin, read)?;
+    buffers.validate_all(&root)?;
+    mesh::validate_meshes(&root, &buffers, &mut warnings)?;
     let empty = Vec::new();
     let list = |k: &str| root[k].as_array().unwrap_or(&empty);
     // Nodes.
@@ -583,6 +590,8 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
                 }
                 n.values.chunks(3).map(|v| [v[0], v[1], v[2]]).collect()
             };
+            let triangles =
+                mesh::triangles(&root, &buffers, prim, pos.count, &what, &mut warnings)?;
             let nj = skins[s].joints.len();
             let mut joints = Vec::with_capacity(pos.count);
             let mut weights = Vec::with_capacity(pos.count);
@@ -623,6 +632,7 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
                 joints,
                 weights,
                 normals,
+                triangles,
             });
         }
     }

@@ -329,7 +329,31 @@ impl<'a, 'input> Reader<'a, 'input> {
         if builder.links.is_empty() {
             return Err(self.error(root, "the robot has no <link>"));
         }
+        self.free_mimics_of_missing_joints(&mut builder, &joints);
         Ok((builder, links, joints))
+    }
+
+    /// A `<mimic>` naming a joint the file does not have leaves its joint
+    /// independent, as urdfdom and Pinocchio read it; said as a warning.
+    fn free_mimics_of_missing_joints(&mut self, builder: &mut ModelBuilder, nodes: &[Node]) {
+        let names: std::collections::HashSet<String> =
+            builder.joints.iter().map(|j| j.name.clone()).collect();
+        for (spec, node) in builder.joints.iter_mut().zip(nodes) {
+            let Some(mimic) = &spec.mimic else { continue };
+            if names.contains(&mimic.joint) {
+                continue;
+            }
+            let message = format!(
+                "joint `{}` mimics joint `{}`, which the file does not have: it moves independently",
+                spec.name, mimic.joint
+            );
+            spec.mimic = None;
+            let at = node
+                .children()
+                .find(|c| c.has_tag_name("mimic"))
+                .unwrap_or(*node);
+            self.warn(at, message);
+        }
     }
 
     fn read_link(&mut self, node: Node) -> Result<LinkSpec, ParseError> {
