@@ -1,5 +1,7 @@
-//! Every URDF of the corpus loads, and FK, Jacobians, the center of mass and
-//! the total mass match Pinocchio's reference values to 1e-9.
+//! Every URDF of the corpus, and of the repository's own test models
+//! (`tests/data/urdf`, references by `tests/reference/generate.py`), loads,
+//! and FK, Jacobians, dynamics, the center of mass and the total mass match
+//! Pinocchio's reference values to 1e-9.
 
 #![allow(clippy::unwrap_used)]
 
@@ -172,21 +174,17 @@ fn check_dynamics(
     6
 }
 
-#[test]
-fn every_reference_matches() {
-    let Some(corpus) = common::corpus_dir() else {
-        return;
-    };
-    let mut files: Vec<String> = std::fs::read_dir(corpus.join("reference"))
+/// Every reference of `root/reference` against `root/urdf`; the number of files.
+fn check_folder(root: &std::path::Path) -> usize {
+    let mut files: Vec<String> = std::fs::read_dir(root.join("reference"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".json"))
         .collect();
     files.sort();
-    assert!(files.len() >= 17, "expected the corpus's reference files");
     let mut failures = Vec::new();
     for f in &files {
-        match std::panic::catch_unwind(|| check_reference(&corpus, f)) {
+        match std::panic::catch_unwind(|| check_reference(root, f)) {
             Ok(n) => eprintln!("{f}: {n} poses and Jacobians match"),
             Err(e) => failures.push(format!(
                 "{f}: {}",
@@ -195,6 +193,23 @@ fn every_reference_matches() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+    files.len()
+}
+
+/// The repository's own models: every joint kind and quirk of URDF that
+/// matters, with Pinocchio's values committed beside them.
+#[test]
+fn repository_references_match_pinocchio() {
+    let n = check_folder(&kinetree_testkit::repository_data());
+    assert_eq!(n, 4, "the repository's URDF references");
+}
+
+#[test]
+fn every_reference_matches() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    assert!(check_folder(&corpus) >= 17, "expected the corpus's reference files");
 }
 
 #[test]

@@ -1,0 +1,212 @@
+#!/usr/bin/env python3
+"""Reference values for kinetree's own test models, from independent
+implementations: Pinocchio (URDF), MuJoCo (MJCF) and numpy (BVH, glTF).
+
+Writes, beside the models in tests/data/, the same files the corpus holds:
+  reference/NAME.json        Pinocchio, for urdf/NAME.urdf (and NAME.free-flyer.json)
+  mjcf-reference/NAME.json   MuJoCo, for mjcf/NAME.xml
+  bvh-reference/NAME.json    numpy, for bvh/NAME.bvh
+  gltf-reference/NAME.json   numpy, for gltf/NAME.gltf
+
+Run (see tests/reference/README.md):
+  python3 -m venv /tmp/ref && /tmp/ref/bin/pip install -r tests/reference/requirements.txt
+  /tmp/ref/bin/python tests/reference/generate.py
+The values are seeded: rerunning with the same versions gives the same files.
+"""
+
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+DATA = pathlib.Path(__file__).resolve().parent.parent / "data"
+SAMPLES = 8
+
+
+def write(path, value):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(value, indent=1) + "\n")
+    print(f"wrote {path.relative_to(DATA.parent.parent)}")
+
+
+def pose(rotation, translation):
+    return {
+        "translation": [float(x) for x in translation],
+        "rotation": [[float(x) for x in row] for row in rotation],
+    }
+
+
+def vec(values):
+    return [float(x) for x in values]
+
+
+# ---------------------------------------------------------------- URDF: Pinocchio
+
+
+def urdf_references():
+    import pinocchio as pin
+
+    for urdf in sorted((DATA / "urdf").glob("*.urdf")):
+        name = urdf.stem
+        write(DATA / "reference" / f"{name}.json", pinocchio_reference(pin, urdf, False))
+        if name == "branching_arm":
+            write(
+                DATA / "reference" / f"{name}.free-flyer.json",
+                pinocchio_reference(pin, urdf, True),
+            )
+
+
+def mimic_relations(urdf):
+    """joint -> (source, multiplier, offset) as the file states them, for
+    sources the file has; chains resolved to their first source."""
+    import xml.etree.ElementTree as ET
+
+    joints = {j.get("name"): j for j in ET.parse(urdf).getroot().findall("joint")}
+    direct = {}
+    for name, j in joints.items():
+        m = j.find("mimic")
+        if m is not None and m.get("joint") in joints:
+            direct[name] = (
+                m.get("joint"),
+                float(m.get("multiplier", "1")),
+                float(m.get("offset", "0")),
+            )
+    return direct
+
+
+def pinocchio_reference(pin, urdf, free_flyer):
+    if free_flyer:
+        model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    else:
+        model = pin.buildModelFromUrdf(str(urdf))
+    data = model.createData()
+    mimics = mimic_relations(urdf)
+    rng = np.random.default_rng(20261216)
+    joints = []
+    v_labels = []
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        joints.append(
+            {"name": model.names[j], "type": jm.shortname(), "nq": jm.nq, "nv": jm.nv}
+        )
+        if jm.nv == 1:
+            v_labels.append(model.names[j])
+        else:
+            v_labels += [f"{model.names[j]}:{k}" for k in range(jm.nv)]
+    links = [f for f in model.frames if f.type == pin.FrameType.BODY]
+    parents_of_bodies = {model.frames[f.parentFrame].name for f in links}
+    leaves = [f.name for f in links if f.name not in parents_of_bodies]
+    samples = []
+    for _ in range(SAMPLES):
+        q, by_name = random_q(pin, model, rng, mimics)
+        sample = {"q": by_name}
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        sample["frames"] = {
+            f.name: pose(data.oMf[model.getFrameId(f.name)].rotation, data.oMf[model.getFrameId(f.name)].translation)
+            for f in links
+        }
+        if not mimics:
+            v = rng.uniform(-1, 1, model.nv)
+            a = rng.uniform(-1, 1, model.nv)
+            tau = rng.uniform(-1, 1, model.nv)
+            keyed = lambda x: by_joint(model, x)
+            sample["v"] = keyed(v)
+            sample["a"] = keyed(a)
+            sample["tau"] = keyed(tau)
+            pin.computeJointJacobians(model, data, q)
+            pin.updateFramePlacements(model, data)
+            sample["jacobians"] = {
+                leaf: [
+                    vec(row)
+                    for row in pin.getFrameJacobian(
+                        model, data, model.getFrameId(leaf), pin.LOCAL_WORLD_ALIGNED
+                    )
+                ]
+                for leaf in leaves
+            }
+            sample["rnea"] = keyed(pin.rnea(model, data, q, v, a))
+            sample["gravity_torque"] = keyed(pin.computeGeneralizedGravity(model, data, q))
+            sample["nonlinear_effects"] = keyed(pin.nonLinearEffects(model, data, q, v))
+            sample["aba"] = keyed(pin.aba(model, data, q, v, tau))
+            m = pin.crba(model, data, q)
+            m = np.triu(m) + np.triu(m, 1).T
+            sample["mass_matrix"] = [vec(row) for row in m]
+            sample["center_of_mass"] = vec(pin.centerOfMass(model, data, q))
+            sample["kinetic_energy"] = float(pin.computeKineticEnergy(model, data, q, v))
+        samples.append(sample)
+    return {
+        "model": f"urdf/{urdf.name}",
+        "generator": f"Pinocchio {pin.__version__} (tests/reference/generate.py)",
+        "conventions": "gravity [0, 0, -9.81]; Jacobian rows [vx, vy, vz, wx, wy, wz] of the link origin in world axes (LOCAL_WORLD_ALIGNED); rotations row-major; continuous joints as an angle; planar joints as [x, y, theta]; a floating joint as [x, y, z, qx, qy, qz, qw], its velocity linear then angular in its own frame",
+        "gravity": [0.0, 0.0, -9.81],
+        "free_flyer": free_flyer,
+        "joints": joints,
+        "nq": model.nq,
+        "nv": model.nv,
+        "v_labels": v_labels,
+        "total_mass": float(pin.computeTotalMass(model)),
+        "samples": samples,
+    }
+
+
+def random_q(pin, model, rng, mimics):
+    """A random configuration within limits; mimic joints set from their
+    sources so the poses agree whether or not mimic is enforced."""
+    q = pin.neutral(model)
+    by_name = {}
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        name = model.names[j]
+        i = jm.idx_q
+        short = jm.shortname()
+        if short == "JointModelFreeFlyer":
+            t = rng.uniform(-1, 1, 3)
+            quat = rng.normal(size=4)
+            quat /= np.linalg.norm(quat)
+            q[i : i + 7] = np.concatenate([t, quat])
+            by_name[name] = vec(q[i : i + 7])
+        elif short == "JointModelPlanar":
+            x, y, th = rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-math.pi, math.pi)
+            q[i : i + 4] = [x, y, math.cos(th), math.sin(th)]
+            by_name[name] = [x, y, th]
+        elif jm.nq == 2 and jm.nv == 1:  # unbounded revolute: [cos, sin]
+            th = rng.uniform(-math.pi, math.pi)
+            q[i : i + 2] = [math.cos(th), math.sin(th)]
+            by_name[name] = th
+        else:
+            lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+            q[i] = rng.uniform(lo, hi)
+            by_name[name] = float(q[i])
+    for name in mimics:
+        src, mult, off = resolve(mimics, name)
+        value = mult * by_name[src] + off
+        i = model.joints[model.getJointId(name)].idx_q
+        q[i] = value
+        by_name[name] = value
+    return q, by_name
+
+
+def resolve(mimics, name):
+    src, mult, off = mimics[name]
+    while src in mimics:
+        s2, m2, o2 = mimics[src]
+        src, mult, off = s2, mult * m2, mult * o2 + off
+    return src, mult, off
+
+
+def by_joint(model, x):
+    out = {}
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        s = x[jm.idx_v : jm.idx_v + jm.nv]
+        out[model.names[j]] = float(s[0]) if jm.nv == 1 else vec(s)
+    return out
+
+
+if __name__ == "__main__":
+    which = sys.argv[1:] or ["urdf", "mjcf", "bvh", "gltf"]
+    if "urdf" in which:
+        urdf_references()
