@@ -206,7 +206,114 @@ def by_joint(model, x):
     return out
 
 
+# ---------------------------------------------------------------- MJCF: MuJoCo
+
+
+def mjcf_references():
+    import mujoco
+
+    for xml in sorted((DATA / "mjcf").glob("*.xml")):
+        if xml.name.startswith("_"):
+            continue  # included by another file
+        write(DATA / "mjcf-reference" / f"{xml.stem}.json", mujoco_reference(mujoco, xml))
+
+
+def mujoco_reference(mujoco, xml):
+    m = mujoco.MjModel.from_xml_path(str(xml))
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(20261216)
+    kinds = {
+        mujoco.mjtJoint.mjJNT_FREE: "free",
+        mujoco.mjtJoint.mjJNT_BALL: "ball",
+        mujoco.mjtJoint.mjJNT_SLIDE: "slide",
+        mujoco.mjtJoint.mjJNT_HINGE: "hinge",
+    }
+    joints, v_labels = [], []
+    for j in range(m.njnt):
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"
+        kind = kinds[mujoco.mjtJoint(int(m.jnt_type[j]))]
+        nv = {"free": 6, "ball": 3}.get(kind, 1)
+        joints.append({"name": name, "type": kind})
+        v_labels += [name] if nv == 1 else [f"{name}:{k}" for k in range(nv)]
+    has_free = any(j["type"] == "free" for j in joints)
+    bodies = [
+        (b, mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b))
+        for b in range(1, m.nbody)
+    ]
+    samples = []
+    for _ in range(SAMPLES):
+        qpos = m.qpos0.copy()
+        q = {}
+        for j, info in enumerate(joints):
+            a = m.jnt_qposadr[j]
+            if info["type"] == "free":
+                t = rng.uniform(-1, 1, 3)
+                quat = rng.normal(size=4)
+                quat /= np.linalg.norm(quat)
+                qpos[a : a + 7] = np.concatenate([t, quat])  # MuJoCo: w, x, y, z
+                q[info["name"]] = vec(list(t) + list(quat[1:]) + [quat[0]])
+            elif info["type"] == "ball":
+                quat = rng.normal(size=4)
+                quat /= np.linalg.norm(quat)
+                qpos[a : a + 4] = quat
+                q[info["name"]] = vec(list(quat[1:]) + [quat[0]])
+            else:
+                lo, hi = m.jnt_range[j] if m.jnt_limited[j] else (-math.pi, math.pi)
+                qpos[a] = rng.uniform(lo, hi)
+                q[info["name"]] = float(qpos[a])
+        d.qpos[:] = qpos
+        d.qvel[:] = 0
+        sample = {"q": q}
+        mujoco.mj_forward(m, d)
+        sample["frames"] = {
+            name: pose(d.xmat[b].reshape(3, 3), d.xpos[b]) for b, name in bodies if name
+        }
+        if not has_free:
+            v = rng.uniform(-1, 1, m.nv)
+            acc = rng.uniform(-1, 1, m.nv)
+            d.qvel[:] = v
+            mujoco.mj_forward(m, d)
+            # M column by column: M e_k (MuJoCo's own sparse product).
+            full = np.zeros((m.nv, m.nv))
+            for k in range(m.nv):
+                e = np.zeros(m.nv)
+                e[k] = 1.0
+                column = np.zeros(m.nv)
+                mujoco.mj_mulM(m, d, column, e)
+                full[:, k] = column
+            keyed = lambda x: by_dof(m, joints, x)
+            sample["v"] = keyed(v)
+            sample["a"] = keyed(acc)
+            sample["mass_matrix"] = [vec(row) for row in full]
+            sample["rnea"] = keyed(full @ acc + d.qfrc_bias)
+            sample["nonlinear_effects"] = keyed(d.qfrc_bias.copy())
+        samples.append(sample)
+    return {
+        "model": f"mjcf/{xml.name}",
+        "generator": f"MuJoCo {mujoco.__version__} (tests/reference/generate.py)",
+        "conventions": "q keyed by joint name: hinge and slide numbers, ball [qx, qy, qz, qw], free [x, y, z, qx, qy, qz, qw]; body poses in world axes, rotations row-major; mass_matrix with armature; rnea = M a + c (gravity included, passive forces not); velocity-sized values keyed by joint name",
+        "gravity": vec(m.opt.gravity),
+        "nq": m.nq,
+        "nv": m.nv,
+        "joints": joints,
+        "v_labels": v_labels,
+        "has_free_joint": has_free,
+        "samples": samples,
+    }
+
+
+def by_dof(m, joints, x):
+    out = {}
+    for j, info in enumerate(joints):
+        a = m.jnt_dofadr[j]
+        nv = {"free": 6, "ball": 3}.get(info["type"], 1)
+        out[info["name"]] = float(x[a]) if nv == 1 else vec(x[a : a + nv])
+    return out
+
+
 if __name__ == "__main__":
     which = sys.argv[1:] or ["urdf", "mjcf", "bvh", "gltf"]
     if "urdf" in which:
         urdf_references()
+    if "mjcf" in which:
+        mjcf_references()

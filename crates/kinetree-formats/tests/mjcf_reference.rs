@@ -40,13 +40,37 @@ fn corpus_mjcf_matches_mujoco() {
     let Some(corpus) = common::corpus_dir() else {
         return;
     };
-    for file in [
-        "humanoid.xml",
-        "cheetah.xml",
-        "ant.xml",
-        "model_with_ball_joints.xml",
-    ] {
-        let loaded = load(&corpus, file);
+    check(
+        &corpus,
+        &[
+            "humanoid.xml",
+            "cheetah.xml",
+            "ant.xml",
+            "model_with_ball_joints.xml",
+        ],
+    );
+}
+
+/// The repository's own MJCF models (`tests/data/mjcf`, references by
+/// `tests/reference/generate.py`).
+#[test]
+fn repository_mjcf_matches_mujoco() {
+    let root = kinetree_testkit::repository_data();
+    let mut files: Vec<String> = std::fs::read_dir(root.join("mjcf"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".xml") && !n.starts_with('_'))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 2, "{files:?}");
+    check(&root, &files.iter().map(String::as_str).collect::<Vec<_>>());
+}
+
+/// Each file of `root/mjcf` against `root/mjcf-reference`.
+fn check(root: &std::path::Path, files: &[&str]) {
+    let corpus = root;
+    for &file in files {
+        let loaded = load(corpus, file);
         let model = &loaded.model;
         let reference: Value = serde_json::from_str(&common::read(
             &corpus
