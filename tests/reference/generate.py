@@ -311,9 +311,250 @@ def by_dof(m, joints, x):
     return out
 
 
+# ---------------------------------------------------------------- BVH: numpy
+
+# The walk: a small biped (Y up, centimetres), the project's own motion file,
+# used by the README's examples and the tests. (name, parent, offset, channels, end site)
+ROT_ZXY = ["Zrotation", "Xrotation", "Yrotation"]
+WALK_SKELETON = [
+    ("Hips", None, [0, 95, 0], ["Xposition", "Yposition", "Zposition"] + ROT_ZXY, None),
+    ("Spine", "Hips", [0, 12, 0], ROT_ZXY, None),
+    ("Chest", "Spine", [0, 20, 0], ROT_ZXY, None),
+    ("Neck", "Chest", [0, 22, 0], ROT_ZXY, None),
+    ("Head", "Neck", [0, 10, 2], ROT_ZXY, [0, 18, 0]),
+    ("LeftShoulder", "Chest", [8, 18, 0], ROT_ZXY, None),
+    ("LeftArm", "LeftShoulder", [10, 0, 0], ROT_ZXY, None),
+    ("LeftForeArm", "LeftArm", [27, 0, 0], ROT_ZXY, None),
+    ("LeftHand", "LeftForeArm", [24, 0, 0], ROT_ZXY, [9, 0, 0]),
+    ("RightShoulder", "Chest", [-8, 18, 0], ROT_ZXY, None),
+    ("RightArm", "RightShoulder", [-10, 0, 0], ROT_ZXY, None),
+    ("RightForeArm", "RightArm", [-27, 0, 0], ROT_ZXY, None),
+    ("RightHand", "RightForeArm", [-24, 0, 0], ROT_ZXY, [-9, 0, 0]),
+    ("LeftUpLeg", "Hips", [9, -3, 0], ROT_ZXY, None),
+    ("LeftLeg", "LeftUpLeg", [0, -43, 0], ROT_ZXY, None),
+    ("LeftFoot", "LeftLeg", [0, -42, 0], ROT_ZXY, None),
+    ("LeftToe", "LeftFoot", [0, -7, 12], ROT_ZXY, [0, 0, 6]),
+    ("RightUpLeg", "Hips", [-9, -3, 0], ROT_ZXY, None),
+    ("RightLeg", "RightUpLeg", [0, -43, 0], ROT_ZXY, None),
+    ("RightFoot", "RightLeg", [0, -42, 0], ROT_ZXY, None),
+    ("RightToe", "RightFoot", [0, -7, 12], ROT_ZXY, [0, 0, 6]),
+]
+WALK_FPS = 30
+WALK_FRAMES = 61  # two seconds: two strides
+
+
+def walk_values(frame):
+    """Channel values of one frame: a walk cycle of one second."""
+    phase = 2 * math.pi * frame / WALK_FPS
+    s, c = math.sin(phase), math.cos(phase)
+    values = {
+        "Hips": [0.0, 95 + 2 * math.cos(2 * phase), 110 * frame / WALK_FPS, 2 * s, 0.0, 5 * s],
+        "Spine": [0.0, 3.0, -3 * s],
+        "Chest": [0.0, 2.0, -4 * s],
+        "Neck": [0.0, -4.0, 2 * s],
+        "Head": [0.0, -2.0, 0.0],
+        "LeftShoulder": [-5.0, 0.0, 0.0],
+        "LeftArm": [-75.0, -25 * s, 0.0],
+        "LeftForeArm": [0.0, 0.0, -15 - 10 * (1 + c)],
+        "LeftHand": [0.0, 0.0, 0.0],
+        "RightShoulder": [5.0, 0.0, 0.0],
+        "RightArm": [75.0, 25 * s, 0.0],
+        "RightForeArm": [0.0, 0.0, 15 + 10 * (1 - c)],
+        "RightHand": [0.0, 0.0, 0.0],
+    }
+    for side, sign in (("Left", 1.0), ("Right", -1.0)):
+        ls = sign * s
+        knee = 30 * max(0.0, math.sin(phase + (0.6 if sign > 0 else 0.6 + math.pi))) + 5
+        values[f"{side}UpLeg"] = [0.0, -25 * ls, 0.0]
+        values[f"{side}Leg"] = [0.0, knee, 0.0]
+        values[f"{side}Foot"] = [0.0, 10 * ls - 5, 0.0]
+        values[f"{side}Toe"] = [0.0, 0.0, 0.0]
+    return [x for name, *_ in WALK_SKELETON for x in values[name]]
+
+
+def bvh_text(skeleton, frames, frame_time, newline="\n", indent="  ", trailing_rows=()):
+    children = {}
+    for name, parent, *_ in skeleton:
+        children.setdefault(parent, []).append(name)
+    by_name = {j[0]: j for j in skeleton}
+    lines = ["HIERARCHY"]
+
+    def emit(name, depth):
+        _, parent, offset, channels, end = by_name[name]
+        pad = indent * depth
+        lines.append(f"{pad}{'ROOT' if parent is None else 'JOINT'} {name}")
+        lines.append(f"{pad}{{")
+        lines.append(f"{pad}{indent}OFFSET {' '.join(fmt(x) for x in offset)}")
+        lines.append(f"{pad}{indent}CHANNELS {len(channels)} {' '.join(channels)}")
+        for child in children.get(name, []):
+            emit(child, depth + 1)
+        if end is not None:
+            lines.append(f"{pad}{indent}End Site")
+            lines.append(f"{pad}{indent}{{")
+            lines.append(f"{pad}{indent}{indent}OFFSET {' '.join(fmt(x) for x in end)}")
+            lines.append(f"{pad}{indent}}}")
+        lines.append(f"{pad}}}")
+
+    for root in children[None]:
+        emit(root, 0)
+    lines.append("MOTION")
+    lines.append(f"Frames: {len(frames)}")
+    lines.append(f"Frame Time: {frame_time}")
+    for row in list(frames) + list(trailing_rows):
+        lines.append(" ".join(fmt(x) for x in row))
+    return newline.join(lines) + newline
+
+
+def fmt(x):
+    return f"{x:.6f}".rstrip("0").rstrip(".") if x != int(x) else str(int(x))
+
+
+# A file of quirks: tabs, CRLF, rotation orders differing per joint, position
+# channels on a non-root joint, a joint with one rotation channel, two roots,
+# and rows past the declared frame count (not frames).
+QUIRKS_SKELETON = [
+    ("root", None, [1, 2, 3], ["Xposition", "Yposition", "Zposition", "Yrotation", "Xrotation", "Zrotation"], None),
+    ("a", "root", [0, 10, 0], ["Xrotation", "Zrotation", "Yrotation"], None),
+    ("b", "a", [0, 8, 1], ["Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation", "Xrotation"], [0, 5, 0]),
+    ("hinge", "root", [4, 0, 0], ["Zrotation"], [3, 0, 0]),
+    ("second_root", None, [-5, 0, 0], ["Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"], [0, 0, 2]),
+]
+
+
+def quirks_frames():
+    rng = np.random.default_rng(7)
+    width = sum(len(j[3]) for j in QUIRKS_SKELETON)
+    return [list(np.round(rng.uniform(-90, 90, width), 4)) for _ in range(6)], width
+
+
+def make_bvh_models():
+    frames = [walk_values(f) for f in range(WALK_FRAMES)]
+    (DATA / "bvh" / "walk.bvh").write_text(bvh_text(WALK_SKELETON, frames, 1 / WALK_FPS))
+    print("wrote tests/data/bvh/walk.bvh")
+    frames, width = quirks_frames()
+    text = bvh_text(
+        QUIRKS_SKELETON, frames, 0.05, newline="\r\n", indent="\t", trailing_rows=[[0] * width] * 2
+    )
+    (DATA / "bvh" / "quirks.bvh").write_bytes(text.encode())
+    print("wrote tests/data/bvh/quirks.bvh")
+
+
+def parse_bvh(text):
+    """A small reader of the files above: joints, offsets, channels, end sites, frames."""
+    tokens = text.replace("\r", "\n").split()
+    joints, stack, i = [], [], 0
+    while tokens[i] != "MOTION":
+        t = tokens[i]
+        if t in ("ROOT", "JOINT"):
+            joints.append({"name": tokens[i + 1], "parent": stack[-1] if stack else None, "end": None})
+            i += 2
+        elif t == "End":
+            joints[-1 if not stack else stack[-1]]["end"] = "pending"
+            stack.append("end")
+            i += 2
+            continue
+        elif t == "{":
+            if joints and (not stack or stack[-1] != "end"):
+                if not stack or stack[-1] != len(joints) - 1:
+                    stack.append(len(joints) - 1)
+            i += 1
+        elif t == "}":
+            stack.pop()
+            i += 1
+        elif t == "OFFSET":
+            offset = [float(x) for x in tokens[i + 1 : i + 4]]
+            if stack and stack[-1] == "end":
+                owner = stack[-2]
+                joints[owner]["end"] = offset
+            else:
+                joints[stack[-1]]["offset"] = offset
+            i += 4
+        elif t == "CHANNELS":
+            n = int(tokens[i + 1])
+            joints[stack[-1]]["channels"] = tokens[i + 2 : i + 2 + n]
+            i += 2 + n
+        else:
+            i += 1
+    count = int(tokens[i + 2])
+    frame_time = float(tokens[i + 5])
+    values = [float(x) for x in tokens[i + 6 :]]
+    width = sum(len(j["channels"]) for j in joints)
+    frames = [values[f * width : (f + 1) * width] for f in range(count)]
+    return joints, frames, frame_time
+
+
+def axis_rotation(axis, degrees):
+    a = math.radians(degrees)
+    c, s = math.cos(a), math.sin(a)
+    return {
+        "X": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+        "Y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+        "Z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]),
+    }[axis]
+
+
+def bvh_reference(path):
+    joints, frames, frame_time = parse_bvh(path.read_bytes().decode())
+    index = {j["name"]: k for k, j in enumerate(joints)}
+    out = []
+    sampled = sorted(set([0, len(frames) // 2, len(frames) - 1] + list(range(0, len(frames), 7))))
+    for f in sampled:
+        row = frames[f]
+        at = 0
+        world_r, world_t = {}, {}
+        positions, rotations, ends = {}, {}, {}
+        for j in joints:
+            channels = j["channels"]
+            vals = row[at : at + len(channels)]
+            at += len(channels)
+            t = np.array(j["offset"], dtype=float)
+            r = np.eye(3)
+            pos = {}
+            for ch, v in zip(channels, vals):
+                if ch.endswith("position"):
+                    pos[ch[0]] = v
+                else:
+                    r = r @ axis_rotation(ch[0], v)
+            if pos:
+                t = np.array([pos.get("X", 0.0), pos.get("Y", 0.0), pos.get("Z", 0.0)])
+            if j["parent"] is None:
+                wr, wt = r, t
+            else:
+                p = joints[j["parent"]]["name"]
+                wr, wt = world_r[p] @ r, world_r[p] @ t + world_t[p]
+            world_r[j["name"]], world_t[j["name"]] = wr, wt
+            positions[j["name"]] = vec(wt)
+            rotations[j["name"]] = [vec(x) for x in wr]
+            if j["end"] is not None:
+                ends[j["name"]] = vec(wr @ np.array(j["end"]) + wt)
+        out.append({"frame": f, "time": f * frame_time, "joints": positions, "rotations": rotations, "end_sites": ends})
+    del index
+    return {
+        "file": path.name,
+        "generator": "numpy (tests/reference/generate.py; independent of the project)",
+        "conventions": "rotation channels compose in the order listed, R = R(c1) R(c2) R(c3), each about the joint's own axes, degrees; position channels replace OFFSET; world = parent_world * translate(t) * rotate(R); End Sites parent_world * offset; only declared frames",
+        "frame_count": len(frames),
+        "frame_time": frame_time,
+        "joint_count": len(joints),
+        "joints": [
+            {"name": j["name"], "parent": None if j["parent"] is None else joints[j["parent"]]["name"], "channels": j["channels"]}
+            for j in joints
+        ],
+        "frames": out,
+    }
+
+
+def bvh_references():
+    make_bvh_models()
+    for path in sorted((DATA / "bvh").glob("*.bvh")):
+        write(DATA / "bvh-reference" / f"{path.stem}.json", bvh_reference(path))
+
+
 if __name__ == "__main__":
     which = sys.argv[1:] or ["urdf", "mjcf", "bvh", "gltf"]
     if "urdf" in which:
         urdf_references()
     if "mjcf" in which:
         mjcf_references()
+    if "bvh" in which:
+        bvh_references()

@@ -55,6 +55,21 @@ fn corpus_bvh_matches_the_reference() {
     };
     let files = bvh_files(&corpus);
     assert!(files.len() >= 12, "{files:?}");
+    check(&corpus, &files);
+}
+
+/// The repository's own motion files (`tests/data/bvh`: the walk of the
+/// README, and a file of quirks), against the numpy reference of
+/// `tests/reference/generate.py`.
+#[test]
+fn repository_bvh_matches_the_reference() {
+    let root = kinetree_testkit::repository_data();
+    let files = bvh_files(&root);
+    assert_eq!(files, ["quirks.bvh", "walk.bvh"]);
+    check(&root, &files);
+}
+
+fn check(corpus: &std::path::Path, files: &[String]) {
     for name in files {
         let text = common::read(&corpus.join("bvh").join(&name));
         let loaded = parse_bvh(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -169,7 +184,16 @@ fn write_then_read_keeps_every_position() {
     let Some(corpus) = common::corpus_dir() else {
         return;
     };
-    for name in bvh_files(&corpus) {
+    round_trips(&corpus);
+}
+
+#[test]
+fn the_repository_motions_write_and_read_back() {
+    round_trips(&kinetree_testkit::repository_data());
+}
+
+fn round_trips(corpus: &std::path::Path) {
+    for name in bvh_files(corpus) {
         let a = parse_bvh(&common::read(&corpus.join("bvh").join(&name)))
             .unwrap()
             .bvh;
