@@ -550,6 +550,326 @@ def bvh_references():
         write(DATA / "bvh-reference" / f"{path.stem}.json", bvh_reference(path))
 
 
+# ---------------------------------------------------------------- glTF: numpy
+
+# A tube of rings skinned by a chain of three bones, written here: nodes
+# given as a matrix and as TRS, the mesh node beside (not above) the joints,
+# inverse bind matrices, WEIGHTS_0 as normalized bytes, JOINTS_0 as shorts,
+# indexed triangles, and animations with LINEAR, STEP and CUBICSPLINE
+# samplers, one of them on a sparse accessor.
+TUBE_RINGS, TUBE_SIDES, TUBE_LENGTH, TUBE_RADIUS = 7, 8, 3.0, 0.25
+
+
+class GltfWriter:
+    def __init__(self):
+        self.blob = bytearray()
+        self.views, self.accessors = [], []
+
+    def view(self, data, target=None):
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        v = {"buffer": 0, "byteOffset": len(self.blob), "byteLength": len(data)}
+        if target:
+            v["target"] = target
+        self.blob += data
+        self.views.append(v)
+        return len(self.views) - 1
+
+    def accessor(self, array, ctype, kind, normalized=False, minmax=False, target=None):
+        dtype = {5121: np.uint8, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}[ctype]
+        a = np.ascontiguousarray(array, dtype=dtype)
+        acc = {
+            "bufferView": self.view(a.tobytes(), target),
+            "componentType": ctype,
+            "count": int(a.shape[0]),
+            "type": kind,
+        }
+        if normalized:
+            acc["normalized"] = True
+        if minmax:
+            flat = a.reshape(a.shape[0], -1)
+            acc["min"] = [float(x) for x in flat.min(axis=0)]
+            acc["max"] = [float(x) for x in flat.max(axis=0)]
+        self.accessors.append(acc)
+        return len(self.accessors) - 1
+
+
+def quat_axis_angle(axis, angle):
+    axis = np.asarray(axis, dtype=float)
+    axis /= np.linalg.norm(axis)
+    return list(np.append(axis * math.sin(angle / 2), math.cos(angle / 2)))
+
+
+def make_tube():
+    w = GltfWriter()
+    positions, joints, weights = [], [], []
+    bone_length = TUBE_LENGTH / 3
+    for r in range(TUBE_RINGS):
+        y = TUBE_LENGTH * r / (TUBE_RINGS - 1)
+        for k in range(TUBE_SIDES):
+            a = 2 * math.pi * k / TUBE_SIDES
+            positions.append([TUBE_RADIUS * math.cos(a), y, TUBE_RADIUS * math.sin(a)])
+            u = min(y / bone_length, 2.999)
+            b = int(u)
+            f = u - b
+            nxt = min(b + 1, 2)
+            wb = 1 - 0.5 * f if nxt != b else 1.0
+            joints.append([b, nxt, 0, 0])
+            q = [round(255 * wb), 255 - round(255 * wb), 0, 0]
+            weights.append(q)
+    indices = []
+    for r in range(TUBE_RINGS - 1):
+        for k in range(TUBE_SIDES):
+            a, b = r * TUBE_SIDES + k, r * TUBE_SIDES + (k + 1) % TUBE_SIDES
+            c, d = a + TUBE_SIDES, b + TUBE_SIDES
+            indices += [a, c, b, b, c, d]
+    pos = w.accessor(positions, 5126, "VEC3", minmax=True, target=34962)
+    jts = w.accessor(joints, 5123, "VEC4", target=34962)
+    wts = w.accessor(weights, 5121, "VEC4", normalized=True, target=34962)
+    ind = w.accessor(indices, 5123, "SCALAR", target=34963)
+    # Bones along y at 0, 1, 2 (world, at rest, under the armature node).
+    inverse_bind = []
+    for b in range(3):
+        m = np.eye(4)
+        m[1, 3] = -b * bone_length
+        inverse_bind.append(m.T.reshape(-1))  # column-major
+    ibm = w.accessor(inverse_bind, 5126, "MAT4")
+    # Animation 0 "bend": LINEAR rotations of bones 1 and 2, a STEP scale of
+    # bone 0, a LINEAR translation of the armature.
+    times = [0.0, 0.5, 1.0, 1.5]
+    t_lin = w.accessor([[t] for t in times], 5126, "SCALAR", minmax=True)
+    bend = [quat_axis_angle([0, 0, 1], a) for a in (0.0, 0.6, 1.2, 0.3)]
+    twist = [quat_axis_angle([1, 0.2, 0], a) for a in (0.0, -0.4, 0.8, 1.6)]
+    r1 = w.accessor(bend, 5126, "VEC4")
+    r2 = w.accessor(twist, 5126, "VEC4")
+    sc = w.accessor([[1, 1, 1], [1.2, 1, 1.2], [0.8, 1.1, 0.8], [1, 1, 1]], 5126, "VEC3")
+    tr = w.accessor([[0, 0, 0], [0.3, 0, 0], [0.3, 0.2, -0.1], [0, 0, 0]], 5126, "VEC3")
+    # Animation 1 "wave": CUBICSPLINE rotation of bone 1 (in-tangent, value,
+    # out-tangent per key, asymmetric), and a translation on a sparse accessor.
+    t_cub = w.accessor([[0.0], [0.8], [2.0]], 5126, "SCALAR", minmax=True)
+    cubic = []
+    for a, tin, tout in ((0.0, 0.0, 0.5), (0.9, -0.3, 0.8), (-0.5, 0.2, 0.0)):
+        q = quat_axis_angle([1, 0, 0], a)
+        cubic += [[tin * x for x in (0.3, 0.1, 0.0, 0.0)], q, [tout * x for x in (0.2, 0.0, 0.3, 0.0)]]
+    rc = w.accessor(cubic, 5126, "VEC4")
+    # Sparse: translations of bone 2, zero except keys 1 and 2.
+    sparse_idx = w.view(np.array([1, 2], dtype=np.uint16).tobytes())
+    sparse_val = w.view(np.array([[0.0, 1.0, 0.2], [0.1, 1.0, -0.3]], dtype=np.float32).tobytes())
+    w.accessors.append({
+        "componentType": 5126, "count": 3, "type": "VEC3",
+        "sparse": {"count": 2, "indices": {"bufferView": sparse_idx, "componentType": 5123},
+                   "values": {"bufferView": sparse_val}},
+    })
+    sp = len(w.accessors) - 1
+    gltf = {
+        "asset": {"version": "2.0", "generator": "kinetree tests/reference/generate.py"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [
+            {"name": "root", "children": [1, 2], "matrix": [1, 0, 0, 0, 0, 0, -1, 0, 0, 1, 0, 0, 0.5, 0, 0, 1]},
+            {"name": "tube", "mesh": 0, "skin": 0, "translation": [5, 5, 5]},
+            {"name": "armature", "children": [3], "translation": [0, 0.1, 0], "rotation": quat_axis_angle([0, 1, 0], 0.3), "scale": [1, 1, 1]},
+            {"name": "bone0", "children": [4]},
+            {"name": "bone1", "children": [5], "translation": [0, bone_length, 0]},
+            {"name": "bone2", "translation": [0, bone_length, 0]},
+        ],
+        "meshes": [{"name": "tube", "primitives": [{"attributes": {"POSITION": pos, "JOINTS_0": jts, "WEIGHTS_0": wts}, "indices": ind, "mode": 4}]}],
+        "skins": [{"name": "chain", "joints": [3, 4, 5], "inverseBindMatrices": ibm, "skeleton": 3}],
+        "animations": [
+            {"name": "bend", "samplers": [
+                {"input": t_lin, "output": r1, "interpolation": "LINEAR"},
+                {"input": t_lin, "output": r2},
+                {"input": t_lin, "output": sc, "interpolation": "STEP"},
+                {"input": t_lin, "output": tr, "interpolation": "LINEAR"},
+            ], "channels": [
+                {"sampler": 0, "target": {"node": 4, "path": "rotation"}},
+                {"sampler": 1, "target": {"node": 5, "path": "rotation"}},
+                {"sampler": 2, "target": {"node": 3, "path": "scale"}},
+                {"sampler": 3, "target": {"node": 2, "path": "translation"}},
+            ]},
+            {"name": "wave", "samplers": [
+                {"input": t_cub, "output": rc, "interpolation": "CUBICSPLINE"},
+                {"input": t_cub, "output": sp, "interpolation": "LINEAR"},
+            ], "channels": [
+                {"sampler": 0, "target": {"node": 4, "path": "rotation"}},
+                {"sampler": 1, "target": {"node": 5, "path": "translation"}},
+            ]},
+        ],
+        "accessors": w.accessors,
+        "bufferViews": w.views,
+    }
+    import base64
+
+    gltf["buffers"] = [{"byteLength": len(w.blob), "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(w.blob)).decode()}]
+    (DATA / "gltf" / "tube.gltf").write_text(json.dumps(gltf, indent=1) + "\n")
+    print("wrote tests/data/gltf/tube.gltf")
+
+
+def read_accessor(g, blob, i):
+    a = g["accessors"][i]
+    comps = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}[a["type"]]
+    dtype = {5121: np.uint8, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}[a["componentType"]]
+    if "bufferView" in a:
+        v = g["bufferViews"][a["bufferView"]]
+        start = v.get("byteOffset", 0) + a.get("byteOffset", 0)
+        out = np.frombuffer(blob, dtype=dtype, count=a["count"] * comps, offset=start).astype(float)
+    else:
+        out = np.zeros(a["count"] * comps)
+    out = out.reshape(a["count"], comps)
+    if a.get("normalized"):
+        out = out / np.iinfo(dtype).max
+    if "sparse" in a:
+        s = a["sparse"]
+        iv, vv = g["bufferViews"][s["indices"]["bufferView"]], g["bufferViews"][s["values"]["bufferView"]]
+        idt = {5121: np.uint8, 5123: np.uint16, 5125: np.uint32}[s["indices"]["componentType"]]
+        idx = np.frombuffer(blob, dtype=idt, count=s["count"], offset=iv.get("byteOffset", 0))
+        vals = np.frombuffer(blob, dtype=dtype, count=s["count"] * comps, offset=vv.get("byteOffset", 0)).astype(float)
+        out[idx] = vals.reshape(s["count"], comps)
+    return out
+
+
+def quat_matrix(q):
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def trs(t, r, s):
+    m = np.eye(4)
+    m[:3, :3] = quat_matrix(r) @ np.diag(s)
+    m[:3, 3] = t
+    return m
+
+
+def slerp(a, b, u):
+    a, b = np.asarray(a), np.asarray(b)
+    d = float(a @ b)
+    if d < 0:
+        b, d = -b, -d
+    if d > 0.9995:
+        q = a + u * (b - a)
+        return q / np.linalg.norm(q)
+    th = math.acos(d)
+    return (math.sin((1 - u) * th) * a + math.sin(u * th) * b) / math.sin(th)
+
+
+def sample_channel(times, values, interp, width, t):
+    n = len(times)
+    cubic = interp == "CUBICSPLINE"
+    value = lambda k: values[3 * k + 1] if cubic else values[k]
+    if t <= times[0] or n == 1:
+        out = value(0)
+    elif t >= times[-1]:
+        out = value(n - 1)
+    else:
+        k = int(np.searchsorted(times, t, side="right") - 1)
+        t0, t1 = times[k], times[k + 1]
+        dt = t1 - t0
+        u = (t - t0) / dt
+        if interp == "STEP":
+            out = value(k)
+        elif interp == "LINEAR":
+            out = slerp(value(k), value(k + 1), u) if width == 4 else value(k) + u * (value(k + 1) - value(k))
+        else:
+            p0, m0 = values[3 * k + 1], values[3 * k + 2] * dt
+            p1, m1 = values[3 * (k + 1) + 1], values[3 * (k + 1)] * dt
+            u2, u3 = u * u, u * u * u
+            out = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1
+    if width == 4:
+        out = out / np.linalg.norm(out)
+    return np.asarray(out)
+
+
+def gltf_reference(path):
+    import base64
+
+    g = json.loads(path.read_text())
+    blob = base64.b64decode(g["buffers"][0]["uri"].split(",", 1)[1])
+    nodes = g["nodes"]
+    parent = {c: i for i, n in enumerate(nodes) for c in n.get("children", [])}
+
+    def locals_at(anim, t):
+        trs_of = []
+        for n in nodes:
+            trs_of.append([np.array(n.get("translation", [0, 0, 0]), float), np.array(n.get("rotation", [0, 0, 0, 1]), float), np.array(n.get("scale", [1, 1, 1]), float)])
+        if anim is not None:
+            a = g["animations"][anim]
+            for c in a["channels"]:
+                s = a["samplers"][c["sampler"]]
+                times = read_accessor(g, blob, s["input"])[:, 0]
+                values = read_accessor(g, blob, s["output"])
+                path_ = c["target"]["path"]
+                width = 4 if path_ == "rotation" else 3
+                v = sample_channel(times, values, s.get("interpolation", "LINEAR"), width, t)
+                trs_of[c["target"]["node"]][{"translation": 0, "rotation": 1, "scale": 2}[path_]] = v
+        out = []
+        for n, (t_, r_, s_) in zip(nodes, trs_of):
+            out.append(np.array(n["matrix"], float).reshape(4, 4).T if "matrix" in n else trs(t_, r_, s_))
+        return out
+
+    def world(locals_):
+        out = [None] * len(nodes)
+
+        def get(i):
+            if out[i] is None:
+                out[i] = locals_[i] if i not in parent else get(parent[i]) @ locals_[i]
+            return out[i]
+
+        return [get(i) for i in range(len(nodes))]
+
+    skin = g["skins"][0]
+    ibm = read_accessor(g, blob, skin["inverseBindMatrices"]).reshape(-1, 4, 4).transpose(0, 2, 1)
+    prim = g["meshes"][0]["primitives"][0]
+    pos = read_accessor(g, blob, prim["attributes"]["POSITION"])
+    jts = read_accessor(g, blob, prim["attributes"]["JOINTS_0"]).astype(int)
+    wts = read_accessor(g, blob, prim["attributes"]["WEIGHTS_0"])
+    wts = wts / wts.sum(axis=1, keepdims=True)
+    vertices = list(range(len(pos)))
+
+    def state(anim, t):
+        wm = world(locals_at(anim, t))
+        jm = [wm[j] @ ibm[k] for k, j in enumerate(skin["joints"])]
+        skinned = []
+        for v in vertices:
+            p = np.append(pos[v], 1.0)
+            skinned.append(vec(sum(wts[v, i] * (jm[jts[v, i]] @ p) for i in range(4))[:3]))
+        return {
+            "nodes": {str(i): [vec(r) for r in m] for i, m in enumerate(wm)},
+            "skins": [[[vec(r) for r in m] for m in jm]],
+            "skinned_positions": skinned,
+        }
+
+    rest = state(None, 0.0)
+    animations = []
+    for ai, a in enumerate(g["animations"]):
+        end = max(read_accessor(g, blob, s["input"])[:, 0].max() for s in a["samplers"])
+        samples = []
+        for t in list(np.linspace(-0.1, end + 0.1, 9)) + [0.25, 0.8]:
+            st = state(ai, float(t))
+            st["time"] = float(t)
+            samples.append(st)
+        animations.append({"index": ai, "name": a.get("name"), "duration": float(end), "samples": samples})
+    return {
+        "file": path.name,
+        "generator": "numpy (tests/reference/generate.py; independent of the project)",
+        "conventions": "as the corpus's gltf-reference: world = parent_world * local (matrix or T R S); STEP, LINEAR (slerp on the short path), CUBICSPLINE (Hermite, tangents times the key interval, rotations renormalised), clamped; joint matrices world(joint) * inverseBind; linear blend skinning of every vertex with weights renormalised",
+        "nodes": [{"index": i, "name": n.get("name"), "parent": parent.get(i)} for i, n in enumerate(nodes)],
+        "skins": [{"name": skin.get("name"), "joints": skin["joints"]}],
+        "rest": rest,
+        "skinned": {"node": 1, "mesh": 0, "skin": 0, "primitive": 0, "vertices": vertices},
+        "animations": animations,
+    }
+
+
+def gltf_references():
+    make_tube()
+    for path in sorted((DATA / "gltf").glob("*.gltf")):
+        write(DATA / "gltf-reference" / f"{path.stem}.json", gltf_reference(path))
+
+
 if __name__ == "__main__":
     which = sys.argv[1:] or ["urdf", "mjcf", "bvh", "gltf"]
     if "urdf" in which:
@@ -558,3 +878,5 @@ if __name__ == "__main__":
         mjcf_references()
     if "bvh" in which:
         bvh_references()
+    if "gltf" in which:
+        gltf_references()

@@ -32,14 +32,30 @@ fn corpus_gltf_matches_the_reference() {
     let Some(corpus) = common::corpus_dir() else {
         return;
     };
-    for file in [
-        "simple_skin.gltf",
-        "RiggedSimple.glb",
-        "RiggedSimple_step.glb",
-        "RiggedSimple_cubic.glb",
-        "Fox.gltf",
-    ] {
-        let loaded = load(&corpus, file);
+    check(
+        &corpus,
+        &[
+            "simple_skin.gltf",
+            "RiggedSimple.glb",
+            "RiggedSimple_step.glb",
+            "RiggedSimple_cubic.glb",
+            "Fox.gltf",
+        ],
+    );
+}
+
+/// The repository's own skinned tube (`tests/data/gltf`, written with its
+/// numpy reference by `tests/reference/generate.py`): matrix and TRS nodes,
+/// normalized byte weights, STEP, LINEAR and CUBICSPLINE samplers, a sparse
+/// accessor, clamping before and after the keys.
+#[test]
+fn repository_gltf_matches_the_reference() {
+    check(&kinetree_testkit::repository_data(), &["tube.gltf"]);
+}
+
+fn check(corpus: &std::path::Path, files: &[&str]) {
+    for &file in files {
+        let loaded = load(corpus, file);
         let g = &loaded.gltf;
         let name = file.rsplit_once('.').unwrap().0;
         let reference: Value = serde_json::from_str(&common::read(
