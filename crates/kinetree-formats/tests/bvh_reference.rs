@@ -71,7 +71,7 @@ fn repository_bvh_matches_the_reference() {
 
 fn check(corpus: &std::path::Path, files: &[String]) {
     for name in files {
-        let text = common::read(&corpus.join("bvh").join(&name));
+        let text = common::read(&corpus.join("bvh").join(name));
         let loaded = parse_bvh(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
         let bvh = &loaded.bvh;
         let reference: Value = serde_json::from_str(&common::read(

@@ -209,7 +209,10 @@ fn every_reference_matches() {
     let Some(corpus) = common::corpus_dir() else {
         return;
     };
-    assert!(check_folder(&corpus) >= 17, "expected the corpus's reference files");
+    assert!(
+        check_folder(&corpus) >= 17,
+        "expected the corpus's reference files"
+    );
 }
 
 #[test]
