@@ -1,5 +1,7 @@
 //! Inputs one at a time (`--q`) or a JSON-lines batch (`--batch`): each line
-//! answered in order, and flushed as soon as it is answered; a bad line is answered with an error and reported on
+//! read into a typed line (unknown fields are errors), answered in order,
+//! and flushed as soon as it is answered; an answer's "warnings" (values
+//! outside joint limits) are said on stderr too; a bad line is answered with an error and reported on
 //! stderr with its line number, and the run ends with a non-zero code.
 
 use std::io::{BufRead, BufWriter, Write};
@@ -7,13 +9,40 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::ArgMatches;
+use serde::de::DeserializeOwned;
+use serde::Deserialize;
 use serde_json::{json, Value};
 
-/// Calls `answer` on each input object and prints what it returns.
-/// With `--q`, the input is `{"q": …}` and the answer is printed pretty.
-pub fn for_each_input(
+/// A batch line of `fk` and `jacobian`: `{"id", "q"}`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QLine {
+    /// Echoed back, any JSON value.
+    #[allow(dead_code)]
+    pub id: Option<Value>,
+    /// Joint values keyed by name (omitted joints neutral).
+    pub q: Option<Value>,
+}
+
+impl QLine {
+    /// The `q` object (an empty one when absent).
+    pub fn q(&self) -> &Value {
+        static EMPTY: std::sync::OnceLock<Value> = std::sync::OnceLock::new();
+        self.q
+            .as_ref()
+            .unwrap_or_else(|| EMPTY.get_or_init(|| json!({})))
+    }
+}
+
+/// Calls `answer` on each input and prints what it returns. With `--batch`,
+/// each line is read as an `L` (unknown fields are errors, as is anything
+/// not an object); without, `single` is the one input, built from the
+/// command's flags, and errors are prefixed with `single_flag` when given.
+pub fn for_each_input<L: DeserializeOwned>(
     m: &ArgMatches,
-    mut answer: impl FnMut(&Value) -> Result<Value, String>,
+    single: L,
+    single_flag: Option<&str>,
+    mut answer: impl FnMut(L) -> Result<Value, String>,
 ) -> anyhow::Result<ExitCode> {
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
@@ -37,7 +66,7 @@ pub fn for_each_input(
                     if v.is_object() {
                         Ok(v)
                     } else {
-                        Err("expected a JSON object with \"q\"".to_string())
+                        Err("expected a JSON object".to_string())
                     }
                 });
             let id = input
@@ -45,9 +74,16 @@ pub fn for_each_input(
                 .ok()
                 .and_then(|v| v.get("id").cloned())
                 .unwrap_or(Value::Null);
-            let result = input.and_then(|v| answer(&v));
+            let result = input
+                .and_then(|v| kinetree_formats::input::from_value::<L>(&v))
+                .and_then(&mut answer);
             let mut reply = match result {
-                Ok(r) => r,
+                Ok(r) => {
+                    for w in warnings_of(&r) {
+                        eprintln!("warning: {path}: line {}: {w}", n + 1);
+                    }
+                    r
+                }
                 Err(e) => {
                     failed += 1;
                     eprintln!("error: {path}: line {}: {e}", n + 1);
@@ -65,20 +101,25 @@ pub fn for_each_input(
             // one process as a co-process, sending a line and reading its answer.
             out.flush()?;
         }
-        out.flush()?;
         return Ok(if failed > 0 {
             ExitCode::from(1)
         } else {
             ExitCode::SUCCESS
         });
     }
-    let q: Value = match m.get_one::<String>("q") {
-        Some(text) => {
-            serde_json::from_str(text).map_err(|e| anyhow::anyhow!("--q: not JSON: {e}"))?
+    let mut reply = answer(single).map_err(|e| match single_flag {
+        Some(flag) => anyhow::anyhow!("{flag}: {e}"),
+        None => anyhow::anyhow!("{e}"),
+    })?;
+    for w in warnings_of(&reply) {
+        match single_flag {
+            Some(flag) => eprintln!("warning: {flag}: {w}"),
+            None => eprintln!("warning: {w}"),
         }
-        None => json!({}),
-    };
-    let reply = answer(&json!({ "q": q })).map_err(|e| anyhow::anyhow!("--q: {e}"))?;
+    }
+    if let Value::Object(fields) = &mut reply {
+        fields.remove(WARNINGS);
+    }
     let mut text = String::new();
     write_readable(&reply, 0, &mut text);
     out.write_all(text.as_bytes())?;
@@ -87,12 +128,40 @@ pub fn for_each_input(
     Ok(ExitCode::SUCCESS)
 }
 
-/// The `"q"` field of an input line (an empty object when absent).
-pub fn q_field(input: &Value) -> &Value {
-    static EMPTY: std::sync::OnceLock<Value> = std::sync::OnceLock::new();
-    input
-        .get("q")
-        .unwrap_or_else(|| EMPTY.get_or_init(|| json!({})))
+/// The field of an answer that holds its warnings (said on stderr too).
+pub const WARNINGS: &str = "warnings";
+
+fn warnings_of(reply: &Value) -> Vec<String> {
+    reply[WARNINGS]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|w| w.as_str().map(str::to_string))
+        .collect()
+}
+
+/// Adds "warnings" to an answer when `q` has joints outside their limits.
+pub fn with_limit_warnings(mut reply: Value, model: &kinetree::Model, q: &[f64]) -> Value {
+    let out = kinetree_formats::json::outside_limits(model, q);
+    if !out.is_empty() {
+        reply[WARNINGS] = json!(out);
+    }
+    reply
+}
+
+/// `--q` as a [`QLine`] (no `--q`: every joint neutral).
+pub fn q_flag(m: &ArgMatches) -> anyhow::Result<QLine> {
+    Ok(QLine {
+        id: None,
+        q: json_flag(m, "q")?,
+    })
+}
+
+/// A JSON flag's value, if given; the error names the flag.
+pub fn json_flag(m: &ArgMatches, name: &str) -> anyhow::Result<Option<Value>> {
+    m.get_one::<String>(name)
+        .map(|t| serde_json::from_str(t).map_err(|e| anyhow::anyhow!("--{name}: not JSON: {e}")))
+        .transpose()
 }
 
 /// JSON laid out for people: objects one field a line, arrays of numbers (and

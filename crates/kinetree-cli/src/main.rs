@@ -10,6 +10,7 @@ macro_rules! outln {
     };
 }
 
+mod args;
 mod batch;
 mod commands;
 mod picture;
@@ -20,10 +21,14 @@ use std::process::ExitCode;
 
 use clap::{Arg, ArgAction, ArgMatches, Command};
 
+/// What a MODEL argument may be, said once for every command.
+const MODEL_HELP: &str = "a model file: URDF (.urdf), MuJoCo MJCF (.xml), BVH (.bvh), glTF (.gltf, .glb); or builtin:NAME (planar2, arm6, humanoid, chain10, chain10_ball)";
+
 fn model_arg() -> Arg {
-    Arg::new("model").value_name("MODEL").required(true).help(
-        "a URDF or BVH file, or builtin:NAME (planar2, arm6, humanoid, chain10, chain10_ball)",
-    )
+    Arg::new("model")
+        .value_name("MODEL")
+        .required(true)
+        .help(MODEL_HELP)
 }
 
 fn floating_arg() -> Arg {
@@ -35,15 +40,16 @@ fn floating_arg() -> Arg {
 
 fn inputs(cmd: Command) -> Command {
     cmd.arg(Arg::new("q").long("q").value_name("JSON").help(
-        "joint values keyed by joint name, e.g. '{\"joint1\": 0.5}'; omitted joints are neutral",
+        "joint values keyed by joint name, e.g. '{\"joint1\": 0.5}'; omitted joints are neutral; values outside the limits are a warning",
     ))
-    .arg(
-        Arg::new("batch")
-            .long("batch")
-            .value_name("FILE.jsonl")
-            .conflicts_with("q")
-            .help("one JSON object per line with \"q\" (and an \"id\", echoed back); - for stdin"),
-    )
+    .arg(batch_arg("one JSON object per line with \"q\" (and an \"id\", echoed back); - for stdin").conflicts_with("q"))
+}
+
+fn batch_arg(help: &'static str) -> Arg {
+    Arg::new("batch")
+        .long("batch")
+        .value_name("FILE.jsonl")
+        .help(help)
 }
 
 fn ik_options(cmd: Command) -> Command {
@@ -212,7 +218,7 @@ fn cli() -> Command {
         .subcommand(
             Command::new("view")
                 .about("A live view in the browser on 127.0.0.1: orbit, joint sliders, drag a target solved by IK, play a BVH clip")
-                .arg(Arg::new("model").value_name("MODEL").help("a model or BVH clip (default builtin:humanoid)"))
+                .arg(Arg::new("model").value_name("MODEL").help("a model file (URDF, MJCF, BVH, glTF) or builtin:NAME; a BVH or animated glTF plays as a clip (default builtin:humanoid)"))
                 .arg(floating_arg())
                 .arg(Arg::new("port").long("port").value_name("N").default_value("8080").value_parser(clap::value_parser!(u16)).help("the port (0: any free one; the address is printed)"))
                 .arg(Arg::new("up").long("up").value_parser(["y", "z"]).help("the up axis (default y for BVH and glTF, z otherwise)")),
@@ -233,7 +239,7 @@ fn cli() -> Command {
                 .arg(floating_arg())
                 .arg(Arg::new("motion").long("motion").value_name("FILE.jsonl").default_value("-").help("the motion; - for stdin")),
         )
-        .subcommand(ik_options(inputs(
+        .subcommand(ik_options(
             Command::new("ik")
                 .about("Inverse kinematics: joint values that put a frame at a target pose (JSON)")
                 .arg(model_arg())
@@ -244,8 +250,9 @@ fn cli() -> Command {
                 .arg(Arg::new("position-only").long("position-only").action(ArgAction::SetTrue).help("only the position counts"))
                 .arg(Arg::new("seed").long("seed").value_name("Q").help("starting joint values (default: the middle of the limits)"))
                 .arg(Arg::new("secondary").long("secondary").value_name("LINK").help("a second link to place, in the null space of the first goal (numerical solvers)"))
-                .arg(Arg::new("secondary-target").long("secondary-target").value_name("POSE").requires("secondary").help("its target, in the same frame as --target (position only without \"rotation\"); batch lines may give \"secondary_target\"")),
-        )))
+                .arg(Arg::new("secondary-target").long("secondary-target").value_name("POSE").requires("secondary").help("its target, in the same frame as --target (position only without \"rotation\"); batch lines may give \"secondary_target\""))
+                .arg(batch_arg("one JSON object per line: {\"id\", \"target\", \"seed\", \"secondary_target\"}, each optional beside the flags; - for stdin")),
+        ))
         .subcommand(ik_options(
             Command::new("ik-bench")
                 .about("The TRAC-IK protocol on a corpus target file: success rate, mean and median µs")
@@ -303,9 +310,9 @@ fn cli() -> Command {
         )
         .subcommand(
             Command::new("convert")
-                .about("Rewrites a BVH file: another frame rate (resampled), another unit (scaled)")
-                .arg(Arg::new("input").value_name("IN.bvh").required(true))
-                .arg(Arg::new("output").value_name("OUT.bvh").required(true))
+                .about("Rewrites a motion: BVH or glTF in, BVH or GLB out; another frame rate (resampled), another unit (scaled)")
+                .arg(Arg::new("input").value_name("IN.bvh|IN.gltf|IN.glb").required(true))
+                .arg(Arg::new("output").value_name("OUT.bvh|OUT.glb").required(true))
                 .arg(Arg::new("fps").long("fps").value_name("N").value_parser(clap::value_parser!(f64)).help("resample to N frames per second"))
                 .arg(Arg::new("scale").long("scale").value_name("S").value_parser(clap::value_parser!(f64)).help("multiply lengths by S (0.01: cm → m)"))
                 .arg(Arg::new("interp").long("interp").default_value("linear").value_parser(["step", "linear", "cubic"]).help("interpolation when resampling")),
@@ -314,7 +321,7 @@ fn cli() -> Command {
             Command::new("animate")
                 .about("Motion from keys: joint keys become splines, goal keys are solved by IK frame by frame (format in README)")
                 .arg(Arg::new("keys").value_name("KEYS.json").required(true))
-                .arg(Arg::new("model").long("model").value_name("MODEL").required(true).help("a URDF or BVH file, or builtin:NAME"))
+                .arg(Arg::new("model").long("model").value_name("MODEL").required(true).help(MODEL_HELP))
                 .arg(floating_arg())
                 .arg(Arg::new("out").long("out").short('o').value_name("OUT.bvh").required(true)),
         )

@@ -669,7 +669,7 @@ fn simulate_and_inverse_dynamics_commands() {
     fails_with(
         &["inverse-dynamics", "builtin:planar2"],
         Some("{\"q\": {}}\n"),
-        &["line 1", "\"t\""],
+        &["line 1", "missing field `t`"],
     );
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -823,11 +823,19 @@ fn ik_single_batch_and_errors() {
 #[test]
 fn ik_on_corpus_targets_with_a_base() {
     let Some(c) = corpus() else { return };
+    // The corpus lines also hold the joint values they came from (`q_true`),
+    // which an ik line does not take: only the target is sent.
     let targets: String = std::fs::read_to_string(c.join("ik/ur5_robot.jsonl"))
         .unwrap()
         .lines()
         .take(40)
-        .map(|l| format!("{l}\n"))
+        .map(|l| {
+            let v: Value = serde_json::from_str(l).unwrap();
+            format!(
+                "{}\n",
+                serde_json::json!({"id": v["id"], "target": v["target"], "seed": v["seed"]})
+            )
+        })
         .collect();
     let urdf = c.join("urdf/ur5_robot.urdf");
     let o = kinetree(
@@ -1570,7 +1578,7 @@ fn the_view_server_answers_bad_requests_and_keeps_serving() {
     assert_eq!(model["nq"], 2);
     // Malformed and unknown requests: 4xx with a message, then service goes on.
     for (req, code, needle) in [
-        (post(port, "/api/fk", "{not json"), 400, "not JSON"),
+        (post(port, "/api/fk", "{not json"), 400, "invalid JSON"),
         (post(port, "/api/fk", r#"{"q": [0]}"#), 400, "needs 2"),
         (
             post(
@@ -1579,8 +1587,18 @@ fn the_view_server_answers_bad_requests_and_keeps_serving() {
                 r#"{"q": [0, 0], "frame": "tip", "target": [1, "NaN", 0]}"#,
             ),
             400,
-            "finite",
+            "target[1]: invalid type",
         ),
+        (
+            post(
+                port,
+                "/api/ik",
+                r#"{"q": [0, 0], "frame": "tip", "target": [1, 0, 0], "solvr": "lm"}"#,
+            ),
+            400,
+            "unknown field `solvr`, expected one of `q`, `frame`, `target`, `solver`, `hold_base`; did you mean `solver`?",
+        ),
+        (post(port, "/api/load", r#"{"modle": "builtin:arm6"}"#), 400, "did you mean `model`?"),
         (
             post(
                 port,

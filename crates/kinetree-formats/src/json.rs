@@ -8,6 +8,8 @@ use kinetree::model::{configuration, JointKind, Model};
 use kinetree::spatial::Pose;
 use serde_json::{json, Map, Value};
 
+use crate::input::PoseInput;
+
 /// Reads `q` from an object keyed by joint name. A joint left out takes its
 /// neutral value; a mimic joint left out follows its source, and one given
 /// must agree with it.
@@ -21,9 +23,10 @@ pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, String> {
     let mut q = configuration::neutral(model);
     let mut given = vec![false; model.njoints()];
     for (name, v) in obj {
-        let id = model.joint_id(name).filter(|&i| i > 0).ok_or_else(|| {
-            format!("`q` names joint `{name}`, which the model does not have (or which is fixed)")
-        })?;
+        let id = model
+            .joint_id(name)
+            .filter(|&i| i > 0)
+            .ok_or_else(|| unknown_joint("q", name, model))?;
         let j = &model.joints[id];
         let values = numbers(v, j.nq).map_err(|e| format!("`q.{name}`: {e}"))?;
         let slot = &mut q[j.idx_q..j.idx_q + j.nq];
@@ -73,15 +76,39 @@ pub fn v_from_json(model: &Model, what: &str, value: &Value) -> Result<Vec<Real>
     })?;
     let mut v = vec![0.0; model.nv];
     for (name, x) in obj {
-        let id = model.joint_id(name).filter(|&i| i > 0).ok_or_else(|| {
-            format!("`{what}` names joint `{name}`, which the model does not have")
-        })?;
+        let id = model
+            .joint_id(name)
+            .filter(|&i| i > 0)
+            .ok_or_else(|| unknown_joint(what, name, model))?;
         let j = &model.joints[id];
         let values = numbers(x, j.nv).map_err(|e| format!("`{what}.{name}`: {e}"))?;
         v[j.idx_v..j.idx_v + j.nv].copy_from_slice(&values);
     }
     Ok(v)
 }
+
+/// The joints of `q` outside their limits, each said as "`name` = value is
+/// outside its limits [lower, upper]" (mimic joints follow their source and
+/// are not listed; continuous joints have none).
+pub fn outside_limits(model: &Model, q: &[Real]) -> Vec<String> {
+    let mut out = Vec::new();
+    for j in &model.joints[1..] {
+        if j.nq != 1 || j.mimic.is_some() {
+            continue;
+        }
+        let (x, lo, hi) = (q[j.idx_q], model.lower[j.idx_q], model.upper[j.idx_q]);
+        if x < lo - LIMIT_SLACK || x > hi + LIMIT_SLACK {
+            out.push(format!(
+                "`{}` = {x} is outside its limits [{lo}, {hi}]",
+                j.name
+            ));
+        }
+    }
+    out
+}
+
+/// Values this close outside a limit (rounding in a file) count as within.
+pub const LIMIT_SLACK: Real = 1e-9;
 
 /// A velocity-sized vector keyed by joint name (a multi-DOF joint as an array).
 pub fn v_to_json(model: &Model, v: &[Real]) -> Value {
@@ -117,19 +144,39 @@ pub fn pose_to_json(pose: &Pose) -> Value {
     })
 }
 
-/// A pose from `{"translation", "rotation"}` (the inverse of [`pose_to_json`]).
+/// A pose from `{"translation", "rotation"}` (the inverse of [`pose_to_json`]);
+/// any other field is an error.
+///
+/// # Errors
+/// A missing `rotation`, an unknown field, or values that are not 3 (or
+/// 3 × 3) numbers.
 pub fn pose_from_json(value: &Value) -> Result<Pose, String> {
-    let t = numbers(&value["translation"], 3).map_err(|e| format!("`translation`: {e}"))?;
-    let rows = value["rotation"]
-        .as_array()
-        .filter(|r| r.len() == 3)
-        .ok_or("`rotation` must be 3 rows of 3 numbers")?;
-    let mut pose = Pose::from_translation(kinetree::math::Vec3::new(t[0], t[1], t[2]));
-    for (i, row) in rows.iter().enumerate() {
-        let r = numbers(row, 3).map_err(|e| format!("`rotation` row {i}: {e}"))?;
-        pose.rotation.0[i].copy_from_slice(&r);
+    let input: PoseInput = crate::input::from_value(value)?;
+    let rotation = input
+        .rotation
+        .ok_or("missing field `rotation` (3 rows of 3 numbers)")?;
+    Ok(pose_from_parts(input.translation, rotation))
+}
+
+/// A pose from a translation and the rows of a rotation matrix.
+pub fn pose_from_parts(translation: [Real; 3], rotation: [[Real; 3]; 3]) -> Pose {
+    let mut pose = Pose::from_translation(kinetree::math::Vec3(translation));
+    pose.rotation.0 = rotation;
+    pose
+}
+
+/// "`q` names joint `x`, which the model does not have", with the joint
+/// meant when the name is a slip.
+fn unknown_joint(what: &str, name: &str, model: &Model) -> String {
+    let names = model.joints[1..].iter().map(|j| j.name.as_str());
+    match crate::input::did_you_mean(name, names) {
+        Some(close) => format!(
+            "`{what}` names joint `{name}`, which the model does not have; did you mean `{close}`?"
+        ),
+        None => format!(
+            "`{what}` names joint `{name}`, which the model does not have (or which is fixed)"
+        ),
     }
-    Ok(pose)
 }
 
 /// A Jacobian as 6 rows of `nv` values.

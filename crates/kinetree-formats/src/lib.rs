@@ -9,7 +9,9 @@
 pub mod bvh;
 pub mod diagnostics;
 pub mod gltf;
+pub mod input;
 pub mod json;
+pub mod keys;
 pub mod mesh;
 pub mod mjcf;
 pub mod urdf;

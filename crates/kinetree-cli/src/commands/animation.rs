@@ -7,7 +7,6 @@ use anyhow::{anyhow, bail, Context};
 use clap::ArgMatches;
 use kinetree::animation::keyframe::{
     clip_from_joint_keys, solve_goal_motion, Contact, GoalKeys, JointKeys, MotionOptions,
-    Smoothness, Timing,
 };
 use kinetree::animation::{Clip, Interpolation, Wrap};
 use kinetree::ik::{GoalKind, IkOptions};
@@ -18,6 +17,7 @@ use kinetree::spatial::Pose;
 use kinetree::Data;
 use kinetree_formats::bvh::{write_bvh, Bvh, BvhFromModelOptions, BvhSkeleton};
 use kinetree_formats::json::q_from_json;
+use kinetree_formats::keys::{parse_key_file, GoalKeyInput, JointKeyInput, KindInput, DEFAULT_FPS};
 use serde_json::{json, Map, Value};
 
 use crate::source;
@@ -220,56 +220,29 @@ fn key_values(model: &Model, joint: usize, v: &Value, at: &str) -> anyhow::Resul
     Ok(values)
 }
 
-fn number(v: &Value, at: &str) -> anyhow::Result<Real> {
-    v.as_f64()
-        .filter(|x| x.is_finite())
-        .ok_or_else(|| anyhow!("{at}: expected a finite number, found {v}"))
-}
-
-fn vec3(v: &Value, at: &str) -> anyhow::Result<Vec3> {
-    let a = v
-        .as_array()
-        .filter(|a| a.len() == 3)
-        .ok_or_else(|| anyhow!("{at}: expected [x, y, z]"))?;
-    Ok(Vec3([
-        number(&a[0], at)?,
-        number(&a[1], at)?,
-        number(&a[2], at)?,
-    ]))
+fn finite(x: Real, at: &str) -> anyhow::Result<Real> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(anyhow!("{at}: expected a finite number, found {x}"))
+    }
 }
 
 /// A goal key's pose: `position` and `rotation` (3 rows) or `quaternion` [x, y, z, w].
-fn key_pose(k: &Value, at: &str) -> anyhow::Result<Pose> {
+fn key_pose(k: &GoalKeyInput, at: &str) -> anyhow::Result<Pose> {
     let mut pose = Pose::IDENTITY;
-    if !k["position"].is_null() {
-        pose.translation = vec3(&k["position"], &format!("{at}.position"))?;
+    if let Some(p) = k.position {
+        pose.translation = Vec3(p);
     }
-    if let Some(rows) = k["rotation"].as_array() {
-        if rows.len() != 3 {
-            bail!("{at}.rotation: expected 3 rows of 3 numbers");
-        }
-        for (i, r) in rows.iter().enumerate() {
-            pose.rotation.0[i] = vec3(r, &format!("{at}.rotation[{i}]"))?.0;
-        }
-    } else if let Some(q) = k["quaternion"].as_array() {
-        let v: Vec<Real> = q.iter().filter_map(Value::as_f64).collect();
-        let r = (v.len() == 4)
-            .then(|| Quat([v[0], v[1], v[2], v[3]]).normalized())
-            .flatten()
+    if let Some(rows) = k.rotation {
+        pose.rotation.0 = rows;
+    } else if let Some([x, y, z, w]) = k.quaternion {
+        let r = Quat([x, y, z, w])
+            .normalized()
             .ok_or_else(|| anyhow!("{at}.quaternion: expected a non-zero [x, y, z, w]"))?;
         pose.rotation = r.to_rotation();
     }
     Ok(pose)
-}
-
-fn goal_kind(v: &Value, at: &str, default: GoalKind) -> anyhow::Result<GoalKind> {
-    match v.as_str() {
-        None if v.is_null() => Ok(default),
-        Some("position") => Ok(GoalKind::Position),
-        Some("pose") => Ok(GoalKind::Pose),
-        Some("orientation") => Ok(GoalKind::Orientation),
-        _ => bail!("{at}: expected \"position\", \"pose\" or \"orientation\""),
-    }
 }
 
 pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
@@ -283,135 +256,105 @@ pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .unwrap_or("");
     let out = m.get_one::<String>("out").map(String::as_str).unwrap_or("");
     let text = source::read_text(keys_path)?;
-    let keys: Value =
-        serde_json::from_str(&text).map_err(|e| anyhow!("{keys_path}: invalid JSON: {e}"))?;
-    if !keys.is_object() {
-        bail!("{keys_path}: expected an object with \"joints\" and/or \"goals\"");
-    }
+    let keys = parse_key_file(&text).map_err(|e| anyhow!("{keys_path}: {e}"))?;
     let src = source::load(model_spec, m.get_flag("floating-base"))?;
     src.print_warnings();
     let model = &src.model;
     let ctx = |s: String| format!("{keys_path}: {s}");
-    let fps = match &keys["fps"] {
-        Value::Null => 30.0,
-        v => number(v, &ctx("fps".into()))?,
-    };
+    let fps = finite(keys.fps.unwrap_or(DEFAULT_FPS), &ctx("fps".into()))?;
     if fps <= 0.0 {
         bail!("{keys_path}: fps must be positive");
     }
-    let mut seed = match &keys["seed"] {
-        Value::Null => kinetree::model::configuration::neutral(model),
-        v => q_from_json(model, v).map_err(|e| anyhow!("{keys_path}: seed: {e}"))?,
-    };
-    let smoothness = match keys["interpolation"].as_str().unwrap_or("cubic") {
-        "cubic" => Smoothness::C1,
-        "spline" => Smoothness::C2,
-        other => bail!(
-            "{keys_path}: interpolation `{other}`: expected \"cubic\" (C1) or \"spline\" (C2)"
-        ),
+    let mut seed = match &keys.seed {
+        None => kinetree::model::configuration::neutral(model),
+        Some(v) => q_from_json(model, &Value::Object(v.clone()))
+            .map_err(|e| anyhow!("{keys_path}: seed: {e}"))?,
     };
     // Joint keys.
     let mut joint_keys = Vec::new();
     let mut last_time: Real = 0.0;
-    if let Some(obj) = keys["joints"].as_object() {
-        for (name, list) in obj {
-            let at = ctx(format!("joints.{name}"));
-            let id = model
-                .joint_id(name)
-                .filter(|&i| i > 0 && model.joints[i].kind != JointKind::Fixed)
-                .ok_or_else(|| anyhow!("{at}: the model has no moving joint `{name}`"))?;
-            let list = list
-                .as_array()
-                .ok_or_else(|| anyhow!("{at}: expected a list of {{\"t\", \"value\"}}"))?;
-            let (mut times, mut values) = (Vec::new(), Vec::new());
-            for (i, k) in list.iter().enumerate() {
-                let t = number(&k["t"], &format!("{at}[{i}].t"))?;
-                times.push(t);
-                values.extend(key_values(
-                    model,
-                    id,
-                    &k["value"],
-                    &format!("{at}[{i}].value"),
-                )?);
-                last_time = last_time.max(t);
-            }
-            joint_keys.push(JointKeys {
-                joint: id,
-                times,
-                values,
-            });
+    for (name, list) in &keys.joints {
+        let at = ctx(format!("joints.{name}"));
+        let id = model
+            .joint_id(name)
+            .filter(|&i| i > 0 && model.joints[i].kind != JointKind::Fixed)
+            .ok_or_else(|| anyhow!("{at}: the model has no moving joint `{name}`"))?;
+        let list: Vec<JointKeyInput> =
+            kinetree_formats::input::from_value(list).map_err(|e| anyhow!("{at}: {e}"))?;
+        let (mut times, mut values) = (Vec::new(), Vec::new());
+        for (i, k) in list.iter().enumerate() {
+            let t = finite(k.t, &format!("{at}[{i}].t"))?;
+            times.push(t);
+            values.extend(key_values(
+                model,
+                id,
+                &k.value,
+                &format!("{at}[{i}].value"),
+            )?);
+            last_time = last_time.max(t);
         }
-    } else if !keys["joints"].is_null() {
-        bail!("{keys_path}: joints: expected an object keyed by joint name");
+        joint_keys.push(JointKeys {
+            joint: id,
+            times,
+            values,
+        });
     }
     let base = if joint_keys.is_empty() {
         None
     } else {
         Some(
-            clip_from_joint_keys(model, "keys", seed.clone(), joint_keys, smoothness)
-                .map_err(|e| anyhow!("{keys_path}: {e}"))?,
+            clip_from_joint_keys(
+                model,
+                "keys",
+                seed.clone(),
+                joint_keys,
+                keys.interpolation.smoothness(),
+            )
+            .map_err(|e| anyhow!("{keys_path}: {e}"))?,
         )
     };
     // Goal keys and contacts.
     let mut goals = Vec::new();
-    for (i, g) in keys["goals"].as_array().into_iter().flatten().enumerate() {
+    for (i, g) in keys.goals.iter().enumerate() {
         let at = ctx(format!("goals[{i}]"));
-        let frame_name = g["frame"]
-            .as_str()
-            .ok_or_else(|| anyhow!("{at}.frame: expected a frame name"))?;
-        let frame = source::frame_named(model, &src.label, frame_name)?;
-        let kind = goal_kind(&g["kind"], &format!("{at}.kind"), GoalKind::Position)?;
-        let s = g["timing"].as_str().unwrap_or("linear");
-        let timing = Timing::from_name(s).ok_or_else(|| {
-            anyhow!("{at}.timing: `{s}`: expected linear, spline or minimum-jerk")
-        })?;
+        let frame = source::frame_named(model, &src.label, &g.frame)?;
+        let kind = g.kind.map_or(GoalKind::Position, KindInput::goal_kind);
         let (mut times, mut poses) = (Vec::new(), Vec::new());
-        for (k, key) in g["keys"].as_array().into_iter().flatten().enumerate() {
-            let t = number(&key["t"], &format!("{at}.keys[{k}].t"))?;
+        for (k, key) in g.keys.iter().enumerate() {
+            let t = finite(key.t, &format!("{at}.keys[{k}].t"))?;
             times.push(t);
             poses.push(key_pose(key, &format!("{at}.keys[{k}]"))?);
             last_time = last_time.max(t);
         }
-        let mut gk =
-            GoalKeys::new(frame, kind, timing, times, &poses).map_err(|e| anyhow!("{at}: {e}"))?;
-        if !g["weight"].is_null() {
-            gk.weight = number(&g["weight"], &format!("{at}.weight"))?;
+        let mut gk = GoalKeys::new(frame, kind, g.timing.timing(), times, &poses)
+            .map_err(|e| anyhow!("{at}: {e}"))?;
+        if let Some(w) = g.weight {
+            gk.weight = finite(w, &format!("{at}.weight"))?;
         }
         goals.push(gk);
     }
     let mut contacts = Vec::new();
-    for (i, c) in keys["contacts"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .enumerate()
-    {
+    for (i, c) in keys.contacts.iter().enumerate() {
         let at = ctx(format!("contacts[{i}]"));
-        let frame_name = c["frame"]
-            .as_str()
-            .ok_or_else(|| anyhow!("{at}.frame: expected a frame name"))?;
         let (start, end) = (
-            number(&c["from"], &format!("{at}.from"))?,
-            number(&c["to"], &format!("{at}.to"))?,
+            finite(c.from, &format!("{at}.from"))?,
+            finite(c.to, &format!("{at}.to"))?,
         );
         if end < start {
             bail!("{at}: `to` is before `from`");
         }
         last_time = last_time.max(end);
         contacts.push(Contact {
-            frame: source::frame_named(model, &src.label, frame_name)?,
-            kind: goal_kind(&c["kind"], &format!("{at}.kind"), GoalKind::Pose)?,
+            frame: source::frame_named(model, &src.label, &c.frame)?,
+            kind: c.kind.map_or(GoalKind::Pose, KindInput::goal_kind),
             start,
             end,
         });
     }
-    let duration = match &keys["duration"] {
-        Value::Null => last_time,
-        v => number(v, &ctx("duration".into()))?,
+    let duration = match keys.duration {
+        None => last_time,
+        Some(d) => finite(d, &ctx("duration".into()))?,
     };
-    if base.is_none() && goals.is_empty() && contacts.is_empty() {
-        bail!("{keys_path}: no keys: give \"joints\" and/or \"goals\"");
-    }
     let clip: Clip;
     let mut summary = json!({"frames": ((duration * fps).round() as usize + 1)});
     if goals.is_empty() && contacts.is_empty() {
@@ -424,8 +367,8 @@ pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             max_iterations: 100,
             ..IkOptions::default()
         };
-        if let Some(t) = keys["tolerance"].as_f64() {
-            ik.tolerance = t;
+        if let Some(t) = keys.tolerance {
+            ik.tolerance = finite(t, &ctx("tolerance".into()))?;
         }
         if let Some(b) = &base {
             b.sample(model, 0.0, Interpolation::Cubic, Wrap::Clamp, &mut seed)

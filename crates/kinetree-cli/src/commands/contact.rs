@@ -18,7 +18,6 @@ use kinetree_formats::bvh::{write_bvh, Bvh, BvhFromModelOptions};
 use kinetree_formats::json::{q_from_json, q_to_json, v_from_json, v_to_json};
 use serde_json::{json, Value};
 
-use super::dynamics::parse_json_arg;
 use crate::source::{self, Source};
 
 /// Whether the arguments ask for contacts (and so this simulation).
@@ -253,10 +252,10 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
         (Some(_), None) => bail!("--from-clip needs a BVH file as the model"),
         (None, _) => (src.start_q(None), vec![0.0; model.nv]),
     };
-    if let Some(v) = parse_json_arg(m, "q0")? {
+    if let Some(v) = crate::batch::json_flag(m, "q0")? {
         q0 = q_from_json(&model, &v).map_err(|e| anyhow!("--q0: {e}"))?;
     }
-    if let Some(v) = parse_json_arg(m, "v0")? {
+    if let Some(v) = crate::batch::json_flag(m, "v0")? {
         v0 = v_from_json(&model, "v0", &v).map_err(|e| anyhow!("--v0: {e}"))?;
     }
     if let Some(h) = number(m, "drop", -1e6, 1e6)? {
@@ -265,6 +264,7 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
         };
         q0[root.idx_q + if y_up { 1 } else { 2 }] += h;
     }
+    super::dynamics::warn_outside_limits(&model, &q0, &label);
     let mut sim = ContactSimulation::new(&model, geometry, obstacles, options, q0, v0)
         .map_err(|e| anyhow!("{label}: {e}"))?;
     for p in m.get_many::<String>("push").into_iter().flatten() {

@@ -20,22 +20,39 @@ use kinetree_formats::json::{q_from_json, q_to_json, v_from_json, v_to_json};
 use serde_json::{json, Value};
 
 use super::kinematics::model_spec;
-use crate::batch::{for_each_input, q_field};
+use crate::args::refuse;
+use crate::batch::for_each_input;
 use crate::source;
 
-fn v_field(model: &Model, input: &Value, key: &str) -> Result<Vec<f64>, String> {
-    match input.get(key) {
+/// A batch line of `dynamics`: `{"id", "q", "v", "a", "tau"}`.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DynamicsLine {
+    #[allow(dead_code)]
+    id: Option<Value>,
+    q: Option<Value>,
+    v: Option<Value>,
+    a: Option<Value>,
+    tau: Option<Value>,
+}
+
+/// A velocity-sized value keyed by joint name; zero when absent.
+fn v_field(model: &Model, value: Option<&Value>, key: &str) -> Result<Vec<f64>, String> {
+    match value {
         None | Some(Value::Null) => Ok(vec![0.0; model.nv]),
         Some(v) => v_from_json(model, key, v),
     }
 }
 
 /// One answer of `kinetree dynamics`: every quantity the reference files hold.
-fn answer(model: &Model, data: &mut Data, input: &Value) -> Result<Value, String> {
-    let q = q_from_json(model, q_field(input))?;
-    let v = v_field(model, input, "v")?;
-    let a = v_field(model, input, "a")?;
-    let tau = v_field(model, input, "tau")?;
+fn answer(model: &Model, data: &mut Data, input: &DynamicsLine) -> Result<Value, String> {
+    let q = match &input.q {
+        Some(q) => q_from_json(model, q)?,
+        None => configuration::neutral(model),
+    };
+    let v = v_field(model, input.v.as_ref(), "v")?;
+    let a = v_field(model, input.a.as_ref(), "a")?;
+    let tau = v_field(model, input.tau.as_ref(), "tau")?;
     let e = |e: kinetree::math::DimError| e.to_string();
     let rnea_tau = rnea(model, data, &q, &v, &a, None).map_err(e)?.to_vec();
     let gravity = gravity_torque(model, data, &q).map_err(e)?.to_vec();
@@ -50,7 +67,7 @@ fn answer(model: &Model, data: &mut Data, input: &Value) -> Result<Value, String
     let accel = aba(model, data, &q, &v, &tau, None)
         .map_err(|e| e.to_string())?
         .to_vec();
-    Ok(json!({
+    let reply = json!({
         "rnea": v_to_json(model, &rnea_tau),
         "gravity_torque": v_to_json(model, &gravity),
         "nonlinear_effects": v_to_json(model, &nle),
@@ -59,7 +76,8 @@ fn answer(model: &Model, data: &mut Data, input: &Value) -> Result<Value, String
         "columns": model.v_labels(),
         "center_of_mass": com.0,
         "kinetic_energy": ke,
-    }))
+    });
+    Ok(crate::batch::with_limit_warnings(reply, model, &q))
 }
 
 pub fn run_dynamics(m: &ArgMatches) -> anyhow::Result<ExitCode> {
@@ -67,14 +85,20 @@ pub fn run_dynamics(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     src.print_warnings();
     let model = &src.model;
     let mut data = Data::new(model);
-    for_each_input(m, |input| answer(model, &mut data, input))
+    let single = DynamicsLine {
+        q: crate::batch::json_flag(m, "q")?,
+        ..Default::default()
+    };
+    for_each_input(m, single, Some("--q"), |input: DynamicsLine| {
+        answer(model, &mut data, &input)
+    })
 }
 
-/// A JSON argument, if given.
-pub(crate) fn parse_json_arg(m: &ArgMatches, name: &str) -> anyhow::Result<Option<Value>> {
-    m.get_one::<String>(name)
-        .map(|t| serde_json::from_str(t).map_err(|e| anyhow!("--{name}: not JSON: {e}")))
-        .transpose()
+/// A start outside the joint limits is allowed (the limits push back) but said.
+pub(crate) fn warn_outside_limits(model: &Model, q0: &[f64], label: &str) {
+    for out in kinetree_formats::json::outside_limits(model, q0) {
+        eprintln!("warning: {label}: the start has {out}");
+    }
 }
 
 fn positive(m: &ArgMatches, name: &str) -> anyhow::Result<f64> {
@@ -87,13 +111,43 @@ fn positive(m: &ArgMatches, name: &str) -> anyhow::Result<f64> {
     Ok(x)
 }
 
-/// Reads a torque schedule: JSON lines `{"t", "tau"}`, times increasing.
-/// Reads timed JSON lines (`-` for stdin), calling `each(t, line)`; errors
-/// name the file and the line.
+/// A timed line: `{"t", "tau"}` of a torque schedule, `{"t", "q"}` of a motion.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TimedLine {
+    /// Seconds.
+    t: f64,
+    tau: Option<Value>,
+    q: Option<Value>,
+    /// What `simulate` writes beside `t` and `q`, so that its output is a
+    /// motion: known, and said to be unread.
+    v: Option<Value>,
+    kinetic_energy: Option<Value>,
+    potential_energy: Option<Value>,
+}
+
+impl TimedLine {
+    /// The fields of a `simulate` line that a motion does not use.
+    fn unread(&self) -> Vec<&'static str> {
+        [
+            ("v", self.v.is_some()),
+            ("kinetic_energy", self.kinetic_energy.is_some()),
+            ("potential_energy", self.potential_energy.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(name, present)| present.then_some(name))
+        .collect()
+    }
+}
+
+/// Reads timed JSON lines (`-` for stdin), calling `each(line)`; `field` is
+/// the one value field a line of this file has. Errors name the file and
+/// the line.
 fn read_timed_lines(
     path: &str,
     what: &str,
-    mut each: impl FnMut(f64, &Value) -> Result<(), String>,
+    field: &str,
+    mut each: impl FnMut(&TimedLine) -> Result<(), String>,
 ) -> anyhow::Result<()> {
     let reader: Box<dyn BufRead> = if path == "-" {
         Box::new(std::io::stdin().lock())
@@ -102,18 +156,34 @@ fn read_timed_lines(
             std::fs::File::open(path).with_context(|| format!("{path}: cannot open the {what}"))?,
         ))
     };
+    let mut warned = false;
     for (n, line) in reader.lines().enumerate() {
         let line = line.with_context(|| format!("{path}: line {}: cannot read", n + 1))?;
         if line.trim().is_empty() {
             continue;
         }
         let at = |e: String| anyhow!("{path}: line {}: {e}", n + 1);
-        let v: Value = serde_json::from_str(&line).map_err(|e| at(format!("not JSON: {e}")))?;
-        let t = v["t"]
-            .as_f64()
-            .filter(|t| t.is_finite())
-            .ok_or_else(|| at("expected a number \"t\" (s)".into()))?;
-        each(t, &v).map_err(at)?;
+        let timed: TimedLine = kinetree_formats::input::from_str(&line).map_err(at)?;
+        let unread = timed.unread();
+        if !unread.is_empty() && !warned {
+            warned = true;
+            eprintln!(
+                "warning: {path}: line {}: {} not read: the {what} uses \"t\" and \"{field}\" only",
+                n + 1,
+                unread.join(", ")
+            );
+        }
+        let other = if field == "q" { "tau" } else { "q" };
+        let stray = if field == "q" { &timed.tau } else { &timed.q };
+        if stray.is_some() {
+            return Err(at(format!(
+                "a {what} line has \"t\" and \"{field}\", not \"{other}\""
+            )));
+        }
+        if !timed.t.is_finite() {
+            return Err(at("expected a finite number \"t\" (s)".into()));
+        }
+        each(&timed).map_err(at)?;
     }
     Ok(())
 }
@@ -123,13 +193,14 @@ fn read_schedule(model: &Model, path: &str) -> anyhow::Result<TorqueSchedule> {
         times: Vec::new(),
         torques: Vec::new(),
     };
-    read_timed_lines(path, "torque schedule", |t, v| {
+    read_timed_lines(path, "torque schedule", "tau", |line| {
+        let t = line.t;
         if let Some(&last) = s.times.last() {
             if t <= last {
                 return Err(format!("times must increase; {t} follows {last}"));
             }
         }
-        s.torques.push(v_field(model, v, "tau")?);
+        s.torques.push(v_field(model, line.tau.as_ref(), "tau")?);
         s.times.push(t);
         Ok(())
     })?;
@@ -143,7 +214,48 @@ pub fn run_simulate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
     src.print_warnings();
     if super::contact::wanted(m) {
+        refuse(
+            m,
+            &[
+                "integrator",
+                "controller",
+                "target",
+                "omega",
+                "no-gravity-compensation",
+                "torques",
+                "no-friction",
+            ],
+            "with contacts (--ground, --self-collision, --box, --push) the simulation is passive, semi-implicit Euler with impulses and viscous joint damping",
+        )?;
         return super::contact::run(m, src);
+    }
+    refuse(
+        m,
+        &[
+            "up",
+            "restitution",
+            "friction",
+            "capsule-radius",
+            "density",
+            "joint-damping",
+            "drop",
+            "from-clip",
+            "scale",
+        ],
+        "it applies with contacts only (--ground, --self-collision, --box or --push)",
+    )?;
+    let controller_name = m
+        .get_one::<String>("controller")
+        .map_or("passive", String::as_str);
+    if controller_name != "pd" {
+        refuse(
+            m,
+            &["target", "omega", "no-gravity-compensation"],
+            "it applies to --controller pd",
+        )?;
+    }
+    if controller_name != "torques" {
+        refuse(m, &["torques"], "it applies to --controller torques")?;
     }
     let model = &src.model;
     let duration = positive(m, "duration")?;
@@ -156,11 +268,12 @@ pub fn run_simulate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("integrator")
         .and_then(|s| Integrator::from_name(s))
         .unwrap_or(Integrator::Rk4);
-    let q0 = match parse_json_arg(m, "q0")? {
+    let q0 = match crate::batch::json_flag(m, "q0")? {
         Some(v) => q_from_json(model, &v).map_err(|e| anyhow!("--q0: {e}"))?,
         None => configuration::neutral(model),
     };
-    let v0 = match parse_json_arg(m, "v0")? {
+    warn_outside_limits(model, &q0, &src.label);
+    let v0 = match crate::batch::json_flag(m, "v0")? {
         Some(v) => v_from_json(model, "v0", &v).map_err(|e| anyhow!("--v0: {e}"))?,
         None => vec![0.0; model.nv],
     };
@@ -178,7 +291,7 @@ pub fn run_simulate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         None | Some("passive") => Box::new(Passive),
         Some("gravity-compensation") => Box::new(GravityCompensation),
         Some("pd") => {
-            let target = match parse_json_arg(m, "target")? {
+            let target = match crate::batch::json_flag(m, "target")? {
                 Some(v) => q_from_json(model, &v).map_err(|e| anyhow!("--target: {e}"))?,
                 None => bail!("--controller pd needs --target JSON (joint values keyed by name)"),
             };
@@ -244,9 +357,10 @@ pub fn run_inverse_dynamics(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .map(String::as_str)
         .unwrap_or("-");
     let (mut times, mut qs) = (Vec::new(), Vec::new());
-    read_timed_lines(path, "motion", |t, v| {
-        qs.push(q_from_json(model, q_field(v))?);
-        times.push(t);
+    read_timed_lines(path, "motion", "q", |line| {
+        let q = line.q.as_ref().ok_or("expected \"q\"")?;
+        qs.push(q_from_json(model, q)?);
+        times.push(line.t);
         Ok(())
     })?;
     let profile = inverse_dynamics_along(model, &times, &qs).map_err(|e| anyhow!("{path}: {e}"))?;

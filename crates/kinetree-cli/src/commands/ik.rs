@@ -7,10 +7,12 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, bail, Context};
 use clap::ArgMatches;
 use kinetree::ik::{default_seed, Goal, GoalKind, IkOptions, IkReport, IkSolver, Solver};
+use kinetree::math::Mat3;
 use kinetree::model::configuration;
 use kinetree::spatial::Pose;
 use kinetree::Model;
-use kinetree_formats::json::{pose_from_json, q_from_json, q_to_json};
+use kinetree_formats::input::PoseInput;
+use kinetree_formats::json::{pose_from_json, pose_from_parts, q_from_json, q_to_json};
 use kinetree_formats::{parse_urdf, UrdfOptions};
 use serde_json::{json, Value};
 
@@ -124,15 +126,12 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         ..Default::default()
     };
     let mut data = kinetree::Data::new(model);
-    let default_target = m
-        .get_one::<String>("target")
-        .map(|t| serde_json::from_str::<Value>(t).map_err(|e| anyhow!("--target: not JSON: {e}")))
+    // Flags are read (and their errors named) before any line is.
+    let default_target = crate::batch::json_flag(m, "target")?
+        .map(|t| target_from_json(&t, kind).map_err(|e| anyhow!("--{e}")))
         .transpose()?;
-    let default_seed_q = match m.get_one::<String>("seed") {
-        Some(t) => {
-            let v: Value = serde_json::from_str(t).map_err(|e| anyhow!("--seed: not JSON: {e}"))?;
-            q_from_json(model, &v).map_err(|e| anyhow!("--seed: {e}"))?
-        }
+    let default_seed_q = match crate::batch::json_flag(m, "seed")? {
+        Some(v) => seed_within_limits(model, &v).map_err(|e| anyhow!("--seed: {e}"))?,
         None => default_seed(model),
     };
     if m.get_one::<String>("batch").is_none() && default_target.is_none() {
@@ -142,43 +141,37 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("secondary")
         .map(|s| source::frame_named(model, &src.label, s))
         .transpose()?;
-    let default_secondary_target = m
-        .get_one::<String>("secondary-target")
-        .map(|t| {
-            serde_json::from_str::<Value>(t)
-                .map_err(|e| anyhow!("--secondary-target: not JSON: {e}"))
-        })
+    let default_secondary_target = crate::batch::json_flag(m, "secondary-target")?
+        .map(|t| secondary_target(&t).map_err(|e| anyhow!("--secondary-{e}")))
         .transpose()?;
     if secondary.is_some() && character.is_some() {
         bail!("--secondary needs a numerical solver (not ccd or fabrik)");
     }
     let mut solver = IkSolver::new(model);
     solver.set_base(base);
-    for_each_input(m, |input| {
-        let target_json = input
-            .get("target")
-            .or(default_target.as_ref())
-            .ok_or("no \"target\"")?;
-        let target = target_from_json(target_json, kind)?;
-        let seed = match input.get("seed") {
-            Some(s) if !s.is_null() => q_from_json(model, s)?,
+    for_each_input(m, IkLine::default(), None, |input: IkLine| {
+        let target = match &input.target {
+            Some(t) => target_from_json(t, kind)?,
+            None => default_target.ok_or("no \"target\"")?,
+        };
+        let seed = match &input.seed {
+            Some(s) if !s.is_null() => {
+                seed_within_limits(model, s).map_err(|e| format!("seed: {e}"))?
+            }
             _ => default_seed_q.clone(),
         };
         let world_from_base = solver.world_from_base(&seed);
         let goal = Goal::new(frame, world_from_base.compose(&target), kind);
         let mut second = Vec::new();
         if let Some(frame2) = secondary {
-            let t = input
-                .get("secondary_target")
-                .or(default_secondary_target.as_ref())
-                .ok_or("--secondary needs --secondary-target (or \"secondary_target\")")?;
-            let kind2 = if t.get("rotation").is_none() {
-                GoalKind::Position
-            } else {
-                GoalKind::Pose
+            let (t, kind2) = match &input.secondary_target {
+                Some(t) => secondary_target(t).map_err(|e| format!("secondary_{e}"))?,
+                None => default_secondary_target
+                    .ok_or("--secondary needs --secondary-target (or \"secondary_target\")")?,
             };
-            let t = target_from_json(t, kind2).map_err(|e| format!("secondary {e}"))?;
             second.push(Goal::new(frame2, world_from_base.compose(&t), kind2));
+        } else if input.secondary_target.is_some() {
+            return Err("\"secondary_target\" needs --secondary LINK".into());
         }
         let report = match character {
             Some(Character::Ccd) => {
@@ -196,19 +189,53 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     })
 }
 
+/// A batch line of `ik`: `{"id", "target", "seed", "secondary_target"}`.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IkLine {
+    #[allow(dead_code)]
+    id: Option<Value>,
+    target: Option<Value>,
+    seed: Option<Value>,
+    secondary_target: Option<Value>,
+}
+
+/// A seed is where the solver starts: it must lie within the joint limits.
+fn seed_within_limits(model: &Model, v: &Value) -> Result<Vec<f64>, String> {
+    let q = q_from_json(model, v)?;
+    match kinetree_formats::json::outside_limits(model, &q).first() {
+        Some(out) => Err(format!("{out}: a seed must lie within the limits")),
+        None => Ok(q),
+    }
+}
+
+/// A secondary target: a position, or a pose when it has a rotation.
+fn secondary_target(v: &Value) -> Result<(Pose, GoalKind), String> {
+    let kind = if v.get("rotation").is_none() {
+        GoalKind::Position
+    } else {
+        GoalKind::Pose
+    };
+    Ok((target_from_json(v, kind)?, kind))
+}
+
 /// A target pose; for a position-only goal the rotation may be left out.
 fn target_from_json(v: &Value, kind: GoalKind) -> Result<Pose, String> {
-    if kind == GoalKind::Position && v.get("rotation").is_none() {
-        let mut with_rotation = v.clone();
-        with_rotation["rotation"] = json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
-        return pose_from_json(&with_rotation).map_err(|e| format!("target: {e}"));
-    }
-    let pose = pose_from_json(v).map_err(|e| format!("target: {e}"))?;
+    let input: PoseInput =
+        kinetree_formats::input::from_value(v).map_err(|e| format!("target: {e}"))?;
+    let rotation = match input.rotation {
+        Some(r) => r,
+        None if kind == GoalKind::Position => Mat3::IDENTITY.0,
+        None => return Err("target: missing field `rotation` (3 rows of 3 numbers; leave it out only with --position-only)".into()),
+    };
+    let pose = pose_from_parts(input.translation, rotation);
     if kind != GoalKind::Position {
         let r = pose.rotation;
         let rtr = r.transpose().mul_mat(&r);
         let det = r.col(0).dot(r.col(1).cross(r.col(2)));
-        if rtr.max_abs_diff(&kinetree::math::Mat3::IDENTITY) > 1e-6 || (det - 1.0).abs() > 1e-6 {
+        if rtr.max_abs_diff(&Mat3::IDENTITY) > ROTATION_TOLERANCE
+            || (det - 1.0).abs() > ROTATION_TOLERANCE
+        {
             return Err(
                 "target: `rotation` is not a rotation matrix (orthonormal with determinant 1)"
                     .into(),
@@ -217,6 +244,9 @@ fn target_from_json(v: &Value, kind: GoalKind) -> Result<Pose, String> {
     }
     Ok(pose)
 }
+
+/// How far from orthonormal (entry by entry) a target's rotation may be.
+const ROTATION_TOLERANCE: f64 = 1e-6;
 
 /// `kinetree ik-bench META.json` (the corpus's IK targets) or `kinetree
 /// ik-bench --model MODEL --base LINK --tip LINK --random N` (targets from

@@ -9,7 +9,7 @@ use kinetree::Data;
 use kinetree_formats::json::{jacobian_to_json, pose_to_json, q_from_json};
 use serde_json::{json, Map, Value};
 
-use crate::batch::{for_each_input, q_field};
+use crate::batch::{for_each_input, q_flag, QLine};
 use crate::source;
 
 pub fn run_fk(m: &ArgMatches) -> anyhow::Result<ExitCode> {
@@ -17,8 +17,8 @@ pub fn run_fk(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     src.print_warnings();
     let model = &src.model;
     let mut data = Data::new(model);
-    for_each_input(m, |input| {
-        let q = q_from_json(model, q_field(input))?;
+    for_each_input(m, q_flag(m)?, Some("--q"), |input: QLine| {
+        let q = q_from_json(model, input.q())?;
         frames_forward_kinematics(model, &mut data, &q).map_err(|e| e.to_string())?;
         let mut frames = Map::new();
         for (f, pose) in model.frames.iter().zip(&data.world_from_frame) {
@@ -26,7 +26,8 @@ pub fn run_fk(m: &ArgMatches) -> anyhow::Result<ExitCode> {
                 frames.insert(f.name.clone(), pose_to_json(pose));
             }
         }
-        Ok(json!({ "frames": Value::Object(frames) }))
+        let reply = json!({ "frames": Value::Object(frames) });
+        Ok(crate::batch::with_limit_warnings(reply, model, &q))
     })
 }
 
@@ -46,11 +47,12 @@ pub fn run_jacobian(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let columns = model.v_labels();
     let mut data = Data::new(model);
     let mut jac = Jacobian::zeros(model.nv);
-    for_each_input(m, |input| {
-        let q = q_from_json(model, q_field(input))?;
+    for_each_input(m, q_flag(m)?, Some("--q"), |input: QLine| {
+        let q = q_from_json(model, input.q())?;
         frame_jacobian(model, &mut data, &q, frame, reference, &mut jac)
             .map_err(|e| e.to_string())?;
-        Ok(json!({ "jacobian": jacobian_to_json(&jac), "columns": columns }))
+        let reply = json!({ "jacobian": jacobian_to_json(&jac), "columns": columns });
+        Ok(crate::batch::with_limit_warnings(reply, model, &q))
     })
 }
 

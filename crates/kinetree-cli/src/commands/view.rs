@@ -141,46 +141,52 @@ fn bad(msg: impl Into<String>) -> (u16, String) {
     (400, msg.into())
 }
 
-/// A JSON body, or a 400 naming what is wrong.
-fn body_json(body: &[u8]) -> Result<Value, (u16, String)> {
-    let text = std::str::from_utf8(body).map_err(|_| bad("the body is not UTF-8"))?;
-    serde_json::from_str(text).map_err(|e| bad(format!("the body is not JSON: {e}")))
+/// `POST /api/load`.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LoadRequest {
+    model: String,
 }
 
-fn q_field(scene: &Scene, v: &Value) -> Result<Vec<Real>, (u16, String)> {
+/// `POST /api/fk`.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FkRequest {
+    q: Vec<f64>,
+}
+
+/// `POST /api/ik`.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IkRequest {
+    q: Vec<f64>,
+    frame: String,
+    target: [f64; 3],
+    solver: Option<String>,
+    hold_base: Option<bool>,
+}
+
+/// A JSON body read as a `T` (unknown fields refused), or a 400 naming what
+/// is wrong.
+fn body<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, (u16, String)> {
+    let text = std::str::from_utf8(body).map_err(|_| bad("the body is not UTF-8"))?;
+    kinetree_formats::input::from_str(text).map_err(|e| bad(format!("the body: {e}")))
+}
+
+fn checked_q(scene: &Scene, q: &[f64]) -> Result<Vec<Real>, (u16, String)> {
     let nq = scene.model().nq;
-    let Some(arr) = v.get("q").and_then(Value::as_array) else {
-        return Err(bad(format!("expected \"q\": an array of {nq} numbers")));
-    };
-    if arr.len() != nq {
+    if q.len() != nq {
         return Err(bad(format!(
             "\"q\" has {} numbers; the model needs {nq}",
-            arr.len()
+            q.len()
         )));
     }
-    let q: Option<Vec<Real>> = arr
-        .iter()
-        .map(|x| x.as_f64().filter(|x| x.is_finite()))
-        .collect();
-    let mut q = q.ok_or_else(|| bad("\"q\" must hold finite numbers"))?;
+    if q.iter().any(|x| !x.is_finite()) {
+        return Err(bad("\"q\" must hold finite numbers"));
+    }
+    let mut q = q.to_vec();
     configuration::normalize(scene.model(), &mut q).map_err(|e| bad(e.to_string()))?;
     Ok(q)
-}
-
-fn vec3_field(v: &Value, key: &str) -> Result<Vec3, (u16, String)> {
-    let arr = v
-        .get(key)
-        .and_then(Value::as_array)
-        .filter(|a| a.len() == 3)
-        .ok_or_else(|| bad(format!("expected \"{key}\": [x, y, z]")))?;
-    let mut out = Vec3::ZERO;
-    for (k, x) in arr.iter().enumerate() {
-        out.0[k] = x
-            .as_f64()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| bad(format!("\"{key}\" must hold three finite numbers")))?;
-    }
-    Ok(out)
 }
 
 fn query(path: &str, key: &str) -> Option<String> {
@@ -215,16 +221,13 @@ fn percent_decode(s: &str) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
-fn route(scene: &mut Scene, method: &str, path: &str, body: &[u8]) -> Reply {
+fn route(scene: &mut Scene, method: &str, path: &str, request_body: &[u8]) -> Reply {
     let base = path.split('?').next().unwrap_or("");
     match (method, base) {
         ("GET", "/api/model") => Ok(scene.describe()),
         ("POST", "/api/load") => {
-            let v = body_json(body)?;
-            let name = v
-                .get("model")
-                .and_then(Value::as_str)
-                .ok_or_else(|| bad("expected \"model\": a model name"))?;
+            let request: LoadRequest = body(request_body)?;
+            let name = request.model.as_str();
             if !models(&scene.given).iter().any(|m| m == name) {
                 return Err((
                     404,
@@ -241,23 +244,23 @@ fn route(scene: &mut Scene, method: &str, path: &str, body: &[u8]) -> Reply {
             Ok(scene.describe())
         }
         ("POST", "/api/fk") => {
-            let v = body_json(body)?;
-            let q = q_field(scene, &v)?;
+            let request: FkRequest = body(request_body)?;
+            let q = checked_q(scene, &request.q)?;
             scene.pose(&q)
         }
         ("POST", "/api/ik") => {
-            let v = body_json(body)?;
-            let q = q_field(scene, &v)?;
-            let target = vec3_field(&v, "target")?;
-            let frame_name = v
-                .get("frame")
-                .and_then(Value::as_str)
-                .ok_or_else(|| bad("expected \"frame\": a link name"))?;
+            let request: IkRequest = body(request_body)?;
+            let q = checked_q(scene, &request.q)?;
+            if request.target.iter().any(|x| !x.is_finite()) {
+                return Err(bad("\"target\" must hold three finite numbers"));
+            }
+            let target = Vec3(request.target);
+            let frame_name = request.frame.as_str();
             let frame = scene
                 .model()
                 .frame_id(frame_name)
                 .ok_or_else(|| (404, format!("no link or frame named `{frame_name}`")))?;
-            let solver_name = v.get("solver").and_then(Value::as_str).unwrap_or("auto");
+            let solver_name = request.solver.as_deref().unwrap_or("auto");
             let solver = Solver::from_name(solver_name)
                 .ok_or_else(|| bad(format!("unknown solver `{solver_name}`")))?;
             let goal = Goal::new(frame, Pose::from_translation(target), GoalKind::Position);
@@ -272,7 +275,7 @@ fn route(scene: &mut Scene, method: &str, path: &str, body: &[u8]) -> Reply {
             let model = scene.model();
             let mut solver = IkSolver::new(model);
             // A floating base stays put unless asked: the limbs reach, the body does not fly.
-            let hold = v.get("hold_base").and_then(Value::as_bool).unwrap_or(true);
+            let hold = request.hold_base.unwrap_or(true);
             let floating = model
                 .joints
                 .iter()
