@@ -229,3 +229,80 @@ fn every_urdf_loads() {
         }
     }
 }
+
+/// Every corpus robot, passive from the middle of its limits with the file's
+/// damping and friction, integrates at dt = 1 ms without gaining energy
+/// (beyond RK4's truncation on undamped chains, 1e-3 of the energy's scale)
+/// — except human.urdf, whose three-hinge chains of massless links (its
+/// 3-DOF joints) reach gimbal lock at t ≈ 0.44 s at any step: its mass
+/// matrix turns singular, and that is said as divergence.
+#[test]
+fn passive_corpus_robots_integrate_stably_at_one_millisecond() {
+    use kinetree::dynamics::simulate::{Passive, Simulation, SimulationOptions};
+    use kinetree::dynamics::DynamicsError;
+    use kinetree::dynamics::{kinetic_energy, potential_energy};
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let mut names: Vec<String> = std::fs::read_dir(corpus.join("urdf"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".urdf"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 14);
+    for name in names {
+        let loaded = parse_urdf(
+            &common::read(&corpus.join("urdf").join(&name)),
+            &UrdfOptions::default(),
+        )
+        .unwrap();
+        let model = &loaded.model;
+        let mut q0 = kinetree::model::configuration::neutral(model);
+        for j in &model.joints[1..] {
+            let (lo, hi) = (model.lower[j.idx_q], model.upper[j.idx_q]);
+            if j.nq == 1 && j.mimic.is_none() && lo.is_finite() && hi.is_finite() {
+                q0[j.idx_q] = 0.5 * (lo + hi);
+            }
+        }
+        kinetree::model::configuration::apply_mimic(model, &mut q0);
+        let options = SimulationOptions {
+            dt: 1e-3,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(model, options, q0, vec![0.0; model.nv]).unwrap();
+        let mut energies = Vec::new();
+        let mut outcome = Ok(());
+        for k in 0..2000 {
+            if let Err(e) = sim.step(&mut Passive) {
+                outcome = Err(e);
+                break;
+            }
+            if k % 10 == 0 {
+                let (q, v) = (sim.q.clone(), sim.v.clone());
+                let ke = kinetic_energy(model, sim.data(), &q, &v).unwrap();
+                let pe = potential_energy(model, sim.data(), &q).unwrap();
+                energies.push(ke + pe);
+            }
+        }
+        if name == "human.urdf" {
+            assert!(
+                matches!(outcome, Err(DynamicsError::Diverged { t }) if t > 0.4),
+                "{name}: {outcome:?}"
+            );
+            continue;
+        }
+        assert!(outcome.is_ok(), "{name}: {outcome:?}");
+        let scale = energies.iter().fold(1e-9_f64, |m, e| m.max(e.abs()));
+        let mut lowest = f64::INFINITY;
+        for (k, &e) in energies.iter().enumerate() {
+            lowest = lowest.min(e);
+            assert!(
+                e - lowest <= 1e-3 * scale,
+                "{name}: energy rose by {} J (of {scale} J) by t = {} s",
+                e - lowest,
+                k as f64 * 0.01
+            );
+        }
+    }
+}

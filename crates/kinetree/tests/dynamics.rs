@@ -255,9 +255,7 @@ fn a_falling_humanoid_accelerates_its_center_of_mass_at_g() {
         integrator: Integrator::Rk4,
         damping: false,
         friction: false,
-        limit_stiffness: 0.0,
-        limit_damping: 0.0,
-        ..Default::default()
+        limits: false,
     };
     let mut sim = Simulation::new(&model, options, q, vec![0.0; model.nv]).unwrap();
     for _ in 0..500 {

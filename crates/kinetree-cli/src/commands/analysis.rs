@@ -6,7 +6,10 @@ use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context};
 use clap::ArgMatches;
-use kinetree::analysis::{conditioning, sample_workspace, Rows, WorkspaceMap, WorkspaceOptions};
+use kinetree::analysis::{
+    conditioning, estimate_volume, Rows, VolumeOptions, WorkspaceMap, WorkspaceOptions,
+};
+use kinetree::math::Real;
 use kinetree::Data;
 use kinetree_formats::json::q_from_json;
 use serde_json::{json, Value};
@@ -40,6 +43,18 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             bail!("--voxel must be a positive length (m), got {v}");
         }
     }
+    let precision = *m.get_one::<f64>("precision").unwrap_or(&0.01);
+    if !(precision.is_finite() && precision > 0.0 && precision < 1.0) {
+        bail!("--precision must be a fraction in (0, 1), got {precision}");
+    }
+    let max_samples = *m.get_one::<usize>("max-samples").unwrap_or(&64_000_000);
+    // Samples given alone: exactly that many. Otherwise: doubled until converged.
+    let adaptive = !crate::args::given(m, "samples") || crate::args::given(m, "precision");
+    let volume_options = VolumeOptions {
+        precision,
+        max_samples: max_samples.max(samples),
+        adaptive,
+    };
     let out = m.get_one::<String>("out");
     let plot = m.get_one::<String>("plot");
     if let Some(p) = plot {
@@ -58,10 +73,16 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         ..Default::default()
     };
     let t0 = Instant::now();
-    let bar = crate::progress::Bar::start(progress, samples, "samples");
-    let map = sample_workspace(model, tip, &options);
+    // The most work an adaptive run can do: its halves and full runs to the cap.
+    let most = if adaptive {
+        3 * volume_options.max_samples
+    } else {
+        2 * samples
+    };
+    let bar = crate::progress::Bar::start(progress, most, "samples");
+    let result = estimate_volume(model, tip, &options, &volume_options);
     bar.finish();
-    let map = map.map_err(|e| anyhow!("{e}"))?;
+    let (map, estimate) = result.map_err(|e| anyhow!("{e}"))?;
     let seconds = t0.elapsed().as_secs_f64();
     if let Some(path) = out {
         write_points(path, &map.points)?;
@@ -75,7 +96,7 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("{path}: cannot write"))?;
     }
     let mut result = json!({
-        "samples": map.samples,
+        "samples": estimate.samples,
         "voxel": map.voxel,
         "bounds": {"min": map.min.0, "max": map.max.0},
         "reach": map.reach,
@@ -83,13 +104,31 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         "max_dexterity": map.dexterity.iter().map(|(_, d)| *d).max().unwrap_or(0),
         "seconds": seconds,
         "samples_per_second": map.samples as f64 / seconds.max(1e-12),
+        "samples_drawn": map.samples,
     });
     match &map.planar {
         Some(p) => {
             result["area"] = json!(p.area);
             result["plane_normal"] = json!(p.normal.0);
         }
-        None => result["volume"] = json!(map.volume),
+        None => {
+            result["volume"] = json!(estimate.volume);
+            result["volume_uncertainty"] = json!(estimate.uncertainty);
+            result["volume_halves"] = json!(estimate.halves);
+            result["reached_voxels_volume"] = json!(estimate.reached);
+            result["converged"] = json!(estimate.converged);
+            result["precision"] = json!(precision);
+            if !estimate.converged {
+                let change = 100.0
+                    * (estimate.volume - 0.5 * (estimate.halves[0] + estimate.halves[1])).abs()
+                    / estimate.volume.max(Real::MIN_POSITIVE);
+                eprintln!(
+                    "warning: the volume has not converged: doubling to {} samples still changed it by {change:.1} % (more than --precision {:.1} %); give more --samples or --max-samples",
+                    estimate.samples,
+                    100.0 * precision
+                );
+            }
+        }
     }
     if m.get_flag("json") {
         let mut text = String::new();
@@ -102,7 +141,18 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
                 p.area,
                 p.normal.0
             )?,
-            None => outln!("volume {:.6} m³", map.volume)?,
+            None => outln!(
+                "volume {:.4} ± {:.4} m³ (halves {:.4}, {:.4}; {})",
+                estimate.volume,
+                estimate.uncertainty,
+                estimate.halves[0],
+                estimate.halves[1],
+                if estimate.converged {
+                    "converged"
+                } else {
+                    "not converged"
+                }
+            )?,
         }
         outln!("reach {:.6} m", map.reach)?;
         outln!("bounds min {:?} max {:?}", map.min.0, map.max.0)?;
@@ -291,6 +341,7 @@ pub fn plot_workspace(map: &WorkspaceMap, frame: &str) -> crate::picture::canvas
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kinetree::analysis::sample_workspace;
     use kinetree::model::builtin;
 
     #[test]

@@ -28,7 +28,16 @@ pub struct WorkspaceOptions {
     pub orientation_bins: usize,
     /// Samples done so far, updated after every chunk (for a progress bar).
     pub progress: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
+    /// The first sample's index in the seeded sequence (a multiple of
+    /// [`SAMPLE_BLOCK`]): runs with offsets 0 and `n` together draw exactly
+    /// the samples of one run of `2n` (default 0).
+    pub first_sample: usize,
 }
+
+/// Samples are drawn in blocks of this many, each block seeded on its own:
+/// a run's samples do not depend on the thread count, and a run can start at
+/// any block.
+pub const SAMPLE_BLOCK: usize = CHUNK;
 
 impl Default for WorkspaceOptions {
     fn default() -> Self {
@@ -41,6 +50,7 @@ impl Default for WorkspaceOptions {
             keep_points: false,
             orientation_bins: 8,
             progress: None,
+            first_sample: 0,
         }
     }
 }
@@ -68,7 +78,9 @@ pub struct WorkspaceMap {
     pub max: Vec3,
     /// Largest distance from the base origin (m).
     pub reach: Real,
-    /// Volume of the reached voxels (m³).
+    /// Volume of the reached voxels (m³): a lower bound until the samples
+    /// fill every voxel; [`crate::analysis::estimate_volume`] corrects it and
+    /// says how converged it is.
     pub volume: Real,
     pub planar: Option<PlanarWorkspace>,
     pub points: Vec<Vec3>,
@@ -435,7 +447,7 @@ struct Partial {
 }
 
 /// An upper bound of the distance from the base origin to the frame, for the default voxel.
-fn reach_bound(model: &Model, frame: FrameId) -> Real {
+pub(crate) fn reach_bound(model: &Model, frame: FrameId) -> Real {
     let f = &model.frames[frame];
     let mut r = f.placement.translation.norm();
     for &j in model.support(f.parent_joint) {
@@ -572,8 +584,10 @@ pub fn sample_workspace(
         let record = |world: &Pose, part: &mut Partial, pts: &mut Vec<Vec3>| {
             record_sample(&ctx, world, part, pts)
         };
+        let first_block = (o.first_sample / CHUNK) as u64;
         for chunk in (t..chunks).step_by(threads) {
-            let mut rng = Rng::new(o.seed ^ (chunk as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let block = first_block + chunk as u64;
+            let mut rng = Rng::new(o.seed ^ block.wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let n = CHUNK.min(o.samples - chunk * CHUNK);
             let mut pts = Vec::new();
             let mut done = 0;

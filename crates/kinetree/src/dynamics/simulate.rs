@@ -1,6 +1,18 @@
 //! Simulation over time: forward dynamics integrated on the configuration
 //! space itself (quaternions stay unit), with joint damping, friction and
 //! soft joint limits, driven by a [`Controller`].
+//!
+//! The passive joint effects are the stiff part: a light finger with a
+//! limit spring of 10⁴ N/m, or dry friction, has time constants far below a
+//! millisecond, and integrated explicitly they gain energy until the run
+//! blows up. So each step integrates the smooth dynamics (gravity,
+//! Coriolis, the controller) with the chosen integrator, then applies the
+//! passive effects implicitly over the step: viscous damping by one linear
+//! solve with the mass matrix, `(M + dt D) v⁺ = M v`, then joint limits as
+//! hard, inelastic constraints (the step ends on the limit, not past it)
+//! and dry friction as impulses bounded by `dt · friction`, both found by
+//! projected Gauss–Seidel on `(M + dt D)⁻¹`. Each of these only removes
+//! energy, so a passive damped run never gains any.
 
 use super::{aba, gravity_torque, DynamicsError};
 use crate::data::Data;
@@ -34,15 +46,18 @@ pub struct SimulationOptions {
     pub integrator: Integrator,
     /// Apply each joint's viscous damping (`Joint::damping`).
     pub damping: bool,
-    /// Apply each joint's dry friction (`Joint::friction`), smoothed as
-    /// `friction · tanh(v / friction_velocity)` so that it stays continuous.
+    /// Apply each joint's dry friction (`Joint::friction`): an impulse that
+    /// stops the joint if at most `dt · friction` can, else one of that size.
     pub friction: bool,
-    pub friction_velocity: Real,
-    /// Position limits as a stiff spring–damper acting past the limit
-    /// (N·m/rad or N/m, and N·m·s/rad or N·s/m).
-    pub limit_stiffness: Real,
-    pub limit_damping: Real,
+    /// Hold 1-DOF joints within their position limits (hard, inelastic stops).
+    pub limits: bool,
 }
+
+/// Projected Gauss–Seidel sweeps for the joints' limits and dry friction in one step.
+const FRICTION_SWEEPS: usize = 16;
+
+/// Speeds above this (m/s or rad/s) are a simulation running away.
+const RUNAWAY_SPEED: Real = 1e6;
 
 impl Default for SimulationOptions {
     fn default() -> Self {
@@ -51,9 +66,7 @@ impl Default for SimulationOptions {
             integrator: Integrator::Rk4,
             damping: true,
             friction: true,
-            friction_velocity: 1e-2,
-            limit_stiffness: 1e4,
-            limit_damping: 1e2,
+            limits: true,
         }
     }
 }
@@ -259,6 +272,45 @@ pub struct Simulation<'m> {
     q_stage: Vec<Real>,
     v_stage: Vec<Real>,
     step: Vec<Real>,
+    passive: PassiveScratch,
+}
+
+/// Scratch of the implicit passive stage, sized once.
+struct PassiveScratch {
+    /// The system matrix, then its Cholesky factor (nv × nv).
+    system: Vec<Real>,
+    /// Its inverse's columns, for the friction impulses (nv × nv).
+    inverse: Vec<Real>,
+    rhs: Vec<Real>,
+    column: Vec<Real>,
+    /// Bounds on each joint's velocity after the step that keep it within
+    /// its limits.
+    lower: Vec<Real>,
+    upper: Vec<Real>,
+    impulse: Vec<Real>,
+}
+
+impl PassiveScratch {
+    /// The inverse of the factored system matrix, column by column.
+    fn invert(&mut self, nv: usize) {
+        for c in 0..nv {
+            self.column.iter_mut().for_each(|x| *x = 0.0);
+            self.column[c] = 1.0;
+            crate::linalg::cholesky_substitute(&self.system, nv, &mut self.column);
+            for r in 0..nv {
+                self.inverse[r * nv + c] = self.column[r];
+            }
+        }
+    }
+
+    /// Adds the velocity change of an impulse `delta` at joint `i` to `rhs`.
+    fn push(&mut self, i: usize, delta: Real, nv: usize) {
+        if delta != 0.0 {
+            for r in 0..nv {
+                self.rhs[r] += self.inverse[r * nv + i] * delta;
+            }
+        }
+    }
 }
 
 impl<'m> Simulation<'m> {
@@ -286,6 +338,15 @@ impl<'m> Simulation<'m> {
             q_stage: vec![0.0; model.nq],
             v_stage: z(),
             step: z(),
+            passive: PassiveScratch {
+                system: vec![0.0; model.nv * model.nv],
+                inverse: vec![0.0; model.nv * model.nv],
+                rhs: z(),
+                column: z(),
+                lower: z(),
+                upper: z(),
+                impulse: z(),
+            },
         })
     }
 
@@ -308,7 +369,6 @@ impl<'m> Simulation<'m> {
             Some(_) => (&self.q_stage, &self.v_stage),
         };
         controller.torque(model, &mut self.data, t, q, v, &mut self.tau);
-        add_passive(model, &self.options, q, v, &mut self.tau);
         let a = aba(model, &mut self.data, q, v, &self.tau, None)?;
         self.k_a[out].copy_from_slice(a);
         self.k_v[out].copy_from_slice(v);
@@ -316,7 +376,22 @@ impl<'m> Simulation<'m> {
     }
 
     /// Advances by `options.dt`.
+    ///
+    /// # Errors
+    /// [`DynamicsError::Diverged`] when the state stops being finite or runs
+    /// away (a singular matrix met on the way there is said as divergence
+    /// too); a singular model at the first step as [`DynamicsError::Singular`].
     pub fn step(&mut self, controller: &mut dyn Controller) -> Result<(), DynamicsError> {
+        let started = self.steps > 0;
+        match self.advance(controller) {
+            Err(DynamicsError::Singular { .. }) if started => {
+                Err(DynamicsError::Diverged { t: self.t })
+            }
+            other => other,
+        }
+    }
+
+    fn advance(&mut self, controller: &mut dyn Controller) -> Result<(), DynamicsError> {
         let dt = self.options.dt;
         let model = self.model;
         match self.options.integrator {
@@ -349,40 +424,161 @@ impl<'m> Simulation<'m> {
                 std::mem::swap(&mut self.q, &mut self.q_stage);
             }
         }
+        self.apply_passive()?;
         self.steps += 1;
         self.t = self.steps as Real * dt;
-        if !(self.q.iter().chain(&self.v).all(|x| x.is_finite())) {
+        let finite = self.q.iter().all(|x| x.is_finite())
+            && self
+                .v
+                .iter()
+                .all(|x| x.is_finite() && x.abs() < RUNAWAY_SPEED);
+        if !finite {
             return Err(DynamicsError::Diverged { t: self.t });
         }
         Ok(())
     }
 
     /// Total mechanical energy (kinetic + potential, J) at the current state.
+    ///
+    /// # Errors
+    /// Never for a simulation's own state (its sizes are the model's).
     pub fn energy(&mut self) -> Result<Real, DimError> {
         let ke = super::kinetic_energy(self.model, &mut self.data, &self.q, &self.v)?;
         let pe = super::potential_energy(self.model, &mut self.data, &self.q)?;
         Ok(ke + pe)
     }
-}
 
-/// Adds damping, friction and soft-limit torques to `tau`.
-fn add_passive(model: &Model, o: &SimulationOptions, q: &[Real], v: &[Real], tau: &mut [Real]) {
-    for j in &model.joints[1..] {
-        if j.nv != 1 {
-            continue;
+    /// Damping, dry friction and limits over the step just taken,
+    /// implicitly (see the module's notes): `v` and `q` are corrected.
+    fn apply_passive(&mut self) -> Result<(), DynamicsError> {
+        let model = self.model;
+        let (o, dt, nv) = (self.options, self.options.dt, model.nv);
+        let one_dof = |j: &&crate::model::Joint| j.nv == 1;
+        let damped = o.damping
+            && model.joints[1..]
+                .iter()
+                .filter(one_dof)
+                .any(|j| j.damping > 0.0);
+        let rubbing = o.friction
+            && model.joints[1..]
+                .iter()
+                .filter(one_dof)
+                .any(|j| j.friction > 0.0);
+        self.limit_bounds();
+        let p = &mut self.passive;
+        let limited = (0..nv).any(|i| self.v[i] < p.lower[i] || self.v[i] > p.upper[i]);
+        if !damped && !rubbing && !limited {
+            return Ok(());
         }
-        let (iq, iv) = (j.idx_q, j.idx_v);
-        if o.damping {
-            tau[iv] -= j.damping * v[iv];
+        let m = super::crba(model, &mut self.data, &self.q)?;
+        p.system.copy_from_slice(m);
+        for r in 0..nv {
+            p.rhs[r] = (0..nv).map(|c| m[r * nv + c] * self.v[c]).sum();
         }
-        if o.friction && j.friction > 0.0 {
-            tau[iv] -= j.friction * (v[iv] / o.friction_velocity).tanh();
+        for j in model.joints[1..].iter().filter(one_dof) {
+            if o.damping && j.damping > 0.0 {
+                p.system[j.idx_v * nv + j.idx_v] += dt * j.damping;
+            }
         }
-        let (lo, hi) = (model.lower[iq], model.upper[iq]);
-        if q[iq] < lo {
-            tau[iv] += o.limit_stiffness * (lo - q[iq]) - o.limit_damping * v[iv].min(0.0);
-        } else if q[iq] > hi {
-            tau[iv] -= o.limit_stiffness * (q[iq] - hi) + o.limit_damping * v[iv].max(0.0);
+        if !crate::linalg::cholesky_factor(&mut p.system, nv) {
+            return Err(DynamicsError::Diverged { t: self.t });
+        }
+        crate::linalg::cholesky_substitute(&p.system, nv, &mut p.rhs);
+        let mut inverted = false;
+        if rubbing {
+            p.invert(nv);
+            inverted = true;
+        }
+        if rubbing {
+            p.impulse.iter_mut().for_each(|x| *x = 0.0);
+            for _ in 0..FRICTION_SWEEPS {
+                for j in model.joints[1..].iter().filter(one_dof) {
+                    let i = j.idx_v;
+                    let w = p.inverse[i * nv + i];
+                    if j.friction <= 0.0 || w <= 0.0 {
+                        continue;
+                    }
+                    let bound = dt * j.friction;
+                    let wanted = (p.impulse[i] - p.rhs[i] / w).clamp(-bound, bound);
+                    p.push(i, wanted - p.impulse[i], nv);
+                    p.impulse[i] = wanted;
+                }
+            }
+        }
+        // Damping and friction act through the step: with RK4, whose q moved
+        // with the step's mean velocity, half their velocity change moves q
+        // (a joint held by friction stays put); with semi-implicit Euler,
+        // whose q moved with the end velocity, all of it.
+        let share = match o.integrator {
+            Integrator::SemiImplicitEuler => 1.0,
+            Integrator::Rk4 => 0.5,
+        };
+        for i in 0..nv {
+            self.step[i] = share * dt * (p.rhs[i] - self.v[i]);
+            self.v[i] = p.rhs[i];
+        }
+        configuration::integrate(model, &self.q, &self.step, &mut self.q_stage)?;
+        std::mem::swap(&mut self.q, &mut self.q_stage);
+        // Limits: inelastic stops, so that the step ends on the limit.
+        self.limit_bounds();
+        let p = &mut self.passive;
+        if (0..nv).all(|i| self.v[i] >= p.lower[i] && self.v[i] <= p.upper[i]) {
+            return Ok(());
+        }
+        if !inverted {
+            p.invert(nv);
+        }
+        p.rhs.copy_from_slice(&self.v);
+        p.impulse.iter_mut().for_each(|x| *x = 0.0);
+        for _ in 0..FRICTION_SWEEPS {
+            for i in 0..nv {
+                let (lo, hi) = (p.lower[i], p.upper[i].max(p.lower[i]));
+                let w = p.inverse[i * nv + i];
+                if !(lo.is_finite() || hi.is_finite()) || w <= 0.0 {
+                    continue;
+                }
+                // A limit pushes only away from itself: the lower one up, the upper one down.
+                let free = p.rhs[i] - w * p.impulse[i];
+                let wanted = if free < lo {
+                    (lo - free) / w
+                } else if free > hi {
+                    (hi - free) / w
+                } else {
+                    0.0
+                };
+                p.push(i, wanted - p.impulse[i], nv);
+                p.impulse[i] = wanted;
+            }
+        }
+        for i in 0..nv {
+            self.step[i] = dt * (p.rhs[i] - self.v[i]);
+            self.v[i] = p.rhs[i];
+        }
+        configuration::integrate(model, &self.q, &self.step, &mut self.q_stage)?;
+        std::mem::swap(&mut self.q, &mut self.q_stage);
+        Ok(())
+    }
+
+    /// Bounds on each 1-DOF joint's velocity that keep the next `dt · v`
+    /// within its limits (infinite where there is none).
+    fn limit_bounds(&mut self) {
+        let model = self.model;
+        let (o, dt) = (self.options, self.options.dt);
+        let p = &mut self.passive;
+        p.lower.iter_mut().for_each(|x| *x = Real::NEG_INFINITY);
+        p.upper.iter_mut().for_each(|x| *x = Real::INFINITY);
+        if !o.limits {
+            return;
+        }
+        for j in model.joints[1..].iter().filter(|j| j.nv == 1) {
+            let (iq, iv) = (j.idx_q, j.idx_v);
+            let (lo, hi) = (model.lower[iq], model.upper[iq]);
+            if lo.is_finite() {
+                p.lower[iv] = self.v[iv] + (lo - self.q[iq]) / dt;
+            }
+            if hi.is_finite() {
+                p.upper[iv] = self.v[iv] + (hi - self.q[iq]) / dt;
+            }
         }
     }
 }
