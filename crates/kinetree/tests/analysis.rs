@@ -170,3 +170,55 @@ fn singular_configurations_of_the_arm_are_found() {
         .windows(2)
         .all(|w| w[0].conditioning.min_singular_value <= w[1].conditioning.min_singular_value));
 }
+
+/// The volume estimate converges: run to a precision, it lies within 5 % of
+/// a run with eight times the samples, and within its stated uncertainty;
+/// a run cut short says it has not converged.
+#[test]
+fn the_volume_estimate_says_how_converged_it_is() {
+    use kinetree::analysis::{estimate_volume, VolumeOptions};
+    let model = builtin::arm6();
+    let tool = model.frame_id("tool0").unwrap();
+    let sampling = WorkspaceOptions {
+        samples: 50_000,
+        threads: 2,
+        ..Default::default()
+    };
+    let adaptive = VolumeOptions {
+        precision: 0.03,
+        ..Default::default()
+    };
+    let (_, e) = estimate_volume(&model, tool, &sampling, &adaptive).unwrap();
+    assert!(e.converged, "{e:?}");
+    assert!(e.samples > sampling.samples, "doubled at least once: {e:?}");
+    assert!(e.reached <= e.volume, "the unseen voxels only add: {e:?}");
+    let fixed = VolumeOptions {
+        adaptive: false,
+        ..Default::default()
+    };
+    let more = WorkspaceOptions {
+        samples: 8 * e.samples,
+        ..sampling.clone()
+    };
+    let (_, reference) = estimate_volume(&model, tool, &more, &fixed).unwrap();
+    let gap = (reference.volume - e.volume).abs();
+    assert!(
+        gap < 0.05 * reference.volume,
+        "{} vs {}",
+        e.volume,
+        reference.volume
+    );
+    assert!(
+        gap < e.uncertainty,
+        "{gap} beyond the stated ± {}",
+        e.uncertainty
+    );
+    // Too few samples, not allowed to double: not converged, and said.
+    let few = WorkspaceOptions {
+        samples: 2_000,
+        ..sampling
+    };
+    let (_, rough) = estimate_volume(&model, tool, &few, &fixed).unwrap();
+    assert!(!rough.converged && rough.samples == 2_000, "{rough:?}");
+    assert!(rough.uncertainty > 0.05 * rough.volume, "{rough:?}");
+}
