@@ -285,6 +285,35 @@ fn simulate_refuses_flags_that_would_do_nothing_and_warns_of_a_start_outside_lim
 }
 
 #[test]
+fn sample_refuses_flags_of_the_other_format() {
+    let data = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data");
+    let tube = data.join("gltf/tube.gltf");
+    let walk = data.join("bvh/walk.bvh");
+    let (tube, walk) = (tube.to_str().unwrap(), walk.to_str().unwrap());
+    fails_with(
+        &["sample", tube, "--interp", "cubic"],
+        None,
+        &["--interp", "samplers"],
+    );
+    fails_with(&["sample", tube, "--frames", "0"], None, &["--frames"]);
+    fails_with(
+        &["sample", walk, "--animation", "bend"],
+        None,
+        &["--animation", "one motion"],
+    );
+    warns(
+        &["sample", tube, "--animation", "bend", "--times", "0.5"],
+        None,
+        &[],
+    );
+    warns(
+        &["sample", walk, "--frames", "0", "--interp", "cubic"],
+        None,
+        &[],
+    );
+}
+
+#[test]
 fn help_texts_name_every_model_format() {
     for command in [
         "info", "fk", "jacobian", "dynamics", "simulate", "ik", "render", "bench", "animate",

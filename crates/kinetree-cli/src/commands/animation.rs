@@ -88,8 +88,15 @@ pub fn run_sample(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .map(String::as_str)
         .unwrap_or("");
     if super::gltf::is_gltf(path) {
+        // glTF keys carry their own interpolation and are clamped, as the spec says.
+        crate::args::refuse(
+            m,
+            &["interp", "loop", "frames"],
+            "a glTF animation is sampled as its samplers say, at --times",
+        )?;
         return super::gltf::run_sample(m, path);
     }
+    crate::args::refuse(m, &["animation"], "a BVH file has one motion")?;
     let (bvh, warnings) = source::load_bvh(path)?;
     for w in &warnings {
         eprintln!("warning: {path}: {w}");
