@@ -56,6 +56,11 @@ pub struct SimulationOptions {
 /// Projected Gauss–Seidel sweeps for the joints' limits and dry friction in one step.
 const FRICTION_SWEEPS: usize = 16;
 
+/// Damping whose decay rate `damping · (M⁻¹)ᵢᵢ` times dt is below this is
+/// integrated explicitly with the smooth forces (RK4 is stable on a decay
+/// up to 2.78; the margin allows for configurations lighter than the start).
+const EXPLICIT_DAMPING: Real = 0.1;
+
 /// Speeds above this (m/s or rad/s) are a simulation running away.
 const RUNAWAY_SPEED: Real = 1e6;
 
@@ -273,6 +278,10 @@ pub struct Simulation<'m> {
     v_stage: Vec<Real>,
     step: Vec<Real>,
     passive: PassiveScratch,
+    /// Per velocity: damping mild enough to integrate with the smooth forces
+    /// (its decay rate times dt below [`EXPLICIT_DAMPING`] at the start),
+    /// which keeps RK4's accuracy; the rest is applied implicitly.
+    explicit_damping: Vec<bool>,
 }
 
 /// Scratch of the implicit passive stage, sized once.
@@ -324,7 +333,9 @@ impl<'m> Simulation<'m> {
         model.check_q(&q0)?;
         model.check_v("v0", &v0)?;
         let z = || vec![0.0; model.nv];
+        let explicit_damping = mild_damping(model, &options, &q0)?;
         Ok(Simulation {
+            explicit_damping,
             model,
             options,
             t: 0.0,
@@ -369,6 +380,11 @@ impl<'m> Simulation<'m> {
             Some(_) => (&self.q_stage, &self.v_stage),
         };
         controller.torque(model, &mut self.data, t, q, v, &mut self.tau);
+        for j in &model.joints[1..] {
+            if j.nv == 1 && self.explicit_damping[j.idx_v] {
+                self.tau[j.idx_v] -= j.damping * v[j.idx_v];
+            }
+        }
         let a = aba(model, &mut self.data, q, v, &self.tau, None)?;
         self.k_a[out].copy_from_slice(a);
         self.k_v[out].copy_from_slice(v);
@@ -454,17 +470,15 @@ impl<'m> Simulation<'m> {
         let model = self.model;
         let (o, dt, nv) = (self.options, self.options.dt, model.nv);
         let one_dof = |j: &&crate::model::Joint| j.nv == 1;
-        let damped = o.damping
-            && model.joints[1..]
-                .iter()
-                .filter(one_dof)
-                .any(|j| j.damping > 0.0);
+        let explicit = &self.explicit_damping;
+        let stiff = |j: &crate::model::Joint| o.damping && j.damping > 0.0 && !explicit[j.idx_v];
+        let damped = model.joints[1..].iter().filter(one_dof).any(&stiff);
         let rubbing = o.friction
             && model.joints[1..]
                 .iter()
                 .filter(one_dof)
                 .any(|j| j.friction > 0.0);
-        self.limit_bounds();
+        limit_bounds(model, &o, &self.q, &self.v, &mut self.passive);
         let p = &mut self.passive;
         let limited = (0..nv).any(|i| self.v[i] < p.lower[i] || self.v[i] > p.upper[i]);
         if !damped && !rubbing && !limited {
@@ -476,7 +490,7 @@ impl<'m> Simulation<'m> {
             p.rhs[r] = (0..nv).map(|c| m[r * nv + c] * self.v[c]).sum();
         }
         for j in model.joints[1..].iter().filter(one_dof) {
-            if o.damping && j.damping > 0.0 {
+            if stiff(j) {
                 p.system[j.idx_v * nv + j.idx_v] += dt * j.damping;
             }
         }
@@ -520,7 +534,7 @@ impl<'m> Simulation<'m> {
         configuration::integrate(model, &self.q, &self.step, &mut self.q_stage)?;
         std::mem::swap(&mut self.q, &mut self.q_stage);
         // Limits: inelastic stops, so that the step ends on the limit.
-        self.limit_bounds();
+        limit_bounds(model, &o, &self.q, &self.v, &mut self.passive);
         let p = &mut self.passive;
         if (0..nv).all(|i| self.v[i] >= p.lower[i] && self.v[i] <= p.upper[i]) {
             return Ok(());
@@ -558,27 +572,61 @@ impl<'m> Simulation<'m> {
         std::mem::swap(&mut self.q, &mut self.q_stage);
         Ok(())
     }
+}
 
-    /// Bounds on each 1-DOF joint's velocity that keep the next `dt · v`
-    /// within its limits (infinite where there is none).
-    fn limit_bounds(&mut self) {
-        let model = self.model;
-        let (o, dt) = (self.options, self.options.dt);
-        let p = &mut self.passive;
-        p.lower.iter_mut().for_each(|x| *x = Real::NEG_INFINITY);
-        p.upper.iter_mut().for_each(|x| *x = Real::INFINITY);
-        if !o.limits {
-            return;
+/// Which velocities' damping is mild at `q0` (see [`EXPLICIT_DAMPING`]).
+fn mild_damping(model: &Model, o: &SimulationOptions, q0: &[Real]) -> Result<Vec<bool>, DimError> {
+    let nv = model.nv;
+    let mut mild = vec![false; nv];
+    if !o.damping
+        || !model.joints[1..]
+            .iter()
+            .any(|j| j.nv == 1 && j.damping > 0.0)
+    {
+        return Ok(mild);
+    }
+    let mut data = Data::new(model);
+    let mut m = super::crba(model, &mut data, q0)?.to_vec();
+    if !crate::linalg::cholesky_factor(&mut m, nv) {
+        // A singular start is reported by the first step; nothing is mild here.
+        return Ok(mild);
+    }
+    let mut column = vec![0.0; nv];
+    for j in model.joints[1..]
+        .iter()
+        .filter(|j| j.nv == 1 && j.damping > 0.0)
+    {
+        let i = j.idx_v;
+        column.iter_mut().for_each(|x| *x = 0.0);
+        column[i] = 1.0;
+        crate::linalg::cholesky_substitute(&m, nv, &mut column);
+        mild[i] = j.damping * column[i] * o.dt < EXPLICIT_DAMPING;
+    }
+    Ok(mild)
+}
+
+/// Bounds on each 1-DOF joint's velocity that keep the next `dt · v` within
+/// its limits (infinite where there is none), into `p.lower` and `p.upper`.
+fn limit_bounds(
+    model: &Model,
+    o: &SimulationOptions,
+    q: &[Real],
+    v: &[Real],
+    p: &mut PassiveScratch,
+) {
+    p.lower.iter_mut().for_each(|x| *x = Real::NEG_INFINITY);
+    p.upper.iter_mut().for_each(|x| *x = Real::INFINITY);
+    if !o.limits {
+        return;
+    }
+    for j in model.joints[1..].iter().filter(|j| j.nv == 1) {
+        let (iq, iv) = (j.idx_q, j.idx_v);
+        let (lo, hi) = (model.lower[iq], model.upper[iq]);
+        if lo.is_finite() {
+            p.lower[iv] = v[iv] + (lo - q[iq]) / o.dt;
         }
-        for j in model.joints[1..].iter().filter(|j| j.nv == 1) {
-            let (iq, iv) = (j.idx_q, j.idx_v);
-            let (lo, hi) = (model.lower[iq], model.upper[iq]);
-            if lo.is_finite() {
-                p.lower[iv] = self.v[iv] + (lo - self.q[iq]) / dt;
-            }
-            if hi.is_finite() {
-                p.upper[iv] = self.v[iv] + (hi - self.q[iq]) / dt;
-            }
+        if hi.is_finite() {
+            p.upper[iv] = v[iv] + (hi - q[iq]) / o.dt;
         }
     }
 }
