@@ -49,7 +49,11 @@ pub fn corpus_for(part: &str) -> Option<PathBuf> {
 pub fn corpus_location() -> PathBuf {
     match std::env::var_os(CORPUS_VARIABLE) {
         Some(d) => PathBuf::from(d),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
+        None => {
+            // The repository's root, named plainly in messages.
+            let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+            root.canonicalize().unwrap_or(root).join("../shared/corpus")
+        }
     }
 }
 

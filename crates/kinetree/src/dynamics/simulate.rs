@@ -622,11 +622,22 @@ fn limit_bounds(
     for j in model.joints[1..].iter().filter(|j| j.nv == 1) {
         let (iq, iv) = (j.idx_q, j.idx_v);
         let (lo, hi) = (model.lower[iq], model.upper[iq]);
+        // Within: the step may end on the limit, not past it. Already past
+        // (a start outside the limits): no deeper, but not thrown back
+        // either, which would add energy.
         if lo.is_finite() {
-            p.lower[iv] = v[iv] + (lo - q[iq]) / o.dt;
+            p.lower[iv] = if q[iq] < lo {
+                v[iv].max(0.0)
+            } else {
+                v[iv] + (lo - q[iq]) / o.dt
+            };
         }
         if hi.is_finite() {
-            p.upper[iv] = v[iv] + (hi - q[iq]) / o.dt;
+            p.upper[iv] = if q[iq] > hi {
+                v[iv].min(0.0)
+            } else {
+                v[iv] + (hi - q[iq]) / o.dt
+            };
         }
     }
 }
