@@ -165,6 +165,15 @@ pub fn run_convert(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         super::gltf::is_gltf(input),
         output.to_ascii_lowercase().ends_with(".glb"),
     );
+    if out_glb {
+        crate::args::refuse(
+            m,
+            &["interp"],
+            "a GLB's animation is written with LINEAR samplers at --fps",
+        )?;
+    } else if !crate::args::given(m, "fps") && !in_gltf {
+        crate::args::refuse(m, &["interp"], "it applies when resampling with --fps")?;
+    }
     if in_gltf || out_glb {
         return convert_gltf(m, input, output, in_gltf, out_glb);
     }
