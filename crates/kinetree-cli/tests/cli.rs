@@ -3,10 +3,13 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
 use std::io::Write;
 use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 
+use common::{fails_with, kinetree, stderr, stdout};
 use serde_json::Value;
 
 fn corpus() -> Option<PathBuf> {
@@ -16,46 +19,6 @@ fn corpus() -> Option<PathBuf> {
 /// A time budget (ms) for IK runs whose answers are asserted: they are bounded
 /// by `--max-restarts`, never by the clock of a loaded machine.
 const GENEROUS_MS: &str = "60000";
-
-fn kinetree(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_kinetree"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    if let Some(input) = stdin {
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(input.as_bytes())
-            .unwrap();
-    } else {
-        drop(child.stdin.take());
-    }
-    child.wait_with_output().unwrap()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// The command fails with a message containing every needle, and does not panic.
-#[track_caller]
-fn fails_with(args: &[&str], stdin: Option<&str>, needles: &[&str]) {
-    let o = kinetree(args, stdin);
-    let err = stderr(&o);
-    assert!(!o.status.success(), "{args:?} should fail");
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: stderr `{err}` lacks `{n}`");
-    }
-}
 
 #[test]
 fn info_on_builtins_text_and_json() {

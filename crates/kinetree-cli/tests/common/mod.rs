@@ -47,7 +47,7 @@ pub fn fails_with(args: &[&str], stdin: Option<&str>, needles: &[&str]) {
     assert!(!o.status.success(), "{args:?} should fail");
     assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
     for n in needles {
-        assert!(err.contains(n), "{args:?}: `{n}` not in: {err}");
+        assert!(err.contains(n), "{args:?}: stderr `{err}` lacks `{n}`");
     }
 }
 
