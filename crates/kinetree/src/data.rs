@@ -28,6 +28,8 @@ pub struct Data {
     pub mass_matrix: Vec<Real>,
     /// Scratch of the dynamics algorithms; its contents between calls mean nothing.
     pub(crate) dynamics: DynamicsScratch,
+    /// The shape of the model this was made for: joints, nq, nv.
+    pub(crate) shape: [usize; 3],
 }
 
 /// Per-joint intermediate quantities of RNEA, CRBA and ABA, in joint frames.
@@ -57,6 +59,7 @@ pub(crate) struct DynamicsScratch {
 impl Data {
     pub fn new(model: &Model) -> Data {
         Data {
+            shape: Data::shape_of(model),
             parent_from_joint: vec![Pose::IDENTITY; model.njoints()],
             world_from_joint: vec![Pose::IDENTITY; model.njoints()],
             world_from_frame: vec![Pose::IDENTITY; model.frames.len()],
@@ -78,6 +81,11 @@ impl Data {
                 mass_factor: vec![0.0; model.nv * model.nv],
             },
         }
+    }
+
+    /// Joints, nq and nv of `model`: what a `Data` must have been made for.
+    pub(crate) fn shape_of(model: &Model) -> [usize; 3] {
+        [model.njoints(), model.nq, model.nv]
     }
 
     /// Grows the frame buffer after frames were added to the model.

@@ -416,3 +416,40 @@ fn potential_energy_matches_the_center_of_mass_height() {
     let c = center_of_mass(&model, &mut data, &q).unwrap();
     assert!((pe - model.total_mass() * 9.81 * c.z()).abs() < 1e-9);
 }
+
+/// A `Data` knows the model it was made for: used with another, every entry
+/// point answers an error instead of indexing past its buffers.
+#[test]
+fn a_data_of_another_model_is_an_error_not_a_panic() {
+    use kinetree::kinematics::{
+        compute_joint_jacobians, forward_kinematics, frame_jacobian, frames_forward_kinematics,
+        Jacobian, Reference,
+    };
+    let small = builtin::planar2();
+    let large = builtin::arm6();
+    let mut data = Data::new(&small);
+    let q = kinetree::model::configuration::neutral(&large);
+    let v = vec![0.0; large.nv];
+    let e = forward_kinematics(&large, &mut data, &q).unwrap_err();
+    assert_eq!(
+        (e.what, e.expected, e.got),
+        ("data: joints", large.njoints(), small.njoints())
+    );
+    assert!(frames_forward_kinematics(&large, &mut data, &q).is_err());
+    assert!(compute_joint_jacobians(&large, &mut data, &q).is_err());
+    let mut jac = Jacobian::zeros(large.nv);
+    let tool = large.frame_id("tool0").unwrap();
+    assert!(frame_jacobian(&large, &mut data, &q, tool, Reference::World, &mut jac).is_err());
+    assert!(center_of_mass(&large, &mut data, &q).is_err());
+    assert!(rnea(&large, &mut data, &q, &v, &v, None).is_err());
+    assert!(kinetree::dynamics::gravity_torque(&large, &mut data, &q).is_err());
+    assert!(nonlinear_effects(&large, &mut data, &q, &v).is_err());
+    assert!(aba(&large, &mut data, &q, &v, &v, None).is_err());
+    assert!(crba(&large, &mut data, &q).is_err());
+    assert!(kinetic_energy(&large, &mut data, &q, &v).is_err());
+    // The other way round too, and the right Data still works.
+    let mut big = Data::new(&large);
+    let q_small = kinetree::model::configuration::neutral(&small);
+    assert!(forward_kinematics(&small, &mut big, &q_small).is_err());
+    assert!(forward_kinematics(&small, &mut data, &q_small).is_ok());
+}

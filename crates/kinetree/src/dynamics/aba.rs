@@ -20,6 +20,7 @@ pub fn aba<'d>(
     external: Option<&[Force]>,
 ) -> Result<&'d [Real], DynamicsError> {
     model.check_q(q)?;
+    model.check_data(data)?;
     model.check_v("v", v)?;
     model.check_v("tau", tau)?;
     check_external(model, external)?;

@@ -82,6 +82,7 @@ pub fn mass_matrix<'d>(
 /// Factorizes `data.mass_matrix` (from [`crba`]) as `Lᵀ D L`, following the
 /// tree. Fails, naming the entry of `v`, where a pivot is not positive.
 pub fn mass_matrix_factor(model: &Model, data: &mut Data) -> Result<(), super::DynamicsError> {
+    model.check_data(data)?;
     let nv = model.nv;
     let h = &mut data.dynamics.mass_factor;
     h.copy_from_slice(&data.mass_matrix);
@@ -115,6 +116,7 @@ pub fn mass_matrix_factor(model: &Model, data: &mut Data) -> Result<(), super::D
 /// `b ← M⁻¹ b`, using the factorization from [`mass_matrix_factor`].
 pub fn mass_matrix_solve(model: &Model, data: &Data, b: &mut [Real]) -> Result<(), DimError> {
     model.check_v("b", b)?;
+    model.check_data(data)?;
     let nv = model.nv;
     let h = &data.dynamics.mass_factor;
     let parent = &model.dof_parent;

@@ -19,6 +19,7 @@ pub fn rnea<'d>(
     external: Option<&[Force]>,
 ) -> Result<&'d [Real], DimError> {
     model.check_q(q)?;
+    model.check_data(data)?;
     model.check_v("v", v)?;
     model.check_v("a", a)?;
     check_external(model, external)?;
@@ -49,6 +50,7 @@ pub fn gravity_torque<'d>(
     q: &[Real],
 ) -> Result<&'d [Real], DimError> {
     model.check_q(q)?;
+    model.check_data(data)?;
     run(model, data, q, None, None, None);
     Ok(&data.tau)
 }
@@ -61,6 +63,7 @@ pub fn nonlinear_effects<'d>(
     v: &[Real],
 ) -> Result<&'d [Real], DimError> {
     model.check_q(q)?;
+    model.check_data(data)?;
     model.check_v("v", v)?;
     run(model, data, q, Some(v), None, None);
     Ok(&data.tau)

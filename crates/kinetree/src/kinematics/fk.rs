@@ -7,6 +7,7 @@ use crate::model::Model;
 /// Places every joint: `data.world_from_joint[i] = world_from_parent · placement · M(q)`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[Real]) -> Result<(), DimError> {
     model.check_q(q)?;
+    model.check_data(data)?;
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         let local = j
             .motion
@@ -45,6 +46,7 @@ pub fn forward_kinematics_support(
     joint: usize,
 ) -> Result<(), DimError> {
     model.check_q(q)?;
+    model.check_data(data)?;
     if joint >= model.njoints() {
         return Err(DimError {
             what: "joint index",

@@ -84,6 +84,7 @@ pub fn frame_jacobian(
     jacobian: &mut Jacobian,
 ) -> Result<(), DimError> {
     model.check_q(q)?;
+    model.check_data(data)?;
     check_frame(model, frame)?;
     for &i in model.support(model.frames[frame].parent_joint) {
         let j = &model.joints[i];

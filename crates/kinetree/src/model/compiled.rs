@@ -248,6 +248,25 @@ impl Model {
         Some(self.frames.len() - 1)
     }
 
+    /// That `data` was made for a model of this one's shape (joints, nq, nv):
+    /// a `Data` of another model would index out of its buffers.
+    pub(crate) fn check_data(&self, data: &crate::data::Data) -> Result<(), DimError> {
+        let ours = crate::data::Data::shape_of(self);
+        for (k, what) in ["data: joints", "data: nq", "data: nv"]
+            .into_iter()
+            .enumerate()
+        {
+            if data.shape[k] != ours[k] {
+                return Err(DimError {
+                    what,
+                    expected: ours[k],
+                    got: data.shape[k],
+                });
+            }
+        }
+        Ok(())
+    }
+
     pub(crate) fn check_q(&self, q: &[Real]) -> Result<(), DimError> {
         if q.len() == self.nq {
             Ok(())
