@@ -79,11 +79,12 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     } else {
         2 * samples
     };
-    let bar = crate::progress::Bar::start(progress, most, "samples");
+    let bar = crate::progress::Bar::start(progress.clone(), most, "samples");
     let result = estimate_volume(model, tip, &options, &volume_options);
     bar.finish();
     let (map, estimate) = result.map_err(|e| anyhow!("{e}"))?;
     let seconds = t0.elapsed().as_secs_f64();
+    let drawn = progress.load(std::sync::atomic::Ordering::Relaxed);
     if let Some(path) = out {
         write_points(path, &map.points)?;
     }
@@ -103,8 +104,9 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         "voxels": map.counts.len(),
         "max_dexterity": map.dexterity.iter().map(|(_, d)| *d).max().unwrap_or(0),
         "seconds": seconds,
-        "samples_per_second": map.samples as f64 / seconds.max(1e-12),
-        "samples_drawn": map.samples,
+        // Every run's samples: the halves and the doublings before the last.
+        "samples_drawn": drawn,
+        "samples_per_second": drawn as f64 / seconds.max(1e-12),
     });
     match &map.planar {
         Some(p) => {
@@ -157,10 +159,10 @@ pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         outln!("reach {:.6} m", map.reach)?;
         outln!("bounds min {:?} max {:?}", map.min.0, map.max.0)?;
         outln!(
-            "samples {} in {:.3} s ({:.2e} per second), voxel {} m, {} voxels",
+            "samples {} (of {drawn} drawn in {:.3} s, {:.2e} per second), voxel {} m, {} voxels",
             map.samples,
             seconds,
-            map.samples as f64 / seconds.max(1e-12),
+            drawn as f64 / seconds.max(1e-12),
             map.voxel,
             map.counts.len()
         )?;
