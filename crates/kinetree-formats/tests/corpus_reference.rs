@@ -233,9 +233,10 @@ fn every_urdf_loads() {
 /// Every corpus robot, passive from the middle of its limits with the file's
 /// damping and friction, integrates at dt = 1 ms without gaining energy
 /// (beyond RK4's truncation on undamped chains, 1e-3 of the energy's scale)
-/// — except human.urdf, whose three-hinge chains of massless links (its
-/// 3-DOF joints) reach gimbal lock at t ≈ 0.44 s at any step: its mass
-/// matrix turns singular, and that is said as divergence.
+/// — except human.urdf: its 3-DOF joints are three hinges through massless
+/// links whose middle limits sit at gimbal lock (±90°), where the mass
+/// matrix turns singular; it gets there at t ≈ 0.44 s at any step, and that
+/// is said as divergence.
 #[test]
 fn passive_corpus_robots_integrate_stably_at_one_millisecond() {
     use kinetree::dynamics::simulate::{Passive, Simulation, SimulationOptions};
