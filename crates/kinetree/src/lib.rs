@@ -32,6 +32,7 @@ pub mod kinematics;
 mod linalg;
 pub mod math;
 pub mod model;
+pub mod prelude;
 pub mod random;
 pub mod spatial;
 

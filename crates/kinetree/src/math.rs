@@ -435,7 +435,7 @@ impl Mat3 {
     pub fn exp(w: Vec3) -> Mat3 {
         let angle = w.norm();
         if angle < 1e-12 {
-            return Mat3::IDENTITY.add(&Mat3::skew(w));
+            return Mat3::add(&Mat3::IDENTITY, &Mat3::skew(w));
         }
         Mat3::from_axis_angle(w.scale(1.0 / angle), angle)
     }
@@ -593,7 +593,7 @@ impl Quat {
     }
     /// Spherical linear interpolation along the shorter arc.
     pub fn slerp(&self, o: &Quat, t: Real) -> Quat {
-        let d = self.conjugate().mul(o);
+        let d = Quat::mul(&self.conjugate(), o);
         self.mul(&Quat::exp(d.log().scale(t)))
     }
 }
@@ -706,5 +706,90 @@ mod tests {
         assert!(Mat3::exp(w).log().max_abs_diff(w) < 1e-7);
         let tiny = Vec3::new(1e-10, -2e-10, 3e-10);
         assert!(Quat::exp(tiny).log().max_abs_diff(tiny) < 1e-20);
+    }
+}
+
+impl Mul for Quat {
+    type Output = Quat;
+    /// The Hamilton product `self ⊗ o` (as [`Quat::mul`]).
+    #[inline(always)]
+    fn mul(self, o: Quat) -> Quat {
+        Quat::mul(&self, &o)
+    }
+}
+
+impl Add for Mat3 {
+    type Output = Mat3;
+    #[inline(always)]
+    fn add(self, o: Mat3) -> Mat3 {
+        Mat3::add(&self, &o)
+    }
+}
+
+impl Sub for Mat3 {
+    type Output = Mat3;
+    #[inline(always)]
+    fn sub(self, o: Mat3) -> Mat3 {
+        Mat3::sub(&self, &o)
+    }
+}
+
+impl From<[Real; 3]> for Vec3 {
+    fn from(a: [Real; 3]) -> Vec3 {
+        Vec3(a)
+    }
+}
+
+impl From<Vec3> for [Real; 3] {
+    fn from(v: Vec3) -> [Real; 3] {
+        v.0
+    }
+}
+
+/// Rows of the matrix.
+impl From<[[Real; 3]; 3]> for Mat3 {
+    fn from(rows: [[Real; 3]; 3]) -> Mat3 {
+        Mat3(rows)
+    }
+}
+
+/// Rows of the matrix.
+impl From<Mat3> for [[Real; 3]; 3] {
+    fn from(m: Mat3) -> [[Real; 3]; 3] {
+        m.0
+    }
+}
+
+/// `[x, y, z, w]`, as stored (not normalised: see [`Quat::normalized`]).
+impl From<[Real; 4]> for Quat {
+    fn from(a: [Real; 4]) -> Quat {
+        Quat(a)
+    }
+}
+
+/// `[x, y, z, w]`.
+impl From<Quat> for [Real; 4] {
+    fn from(q: Quat) -> [Real; 4] {
+        q.0
+    }
+}
+
+#[cfg(test)]
+mod operator_tests {
+    use super::*;
+
+    #[test]
+    fn operators_agree_with_the_named_methods() {
+        let a = Quat([0.1, -0.2, 0.3, 0.9]).normalized().unwrap_or_default();
+        let b = Quat([-0.4, 0.1, 0.2, 0.8]).normalized().unwrap_or_default();
+        assert_eq!(a * b, Quat::mul(&a, &b));
+        let m = Mat3::from_rpy(0.1, 0.2, 0.3);
+        let n = Mat3::from_rpy(-0.3, 0.5, 0.1);
+        assert_eq!(m + n, Mat3::add(&m, &n));
+        assert_eq!(m - n, Mat3::sub(&m, &n));
+        let v: Vec3 = [1.0, 2.0, 3.0].into();
+        assert_eq!(<[Real; 3]>::from(v), [1.0, 2.0, 3.0]);
+        assert_eq!(Mat3::from(m.0), m);
+        assert_eq!(<[Real; 4]>::from(a), a.0);
     }
 }

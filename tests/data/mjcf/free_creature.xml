@@ -9,7 +9,7 @@
   </default>
   <worldbody>
     <geom name="floor" type="plane" size="5 5 0.1"/>
-    <body name="torso" pos="0 0 0.6" euler="0 0.2 0">
+    <body name="torso" pos="0 0 0.7" euler="0 0.2 0">
       <freejoint name="root"/>
       <geom type="box" size="0.2 0.1 0.05"/>
       <geom type="sphere" pos="0.25 0 0.05" size="0.07"/>

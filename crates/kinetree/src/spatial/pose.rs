@@ -105,6 +105,24 @@ impl Pose {
     }
 }
 
+impl std::ops::Mul for Pose {
+    type Output = Pose;
+    /// `a_from_b * b_from_c = a_from_c` (as [`Pose::compose`]).
+    #[inline(always)]
+    fn mul(self, o: Pose) -> Pose {
+        self.compose(&o)
+    }
+}
+
+impl std::ops::Mul<Vec3> for Pose {
+    type Output = Vec3;
+    /// `a_from_b * p_b = p_a`: the point mapped (as [`Pose::transform_point`]).
+    #[inline(always)]
+    fn mul(self, p: Vec3) -> Vec3 {
+        self.transform_point(p)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
