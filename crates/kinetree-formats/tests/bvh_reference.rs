@@ -13,13 +13,7 @@ use kinetree_formats::bvh::{parse_bvh, write_bvh, Bvh, BvhSkeleton};
 use serde_json::Value;
 
 fn bvh_files(corpus: &std::path::Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(corpus.join("bvh"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
-        .filter(|n| n.ends_with(".bvh"))
-        .collect();
-    names.sort();
-    names
+    kinetree_testkit::files_ending(&corpus.join("bvh"), ".bvh")
 }
 
 /// World positions of joints and End Sites, by BVH joint, at configuration `q`.

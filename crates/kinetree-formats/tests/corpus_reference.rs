@@ -176,12 +176,7 @@ fn check_dynamics(
 
 /// Every reference of `root/reference` against `root/urdf`; the number of files.
 fn check_folder(root: &std::path::Path) -> usize {
-    let mut files: Vec<String> = std::fs::read_dir(root.join("reference"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".json"))
-        .collect();
-    files.sort();
+    let files = kinetree_testkit::files_ending(&root.join("reference"), ".json");
     let mut failures = Vec::new();
     for f in &files {
         match std::panic::catch_unwind(|| check_reference(root, f)) {
@@ -245,12 +240,7 @@ fn passive_corpus_robots_integrate_stably_at_one_millisecond() {
     let Some(corpus) = common::corpus_dir() else {
         return;
     };
-    let mut names: Vec<String> = std::fs::read_dir(corpus.join("urdf"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".urdf"))
-        .collect();
-    names.sort();
+    let names = kinetree_testkit::files_ending(&corpus.join("urdf"), ".urdf");
     assert!(names.len() >= 14);
     for name in names {
         let loaded = parse_urdf(

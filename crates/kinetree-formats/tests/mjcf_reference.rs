@@ -56,12 +56,9 @@ fn corpus_mjcf_matches_mujoco() {
 #[test]
 fn repository_mjcf_matches_mujoco() {
     let root = kinetree_testkit::repository_data();
-    let mut files: Vec<String> = std::fs::read_dir(root.join("mjcf"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".xml") && !n.starts_with('_'))
-        .collect();
-    files.sort();
+    // Files starting with `_` are included by the others.
+    let mut files = kinetree_testkit::files_ending(&root.join("mjcf"), ".xml");
+    files.retain(|n| !n.starts_with('_'));
     assert_eq!(files.len(), 2, "{files:?}");
     check(&root, &files.iter().map(String::as_str).collect::<Vec<_>>());
 }

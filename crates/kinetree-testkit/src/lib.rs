@@ -84,3 +84,19 @@ pub fn read(path: &std::path::Path) -> String {
 pub fn repository_data() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data")
 }
+
+/// The names of the files in `dir` ending with `suffix`, sorted (a test's
+/// inputs in a stable order).
+///
+/// # Panics
+/// When `dir` cannot be read: a test's input folder must exist.
+pub fn files_ending(dir: &std::path::Path, suffix: &str) -> Vec<String> {
+    let entries = std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    let mut names: Vec<String> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(suffix))
+        .collect();
+    names.sort();
+    names
+}
