@@ -231,3 +231,22 @@ pub fn open_output(path: &str) -> anyhow::Result<std::io::BufWriter<Box<dyn std:
     };
     Ok(std::io::BufWriter::new(sink))
 }
+
+/// A start outside the joint limits is allowed (the limits push back) but said.
+pub fn warn_outside_limits(model: &kinetree::Model, q0: &[f64], label: &str) {
+    for out in kinetree_formats::json::outside_limits(model, q0) {
+        eprintln!("warning: {label}: the start has {out}");
+    }
+}
+
+/// A velocity-sized value keyed by joint name; zero when absent.
+pub fn v_field(
+    model: &kinetree::Model,
+    value: Option<&Value>,
+    key: &str,
+) -> Result<Vec<f64>, String> {
+    match value {
+        None | Some(Value::Null) => Ok(vec![0.0; model.nv]),
+        Some(v) => kinetree_formats::json::v_from_json(model, key, v),
+    }
+}

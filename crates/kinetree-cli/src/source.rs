@@ -1,10 +1,11 @@
 //! Where models come from: a file (by its extension) or `builtin:NAME`.
 
-use anyhow::{bail, Context};
+use anyhow::{anyhow, bail, Context};
 use kinetree::collision::{Geometry, Obstacle};
 use kinetree::model::builtin;
 use kinetree::Model;
 use kinetree_formats::bvh::{parse_bvh, Bvh, BvhSkeleton};
+use kinetree_formats::gltf::{parse_gltf, LoadedGltf};
 use kinetree_formats::{parse_urdf, UrdfOptions, Warning};
 
 pub struct Source {
@@ -99,7 +100,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             Ok(src)
         }
         "gltf" | "glb" => {
-            let loaded = crate::commands::gltf::load(spec)?;
+            let loaded = load_gltf(spec)?;
             let mut warnings = loaded.warnings;
             let skel = loaded
                 .gltf
@@ -285,4 +286,43 @@ pub fn read_mesh(urdf: &str, name: &str) -> Result<Vec<u8>, String> {
             .collect::<Vec<_>>()
             .join(", ")
     ))
+}
+
+/// The MODEL argument of a command.
+pub fn model_spec(m: &clap::ArgMatches) -> &str {
+    m.get_one::<String>("model")
+        .map(String::as_str)
+        .unwrap_or("")
+}
+
+/// Whether a path names a glTF file (`.gltf` or `.glb`).
+pub fn is_gltf(path: &str) -> bool {
+    let p = path.to_ascii_lowercase();
+    p.ends_with(".gltf") || p.ends_with(".glb")
+}
+
+/// A glTF file and the buffers and images its URIs name.
+pub fn load_gltf(path: &str) -> anyhow::Result<LoadedGltf> {
+    let bytes = std::fs::read(path).with_context(|| format!("{path}: cannot read the file"))?;
+    parse_gltf(&bytes, &beside(path)).map_err(|e| anyhow!("{path}: {e}"))
+}
+
+/// Reads the files a glTF's URIs name, from the folder of `path`.
+pub fn beside(path: &str) -> impl Fn(&str) -> Result<Vec<u8>, String> {
+    let dir = std::path::Path::new(path)
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default();
+    move |uri: &str| {
+        std::fs::read(dir.join(uri)).map_err(|e| format!("{}: {e}", dir.join(uri).display()))
+    }
+}
+
+/// [`load_gltf`], printing the warnings.
+pub fn load_gltf_noisy(path: &str) -> anyhow::Result<LoadedGltf> {
+    let loaded = load_gltf(path)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {path}: {w}");
+    }
+    Ok(loaded)
 }

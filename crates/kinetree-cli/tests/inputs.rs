@@ -256,15 +256,17 @@ fn simulate_refuses_flags_that_would_do_nothing_and_warns_of_a_start_outside_lim
         None,
         &["--torques", "--controller torques"],
     );
-    fails_with(
+    // One simulator: controllers drive the joints with contacts too, and
+    // RK4, which cannot take impulses, is refused there by name.
+    warns(
         &simulate(&["--ground", "--controller", "pd", "--target", "{}"]),
         None,
-        &["--controller", "with contacts"],
+        &[],
     );
     fails_with(
         &simulate(&["--ground", "--integrator", "rk4"]),
         None,
-        &["--integrator"],
+        &["contacts need the semi-implicit Euler integrator", "Rk4"],
     );
     // Defaults are not "given": a plain run passes.
     warns(&simulate(&[]), None, &[]);

@@ -3,7 +3,7 @@
 //!
 //! `cargo run -p kinetree-formats --example contact`
 
-use kinetree::dynamics::contact::{ContactOptions, ContactSimulation};
+use kinetree::dynamics::simulation::{ContactOptions, Passive, Simulation, SimulationOptions};
 use kinetree_formats::mjcf::parse_mjcf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -18,27 +18,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .clone()
         .unwrap_or_else(|| kinetree::model::configuration::neutral(model));
     let options = ContactOptions {
-        dt: 2e-3,
         ..Default::default()
     };
-    let mut sim = ContactSimulation::new(
+    let mut sim = Simulation::new(
         model,
-        loaded.geometry.clone(),
-        loaded.obstacles.clone(),
-        options,
+        SimulationOptions::semi_implicit_euler(2e-3),
         q0,
         vec![0.0; model.nv],
-    )?;
+    )
+    .and_then(|s| s.with_contacts(loaded.geometry.clone(), loaded.obstacles.clone(), options))?;
     for k in 0..=500 {
         if k % 100 == 0 {
-            let height = sim.q[2];
+            let height = sim.q()[2];
             println!(
                 "t = {:.2} s: torso height {height:.3} m, {} contacts",
-                sim.t,
+                sim.t(),
                 sim.contacts().len()
             );
         }
-        sim.step()?;
+        sim.step(&mut Passive)?;
     }
     Ok(())
 }

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 use kinetree::collision::Obstacle;
-use kinetree::dynamics::contact::{ContactOptions, ContactSimulation};
+use kinetree::dynamics::simulation::{ContactOptions, Passive, Simulation, SimulationOptions};
 use kinetree::math::{Real, Vec3};
 use kinetree_formats::mjcf::parse_mjcf;
 use kinetree_formats::Loaded;
@@ -64,18 +64,16 @@ fn a_dropped_humanoid_settles_without_gaining_energy_or_sinking() {
     q[2] += 0.2;
     for dt in [5e-3, 1e-3] {
         let options = ContactOptions {
-            dt,
             self_collision: true,
             ..Default::default()
         };
-        let mut sim = ContactSimulation::new(
+        let mut sim = Simulation::new(
             model,
-            h.geometry.clone(),
-            h.obstacles.clone(),
-            options,
+            SimulationOptions::semi_implicit_euler(dt),
             q.clone(),
             vec![0.0; model.nv],
         )
+        .and_then(|s| s.with_contacts(h.geometry.clone(), h.obstacles.clone(), options))
         .unwrap();
         assert!(sim.pair_count() > 100);
         let mut previous = sim.energy().unwrap();
@@ -86,19 +84,19 @@ fn a_dropped_humanoid_settles_without_gaining_energy_or_sinking() {
         let mut settled_at = None;
         let mut self_contacts = 0;
         for _ in 0..(4.0 / dt).round() as usize {
-            sim.step().unwrap();
+            sim.step(&mut Passive).unwrap();
             let e = sim.energy().unwrap();
             rise = rise.max(e - previous);
             highest = highest.max(e);
             previous = e;
             let ke = sim.kinetic_energy().unwrap();
             match (ke < 1e-3, settled_at) {
-                (true, None) => settled_at = Some(sim.t),
+                (true, None) => settled_at = Some(sim.t()),
                 (false, _) => settled_at = None,
                 _ => {}
             }
             for c in sim.contacts() {
-                if sim.t > 3.0 {
+                if sim.t() > 3.0 {
                     deepest_late = deepest_late.max(c.contact.depth);
                 }
                 if matches!(c.contact.other, kinetree::collision::Other::Collider(_)) {

@@ -234,7 +234,7 @@ fn every_urdf_loads() {
 /// is said as divergence.
 #[test]
 fn passive_corpus_robots_integrate_stably_at_one_millisecond() {
-    use kinetree::dynamics::simulate::{Passive, Simulation, SimulationOptions};
+    use kinetree::dynamics::simulation::{Passive, Simulation, SimulationOptions};
     use kinetree::dynamics::DynamicsError;
     use kinetree::dynamics::{kinetic_energy, potential_energy};
     let Some(corpus) = common::corpus_dir() else {
@@ -270,7 +270,7 @@ fn passive_corpus_robots_integrate_stably_at_one_millisecond() {
                 break;
             }
             if k % 10 == 0 {
-                let (q, v) = (sim.q.clone(), sim.v.clone());
+                let (q, v) = (sim.q().to_vec(), sim.v().to_vec());
                 let ke = kinetic_energy(model, sim.data(), &q, &v).unwrap();
                 let pe = potential_energy(model, sim.data(), &q).unwrap();
                 energies.push(ke + pe);

@@ -7,7 +7,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use kinetree::collision::{bone_capsules, Collider, Geometry, Obstacle, Shape};
-use kinetree::dynamics::contact::{ContactOptions, ContactSimulation};
+use kinetree::dynamics::simulation::{ContactOptions, Passive, Simulation, SimulationOptions};
 use kinetree::math::Vec3;
 use kinetree::model::{builtin, configuration, ModelBuilder};
 use kinetree::spatial::Pose;
@@ -28,25 +28,23 @@ fn contact(c: &mut Criterion) {
     let mut group = c.benchmark_group("contact");
     for dt in [1e-3, 5e-3] {
         let options = ContactOptions {
-            dt,
             self_collision: true,
             ..Default::default()
         };
-        let mut sim = ContactSimulation::new(
+        let mut sim = Simulation::new(
             &model,
-            geometry.clone(),
-            vec![Obstacle::GROUND],
-            options,
+            SimulationOptions::semi_implicit_euler(dt),
             q.clone(),
             vec![0.0; model.nv],
         )
+        .and_then(|s| s.with_contacts(geometry.clone(), vec![Obstacle::GROUND], options))
         .expect("valid set-up");
         sim.drop_overlapping_pairs().expect("sizes");
         for _ in 0..(3.0 / dt) as usize {
-            sim.step().expect("stable");
+            sim.step(&mut Passive).expect("stable");
         }
         group.bench_function(format!("humanoid_lying_step_dt{}ms", dt * 1e3), |b| {
-            b.iter(|| sim.step().expect("stable"))
+            b.iter(|| sim.step(&mut Passive).expect("stable"))
         });
     }
     let cube = Shape::Box {
@@ -61,17 +59,16 @@ fn contact(c: &mut Criterion) {
         colliders: vec![Collider::new("box", 1, Pose::IDENTITY, cube)],
         excluded: vec![],
     };
-    let mut sim = ContactSimulation::new(
+    let mut sim = Simulation::new(
         &body,
-        geometry,
-        vec![Obstacle::GROUND],
-        ContactOptions::default(),
+        SimulationOptions::semi_implicit_euler(1e-3),
         vec![0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 1.0],
         vec![0.0; 6],
     )
+    .and_then(|s| s.with_contacts(geometry, vec![Obstacle::GROUND], ContactOptions::default()))
     .expect("valid set-up");
     group.bench_function("box_resting_step", |b| {
-        b.iter(|| sim.step().expect("stable"))
+        b.iter(|| sim.step(&mut Passive).expect("stable"))
     });
     group.finish();
 }

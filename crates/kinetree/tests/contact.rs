@@ -6,7 +6,9 @@
 #![allow(clippy::unwrap_used)]
 
 use kinetree::collision::{Collider, Geometry, Obstacle, Shape};
-use kinetree::dynamics::contact::{ContactOptions, ContactSimulation, Push};
+use kinetree::dynamics::simulation::{
+    ContactOptions, Passive, Push, Simulation, SimulationOptions,
+};
 use kinetree::math::{Mat3, Real, Vec3};
 use kinetree::model::{JointKind, JointSpec, ModelBuilder};
 use kinetree::spatial::Pose;
@@ -38,25 +40,23 @@ fn simulate_drop(restitution: Real, dt: Real) -> (Vec<Real>, Real) {
     let r = 0.1;
     let (model, geometry) = free_body(Shape::Sphere { radius: r });
     let options = ContactOptions {
-        dt,
         restitution,
         ..Default::default()
     };
-    let mut sim = ContactSimulation::new(
+    let mut sim = Simulation::new(
         &model,
-        geometry,
-        vec![Obstacle::GROUND],
-        options,
+        SimulationOptions::semi_implicit_euler(dt),
         q_at(Vec3::new(0.0, 0.0, 1.0 + r), Mat3::IDENTITY),
         vec![0.0; 6],
     )
+    .and_then(|s| s.with_contacts(geometry, vec![Obstacle::GROUND], options))
     .unwrap();
     let mut heights = Vec::new();
     let mut lowest = Real::INFINITY;
     for _ in 0..(3.0 / dt) as usize {
-        sim.step().unwrap();
-        heights.push(sim.q[2]);
-        lowest = lowest.min(sim.q[2]);
+        sim.step(&mut Passive).unwrap();
+        heights.push(sim.q()[2]);
+        lowest = lowest.min(sim.q()[2]);
     }
     (heights, lowest)
 }
@@ -101,30 +101,28 @@ fn slide(mu: Real, v0: Real, dt: Real) -> Real {
     };
     let (model, geometry) = free_body(shape);
     let options = ContactOptions {
-        dt,
         friction: mu,
         ..Default::default()
     };
     let mut v = vec![0.0; 6];
     v[0] = v0;
-    let mut sim = ContactSimulation::new(
+    let mut sim = Simulation::new(
         &model,
-        geometry,
-        vec![Obstacle::GROUND],
-        options,
+        SimulationOptions::semi_implicit_euler(dt),
         q_at(Vec3::new(0.0, 0.0, 0.1), Mat3::IDENTITY),
         v,
     )
+    .and_then(|s| s.with_contacts(geometry, vec![Obstacle::GROUND], options))
     .unwrap();
     for _ in 0..(3.0 / dt) as usize {
-        sim.step().unwrap();
+        sim.step(&mut Passive).unwrap();
     }
     assert!(
-        sim.v.iter().all(|x| x.abs() < 1e-6),
+        sim.v().iter().all(|x| x.abs() < 1e-6),
         "still moving: {:?}",
-        sim.v
+        sim.v()
     );
-    sim.q[0]
+    sim.q()[0]
 }
 
 #[test]
@@ -152,24 +150,22 @@ fn on_slope(angle: Real, mu: Real, time: Real) -> Real {
     };
     let tilt = Mat3::from_axis_angle(Vec3::Y, -angle);
     let options = ContactOptions {
-        dt: 1e-3,
         friction: mu,
         ..Default::default()
     };
     let start = normal.scale(h);
-    let mut sim = ContactSimulation::new(
+    let mut sim = Simulation::new(
         &model,
-        geometry,
-        vec![slope],
-        options,
+        SimulationOptions::semi_implicit_euler(1e-3),
         q_at(start, tilt),
         vec![0.0; 6],
     )
+    .and_then(|s| s.with_contacts(geometry, vec![slope], options))
     .unwrap();
     for _ in 0..(time / 1e-3) as usize {
-        sim.step().unwrap();
+        sim.step(&mut Passive).unwrap();
     }
-    (Vec3::new(sim.q[0], sim.q[1], sim.q[2]) - start).norm()
+    (Vec3::new(sim.q()[0], sim.q()[1], sim.q()[2]) - start).norm()
 }
 
 #[test]
@@ -244,18 +240,16 @@ fn a_pushed_arm_stops_at_the_torso() {
     };
     let run = |geometry: Geometry| {
         let options = ContactOptions {
-            dt: 1e-3,
             self_collision: true,
             ..Default::default()
         };
-        let mut sim = ContactSimulation::new(
+        let mut sim = Simulation::new(
             &model,
-            geometry,
-            vec![],
-            options,
+            SimulationOptions::semi_implicit_euler(1e-3),
             vec![0.0, 0.0],
             vec![0.0, 0.0],
         )
+        .and_then(|s| s.with_contacts(geometry, vec![], options))
         .unwrap();
         sim.add_push(Push {
             joint: 2,
@@ -270,22 +264,22 @@ fn a_pushed_arm_stops_at_the_torso() {
         let mut lowest: Real = 0.0;
         let start = sim.energy().unwrap();
         for _ in 0..1000 {
-            sim.step().unwrap();
+            sim.step(&mut Passive).unwrap();
             // The push's work is the only energy coming in.
             let e = sim.energy().unwrap();
             assert!(
-                e <= start + sim.push_work + 1e-9,
+                e <= start + sim.push_work() + 1e-9,
                 "{e} J > {start} + {} J",
-                sim.push_work
+                sim.push_work()
             );
-            lowest = lowest.min(sim.q[1]);
+            lowest = lowest.min(sim.q()[1]);
             for c in sim.contacts() {
                 deepest = deepest.max(c.contact.depth);
                 touched |= c.contact.depth > -1e-3 && c.force.norm() > 0.0;
             }
         }
         // The shoulder's limits (±0.2 rad) hold as constraints.
-        assert!(sim.q[0].abs() <= 0.2 + 1e-3, "shoulder at {}", sim.q[0]);
+        assert!(sim.q()[0].abs() <= 0.2 + 1e-3, "shoulder at {}", sim.q()[0]);
         (lowest, deepest, touched, sim.pair_count())
     };
     let (elbow, deepest, touched, pairs) = run(geometry.clone());
@@ -313,22 +307,20 @@ fn along_x() -> Pose {
 fn bad_inputs_are_refused_with_a_message() {
     let (model, geometry) = free_body(Shape::Sphere { radius: 0.1 });
     let q = q_at(Vec3::new(0.0, 0.0, 1.0), Mat3::IDENTITY);
-    let make = |g: Geometry, o: ContactOptions| {
-        ContactSimulation::new(
+    let make_at = |dt: Real, g: Geometry, o: ContactOptions| {
+        Simulation::new(
             &model,
-            g,
-            vec![Obstacle::GROUND],
-            o,
+            SimulationOptions::semi_implicit_euler(dt),
             q.clone(),
             vec![0.0; 6],
         )
+        .and_then(|s| s.with_contacts(g, vec![Obstacle::GROUND], o))
     };
+    let make = |g: Geometry, o: ContactOptions| make_at(1e-3, g, o);
     for dt in [0.0, -1e-3, Real::NAN] {
-        let o = ContactOptions {
-            dt,
-            ..Default::default()
-        };
-        let e = make(geometry.clone(), o).err().unwrap();
+        let e = make_at(dt, geometry.clone(), ContactOptions::default())
+            .err()
+            .unwrap();
         assert!(e.to_string().contains("time step"), "{e}");
     }
     let mut negative = geometry.clone();
@@ -364,20 +356,25 @@ fn a_sphere_rests_on_a_static_box() {
         pose: Pose::from_translation(Vec3::new(0.0, 0.0, 0.4)),
         half_extents: Vec3::new(0.5, 0.5, 0.1),
     };
-    let mut sim = ContactSimulation::new(
+    let mut sim = Simulation::new(
         &model,
-        geometry,
-        vec![Obstacle::GROUND, table],
-        ContactOptions::default(),
+        SimulationOptions::semi_implicit_euler(1e-3),
         q_at(Vec3::new(0.05, 0.0, 1.0), Mat3::IDENTITY),
         vec![0.0; 6],
     )
+    .and_then(|s| {
+        s.with_contacts(
+            geometry,
+            vec![Obstacle::GROUND, table],
+            ContactOptions::default(),
+        )
+    })
     .unwrap();
     for _ in 0..2000 {
-        sim.step().unwrap();
+        sim.step(&mut Passive).unwrap();
     }
     // On the table top (z = 0.5), not the floor.
-    assert!((sim.q[2] - 0.6).abs() < 1e-3, "rests at {}", sim.q[2]);
+    assert!((sim.q()[2] - 0.6).abs() < 1e-3, "rests at {}", sim.q()[2]);
     assert!(sim
         .contacts()
         .iter()
@@ -404,28 +401,26 @@ fn the_built_in_humanoid_dropped_from_20_cm_settles() {
     // (At 5 ms this light-footed model still rocks at 4 s, above 1e-3 J: not checked.)
     for (dt, settle) in [(5e-4, 3.0), (1e-3, 3.0)] {
         let options = ContactOptions {
-            dt,
             self_collision: true,
             ..Default::default()
         };
-        let mut sim = ContactSimulation::new(
+        let mut sim = Simulation::new(
             &model,
-            geometry.clone(),
-            vec![Obstacle::GROUND],
-            options,
+            SimulationOptions::semi_implicit_euler(dt),
             q.clone(),
             vec![0.0; model.nv],
         )
+        .and_then(|s| s.with_contacts(geometry.clone(), vec![Obstacle::GROUND], options))
         .unwrap();
         sim.drop_overlapping_pairs().unwrap();
         let start = sim.energy().unwrap();
         let (mut highest, mut sank): (Real, Real) = (start, 0.0);
         let mut touched = false;
         for _ in 0..(settle / dt).round() as usize {
-            sim.step().unwrap();
+            sim.step(&mut Passive).unwrap();
             highest = highest.max(sim.energy().unwrap());
             touched |= !sim.contacts().is_empty();
-            if sim.t > settle - 0.5 {
+            if sim.t() > settle - 0.5 {
                 for c in sim.contacts() {
                     sank = sank.max(c.contact.depth);
                 }
@@ -440,5 +435,123 @@ fn the_built_in_humanoid_dropped_from_20_cm_settles() {
             highest <= start + 1e-9,
             "dt {dt}: energy rose to {highest} from {start}"
         );
+    }
+}
+
+/// A two-link arm on a post, driven by a PD controller (with gravity
+/// compensation) toward a pose that would put its hand below the floor, or
+/// into a box: the one simulator stops the hand on the surface, and at rest
+/// the controller's torques balance the contact force (`kp (q* - q) + Jᵀ F = 0`).
+#[test]
+fn a_pd_controlled_arm_presses_on_the_ground_and_on_a_box() {
+    use kinetree::dynamics::simulation::Pd;
+    use kinetree::kinematics::forward_kinematics;
+    let radius = 0.05;
+    let link = Shape::Capsule {
+        radius: 0.03,
+        half_length: 0.12,
+    };
+    let inertia = || link.inertia(1000.0).transformed(&along_x());
+    let model = ModelBuilder::new("arm")
+        .link("post")
+        .link_with_inertia("upper", inertia())
+        .link_with_inertia("fore", inertia())
+        .joint(
+            "shoulder",
+            JointKind::Revolute,
+            "post",
+            "upper",
+            Pose::from_translation(Vec3::new(0.0, 0.0, 0.5)),
+            Vec3::Y,
+        )
+        .joint(
+            "elbow",
+            JointKind::Revolute,
+            "upper",
+            "fore",
+            Pose::from_translation(Vec3::new(0.3, 0.0, 0.0)),
+            Vec3::Y,
+        )
+        .build()
+        .unwrap();
+    let hand = Vec3::new(0.3, 0.0, 0.0);
+    let geometry = Geometry {
+        colliders: vec![Collider::new(
+            "hand",
+            2,
+            Pose::from_translation(hand),
+            Shape::Sphere { radius },
+        )],
+        excluded: vec![],
+    };
+    // Rotating about +y turns the arm down: this pose puts the hand 7 cm
+    // below the floor.
+    let target = vec![1.2, 0.6];
+    let box_top = 0.15;
+    let table = Obstacle::Box {
+        pose: Pose::from_translation(Vec3::new(0.4, 0.0, box_top / 2.0)),
+        half_extents: Vec3::new(0.4, 0.3, box_top / 2.0),
+    };
+    for (obstacles, surface) in [
+        (vec![Obstacle::GROUND], 0.0),
+        (vec![Obstacle::GROUND, table], box_top),
+    ] {
+        let q0 = vec![0.0, 0.0];
+        let mut pd = Pd::critically_damped(&model, &q0, target.clone(), 10.0, true).unwrap();
+        let options = SimulationOptions::semi_implicit_euler(1e-3);
+        let mut sim = Simulation::new(&model, options, q0, vec![0.0; 2])
+            .and_then(|s| s.with_contacts(geometry.clone(), obstacles, ContactOptions::default()))
+            .unwrap();
+        for _ in 0..3000 {
+            sim.step(&mut pd).unwrap();
+        }
+        let q = sim.q().to_vec();
+        let mut data = kinetree::Data::new(&model);
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let centre = data.world_from_joint[2].transform_point(hand);
+        assert!(
+            (centre.z() - (surface + radius)).abs() < 2e-3,
+            "the hand rests at z = {}, expected {}",
+            centre.z(),
+            surface + radius
+        );
+        assert!(
+            sim.v().iter().all(|v| v.abs() < 1e-3),
+            "moving: {:?}",
+            sim.v()
+        );
+        let force = sim.contacts().iter().fold(Vec3::ZERO, |f, c| f + c.force);
+        assert!(force.z() > 1.0, "the surface pushes up with {force:?}");
+        // Equilibrium: each joint's PD torque against the contact forces',
+        // each through the Jacobian of its point on the forearm.
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let on_forearm: Vec<(Vec3, Vec3)> = sim
+            .contacts()
+            .iter()
+            .map(|c| {
+                let local = data.world_from_joint[2]
+                    .inverse()
+                    .transform_point(c.contact.point);
+                (local, c.force)
+            })
+            .collect();
+        for i in 0..2 {
+            let h = 1e-7;
+            let mut qh = q.clone();
+            qh[i] += h;
+            let mut contact_torque = 0.0;
+            for (local, f) in &on_forearm {
+                forward_kinematics(&model, &mut data, &q).unwrap();
+                let at = data.world_from_joint[2].transform_point(*local);
+                forward_kinematics(&model, &mut data, &qh).unwrap();
+                let moved = data.world_from_joint[2].transform_point(*local);
+                contact_torque += f.dot((moved - at).scale(1.0 / h));
+            }
+            let pd_torque = pd.kp[i] * (target[i] - q[i]);
+            assert!(
+                (pd_torque + contact_torque).abs() < 0.02 * pd_torque.abs(),
+                "joint {i}: PD {pd_torque} N·m against the contact's {contact_torque} N·m"
+            );
+        }
     }
 }

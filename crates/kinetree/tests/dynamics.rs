@@ -7,7 +7,7 @@
 mod common;
 
 use common::random_model;
-use kinetree::dynamics::simulate::{
+use kinetree::dynamics::simulation::{
     GravityCompensation, Integrator, Passive, Pd, Simulation, SimulationOptions, TorqueSchedule,
 };
 use kinetree::dynamics::trajectory::inverse_dynamics_along;
@@ -198,10 +198,10 @@ fn a_passive_double_pendulum_keeps_its_energy_with_rk4() {
         sim.step(&mut Passive).unwrap();
         worst = worst.max(((sim.energy().unwrap() - e0) / e0.abs()).abs());
     }
-    assert!((sim.t - 10.0).abs() < 1e-9);
+    assert!((sim.t() - 10.0).abs() < 1e-9);
     assert!(worst < 1e-6, "relative energy drift {worst:e}");
     // It did move: the state is far from the start.
-    assert!((sim.q[0] - 1.2).abs() + (sim.q[1] + 0.7).abs() > 0.1);
+    assert!((sim.q()[0] - 1.2).abs() + (sim.q()[1] + 0.7).abs() > 0.1);
 }
 
 #[test]
@@ -253,16 +253,16 @@ fn a_falling_humanoid_accelerates_its_center_of_mass_at_g() {
     let options = SimulationOptions {
         dt: 1e-3,
         integrator: Integrator::Rk4,
-        damping: false,
-        friction: false,
-        limits: false,
+        joint_damping: false,
+        joint_friction: false,
+        joint_limits: false,
     };
     let mut sim = Simulation::new(&model, options, q, vec![0.0; model.nv]).unwrap();
     for _ in 0..500 {
         sim.step(&mut Passive).unwrap();
     }
-    let c = center_of_mass(&model, &mut data, &sim.q).unwrap();
-    let t = sim.t;
+    let c = center_of_mass(&model, &mut data, sim.q()).unwrap();
+    let t = sim.t();
     let expected = c0 + Vec3::new(0.0, 0.0, -0.5 * 9.81 * t * t);
     assert!(c.max_abs_diff(expected) < 1e-6, "{c:?} vs {expected:?}");
     // Quaternions stayed unit.
@@ -272,7 +272,11 @@ fn a_falling_humanoid_accelerates_its_center_of_mass_at_g() {
             JointKind::Spherical => j.idx_q,
             _ => continue,
         };
-        let n: f64 = sim.q[at..at + 4].iter().map(|x| x * x).sum::<f64>().sqrt();
+        let n: f64 = sim.q()[at..at + 4]
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt();
         assert!((n - 1.0).abs() < 1e-12);
     }
 }
@@ -291,13 +295,13 @@ fn controllers_hold_and_track() {
     .unwrap();
     for k in 0..200 {
         if let Err(e) = sim.step(&mut GravityCompensation) {
-            panic!("step {k}: {e} at q {:?} v {:?}", sim.q, sim.v);
+            panic!("step {k}: {e} at q {:?} v {:?}", sim.q(), sim.v());
         }
     }
     assert!(
-        max_diff(&sim.q, &q0) < 1e-9,
+        max_diff(sim.q(), &q0) < 1e-9,
         "drift {}",
-        max_diff(&sim.q, &q0)
+        max_diff(sim.q(), &q0)
     );
     // A PD controller with gravity compensation reaches its target.
     let target = configuration::random(&model, &mut Rng::new(4));
@@ -311,11 +315,11 @@ fn controllers_hold_and_track() {
     .unwrap();
     for k in 0..3_000 {
         if let Err(e) = sim.step(&mut pd) {
-            panic!("step {k}: {e} at q {:?} v {:?}", sim.q, sim.v);
+            panic!("step {k}: {e} at q {:?} v {:?}", sim.q(), sim.v());
         }
     }
     let mut err = vec![0.0; 6];
-    configuration::difference(&model, &sim.q, &target, &mut err).unwrap();
+    configuration::difference(&model, sim.q(), &target, &mut err).unwrap();
     assert!(err.iter().all(|e| e.abs() < 1e-3), "{err:?}");
     // A torque schedule interpolates.
     let mut schedule = TorqueSchedule {
@@ -324,7 +328,7 @@ fn controllers_hold_and_track() {
     };
     let mut tau = vec![0.0; 6];
     let mut data = Data::new(&model);
-    use kinetree::dynamics::simulate::Controller;
+    use kinetree::dynamics::simulation::Controller;
     schedule.torque(&model, &mut data, 0.25, &q0, &[0.0; 6], &mut tau);
     assert!((tau[0] - 0.5).abs() < 1e-15);
     schedule.torque(&model, &mut data, 7.0, &q0, &[0.0; 6], &mut tau);
@@ -357,7 +361,7 @@ fn joint_limits_push_back() {
     let mut peak: f64 = 0.0;
     for _ in 0..4000 {
         sim.step(&mut Passive).unwrap();
-        peak = peak.max(sim.q[1]);
+        peak = peak.max(sim.q()[1]);
     }
     assert!(peak < std::f64::consts::PI + 0.1, "overshoot to {peak}");
 }

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context};
-use clap::ArgMatches;
+use clap::{Arg, ArgAction, ArgMatches, Command};
 use kinetree::analysis::{
     conditioning, estimate_volume, Rows, VolumeOptions, WorkspaceMap, WorkspaceOptions,
 };
@@ -14,9 +14,27 @@ use kinetree::Data;
 use kinetree_formats::json::q_from_json;
 use serde_json::{json, Value};
 
-use super::kinematics::model_spec;
+use crate::args::{floating_arg, model_arg};
 use crate::batch::write_readable;
 use crate::source;
+use crate::source::model_spec;
+
+/// The `workspace` subcommand and its arguments.
+pub fn workspace_command() -> Command {
+    Command::new("workspace")
+        .about("Where a frame can reach: Monte Carlo over the joint limits; volume (or area), bounds, reach")
+        .arg(model_arg())
+        .arg(Arg::new("frame").long("frame").value_name("LINK").required(true))
+        .arg(Arg::new("base").long("base").value_name("LINK").help("express points in this link's frame (its joints held at neutral)"))
+        .arg(Arg::new("samples").long("samples").value_name("N").default_value("100000").value_parser(clap::value_parser!(usize)).help("samples to draw; alone, exactly N; by default the start, doubled until the volume converges"))
+        .arg(Arg::new("precision").long("precision").value_name("FRACTION").value_parser(clap::value_parser!(f64)).help("double the samples until the last doubling changes the volume by at most this fraction [default: 0.01]"))
+        .arg(Arg::new("max-samples").long("max-samples").value_name("N").value_parser(clap::value_parser!(usize)).help("the most samples a converging run draws [default: 64000000]"))
+        .arg(Arg::new("voxel").long("voxel").value_name("M").value_parser(clap::value_parser!(f64)).help("voxel edge (m); default 2.5% of the reach bound"))
+        .arg(Arg::new("seed").long("seed").value_name("S").default_value("1").value_parser(clap::value_parser!(u64)))
+        .arg(Arg::new("out").long("out").value_name("points.ply|points.csv").help("write every sampled point"))
+        .arg(Arg::new("plot").long("plot").value_name("OUT.png").help("draw the reached voxels: top, front and side views"))
+        .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print JSON"))
+}
 
 pub fn run_workspace(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), false)?;
@@ -188,6 +206,34 @@ fn write_points(path: &str, points: &[kinetree::math::Vec3]) -> anyhow::Result<(
     }
     w.flush()?;
     Ok(())
+}
+
+/// The `manipulability` subcommand and its arguments.
+pub fn manipulability_command() -> Command {
+    Command::new("manipulability")
+        .about(
+            "Yoshikawa manipulability, condition number and singular values of a frame's Jacobian",
+        )
+        .arg(model_arg())
+        .arg(floating_arg())
+        .arg(
+            Arg::new("frame")
+                .long("frame")
+                .value_name("LINK")
+                .required(true),
+        )
+        .arg(
+            Arg::new("q")
+                .long("q")
+                .value_name("JSON")
+                .help("joint values keyed by name (default neutral)"),
+        )
+        .arg(
+            Arg::new("rows")
+                .long("rows")
+                .default_value("all")
+                .value_parser(["all", "position", "planar-xy"]),
+        )
 }
 
 pub fn run_manipulability(m: &ArgMatches) -> anyhow::Result<ExitCode> {

@@ -4,7 +4,7 @@
 use std::process::ExitCode;
 
 use anyhow::{anyhow, bail, Context};
-use clap::ArgMatches;
+use clap::{Arg, ArgAction, ArgMatches, Command};
 use kinetree::animation::keyframe::{
     clip_from_joint_keys, solve_goal_motion, Contact, GoalKeys, JointKeys, MotionOptions,
 };
@@ -20,39 +20,8 @@ use kinetree_formats::json::q_from_json;
 use kinetree_formats::keys::{parse_key_file, GoalKeyInput, JointKeyInput, KindInput, DEFAULT_FPS};
 use serde_json::{json, Map, Value};
 
+use crate::args::{floating_arg, parse_frames, parse_times, MODEL_HELP};
 use crate::source;
-
-/// `0,5,10-12` → [0, 5, 10, 11, 12].
-pub fn parse_frames(s: &str) -> anyhow::Result<Vec<usize>> {
-    let mut out = Vec::new();
-    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let bad = || anyhow!("--frames: `{part}` is not a frame number or a range a-b");
-        if let Some((a, b)) = part.split_once('-') {
-            let (a, b): (usize, usize) = (
-                a.trim().parse().map_err(|_| bad())?,
-                b.trim().parse().map_err(|_| bad())?,
-            );
-            if b < a || b - a > 1_000_000 {
-                return Err(bad());
-            }
-            out.extend(a..=b);
-        } else {
-            out.push(part.parse().map_err(|_| bad())?);
-        }
-    }
-    Ok(out)
-}
-
-pub fn parse_times(s: &str) -> anyhow::Result<Vec<Real>> {
-    s.split(',')
-        .map(str::trim)
-        .filter(|p| !p.is_empty())
-        .map(|p| match p.parse::<Real>() {
-            Ok(t) if t.is_finite() => Ok(t),
-            _ => Err(anyhow!("--times: `{p}` is not a finite time in seconds")),
-        })
-        .collect()
-}
 
 fn interp_arg(m: &ArgMatches) -> Interpolation {
     m.get_one::<String>("interp")
@@ -82,12 +51,24 @@ fn frame_json(bvh: &Bvh, skel: &BvhSkeleton, data: &mut Data, q: &[Real]) -> any
     Ok(json!({"joints": joints, "rotations": rotations, "end_sites": ends}))
 }
 
+/// The `sample` subcommand and its arguments.
+pub fn sample_command() -> Command {
+    Command::new("sample")
+        .about("BVH: world positions and rotations of joints and End Sites at frames or times; glTF: node world matrices and skin joint matrices at times (JSON)")
+        .arg(Arg::new("file").value_name("FILE.bvh|FILE.glb|FILE.gltf").required(true))
+        .arg(Arg::new("animation").long("animation").value_name("K|NAME").help("glTF: the animation, by index or name (default the first)"))
+        .arg(Arg::new("frames").long("frames").value_name("LIST").help("frame numbers from 0, e.g. 0,10,20-25 (default: all)"))
+        .arg(Arg::new("times").long("times").value_name("LIST").conflicts_with("frames").help("times in seconds, e.g. 0.5,1.25"))
+        .arg(Arg::new("interp").long("interp").default_value("linear").value_parser(["step", "linear", "cubic"]))
+        .arg(Arg::new("loop").long("loop").action(ArgAction::SetTrue).help("wrap times past the end (default: clamp)"))
+}
+
 pub fn run_sample(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let path = m
         .get_one::<String>("file")
         .map(String::as_str)
         .unwrap_or("");
-    if super::gltf::is_gltf(path) {
+    if source::is_gltf(path) {
         // glTF keys carry their own interpolation and are clamped, as the spec says.
         crate::args::refuse(
             m,
@@ -152,6 +133,17 @@ pub fn run_sample(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The `convert` subcommand and its arguments.
+pub fn convert_command() -> Command {
+    Command::new("convert")
+        .about("Rewrites a motion: BVH or glTF in, BVH or GLB out; another frame rate (resampled), another unit (scaled)")
+        .arg(Arg::new("input").value_name("IN.bvh|IN.gltf|IN.glb").required(true))
+        .arg(Arg::new("output").value_name("OUT.bvh|OUT.glb").required(true))
+        .arg(Arg::new("fps").long("fps").value_name("N").value_parser(clap::value_parser!(f64)).help("resample to N frames per second"))
+        .arg(Arg::new("scale").long("scale").value_name("S").value_parser(clap::value_parser!(f64)).help("multiply lengths by S (0.01: cm → m)"))
+        .arg(Arg::new("interp").long("interp").default_value("linear").value_parser(["step", "linear", "cubic"]).help("interpolation when resampling"))
+}
+
 pub fn run_convert(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let input = m
         .get_one::<String>("input")
@@ -162,7 +154,7 @@ pub fn run_convert(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .map(String::as_str)
         .unwrap_or("");
     let (in_gltf, out_glb) = (
-        super::gltf::is_gltf(input),
+        source::is_gltf(input),
         output.to_ascii_lowercase().ends_with(".glb"),
     );
     if out_glb {
@@ -259,6 +251,16 @@ fn key_pose(k: &GoalKeyInput, at: &str) -> anyhow::Result<Pose> {
         pose.rotation = r.to_rotation();
     }
     Ok(pose)
+}
+
+/// The `animate` subcommand and its arguments.
+pub fn animate_command() -> Command {
+    Command::new("animate")
+        .about("Motion from keys: joint keys become splines, goal keys are solved by IK frame by frame (format in README)")
+        .arg(Arg::new("keys").value_name("KEYS.json").required(true))
+        .arg(Arg::new("model").long("model").value_name("MODEL").required(true).help(MODEL_HELP))
+        .arg(floating_arg())
+        .arg(Arg::new("out").long("out").short('o').value_name("OUT.bvh").required(true))
 }
 
 pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
@@ -461,7 +463,7 @@ fn convert_gltf(
         if scale != 1.0 {
             bail!("--scale applies to BVH input only");
         }
-        let loaded = super::gltf::load(input)?;
+        let loaded = source::load_gltf(input)?;
         let mut warnings = loaded.warnings;
         let g = loaded.gltf;
         let skel = g

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::anyhow;
-use clap::ArgMatches;
+use clap::{Arg, ArgMatches, Command};
 use kinetree::dynamics::{aba, crba, rnea};
 use kinetree::kinematics::{
     center_of_mass, compute_joint_jacobians, forward_kinematics, frame_jacobian,
@@ -18,8 +18,9 @@ use kinetree::model::configuration;
 use kinetree::random::Rng;
 use kinetree::Data;
 
-use super::kinematics::model_spec;
+use crate::args::{floating_arg, model_arg};
 use crate::source;
+use crate::source::model_spec;
 
 fn median_ns(iters: usize, mut f: impl FnMut(usize)) -> f64 {
     if iters == 0 {
@@ -37,11 +38,43 @@ fn median_ns(iters: usize, mut f: impl FnMut(usize)) -> f64 {
     rounds[4]
 }
 
+/// The `bench` subcommand and its arguments.
+pub fn command() -> Command {
+    Command::new("bench")
+        .about("Median time per call (ns) of each algorithm over 1000 random configurations")
+        .arg(model_arg())
+        .arg(floating_arg())
+        .arg(
+            Arg::new("iters")
+                .long("iters")
+                .value_name("N")
+                .default_value("20000")
+                .value_parser(clap::value_parser!(u32).range(1..))
+                .help("calls per timing round (9 rounds)"),
+        )
+        .arg(
+            Arg::new("only")
+                .long("only")
+                .value_name("NAME")
+                .value_parser([
+                    "fk_joints",
+                    "fk_frames",
+                    "jacobian_all",
+                    "frame_jacobian",
+                    "rnea",
+                    "aba",
+                    "crba",
+                    "com",
+                ])
+                .help("time only this algorithm"),
+        )
+}
+
 pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     if model_spec(m).to_ascii_lowercase().ends_with(".bvh") {
         return run_bvh(m);
     }
-    if super::gltf::is_gltf(model_spec(m)) {
+    if crate::source::is_gltf(model_spec(m)) {
         return super::gltf::run_bench(model_spec(m));
     }
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;

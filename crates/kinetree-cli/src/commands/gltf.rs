@@ -7,41 +7,12 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context};
-use clap::ArgMatches;
-use kinetree_formats::gltf::{parse_gltf, Gltf, LoadedGltf, SkinMethod, Skinner};
+use clap::{Arg, ArgMatches, Command};
+use kinetree_formats::gltf::{parse_gltf, Gltf, SkinMethod, Skinner};
 use serde_json::{json, Map, Value};
 
-use super::animation::parse_times;
-
-pub fn is_gltf(path: &str) -> bool {
-    let p = path.to_ascii_lowercase();
-    p.ends_with(".gltf") || p.ends_with(".glb")
-}
-
-pub fn load(path: &str) -> anyhow::Result<LoadedGltf> {
-    let bytes = std::fs::read(path).with_context(|| format!("{path}: cannot read the file"))?;
-    parse_gltf(&bytes, &beside(path)).map_err(|e| anyhow!("{path}: {e}"))
-}
-
-/// Reads the files a glTF's URIs name, from the folder of `path`.
-fn beside(path: &str) -> impl Fn(&str) -> Result<Vec<u8>, String> {
-    let dir = std::path::Path::new(path)
-        .parent()
-        .map(std::path::Path::to_path_buf)
-        .unwrap_or_default();
-    move |uri: &str| {
-        std::fs::read(dir.join(uri)).map_err(|e| format!("{}: {e}", dir.join(uri).display()))
-    }
-}
-
-/// [`load`], printing the warnings.
-fn load_noisy(path: &str) -> anyhow::Result<LoadedGltf> {
-    let loaded = load(path)?;
-    for w in &loaded.warnings {
-        eprintln!("warning: {path}: {w}");
-    }
-    Ok(loaded)
-}
+use crate::args::{parse_frames, parse_times};
+use crate::source::{beside, load_gltf, load_gltf_noisy};
 
 /// `--animation K|NAME` (default: the first, or the rest pose without animations).
 fn animation(g: &Gltf, m: &ArgMatches, path: &str) -> anyhow::Result<Option<usize>> {
@@ -83,7 +54,7 @@ fn times(m: &ArgMatches) -> anyhow::Result<Vec<f64>> {
 }
 
 pub fn run_sample(m: &ArgMatches, path: &str) -> anyhow::Result<ExitCode> {
-    let loaded = load_noisy(path)?;
+    let loaded = load_gltf_noisy(path)?;
     let g = &loaded.gltf;
     let anim = animation(g, m, path)?;
     let mut frames = Vec::new();
@@ -104,12 +75,62 @@ pub fn run_sample(m: &ArgMatches, path: &str) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The `skin` subcommand and its arguments.
+pub fn skin_command() -> Command {
+    Command::new("skin")
+        .about("Skinned vertex positions of a glTF's first skinned primitive at times (JSON)")
+        .arg(
+            Arg::new("file")
+                .value_name("FILE.glb|FILE.gltf")
+                .required(true),
+        )
+        .arg(Arg::new("animation").long("animation").value_name("K|NAME"))
+        .arg(
+            Arg::new("times")
+                .long("times")
+                .value_name("LIST")
+                .help("times in seconds (default 0)"),
+        )
+        .arg(
+            Arg::new("vertices")
+                .long("vertices")
+                .value_name("LIST")
+                .help("vertex numbers, e.g. 0,5,10-12 (default all)"),
+        )
+        .arg(
+            Arg::new("method")
+                .long("method")
+                .default_value("linear")
+                .value_parser(["linear", "dual-quaternion"]),
+        )
+        .arg(
+            Arg::new("mesh")
+                .long("mesh")
+                .value_name("K")
+                .value_parser(clap::value_parser!(usize))
+                .help("the skinned mesh, by index (default the first)"),
+        )
+        .arg(
+            Arg::new("primitive")
+                .long("primitive")
+                .value_name("K")
+                .value_parser(clap::value_parser!(usize))
+                .help("its primitive, by index (default 0)"),
+        )
+        .arg(
+            Arg::new("out")
+                .long("out")
+                .value_name("mesh.obj")
+                .help("write the last time's vertices as OBJ"),
+        )
+}
+
 pub fn run_skin(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let path = m
         .get_one::<String>("file")
         .map(String::as_str)
         .unwrap_or("");
-    let loaded = load(path)?;
+    let loaded = load_gltf(path)?;
     let g = &loaded.gltf;
     let mesh = m.get_one::<usize>("mesh").copied();
     let primitive = m.get_one::<usize>("primitive").copied().unwrap_or(0);
@@ -141,7 +162,7 @@ pub fn run_skin(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         _ => SkinMethod::Linear,
     };
     let vertices: Vec<usize> = match m.get_one::<String>("vertices") {
-        Some(list) => super::animation::parse_frames(list)
+        Some(list) => parse_frames(list)
             .map_err(|_| anyhow!("--vertices: expected vertex numbers, e.g. 0,5,10-12"))?,
         None => (0..prim.positions.len()).collect(),
     };

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context};
-use clap::ArgMatches;
+use clap::{Arg, ArgAction, ArgMatches, Command};
 use kinetree::ik::{default_seed, Goal, GoalKind, IkOptions, IkReport, IkSolver, Solver};
 use kinetree::math::Mat3;
 use kinetree::model::configuration;
@@ -16,9 +16,10 @@ use kinetree_formats::json::{pose_from_json, pose_from_parts, q_from_json, q_to_
 use kinetree_formats::{parse_urdf, UrdfOptions};
 use serde_json::{json, Value};
 
-use super::kinematics::model_spec;
+use crate::args::{batch_arg, floating_arg, ik_options, model_arg};
 use crate::batch::for_each_input;
 use crate::source;
+use crate::source::model_spec;
 
 /// The character solvers, by name (position goals only).
 #[derive(Clone, Copy, PartialEq)]
@@ -95,6 +96,24 @@ fn report_json(model: &Model, r: &IkReport) -> Value {
         v["secondary_rotation_error"] = json!(a);
     }
     v
+}
+
+/// The `ik` subcommand and its arguments.
+pub fn ik_command() -> Command {
+    ik_options(
+    Command::new("ik")
+        .about("Inverse kinematics: joint values that put a frame at a target pose (JSON)")
+        .arg(model_arg())
+        .arg(floating_arg())
+        .arg(Arg::new("frame").long("frame").value_name("LINK").required(true).help("the link (or frame) to place"))
+        .arg(Arg::new("target").long("target").value_name("POSE").help("{\"translation\": [x, y, z], \"rotation\": [[…], […], […]]}; batch lines may give their own"))
+        .arg(Arg::new("base").long("base").value_name("LINK").help("solve the chain base→frame only; targets are in the base link's frame"))
+        .arg(Arg::new("position-only").long("position-only").action(ArgAction::SetTrue).help("only the position counts"))
+        .arg(Arg::new("seed").long("seed").value_name("Q").help("starting joint values (default: the middle of the limits)"))
+        .arg(Arg::new("secondary").long("secondary").value_name("LINK").help("a second link to place, in the null space of the first goal (numerical solvers)"))
+        .arg(Arg::new("secondary-target").long("secondary-target").value_name("POSE").requires("secondary").help("its target, in the same frame as --target (position only without \"rotation\"); batch lines may give \"secondary_target\""))
+        .arg(batch_arg("one JSON object per line: {\"id\", \"target\", \"seed\", \"secondary_target\"}, each optional beside the flags; - for stdin")),
+)
 }
 
 pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
@@ -247,6 +266,48 @@ fn target_from_json(v: &Value, kind: GoalKind) -> Result<Pose, String> {
 
 /// How far from orthonormal (entry by entry) a target's rotation may be.
 const ROTATION_TOLERANCE: f64 = 1e-6;
+
+/// The `ik-bench` subcommand and its arguments.
+pub fn ik_bench_command() -> Command {
+    ik_options(
+        Command::new("ik-bench")
+            .about("The TRAC-IK protocol on a corpus target file: success rate, mean and median µs")
+            .arg(
+                Arg::new("meta")
+                    .value_name("META.json")
+                    .required_unless_present("model")
+                    .help("e.g. ../shared/corpus/ik/panda.meta.json"),
+            )
+            .arg(
+                Arg::new("model")
+                    .long("model")
+                    .value_name("MODEL")
+                    .help("instead of META.json: a model, with --base, --tip and --random N"),
+            )
+            .arg(Arg::new("base").long("base").value_name("LINK"))
+            .arg(Arg::new("tip").long("tip").value_name("LINK"))
+            .arg(
+                Arg::new("position-only")
+                    .long("position-only")
+                    .action(ArgAction::SetTrue)
+                    .help("only the tip's position counts"),
+            )
+            .arg(
+                Arg::new("random")
+                    .long("random")
+                    .value_name("N")
+                    .value_parser(clap::value_parser!(usize))
+                    .help("number of random reachable targets"),
+            )
+            .arg(
+                Arg::new("limit")
+                    .long("limit")
+                    .value_name("N")
+                    .value_parser(clap::value_parser!(usize))
+                    .help("solve only the first N targets"),
+            ),
+    )
+}
 
 /// `kinetree ik-bench META.json` (the corpus's IK targets) or `kinetree
 /// ik-bench --model MODEL --base LINK --tip LINK --random N` (targets from

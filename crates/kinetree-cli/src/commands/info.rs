@@ -3,12 +3,27 @@
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
-use clap::ArgMatches;
+use clap::{Arg, ArgAction, ArgMatches, Command};
 use kinetree::model::{FrameKind, Model};
 use serde_json::{json, Value};
 
-use super::kinematics::model_spec;
+use crate::args::{floating_arg, model_arg};
+use crate::source::model_spec;
 use crate::source::{self, Source};
+
+/// The `info` subcommand and its arguments.
+pub fn command() -> Command {
+    Command::new("info")
+        .about("The tree: joints, kinds, parents, limits; nq, nv, DOF, mass; warnings")
+        .arg(model_arg())
+        .arg(floating_arg())
+        .arg(
+            Arg::new("json")
+                .long("json")
+                .action(ArgAction::SetTrue)
+                .help("print JSON"),
+        )
+}
 
 pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;

@@ -2,15 +2,26 @@
 
 use std::process::ExitCode;
 
-use clap::ArgMatches;
+use clap::{Arg, ArgMatches, Command};
 use kinetree::kinematics::{frame_jacobian, frames_forward_kinematics, Jacobian, Reference};
 use kinetree::model::FrameKind;
 use kinetree::Data;
 use kinetree_formats::json::{jacobian_to_json, pose_to_json, q_from_json};
 use serde_json::{json, Map, Value};
 
+use crate::args::{floating_arg, inputs, model_arg};
 use crate::batch::{for_each_input, q_flag, QLine};
-use crate::source;
+use crate::source::{self, model_spec};
+
+/// The `fk` subcommand and its arguments.
+pub fn fk_command() -> Command {
+    inputs(
+        Command::new("fk")
+            .about("Forward kinematics: the world pose of every link (JSON)")
+            .arg(model_arg())
+            .arg(floating_arg()),
+    )
+}
 
 pub fn run_fk(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
@@ -29,6 +40,31 @@ pub fn run_fk(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         let reply = json!({ "frames": Value::Object(frames) });
         Ok(crate::batch::with_limit_warnings(reply, model, &q))
     })
+}
+
+/// The `jacobian` subcommand and its arguments.
+pub fn jacobian_command() -> Command {
+    inputs(
+        Command::new("jacobian")
+            .about("The 6 × nv Jacobian of a frame, rows [vx, vy, vz, wx, wy, wz] (JSON)")
+            .arg(model_arg())
+            .arg(floating_arg())
+            .arg(
+                Arg::new("frame")
+                    .long("frame")
+                    .value_name("LINK")
+                    .required(true)
+                    .help("the link (or joint or frame) whose Jacobian to compute"),
+            )
+            .arg(
+                Arg::new("reference")
+                    .long("reference")
+                    .value_name("AXES")
+                    .default_value("local-world-aligned")
+                    .value_parser(["world", "local", "local-world-aligned"])
+                    .help("the axes the velocity is expressed in"),
+            ),
+    )
 }
 
 pub fn run_jacobian(m: &ArgMatches) -> anyhow::Result<ExitCode> {
@@ -54,10 +90,4 @@ pub fn run_jacobian(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         let reply = json!({ "jacobian": jacobian_to_json(&jac), "columns": columns });
         Ok(crate::batch::with_limit_warnings(reply, model, &q))
     })
-}
-
-pub fn model_spec(m: &ArgMatches) -> &str {
-    m.get_one::<String>("model")
-        .map(String::as_str)
-        .unwrap_or("")
 }

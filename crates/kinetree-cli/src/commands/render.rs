@@ -4,17 +4,18 @@
 use std::process::ExitCode;
 
 use anyhow::{anyhow, bail};
-use clap::ArgMatches;
+use clap::{Arg, ArgAction, ArgMatches, Command};
 use kinetree::animation::{Clip, Interpolation, Wrap};
 use kinetree::math::Real;
 use kinetree::Data;
 use kinetree_formats::bvh::Channel;
 use kinetree_formats::json::q_from_json;
 
-use super::kinematics::model_spec;
+use crate::args::{floating_arg, model_arg};
 use crate::picture::canvas::{BLACK, GREY, WHITE};
 use crate::picture::drawing::Drawing;
 use crate::picture::skeleton::{draw, extent, nice_step, skeleton, Camera, Style, View};
+use crate::source::model_spec;
 use crate::source::{self, Source};
 
 /// `WxH`, each within 16 ..= 8192.
@@ -56,6 +57,84 @@ fn numbers(m: &ArgMatches, name: &str) -> anyhow::Result<Option<Vec<Real>>> {
                 .collect()
         })
         .transpose()
+}
+
+/// The `render` subcommand and its arguments.
+pub fn render_command() -> Command {
+    Command::new("render")
+        .about("Draws a pose, or a strip of a BVH clip's frames, to PNG or SVG")
+        .arg(model_arg())
+        .arg(floating_arg())
+        .arg(
+            Arg::new("q")
+                .long("q")
+                .value_name("JSON")
+                .help("joint values keyed by name (default neutral, or the clip's first frame)"),
+        )
+        .arg(
+            Arg::new("time")
+                .long("time")
+                .value_name("T")
+                .allow_negative_numbers(true)
+                .help("a clip's pose at T seconds"),
+        )
+        .arg(
+            Arg::new("times")
+                .long("times")
+                .value_name("LIST")
+                .help("a strip: a clip's poses at these times (s), comma-separated"),
+        )
+        .arg(
+            Arg::new("frames")
+                .long("frames")
+                .value_name("LIST")
+                .help("a strip: a BVH clip's frames by index, comma-separated"),
+        )
+        .arg(
+            Arg::new("camera")
+                .long("camera")
+                .value_name("VIEW")
+                .default_value("iso")
+                .help("front, side, back, top, iso, or AZ,EL in degrees"),
+        )
+        .arg(
+            Arg::new("size")
+                .long("size")
+                .value_name("WxH")
+                .default_value("800x600")
+                .help("pixels per panel"),
+        )
+        .arg(
+            Arg::new("up")
+                .long("up")
+                .value_parser(["y", "z"])
+                .help("the up axis (default y for BVH and glTF, z otherwise)"),
+        )
+        .arg(
+            Arg::new("axes")
+                .long("axes")
+                .action(ArgAction::SetTrue)
+                .help("draw each joint's axes (x red, y green, z blue)"),
+        )
+        .arg(
+            Arg::new("labels")
+                .long("labels")
+                .action(ArgAction::SetTrue)
+                .help("name the joints"),
+        )
+        .arg(
+            Arg::new("no-grid")
+                .long("no-grid")
+                .action(ArgAction::SetTrue)
+                .help("no floor grid"),
+        )
+        .arg(
+            Arg::new("out")
+                .long("out")
+                .short('o')
+                .value_name("OUT.png|OUT.svg")
+                .required(true),
+        )
 }
 
 pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
@@ -174,6 +253,17 @@ fn ticks(lo: Real, hi: Real) -> Vec<Real> {
         t += step;
     }
     out
+}
+
+/// The `plot` subcommand and its arguments.
+pub fn plot_command() -> Command {
+    Command::new("plot")
+        .about("Plots a BVH clip's joint angles (degrees) or effector positions over time, keys marked, to PNG or SVG")
+        .arg(model_arg())
+        .arg(Arg::new("joints").long("joints").value_name("LIST").help("joint names, comma-separated (default the first nine rotation channels)"))
+        .arg(Arg::new("effectors").long("effectors").value_name("LINKS").conflicts_with("joints").help("plot these links' positions (x, y, z in the file's units) instead"))
+        .arg(Arg::new("size").long("size").value_name("WxH").default_value("1000x500"))
+        .arg(Arg::new("out").long("out").short('o').value_name("OUT.png|OUT.svg").required(true))
 }
 
 pub fn run_plot(m: &ArgMatches) -> anyhow::Result<ExitCode> {

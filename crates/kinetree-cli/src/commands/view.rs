@@ -13,7 +13,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use anyhow::{anyhow, Context};
-use clap::ArgMatches;
+use clap::{Arg, ArgMatches, Command};
 use kinetree::animation::{Clip, Interpolation, Wrap};
 use kinetree::ik::{Goal, GoalKind, IkOptions, IkSolver, Solver};
 use kinetree::math::{Real, Vec3};
@@ -23,6 +23,7 @@ use kinetree::{Data, Model};
 use serde_json::{json, Value};
 
 use super::render::clip_of;
+use crate::args::floating_arg;
 use crate::picture::skeleton::skeleton;
 use crate::source::{self, Source};
 
@@ -448,6 +449,16 @@ fn serve_one(scene: &Mutex<Scene>, mut stream: TcpStream) -> std::io::Result<()>
             respond(&mut stream, status, "application/json", body.as_bytes())
         }
     }
+}
+
+/// The `view` subcommand and its arguments.
+pub fn view_command() -> Command {
+    Command::new("view")
+        .about("A live view in the browser on 127.0.0.1: orbit, joint sliders, drag a target solved by IK, play a BVH clip")
+        .arg(Arg::new("model").value_name("MODEL").help("a model file (URDF, MJCF, BVH, glTF) or builtin:NAME; a BVH or animated glTF plays as a clip (default builtin:humanoid)"))
+        .arg(floating_arg())
+        .arg(Arg::new("port").long("port").value_name("N").default_value("8080").value_parser(clap::value_parser!(u16)).help("the port (0: any free one; the address is printed)"))
+        .arg(Arg::new("up").long("up").value_parser(["y", "z"]).help("the up axis (default y for BVH and glTF, z otherwise)"))
 }
 
 pub fn run_view(m: &ArgMatches) -> anyhow::Result<ExitCode> {

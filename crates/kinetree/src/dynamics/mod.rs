@@ -7,11 +7,10 @@
 //! external forces per joint in the joint's own frame.
 
 mod aba;
-pub mod contact;
 mod crba;
 mod energy;
 mod rnea;
-pub mod simulate;
+pub mod simulation;
 pub mod trajectory;
 
 pub use aba::{aba, forward_dynamics};

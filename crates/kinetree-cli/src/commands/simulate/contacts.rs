@@ -1,31 +1,47 @@
-//! `kinetree simulate` with contacts: ground, static boxes, self-collision,
-//! pushes and ragdolls from a clip's pose.
-
-use std::io::{BufWriter, Write};
-use std::process::ExitCode;
-use std::time::Instant;
+//! The contact set-up of `kinetree simulate`: ground, static boxes,
+//! self-collision, pushes, shapes and masses for models without them, and
+//! ragdolls from a clip's pose.
 
 use anyhow::{anyhow, bail};
 use clap::ArgMatches;
 use kinetree::animation::Interpolation;
-use kinetree::collision::{bone_capsules, with_collider_inertias, Obstacle, Other};
-use kinetree::dynamics::contact::{ContactOptions, ContactSimulation, Push};
+use kinetree::collision::{bone_capsules, with_collider_inertias, Geometry, Obstacle, Other};
+use kinetree::dynamics::simulation::{ContactOptions, Push, Simulation};
 use kinetree::math::{Mat3, Real, Vec3};
 use kinetree::model::{FrameKind, JointKind};
 use kinetree::spatial::Pose;
 use kinetree::Model;
-use kinetree_formats::bvh::{write_bvh, Bvh, BvhFromModelOptions};
-use kinetree_formats::json::{q_from_json, q_to_json, v_from_json, v_to_json};
+use kinetree_formats::bvh::Bvh;
+use kinetree_formats::json::{q_from_json, v_from_json};
 use serde_json::{json, Value};
 
 use crate::source::{self, Source};
 
-/// Whether the arguments ask for contacts (and so this simulation).
-pub fn wanted(m: &ArgMatches) -> bool {
-    m.get_flag("ground")
-        || m.get_flag("self-collision")
-        || m.get_many::<String>("box").is_some()
-        || m.get_many::<String>("push").is_some()
+/// The flags that apply with contacts only.
+pub const CONTACT_FLAGS: &[&str] = &[
+    "up",
+    "restitution",
+    "friction",
+    "capsule-radius",
+    "density",
+    "joint-damping",
+    "drop",
+    "from-clip",
+    "scale",
+];
+
+/// What a simulation with contacts starts from.
+pub struct ContactSetup {
+    /// The model as simulated: masses from the shapes where it had none,
+    /// joint damping, gravity against `up`.
+    pub model: Model,
+    pub geometry: Geometry,
+    pub obstacles: Vec<Obstacle>,
+    pub options: ContactOptions,
+    pub q0: Vec<Real>,
+    pub v0: Vec<Real>,
+    /// A BVH source rescaled to metres, and the scale.
+    pub bvh: Option<(Bvh, Real)>,
 }
 
 fn number(m: &ArgMatches, name: &str, lo: Real, hi: Real) -> anyhow::Result<Option<Real>> {
@@ -115,7 +131,7 @@ fn parse_box(text: &str) -> anyhow::Result<Obstacle> {
 }
 
 /// The link a collider was given on (else its joint's first body frame).
-fn link_of<'a>(model: &'a Model, c: &kinetree::collision::Collider) -> &'a str {
+pub fn link_of<'a>(model: &'a Model, c: &kinetree::collision::Collider) -> &'a str {
     c.link
         .and_then(|f| model.frames.get(f))
         .or_else(|| {
@@ -156,7 +172,9 @@ fn bvh_in_metres(src: &mut Source, m: &ArgMatches) -> anyhow::Result<Option<(Bvh
     Ok(Some((bvh, scale)))
 }
 
-pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
+/// Shapes, masses, damping, gravity, obstacles and the start state from the
+/// flags (`--q0` and `--v0` over a clip's state over the file's start).
+pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup> {
     let label = src.label.clone();
     let meshes = std::mem::take(&mut src.meshes);
     kinetree_formats::urdf::read_collision_meshes(
@@ -168,19 +186,8 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
     for w in &src.collision_warnings {
         eprintln!("warning: {label}: {w}");
     }
-    let bvh = bvh_in_metres(&mut src, m)?;
+    let bvh = bvh_in_metres(src, m)?;
     let mut model = src.model.clone();
-    let dt = *m.get_one::<f64>("dt").unwrap_or(&1e-3);
-    let duration = *m.get_one::<f64>("duration").unwrap_or(&1.0);
-    for (name, x) in [("dt", dt), ("duration", duration)] {
-        if !(x.is_finite() && x > 0.0) {
-            bail!("--{name} must be a positive number, got {x}");
-        }
-    }
-    let steps = (duration / dt).round();
-    if steps > 1e9 {
-        bail!("--duration / --dt asks for {steps} steps; at most 1e9");
-    }
     let ratio = number(m, "capsule-radius", 0.0, 10.0)?.unwrap_or(0.15);
     let density = number(m, "density", 1e-9, 1e9)?.unwrap_or(1000.0);
     let mut geometry = src.geometry.clone();
@@ -234,13 +241,12 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
     for b in m.get_many::<String>("box").into_iter().flatten() {
         obstacles.push(parse_box(b)?);
     }
+    let defaults = ContactOptions::default();
     let options = ContactOptions {
-        dt,
         self_collision: m.get_flag("self-collision"),
-        friction: number(m, "friction", 0.0, 1e3)?.unwrap_or(0.8),
-        restitution: number(m, "restitution", 0.0, 1.0)?.unwrap_or(0.0),
-        damping: !m.get_flag("no-damping"),
-        ..Default::default()
+        friction: number(m, "friction", 0.0, 1e3)?.unwrap_or(defaults.friction),
+        restitution: number(m, "restitution", 0.0, 1.0)?.unwrap_or(defaults.restitution),
+        ..defaults
     };
     let (mut q0, mut v0) = match (m.get_one::<f64>("from-clip"), &bvh) {
         (Some(&t), Some(_)) => {
@@ -264,114 +270,53 @@ pub fn run(m: &ArgMatches, mut src: Source) -> anyhow::Result<ExitCode> {
         };
         q0[root.idx_q + if y_up { 1 } else { 2 }] += h;
     }
-    super::dynamics::warn_outside_limits(&model, &q0, &label);
-    let mut sim = ContactSimulation::new(&model, geometry, obstacles, options, q0, v0)
-        .map_err(|e| anyhow!("{label}: {e}"))?;
+    Ok(ContactSetup {
+        model,
+        geometry,
+        obstacles,
+        options,
+        q0,
+        v0,
+        bvh,
+    })
+}
+
+/// Adds the `--push` flags to `sim`, and leaves out the self-collision
+/// pairs that overlap at the start.
+pub fn add_pushes(m: &ArgMatches, sim: &mut Simulation, label: &str) -> anyhow::Result<()> {
+    let model = sim.model();
     for p in m.get_many::<String>("push").into_iter().flatten() {
-        sim.add_push(parse_push(&model, &label, p)?)
+        sim.add_push(parse_push(model, label, p)?)
             .map_err(|e| anyhow!("--push `{p}`: {e}"))?;
     }
-    if sim.options.self_collision {
+    if m.get_flag("self-collision") {
         // Shapes that overlap at the start (capsules meeting at a joint) are
         // meant to: they are not tested against each other.
         sim.drop_overlapping_pairs().map_err(|e| anyhow!("{e}"))?;
     }
-    let every = (*m.get_one::<u32>("every").unwrap_or(&1)).max(1) as u64;
-    let out_path = m
-        .get_one::<String>("out")
-        .map(String::as_str)
-        .unwrap_or("-");
-    let as_bvh = out_path.ends_with(".bvh");
-    let mut frames: Vec<Real> = Vec::new();
-    let mut out = crate::batch::open_output(out_path)?;
-    let mut record = |sim: &mut ContactSimulation, out: &mut BufWriter<Box<dyn Write>>| {
-        if as_bvh {
-            frames.extend_from_slice(&sim.q);
-            return Ok(());
-        }
-        write_line(sim, out)
-    };
-    record(&mut sim, &mut out)?;
-    let started = Instant::now();
-    let mut deepest: Real = 0.0;
-    for k in 1..=steps as u64 {
-        sim.step().map_err(|e| anyhow!("{label}: {e}"))?;
-        for c in sim.contacts() {
-            if matches!(c.contact.other, Other::Obstacle(_)) {
-                deepest = deepest.max(c.contact.depth);
-            }
-        }
-        if k % every == 0 || k == steps as u64 {
-            record(&mut sim, &mut out)?;
-        }
-    }
-    let wall = started.elapsed().as_secs_f64();
-    if as_bvh {
-        let frame_time = dt * every as Real;
-        let clip =
-            kinetree::animation::Clip::from_frames(&model, "simulation", 0.0, frame_time, &frames)
-                .map_err(|e| anyhow!("{e}"))?;
-        let written = match (bvh, src.bvh.as_deref()) {
-            (Some((_, scale)), Some((b, skeleton))) => {
-                let mut warnings = Vec::new();
-                let mut back = b
-                    .resampled(
-                        skeleton,
-                        &clip,
-                        frame_time,
-                        Interpolation::Linear,
-                        &mut warnings,
-                    )
-                    .map_err(|e| anyhow!("{e}"))?;
-                back.scale(1.0 / scale);
-                back
-            }
-            _ => Bvh::from_model(
-                &model,
-                &clip,
-                &BvhFromModelOptions {
-                    frame_time,
-                    interpolation: Interpolation::Linear,
-                    scale: 1.0,
-                },
-            )
-            .map_err(|e| anyhow!("{e}"))?,
-        };
-        out.write_all(write_bvh(&written).as_bytes())?;
-    }
-    out.flush()?;
-    let energy = sim.energy().map_err(|e| anyhow!("{e}"))?;
-    eprintln!(
-        "simulated {:.3} s in {steps} steps of {dt} s: {:.2} µs/step ({:.0}× real time), \
-         {} self-collision pairs, deepest floor contact {:.2e} m, energy {energy:.4} J, pushes did {:.4} J",
-        sim.t,
-        wall / steps * 1e6,
-        sim.t / wall.max(1e-12),
-        sim.pair_count(),
-        deepest,
-        sim.push_work,
-    );
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
-/// `{"t", "q", "v", "energy", "contacts": [{"link", "shape", "other", "point", "normal", "depth", "force"}]}`.
-fn write_line(sim: &mut ContactSimulation, out: &mut impl Write) -> anyhow::Result<()> {
-    let model = sim.model;
-    let energy = sim.energy().map_err(|e| anyhow!("{e}"))?;
-    let slop = sim.options.slop;
+/// The contacts of the last step: `[{"link", "shape", "other", "point", "normal", "depth", "force"}]`.
+pub fn contacts_json(sim: &Simulation) -> Value {
+    let model = sim.model();
+    let (Some(geometry), Some(options)) = (sim.geometry(), sim.contact_options()) else {
+        return json!([]);
+    };
+    let slop = options.slop;
     let contacts: Vec<Value> = sim
         .contacts()
         .iter()
         .filter(|c| c.contact.depth > -slop || c.force.norm() > 0.0)
         .map(|c| {
             let k = &c.contact;
-            let collider = &sim.geometry.colliders[k.collider];
+            let collider = &geometry.colliders[k.collider];
             let other = match k.other {
                 Other::Collider(o) => {
-                    let oc = &sim.geometry.colliders[o];
+                    let oc = &geometry.colliders[o];
                     json!({"link": link_of(model, oc), "shape": oc.name})
                 }
-                Other::Obstacle(o) => match sim.obstacles[o] {
+                Other::Obstacle(o) => match sim.obstacles()[o] {
                     Obstacle::Plane { .. } => json!({"obstacle": o, "kind": "plane"}),
                     Obstacle::Box { .. } => json!({"obstacle": o, "kind": "box"}),
                 },
@@ -387,14 +332,5 @@ fn write_line(sim: &mut ContactSimulation, out: &mut impl Write) -> anyhow::Resu
             })
         })
         .collect();
-    let line = json!({
-        "t": sim.t,
-        "q": q_to_json(model, &sim.q),
-        "v": v_to_json(model, &sim.v),
-        "energy": energy,
-        "contacts": contacts,
-    });
-    serde_json::to_writer(&mut *out, &line)?;
-    out.write_all(b"\n")?;
-    Ok(())
+    Value::Array(contacts)
 }
