@@ -246,7 +246,7 @@ pub fn v_field(
     key: &str,
 ) -> Result<Vec<f64>, String> {
     match value {
-        None | Some(Value::Null) => Ok(vec![0.0; model.nv]),
+        None | Some(Value::Null) => Ok(vec![0.0; model.nv()]),
         Some(v) => kinetree_formats::json::v_from_json(model, key, v),
     }
 }

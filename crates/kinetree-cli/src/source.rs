@@ -203,7 +203,7 @@ impl Source {
     pub fn start_q(&self, clip: Option<&kinetree::animation::Clip>) -> Vec<f64> {
         use kinetree::animation::{Interpolation, Wrap};
         if let Some(c) = clip {
-            let mut q = vec![0.0; self.model.nq];
+            let mut q = vec![0.0; self.model.nq()];
             if c.sample(
                 &self.model,
                 c.start(),
@@ -238,7 +238,7 @@ pub fn frame_named(
     use kinetree::model::FrameKind;
     model.frame_id(name).ok_or_else(|| {
         let links: Vec<&str> = model
-            .frames
+            .frames()
             .iter()
             .filter(|f| f.kind == FrameKind::Body)
             .map(|f| f.name.as_str())

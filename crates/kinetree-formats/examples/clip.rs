@@ -16,15 +16,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = &skeleton.model;
     let foot = model
         .frame_id("LeftFoot")
-        .or_else(|| model.frames.len().checked_sub(1))
+        .or_else(|| model.frames().len().checked_sub(1))
         .unwrap_or(0);
-    let mut q = vec![0.0; model.nq];
+    let mut q = vec![0.0; model.nq()];
     let mut data = Data::new(model);
     println!(
         "{} frames at {:.1} fps; {} at:",
         bvh.frame_count,
         1.0 / bvh.frame_time,
-        model.frames[foot].name
+        model.frames()[foot].name
     );
     for k in 0..=8 {
         let t = 0.25 * k as Real;

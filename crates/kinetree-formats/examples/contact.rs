@@ -24,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         model,
         SimulationOptions::semi_implicit_euler(2e-3),
         q0,
-        vec![0.0; model.nv],
+        vec![0.0; model.nv()],
     )
     .and_then(|s| s.with_contacts(loaded.geometry.clone(), loaded.obstacles.clone(), options))?;
     for k in 0..=500 {

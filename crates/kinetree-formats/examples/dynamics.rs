@@ -14,8 +14,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = parse_urdf(&std::fs::read_to_string(path)?, &UrdfOptions::default())?.model;
     let mut data = Data::new(&model);
     let q = configuration::neutral(&model);
-    let v: Vec<Real> = (0..model.nv).map(|i| 0.1 * i as Real).collect();
-    let a: Vec<Real> = (0..model.nv).map(|i| 1.0 - 0.2 * i as Real).collect();
+    let v: Vec<Real> = (0..model.nv()).map(|i| 0.1 * i as Real).collect();
+    let a: Vec<Real> = (0..model.nv()).map(|i| 1.0 - 0.2 * i as Real).collect();
     let tau = rnea(&model, &mut data, &q, &v, &a, None)?.to_vec();
     let back = aba(&model, &mut data, &q, &v, &tau, None)?.to_vec();
     let worst = a
@@ -28,8 +28,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let m = crba(&model, &mut data, &q)?;
     println!(
         "mass matrix diagonal: {:.4?}",
-        (0..model.nv)
-            .map(|i| m[i * model.nv + i])
+        (0..model.nv())
+            .map(|i| m[i * model.nv() + i])
             .collect::<Vec<_>>()
     );
     Ok(())

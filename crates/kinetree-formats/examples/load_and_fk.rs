@@ -21,8 +21,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut data = Data::new(model);
     // Every joint at the middle of its limits (neutral where it has none).
     let mut q = configuration::neutral(model);
-    for j in &model.joints[1..] {
-        let (lo, hi) = (model.lower[j.idx_q], model.upper[j.idx_q]);
+    for j in &model.joints()[1..] {
+        let (lo, hi) = (model.lower()[j.idx_q], model.upper()[j.idx_q]);
         if j.nq == 1 && lo.is_finite() && hi.is_finite() {
             q[j.idx_q] = 0.5 * (lo + hi);
         }
@@ -31,10 +31,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "{} joints, nq {}, nv {}",
         model.njoints() - 1,
-        model.nq,
-        model.nv
+        model.nq(),
+        model.nv()
     );
-    for (frame, pose) in model.frames.iter().zip(&data.world_from_frame) {
+    for (frame, pose) in model.frames().iter().zip(&data.world_from_frame) {
         println!("{:>16} at {:?}", frame.name, pose.translation.0);
     }
     Ok(())

@@ -27,7 +27,7 @@ pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, String> {
             .joint_id(name)
             .filter(|&i| i > 0)
             .ok_or_else(|| unknown_joint("q", name, model))?;
-        let j = &model.joints[id];
+        let j = &model.joints()[id];
         let values = numbers(v, j.nq).map_err(|e| format!("`q.{name}`: {e}"))?;
         let slot = &mut q[j.idx_q..j.idx_q + j.nq];
         slot.copy_from_slice(&values);
@@ -50,14 +50,17 @@ pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, String> {
         }
         given[id] = true;
     }
-    for (id, j) in model.joints.iter().enumerate() {
+    for (id, j) in model.joints().iter().enumerate() {
         let Some(m) = j.mimic else { continue };
-        let expected = m.multiplier * q[model.joints[m.source].idx_q] + m.offset;
+        let expected = m.multiplier * q[model.joints()[m.source].idx_q] + m.offset;
         let got = q[j.idx_q];
         if given[id] && (got - expected).abs() > 1e-9 * (1.0 + expected.abs()) {
             return Err(format!(
                 "`q.{}` = {got} disagrees with its mimic relation: {} × {} + {} = {expected}",
-                j.name, m.multiplier, model.joints[m.source].name, m.offset
+                j.name,
+                m.multiplier,
+                model.joints()[m.source].name,
+                m.offset
             ));
         }
         q[j.idx_q] = expected;
@@ -74,13 +77,13 @@ pub fn v_from_json(model: &Model, what: &str, value: &Value) -> Result<Vec<Real>
             kind_of(value)
         )
     })?;
-    let mut v = vec![0.0; model.nv];
+    let mut v = vec![0.0; model.nv()];
     for (name, x) in obj {
         let id = model
             .joint_id(name)
             .filter(|&i| i > 0)
             .ok_or_else(|| unknown_joint(what, name, model))?;
-        let j = &model.joints[id];
+        let j = &model.joints()[id];
         let values = numbers(x, j.nv).map_err(|e| format!("`{what}.{name}`: {e}"))?;
         v[j.idx_v..j.idx_v + j.nv].copy_from_slice(&values);
     }
@@ -92,11 +95,11 @@ pub fn v_from_json(model: &Model, what: &str, value: &Value) -> Result<Vec<Real>
 /// are not listed; continuous joints have none).
 pub fn outside_limits(model: &Model, q: &[Real]) -> Vec<String> {
     let mut out = Vec::new();
-    for j in &model.joints[1..] {
+    for j in &model.joints()[1..] {
         if j.nq != 1 || j.mimic.is_some() {
             continue;
         }
-        let (x, lo, hi) = (q[j.idx_q], model.lower[j.idx_q], model.upper[j.idx_q]);
+        let (x, lo, hi) = (q[j.idx_q], model.lower()[j.idx_q], model.upper()[j.idx_q]);
         if x < lo - LIMIT_SLACK || x > hi + LIMIT_SLACK {
             out.push(format!(
                 "`{}` = {x} is outside its limits [{lo}, {hi}]",
@@ -113,7 +116,7 @@ pub const LIMIT_SLACK: Real = 1e-9;
 /// A velocity-sized vector keyed by joint name (a multi-DOF joint as an array).
 pub fn v_to_json(model: &Model, v: &[Real]) -> Value {
     let mut m = Map::new();
-    for j in &model.joints[1..] {
+    for j in &model.joints()[1..] {
         let s = &v[j.idx_v..j.idx_v + j.nv];
         m.insert(
             j.name.clone(),
@@ -126,7 +129,7 @@ pub fn v_to_json(model: &Model, v: &[Real]) -> Value {
 /// A configuration keyed by joint name.
 pub fn q_to_json(model: &Model, q: &[Real]) -> Value {
     let mut m = Map::new();
-    for j in &model.joints[1..] {
+    for j in &model.joints()[1..] {
         let s = &q[j.idx_q..j.idx_q + j.nq];
         m.insert(
             j.name.clone(),
@@ -168,7 +171,7 @@ pub fn pose_from_parts(translation: [Real; 3], rotation: [[Real; 3]; 3]) -> Pose
 /// "`q` names joint `x`, which the model does not have", with the joint
 /// meant when the name is a slip.
 fn unknown_joint(what: &str, name: &str, model: &Model) -> String {
-    let names = model.joints[1..].iter().map(|j| j.name.as_str());
+    let names = model.joints()[1..].iter().map(|j| j.name.as_str());
     match crate::input::did_you_mean(name, names) {
         Some(close) => format!(
             "`{what}` names joint `{name}`, which the model does not have; did you mean `{close}`?"

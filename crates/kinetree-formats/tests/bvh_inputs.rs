@@ -199,8 +199,8 @@ fn a_skeleton_is_a_model() {
     let b = parse_bvh(GOOD).unwrap().bvh;
     let skel = b.skeleton(0.01).unwrap();
     // Hips floating (7), Left Leg spherical (4).
-    assert_eq!(skel.model.nq, 11);
-    assert_eq!(skel.model.nv, 9);
+    assert_eq!(skel.model.nq(), 11);
+    assert_eq!(skel.model.nv(), 9);
     let mut q = vec![0.0; 11];
     b.frame_q(&skel, 1, &mut q);
     let mut data = kinetree::Data::new(&skel.model);

@@ -104,7 +104,7 @@ fn check(corpus: &std::path::Path, files: &[String]) {
         let tol = 1e-6 * size;
         let skel = bvh.skeleton(1.0).unwrap();
         let clip = bvh.clip(&skel).unwrap();
-        let mut q = vec![0.0; skel.model.nq];
+        let mut q = vec![0.0; skel.model.nq()];
         for frame in reference["frames"].as_array().unwrap() {
             let f = frame["frame"].as_u64().unwrap() as usize;
             let t = frame["time"].as_f64().unwrap();
@@ -153,7 +153,7 @@ fn crlf_and_lf_twins_read_the_same() {
 /// Largest distance between the joint and End Site positions of two files over all frames.
 fn position_gap(a: &Bvh, b: &Bvh, frames: &[(usize, usize)]) -> f64 {
     let (sa, sb) = (a.skeleton(1.0).unwrap(), b.skeleton(1.0).unwrap());
-    let (mut qa, mut qb) = (vec![0.0; sa.model.nq], vec![0.0; sb.model.nq]);
+    let (mut qa, mut qb) = (vec![0.0; sa.model.nq()], vec![0.0; sb.model.nq()]);
     let mut gap: f64 = 0.0;
     for &(fa, fb) in frames {
         a.frame_q(&sa, fa, &mut qa);

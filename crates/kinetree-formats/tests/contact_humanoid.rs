@@ -46,7 +46,7 @@ fn the_humanoid_geoms_become_colliders_and_its_floor_an_obstacle() {
         .iter()
         .find(|c| c.name == "shin_right")
         .unwrap();
-    assert_eq!(h.model.joints[shin.joint].name, "knee_right");
+    assert_eq!(h.model.joints()[shin.joint].name, "knee_right");
     match shin.shape {
         kinetree::collision::Shape::Capsule {
             radius,
@@ -71,7 +71,7 @@ fn a_dropped_humanoid_settles_without_gaining_energy_or_sinking() {
             model,
             SimulationOptions::semi_implicit_euler(dt),
             q.clone(),
-            vec![0.0; model.nv],
+            vec![0.0; model.nv()],
         )
         .and_then(|s| s.with_contacts(h.geometry.clone(), h.obstacles.clone(), options))
         .unwrap();

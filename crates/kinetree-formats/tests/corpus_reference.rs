@@ -52,7 +52,7 @@ fn check_reference(corpus: &std::path::Path, file: &str) -> usize {
     );
 
     let mut data = Data::new(model);
-    let mut jac = Jacobian::zeros(model.nv);
+    let mut jac = Jacobian::zeros(model.nv());
     let mut checked = 0;
     for (s, sample) in reference["samples"].as_array().unwrap().iter().enumerate() {
         let q =
@@ -155,11 +155,11 @@ fn check_dynamics(
     );
     let m = dynamics::crba(model, data, q).unwrap().to_vec();
     let rows = sample["mass_matrix"].as_array().unwrap();
-    assert_eq!(rows.len(), model.nv);
+    assert_eq!(rows.len(), model.nv());
     for (r, row) in rows.iter().enumerate() {
         for (c, x) in row.as_array().unwrap().iter().enumerate() {
             close(
-                m[r * model.nv + c],
+                m[r * model.nv() + c],
                 x.as_f64().unwrap(),
                 &format!("{what} mass_matrix[{r}][{c}]"),
             );
@@ -220,7 +220,7 @@ fn every_urdf_loads() {
         for floating_base in [false, true] {
             let loaded = parse_urdf(&common::read(&path), &UrdfOptions { floating_base })
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            assert!(loaded.model.nv > 0, "{}", path.display());
+            assert!(loaded.model.nv() > 0, "{}", path.display());
         }
     }
 }
@@ -250,8 +250,8 @@ fn passive_corpus_robots_integrate_stably_at_one_millisecond() {
         .unwrap();
         let model = &loaded.model;
         let mut q0 = kinetree::model::configuration::neutral(model);
-        for j in &model.joints[1..] {
-            let (lo, hi) = (model.lower[j.idx_q], model.upper[j.idx_q]);
+        for j in &model.joints()[1..] {
+            let (lo, hi) = (model.lower()[j.idx_q], model.upper()[j.idx_q]);
             if j.nq == 1 && j.mimic.is_none() && lo.is_finite() && hi.is_finite() {
                 q0[j.idx_q] = 0.5 * (lo + hi);
             }
@@ -261,7 +261,7 @@ fn passive_corpus_robots_integrate_stably_at_one_millisecond() {
             dt: 1e-3,
             ..Default::default()
         };
-        let mut sim = Simulation::new(model, options, q0, vec![0.0; model.nv]).unwrap();
+        let mut sim = Simulation::new(model, options, q0, vec![0.0; model.nv()]).unwrap();
         let mut energies = Vec::new();
         let mut outcome = Ok(());
         for k in 0..2000 {

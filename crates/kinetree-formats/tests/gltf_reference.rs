@@ -304,7 +304,7 @@ fn a_gltf_skeleton_is_a_model() {
             let clip = g.clip(&skel, a, 30.0).unwrap();
             assert!((clip.duration() - g.animations[a].duration()).abs() < 1.0 / 30.0 + 1e-9);
         }
-        assert!(model.nq > 0, "{file}: animated nodes are joints");
+        assert!(model.nq() > 0, "{file}: animated nodes are joints");
     }
 }
 

@@ -38,11 +38,11 @@ fn error(text: &str) -> (Option<u32>, String) {
 fn a_good_file_reads_with_warnings() {
     let loaded = parse_mjcf(GOOD, &no_includes).unwrap();
     let m = &loaded.model;
-    assert_eq!((m.nq, m.nv), (2, 2));
+    assert_eq!((m.nq(), m.nv()), (2, 2));
     // The wrist class turns the elbow about x; armature comes from the main class.
     let elbow = m.joint_id("elbow").unwrap();
-    assert_eq!(m.joints[elbow].axis.0, [1.0, 0.0, 0.0]);
-    assert_eq!(m.armature, vec![0.1, 0.1]);
+    assert_eq!(m.joints()[elbow].axis.0, [1.0, 0.0, 0.0]);
+    assert_eq!(m.armature(), vec![0.1, 0.1]);
     assert!(m.frame_id("tip").is_some());
     assert!(loaded
         .warnings

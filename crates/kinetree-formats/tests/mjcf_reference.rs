@@ -76,12 +76,12 @@ fn check(root: &std::path::Path, files: &[&str]) {
         ))
         .unwrap();
         assert_eq!(
-            model.nq as u64,
+            model.nq() as u64,
             reference["nq"].as_u64().unwrap(),
             "{file} nq"
         );
         assert_eq!(
-            model.nv as u64,
+            model.nv() as u64,
             reference["nv"].as_u64().unwrap(),
             "{file} nv"
         );
@@ -100,7 +100,7 @@ fn check(root: &std::path::Path, files: &[&str]) {
             for (body, pose) in sample["frames"].as_object().unwrap() {
                 let f = model
                     .frame_id(body)
-                    .filter(|&f| model.frames[f].kind == FrameKind::Body)
+                    .filter(|&f| model.frames()[f].kind == FrameKind::Body)
                     .unwrap_or_else(|| panic!("{file}: no body `{body}`"));
                 poses += 1;
                 let got = &data.world_from_frame[f];

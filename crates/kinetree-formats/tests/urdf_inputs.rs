@@ -50,15 +50,15 @@ fn a_good_file_loads_with_its_values() {
     let m = parse_urdf(&with_joint(GOOD_JOINT), &UrdfOptions::default())
         .unwrap()
         .model;
-    assert_eq!((m.nq, m.nv), (1, 1));
-    assert_eq!(m.joints[1].kind, JointKind::Revolute);
-    assert_eq!(m.joints[1].axis, Vec3::Z);
+    assert_eq!((m.nq(), m.nv()), (1, 1));
+    assert_eq!(m.joints()[1].kind, JointKind::Revolute);
+    assert_eq!(m.joints()[1].axis, Vec3::Z);
     assert_eq!(
         (
-            m.lower[0],
-            m.upper[0],
-            m.velocity_limit[0],
-            m.effort_limit[0]
+            m.lower()[0],
+            m.upper()[0],
+            m.velocity_limit()[0],
+            m.effort_limit()[0]
         ),
         (-1.0, 1.0, 2.0, 5.0)
     );
@@ -70,8 +70,8 @@ fn a_good_file_loads_with_its_values() {
     )
     .unwrap()
     .model;
-    assert_eq!((f.nq, f.nv), (8, 7));
-    assert_eq!(f.joints[1].name, "root_joint");
+    assert_eq!((f.nq(), f.nv()), (8, 7));
+    assert_eq!(f.joints()[1].name, "root_joint");
 }
 
 #[test]
@@ -92,7 +92,7 @@ fn attributes_in_any_order_tags_across_lines_and_comments() {
   </joint>
 </robot>"#;
     let m = parse_urdf(text, &UrdfOptions::default()).unwrap().model;
-    let j = &m.joints[1];
+    let j = &m.joints()[1];
     assert_eq!(j.kind, JointKind::Prismatic);
     assert_eq!(j.axis, Vec3::Y);
     assert_eq!((j.damping, j.friction), (0.7, 0.1));
@@ -116,7 +116,7 @@ fn every_joint_type_is_read() {
         let m = parse_urdf(&with_joint(&j), &UrdfOptions::default())
             .unwrap()
             .model;
-        assert_eq!((m.nq, m.nv), (nq, nv), "{ty}");
+        assert_eq!((m.nq(), m.nv()), (nq, nv), "{ty}");
     }
 }
 
@@ -314,8 +314,8 @@ fn a_mimic_of_a_missing_joint_warns_and_leaves_the_joint_independent() {
     let loaded = parse_urdf(&text, &UrdfOptions::default()).unwrap();
     let model = &loaded.model;
     let j = model.joint_id("j").unwrap();
-    assert!(model.joints[j].mimic.is_none());
-    assert_eq!(model.nq, 1, "j has its own value");
+    assert!(model.joints()[j].mimic.is_none());
+    assert_eq!(model.nq(), 1, "j has its own value");
     let w: Vec<_> = loaded
         .warnings
         .iter()
@@ -333,7 +333,7 @@ fn mimic_chains_resolve_to_the_first_source() {
          <joint name=\"j2\" type=\"continuous\"><parent link=\"b\"/><child link=\"c\"/><mimic joint=\"j1\" multiplier=\"2\" offset=\"1\"/></joint>\n\
          <joint name=\"j3\" type=\"continuous\"><parent link=\"c\"/><child link=\"d\"/><mimic joint=\"j2\" multiplier=\"3\" offset=\"0.5\"/></joint>\n</robot>";
     let m = parse_urdf(text, &UrdfOptions::default()).unwrap().model;
-    let mm = m.joints[3].mimic.unwrap();
+    let mm = m.joints()[3].mimic.unwrap();
     assert_eq!(mm.source, 1);
     // j3 = 3 (2 j1 + 1) + 0.5 = 6 j1 + 3.5
     assert_eq!((mm.multiplier, mm.offset), (6.0, 3.5));

@@ -31,7 +31,7 @@ fn animation(c: &mut Criterion) {
     // A smooth motion: 2000 frames at 120 fps wandering around the neutral pose.
     let mut frames = Vec::new();
     let mut q = configuration::neutral(&model);
-    let mut v = vec![0.0; model.nv];
+    let mut v = vec![0.0; model.nv()];
     let mut next = q.clone();
     for _ in 0..2000 {
         for x in v.iter_mut() {

@@ -19,8 +19,10 @@ fn contact(c: &mut Criterion) {
         .build()
         .expect("valid");
     // As `kinetree simulate` does for models without joint damping.
-    for j in model.joints.iter_mut().skip(2) {
-        j.damping = 0.05;
+    for j in 2..model.njoints() {
+        model
+            .set_damping_friction(j, 0.05, 0.0)
+            .expect("valid damping");
     }
     let geometry = bone_capsules(&model, 0.15).expect("capsules");
     let mut q = configuration::neutral(&model);
@@ -35,7 +37,7 @@ fn contact(c: &mut Criterion) {
             &model,
             SimulationOptions::semi_implicit_euler(dt),
             q.clone(),
-            vec![0.0; model.nv],
+            vec![0.0; model.nv()],
         )
         .and_then(|s| s.with_contacts(geometry.clone(), vec![Obstacle::GROUND], options))
         .expect("valid set-up");

@@ -21,7 +21,7 @@ fn kinematics(c: &mut Criterion) {
             .collect();
         let mut data = Data::new(&model);
         let ee = model.deepest_body_frame().expect("a body frame");
-        let mut jac = Jacobian::zeros(model.nv);
+        let mut jac = Jacobian::zeros(model.nv());
         let mut group = c.benchmark_group(name);
         let mut i = 0;
         let mut next = || {

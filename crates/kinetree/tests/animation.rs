@@ -57,7 +57,7 @@ fn keyed_clip(smoothness: Smoothness) -> (kinetree::Model, Clip, Vec<f64>) {
 }
 
 fn sample(model: &kinetree::Model, clip: &Clip, t: f64, interp: Interpolation) -> Vec<f64> {
-    let mut q = vec![0.0; model.nq];
+    let mut q = vec![0.0; model.nq()];
     clip.sample(model, t, interp, Wrap::Clamp, &mut q).unwrap();
     q
 }
@@ -66,7 +66,7 @@ fn sample(model: &kinetree::Model, clip: &Clip, t: f64, interp: Interpolation) -
 fn interpolation_hits_the_keys() {
     let (model, clip, times) = keyed_clip(Smoothness::C1);
     let track = &clip.tracks()[0];
-    let elbow = model.joints[model.joint_id("left_elbow").unwrap()].idx_q;
+    let elbow = model.joints()[model.joint_id("left_elbow").unwrap()].idx_q;
     for interp in [
         Interpolation::Step,
         Interpolation::Linear,
@@ -90,7 +90,7 @@ fn interpolation_hits_the_keys() {
         sample(&model, &clip, 9.0, Interpolation::Cubic)[elbow],
         -0.8
     );
-    let mut q = vec![0.0; model.nq];
+    let mut q = vec![0.0; model.nq()];
     clip.sample(&model, 2.3, Interpolation::Linear, Wrap::Loop, &mut q)
         .unwrap();
     assert!((q[elbow] - (-0.1 + (-1.1) * 1.0)).abs() < 1e-12);
@@ -99,8 +99,8 @@ fn interpolation_hits_the_keys() {
 /// Left and right derivatives of joint values (numbers) and angular velocity
 /// (the shoulder's quaternion) at time `t`, by one-sided differences.
 fn one_sided(clip: &Clip, model: &kinetree::Model, t: f64, h: f64, order: u32) -> [[f64; 4]; 2] {
-    let elbow = model.joints[model.joint_id("left_elbow").unwrap()].idx_q;
-    let sh = model.joints[model.joint_id("left_shoulder").unwrap()].idx_q;
+    let elbow = model.joints()[model.joint_id("left_elbow").unwrap()].idx_q;
+    let sh = model.joints()[model.joint_id("left_shoulder").unwrap()].idx_q;
     let at = |t: f64| sample(model, clip, t, Interpolation::Cubic);
     let rot = |a: &[f64], b: &[f64]| {
         let qa = Quat([a[sh], a[sh + 1], a[sh + 2], a[sh + 3]]);
@@ -138,7 +138,7 @@ fn cubic_curves_are_c1_at_interior_keys() {
         }
     }
     // Linear interpolation is not: the same measurement sees its corner.
-    let elbow = model.joints[model.joint_id("left_elbow").unwrap()].idx_q;
+    let elbow = model.joints()[model.joint_id("left_elbow").unwrap()].idx_q;
     let h = 1e-6;
     let at = |t: f64| sample(&model, &clip, t, Interpolation::Linear)[elbow];
     let (l, r) = ((at(0.3) - at(0.3 - h)) / h, (at(0.3 + h) - at(0.3)) / h);
@@ -206,11 +206,11 @@ fn blends_layers_and_warps() {
     let mut rng = Rng::new(3);
     let a = configuration::random(&model, &mut rng);
     let b = configuration::random(&model, &mut rng);
-    let mut out = vec![0.0; model.nq];
+    let mut out = vec![0.0; model.nq()];
     blend(&model, &a, &b, 0.0, None, &mut out).unwrap();
     assert!(out.iter().zip(&a).all(|(x, y)| (x - y).abs() < 1e-12));
     blend(&model, &a, &b, 1.0, None, &mut out).unwrap();
-    let mut v = vec![0.0; model.nv];
+    let mut v = vec![0.0; model.nv()];
     configuration::difference(&model, &b, &out, &mut v).unwrap();
     assert!(v.iter().all(|x| x.abs() < 1e-9));
     // A mask of zero on one joint keeps it as in `a`.
@@ -218,14 +218,14 @@ fn blends_layers_and_warps() {
     let mut mask = vec![1.0; model.njoints()];
     mask[elbow] = 0.0;
     blend(&model, &a, &b, 0.6, Some(&mask), &mut out).unwrap();
-    let e = model.joints[elbow].idx_q;
+    let e = model.joints()[elbow].idx_q;
     assert_eq!(out[e], a[e]);
     // Half way between: equal distances to both ends.
     blend(&model, &a, &b, 0.5, None, &mut out).unwrap();
-    let (mut da, mut db) = (vec![0.0; model.nv], vec![0.0; model.nv]);
+    let (mut da, mut db) = (vec![0.0; model.nv()], vec![0.0; model.nv()]);
     configuration::difference(&model, &a, &out, &mut da).unwrap();
     configuration::difference(&model, &out, &b, &mut db).unwrap();
-    let shoulder = model.joints[model.joint_id("left_shoulder").unwrap()].idx_v;
+    let shoulder = model.joints()[model.joint_id("left_shoulder").unwrap()].idx_v;
     for k in shoulder..shoulder + 3 {
         assert!((da[k] - db[k]).abs() < 1e-9);
     }
@@ -324,7 +324,7 @@ fn a_planted_foot_stays_put_while_the_body_moves() {
     assert_eq!(solved.reports.len(), 31);
     let size = 1.7; // the humanoid's height (m)
     let planted = data.world_from_frame[left_foot].translation;
-    let mut q = vec![0.0; model.nq];
+    let mut q = vec![0.0; model.nq()];
     let mut moved: f64 = 0.0;
     for (t, report) in solved.times.iter().zip(&solved.reports) {
         assert!(report.converged, "t {t}: {:?}", report.status);
@@ -352,23 +352,23 @@ fn example_based_ik_looks_like_its_examples() {
     // Examples: a style (arm raised sideways, elbow bent) with small variations.
     let style = {
         let mut q = configuration::neutral(&model);
-        let s = model.joints[model.joint_id("left_shoulder").unwrap()].idx_q;
+        let s = model.joints()[model.joint_id("left_shoulder").unwrap()].idx_q;
         let r = Quat::exp(Vec3::new(0.9, 0.2, 0.0));
         q[s..s + 4].copy_from_slice(&r.0);
-        let e = model.joints[model.joint_id("left_elbow").unwrap()].idx_q;
+        let e = model.joints()[model.joint_id("left_elbow").unwrap()].idx_q;
         q[e] = -1.2;
         q
     };
     let mut poses = Vec::new();
     for _ in 0..60 {
-        let v: Vec<f64> = (0..model.nv)
+        let v: Vec<f64> = (0..model.nv())
             .map(|k| if k < 6 { 0.0 } else { rng.uniform(-0.25, 0.25) })
             .collect();
-        let mut q = vec![0.0; model.nq];
+        let mut q = vec![0.0; model.nq()];
         configuration::integrate(&model, &style, &v, &mut q).unwrap();
         configuration::normalize(&model, &mut q).unwrap();
-        let e = model.joints[model.joint_id("left_elbow").unwrap()].idx_q;
-        q[e] = q[e].clamp(model.lower[e], model.upper[e]);
+        let e = model.joints()[model.joint_id("left_elbow").unwrap()].idx_q;
+        q[e] = q[e].clamp(model.lower()[e], model.upper()[e]);
         poses.extend_from_slice(&q);
     }
     let examples = ExamplePoses::new(&model, vec![hand], poses).unwrap();
@@ -385,7 +385,7 @@ fn example_based_ik_looks_like_its_examples() {
     for k in 0..10 {
         // A target near (not at) an example's hand.
         let mut q = examples.pose(k * 5).to_vec();
-        let s = model.joints[model.joint_id("left_wrist").unwrap()].idx_q;
+        let s = model.joints()[model.joint_id("left_wrist").unwrap()].idx_q;
         q[s..s + 4].copy_from_slice(&rng.unit_quaternion().0);
         frames_forward_kinematics(&model, &mut data, &q).unwrap();
         let target = data.world_from_frame[hand].translation + Vec3::new(0.02, -0.01, 0.015);
@@ -462,7 +462,7 @@ fn frame_rows_play_like_tracks() {
     let mut q = configuration::neutral(&model);
     let mut next = q.clone();
     for _ in 0..50 {
-        let v: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-0.3, 0.3)).collect();
+        let v: Vec<f64> = (0..model.nv()).map(|_| rng.uniform(-0.3, 0.3)).collect();
         configuration::integrate(&model, &q, &v, &mut next).unwrap();
         q.copy_from_slice(&next);
         frames.extend_from_slice(&q);
@@ -475,7 +475,7 @@ fn frame_rows_play_like_tracks() {
         rows.tracks().to_vec(),
     )
     .unwrap();
-    let (mut a, mut b) = (vec![0.0; model.nq], vec![0.0; model.nq]);
+    let (mut a, mut b) = (vec![0.0; model.nq()], vec![0.0; model.nq()]);
     for _ in 0..500 {
         let t = rng.uniform(0.0, 3.0);
         for interp in [Interpolation::Step, Interpolation::Linear] {

@@ -391,8 +391,8 @@ fn the_built_in_humanoid_dropped_from_20_cm_settles() {
     use kinetree::collision::bone_capsules;
     use kinetree::model::{builtin, configuration};
     let mut model = builtin::builder("humanoid").unwrap().build().unwrap();
-    for j in model.joints.iter_mut().skip(2) {
-        j.damping = 0.05;
+    for j in 2..model.njoints() {
+        model.set_damping_friction(j, 0.05, 0.0).unwrap();
     }
     let geometry = bone_capsules(&model, 0.15).unwrap();
     let mut q = configuration::neutral(&model);
@@ -408,7 +408,7 @@ fn the_built_in_humanoid_dropped_from_20_cm_settles() {
             &model,
             SimulationOptions::semi_implicit_euler(dt),
             q.clone(),
-            vec![0.0; model.nv],
+            vec![0.0; model.nv()],
         )
         .and_then(|s| s.with_contacts(geometry.clone(), vec![Obstacle::GROUND], options))
         .unwrap();

@@ -16,7 +16,7 @@ use kinetree::dynamics::{
     momentum, nonlinear_effects, potential_energy, rnea, DynamicsError,
 };
 use kinetree::kinematics::center_of_mass;
-use kinetree::math::Vec3;
+use kinetree::math::{Real, Vec3};
 use kinetree::model::{builtin, configuration, JointKind, JointSpec, ModelBuilder};
 use kinetree::random::Rng;
 use kinetree::spatial::{Force, Inertia, Pose};
@@ -34,7 +34,7 @@ fn max_diff(a: &[f64], b: &[f64]) -> f64 {
 fn rnea_crba_and_aba_agree() {
     for seed in 0..40 {
         let model = random_model(300 + seed, 12, seed % 2 == 1);
-        let nv = model.nv;
+        let nv = model.nv();
         let mut data = Data::new(&model);
         let mut rng = Rng::new(seed);
         let q = configuration::random(&model, &mut rng);
@@ -94,8 +94,8 @@ fn external_forces_enter_rnea_and_aba_alike() {
     let mut data = Data::new(&model);
     let mut rng = Rng::new(4);
     let q = configuration::random(&model, &mut rng);
-    let v = random_vector(&mut rng, model.nv);
-    let a = random_vector(&mut rng, model.nv);
+    let v = random_vector(&mut rng, model.nv());
+    let a = random_vector(&mut rng, model.nv());
     let ext: Vec<Force> = (0..model.njoints())
         .map(|_| {
             Force::new(
@@ -125,8 +125,8 @@ fn center_of_mass_jacobian_matches_finite_differences_and_momentum() {
     let mut data = Data::new(&model);
     let mut rng = Rng::new(8);
     let q = configuration::random(&model, &mut rng);
-    let v = random_vector(&mut rng, model.nv);
-    let mut jc = vec![Vec3::ZERO; model.nv];
+    let v = random_vector(&mut rng, model.nv());
+    let mut jc = vec![Vec3::ZERO; model.nv()];
     center_of_mass_jacobian(&model, &mut data, &q, &mut jc).unwrap();
     let eps = 1e-6;
     let (mut qp, mut qm) = (q.clone(), q.clone());
@@ -257,7 +257,7 @@ fn a_falling_humanoid_accelerates_its_center_of_mass_at_g() {
         joint_friction: false,
         joint_limits: false,
     };
-    let mut sim = Simulation::new(&model, options, q, vec![0.0; model.nv]).unwrap();
+    let mut sim = Simulation::new(&model, options, q, vec![0.0; model.nv()]).unwrap();
     for _ in 0..500 {
         sim.step(&mut Passive).unwrap();
     }
@@ -266,7 +266,7 @@ fn a_falling_humanoid_accelerates_its_center_of_mass_at_g() {
     let expected = c0 + Vec3::new(0.0, 0.0, -0.5 * 9.81 * t * t);
     assert!(c.max_abs_diff(expected) < 1e-6, "{c:?} vs {expected:?}");
     // Quaternions stayed unit.
-    for j in &model.joints[1..] {
+    for j in &model.joints()[1..] {
         let at = match j.kind {
             JointKind::Floating => j.idx_q + 3,
             JointKind::Spherical => j.idx_q,
@@ -433,7 +433,7 @@ fn a_data_of_another_model_is_an_error_not_a_panic() {
     let large = builtin::arm6();
     let mut data = Data::new(&small);
     let q = kinetree::model::configuration::neutral(&large);
-    let v = vec![0.0; large.nv];
+    let v = vec![0.0; large.nv()];
     let e = forward_kinematics(&large, &mut data, &q).unwrap_err();
     assert_eq!(
         (e.what, e.expected, e.got),
@@ -441,7 +441,7 @@ fn a_data_of_another_model_is_an_error_not_a_panic() {
     );
     assert!(frames_forward_kinematics(&large, &mut data, &q).is_err());
     assert!(compute_joint_jacobians(&large, &mut data, &q).is_err());
-    let mut jac = Jacobian::zeros(large.nv);
+    let mut jac = Jacobian::zeros(large.nv());
     let tool = large.frame_id("tool0").unwrap();
     assert!(frame_jacobian(&large, &mut data, &q, tool, Reference::World, &mut jac).is_err());
     assert!(center_of_mass(&large, &mut data, &q).is_err());
@@ -456,4 +456,74 @@ fn a_data_of_another_model_is_an_error_not_a_panic() {
     let q_small = kinetree::model::configuration::neutral(&small);
     assert!(forward_kinematics(&small, &mut big, &q_small).is_err());
     assert!(forward_kinematics(&small, &mut data, &q_small).is_ok());
+}
+
+/// Changes made through the model's API (an inertia, armature) reach every
+/// algorithm: RNEA, CRBA and ABA stay consistent, and the torques change.
+/// Bad values are refused and leave the model as it was.
+#[test]
+fn inertias_changed_through_the_api_keep_rnea_crba_and_aba_consistent() {
+    use kinetree::math::Mat3;
+    for seed in 0..10 {
+        let mut model = random_model(700 + seed, 8, seed % 2 == 1);
+        let nv = model.nv();
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(seed);
+        let q = configuration::random(&model, &mut rng);
+        let v = random_vector(&mut rng, nv);
+        let a = random_vector(&mut rng, nv);
+        let before = rnea(&model, &mut data, &q, &v, &a, None).unwrap().to_vec();
+        let joint = 1 + (seed as usize) % (model.njoints() - 1);
+        let heavy = Inertia::new(
+            3.5,
+            Vec3::new(0.1, -0.05, 0.2),
+            Mat3([[0.2, 0.01, 0.0], [0.01, 0.3, 0.02], [0.0, 0.02, 0.25]]),
+        );
+        model.set_inertia(joint, heavy).unwrap();
+        let j = &model.joints()[joint];
+        let (iv, jnv) = (j.idx_v, j.nv);
+        model.set_armature(joint, &vec![0.05; jnv]).unwrap();
+        assert_eq!(model.inertias()[joint], heavy);
+        assert_eq!(model.armature()[iv], 0.05);
+        let tau = rnea(&model, &mut data, &q, &v, &a, None).unwrap().to_vec();
+        assert!(
+            max_diff(&tau, &before) > 1e-3,
+            "seed {seed}: the heavier body changes the torques"
+        );
+        let nle = nonlinear_effects(&model, &mut data, &q, &v)
+            .unwrap()
+            .to_vec();
+        let m = crba(&model, &mut data, &q).unwrap().to_vec();
+        let ma: Vec<f64> = (0..nv)
+            .map(|r| (0..nv).map(|c| m[r * nv + c] * a[c]).sum::<f64>() + nle[r])
+            .collect();
+        let scale = 1.0 + tau.iter().fold(0.0f64, |x, y| x.max(y.abs()));
+        assert!(
+            max_diff(&ma, &tau) < 1e-9 * scale,
+            "seed {seed}: M a + c = rnea"
+        );
+        let back = aba(&model, &mut data, &q, &v, &tau, None).unwrap().to_vec();
+        assert!(max_diff(&back, &a) < 1e-8, "seed {seed}: aba(rnea(a)) = a");
+        let ke = kinetic_energy(&model, &mut data, &q, &v).unwrap();
+        let vmv: f64 = (0..nv)
+            .map(|r| (0..nv).map(|c| v[r] * m[r * nv + c] * v[c]).sum::<f64>())
+            .sum();
+        // The kinetic energy sees the body, not the rotors' armature.
+        let arm: f64 = (iv..iv + jnv).map(|k| 0.05 * v[k] * v[k]).sum();
+        assert!((ke - 0.5 * (vmv - arm)).abs() < 1e-9 * (1.0 + ke));
+    }
+    let mut model = builtin::planar2();
+    let unchanged = model.inertias().to_vec();
+    let negative = Inertia::new(-1.0, Vec3::ZERO, kinetree::math::Mat3::IDENTITY);
+    let e = model.set_inertia(1, negative).unwrap_err();
+    assert!(e.to_string().contains("non-negative mass"), "{e}");
+    assert!(model.set_inertia(9, negative).is_err());
+    assert!(model.set_position_limits(1, &[1.0], &[-1.0]).is_err());
+    assert!(model.set_position_limits(1, &[0.0, 1.0], &[1.0]).is_err());
+    assert!(model.set_armature(0, &[]).is_err());
+    assert!(model.set_damping_friction(1, Real::NAN, 0.0).is_err());
+    assert!(model
+        .set_gravity(Vec3::new(0.0, 0.0, Real::INFINITY))
+        .is_err());
+    assert_eq!(model.inertias(), &unchanged[..]);
 }

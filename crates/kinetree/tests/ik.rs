@@ -154,8 +154,7 @@ fn unreachable_targets_return_the_closest_configuration() {
         GoalKind::Position,
     )];
     let mut limited = planar.clone();
-    limited.lower[1] = -1.0;
-    limited.upper[1] = 1.0;
+    limited.set_position_limits(2, &[-1.0], &[1.0]).unwrap();
     let r = IkSolver::new(&limited).solve(&goals, &[0.0, 0.0], &budgeted());
     check_report(&limited, &goals, &r);
     assert!(!r.converged && r.position_error > 0.1);
@@ -183,7 +182,7 @@ fn invalid_goals_are_reported_not_solved() {
         &budgeted(),
     );
     assert!(matches!(r.status, IkStatus::InvalidInput(_)));
-    assert_eq!(r.q.len(), model.nq);
+    assert_eq!(r.q.len(), model.nq());
     let r = solver.solve(
         &[Goal::new(999, Pose::IDENTITY, GoalKind::Pose)],
         &seed,
@@ -374,7 +373,7 @@ fn several_effectors_on_a_tree() {
         ("left_elbow", -0.3),
         ("right_elbow", -0.3),
     ] {
-        q[model.joints[model.joint_id(joint).unwrap()].idx_q] = value;
+        q[model.joints()[model.joint_id(joint).unwrap()].idx_q] = value;
     }
     frames_forward_kinematics(&model, &mut data, &q).unwrap();
     let at = |f: usize| data.world_from_frame[f].translation;
@@ -639,7 +638,7 @@ fn two_bone_and_the_numerical_solver_agree_on_a_leg() {
         // bends the same amount (the distance hip–ankle fixes it; the swing is free).
         if closed.reached {
             assert!(numeric.converged, "{:?}", numeric.status);
-            let bend = |x: &[f64]| x[model.joints[knee].idx_q].abs();
+            let bend = |x: &[f64]| x[model.joints()[knee].idx_q].abs();
             assert!(
                 (bend(&closed.q) - bend(&numeric.q)).abs() < 1e-3,
                 "{} vs {}",

@@ -29,11 +29,11 @@ fn jacobians_match_finite_differences_of_fk() {
         let mut data = Data::new(&model);
         let mut rng = Rng::new(1000 + seed);
         let q = configuration::random(&model, &mut rng);
-        let mut jac = Jacobian::zeros(model.nv);
-        let mut jac_world = Jacobian::zeros(model.nv);
-        let mut jac_local = Jacobian::zeros(model.nv);
+        let mut jac = Jacobian::zeros(model.nv());
+        let mut jac_world = Jacobian::zeros(model.nv());
+        let mut jac_local = Jacobian::zeros(model.nv());
         let (mut qp, mut qm) = (q.clone(), q.clone());
-        for frame in 0..model.frames.len() {
+        for frame in 0..model.frames().len() {
             frame_jacobian(
                 &model,
                 &mut data,
@@ -63,8 +63,8 @@ fn jacobians_match_finite_differences_of_fk() {
             .unwrap();
             frames_forward_kinematics(&model, &mut data, &q).unwrap();
             let pose = data.world_from_frame[frame];
-            for k in 0..model.nv {
-                let mut dv = vec![0.0; model.nv];
+            for k in 0..model.nv() {
+                let mut dv = vec![0.0; model.nv()];
                 dv[k] = eps;
                 configuration::integrate(&model, &q, &dv, &mut qp).unwrap();
                 dv[k] = -eps;
@@ -83,7 +83,7 @@ fn jacobians_match_finite_differences_of_fk() {
                 assert!(
                     jl.max_abs_diff(lin) < 1e-6 && ja.max_abs_diff(ang) < 1e-6,
                     "seed {seed} frame {} column {k}: jacobian {col:?}, finite differences {lin:?} {ang:?}",
-                    model.frames[frame].name
+                    model.frames()[frame].name
                 );
                 // World: the same motion seen at the world origin.
                 let w = jac_world.cols[k];
@@ -106,13 +106,13 @@ fn joint_jacobians_agree_with_frame_jacobians() {
         let model = random_model(50 + seed, 10, true);
         let mut data = Data::new(&model);
         let q = configuration::random(&model, &mut Rng::new(seed));
-        let mut jac = Jacobian::zeros(model.nv);
-        for frame in 0..model.frames.len() {
+        let mut jac = Jacobian::zeros(model.nv());
+        for frame in 0..model.frames().len() {
             frame_jacobian(&model, &mut data, &q, frame, Reference::World, &mut jac).unwrap();
             compute_joint_jacobians(&model, &mut data, &q).unwrap();
-            let support = model.support(model.frames[frame].parent_joint);
+            let support = model.support(model.frames()[frame].parent_joint);
             for &j in support {
-                let jt = &model.joints[j];
+                let jt = &model.joints()[j];
                 for k in jt.idx_v..jt.idx_v + jt.nv {
                     for r in 0..6 {
                         assert!((jac.get(r, k) - data.joint_jacobians.get(r, k)).abs() < 1e-12);
@@ -124,7 +124,7 @@ fn joint_jacobians_agree_with_frame_jacobians() {
 }
 
 fn assert_same_configuration(model: &Model, a: &[f64], b: &[f64], tol: f64, what: &str) {
-    let mut d = vec![0.0; model.nv];
+    let mut d = vec![0.0; model.nv()];
     configuration::difference(model, a, b, &mut d).unwrap();
     let err = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     assert!(err < tol, "{what}: configurations differ by {err}");
@@ -137,9 +137,9 @@ fn integrate_and_difference_round_trip() {
         let mut rng = Rng::new(seed);
         let q0 = configuration::random(&model, &mut rng);
         let q1 = configuration::random(&model, &mut rng);
-        let mut v = vec![0.0; model.nv];
+        let mut v = vec![0.0; model.nv()];
         configuration::difference(&model, &q0, &q1, &mut v).unwrap();
-        let mut q = vec![0.0; model.nq];
+        let mut q = vec![0.0; model.nq()];
         configuration::integrate(&model, &q0, &v, &mut q).unwrap();
         assert_same_configuration(&model, &q, &q1, 1e-9, "integrate(q0, q1 ⊖ q0) = q1");
         // FK agrees too (the stricter check: it sees the rotation, not the chart).
@@ -152,7 +152,7 @@ fn integrate_and_difference_round_trip() {
             assert!(a.rotation.max_abs_diff(&b.rotation) < 1e-9);
         }
         // difference(q, integrate(q, v)) = v for small enough v.
-        let small: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-0.5, 0.5)).collect();
+        let small: Vec<f64> = (0..model.nv()).map(|_| rng.uniform(-0.5, 0.5)).collect();
         configuration::integrate(&model, &q0, &small, &mut q).unwrap();
         configuration::difference(&model, &q0, &q, &mut v).unwrap();
         for (a, b) in v.iter().zip(&small) {
@@ -164,7 +164,7 @@ fn integrate_and_difference_round_trip() {
         assert_same_configuration(&model, &start, &q0, 1e-12, "interpolate at 0");
         assert_same_configuration(&model, &end, &q1, 1e-9, "interpolate at 1");
         // Quaternions stay unit.
-        for j in &model.joints[1..] {
+        for j in &model.joints()[1..] {
             let at = match j.kind {
                 JointKind::Spherical => j.idx_q,
                 JointKind::Floating => j.idx_q + 3,
@@ -192,15 +192,15 @@ fn random_configurations_are_within_limits_and_reproducible() {
 fn mimic_joints_follow_their_source() {
     let model = random_model(11, 9, false);
     let (id, m) = model
-        .joints
+        .joints()
         .iter()
         .enumerate()
         .find_map(|(i, j)| j.mimic.map(|m| (i, m)))
         .expect("the random model has a mimic joint");
-    assert_eq!(model.dof(), model.nv - 1);
+    assert_eq!(model.dof(), model.nv() - 1);
     let q = configuration::random(&model, &mut Rng::new(5));
-    let src = q[model.joints[m.source].idx_q];
-    assert!((q[model.joints[id].idx_q] - (-1.5 * src + 0.2)).abs() < 1e-15);
+    let src = q[model.joints()[m.source].idx_q];
+    assert!((q[model.joints()[id].idx_q] - (-1.5 * src + 0.2)).abs() < 1e-15);
 }
 
 #[test]
@@ -224,7 +224,7 @@ fn center_of_mass_is_the_mass_weighted_mean() {
     // Recompute link by link from the frames: each link's own inertia is not
     // kept, so check against the joint bodies, which the links were merged into.
     let mut sum = Vec3::ZERO;
-    for (i, inertia) in model.inertias.iter().enumerate().skip(1) {
+    for (i, inertia) in model.inertias().iter().enumerate().skip(1) {
         sum += data.world_from_joint[i]
             .transform_point(inertia.com)
             .scale(inertia.mass);

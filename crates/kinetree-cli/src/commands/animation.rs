@@ -112,7 +112,7 @@ pub fn run_sample(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         }
     }
     let mut data = Data::new(&skel.model);
-    let mut q = vec![0.0; skel.model.nq];
+    let mut q = vec![0.0; skel.model.nq()];
     let mut frames = Vec::with_capacity(at.len());
     for (frame, t) in at {
         clip.sample(&skel.model, t, interp, wrap, &mut q)
@@ -211,7 +211,7 @@ pub fn run_convert(m: &ArgMatches) -> anyhow::Result<ExitCode> {
 
 /// A joint's key value: a number for one-value joints, an array of `nq` otherwise.
 fn key_values(model: &Model, joint: usize, v: &Value, at: &str) -> anyhow::Result<Vec<Real>> {
-    let j = &model.joints[joint];
+    let j = &model.joints()[joint];
     let values: Vec<Real> = match v {
         Value::Number(n) => vec![n.as_f64().unwrap_or(Real::NAN)],
         Value::Array(a) => a.iter().map(|x| x.as_f64().unwrap_or(Real::NAN)).collect(),
@@ -295,7 +295,7 @@ pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         let at = ctx(format!("joints.{name}"));
         let id = model
             .joint_id(name)
-            .filter(|&i| i > 0 && model.joints[i].kind != JointKind::Fixed)
+            .filter(|&i| i > 0 && model.joints()[i].kind != JointKind::Fixed)
             .ok_or_else(|| anyhow!("{at}: the model has no moving joint `{name}`"))?;
         let list: Vec<JointKeyInput> =
             kinetree_formats::input::from_value(list).map_err(|e| anyhow!("{at}: {e}"))?;

@@ -96,7 +96,7 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .collect();
     let mut random_v = || -> Vec<Vec<f64>> {
         (0..N)
-            .map(|_| (0..model.nv).map(|_| rng.uniform(-1.0, 1.0)).collect())
+            .map(|_| (0..model.nv()).map(|_| rng.uniform(-1.0, 1.0)).collect())
             .collect()
     };
     let (vs, accs, taus) = (random_v(), random_v(), random_v());
@@ -104,14 +104,14 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .deepest_body_frame()
         .ok_or_else(|| anyhow!("{}: the model has no link", src.label))?;
     let mut data = Data::new(model);
-    let mut jac = Jacobian::zeros(model.nv);
+    let mut jac = Jacobian::zeros(model.nv());
     outln!(
         "model {} nq={} nv={} frames={} ee={} depth={} iters={iters}",
         src.label,
-        model.nq,
-        model.nv,
-        model.frames.len(),
-        model.frames[ee].name,
+        model.nq(),
+        model.nv(),
+        model.frames().len(),
+        model.frames()[ee].name,
         model.frame_depth(ee)
     )?;
     // Sizes were checked when the configurations were drawn; errors cannot occur.
@@ -201,7 +201,7 @@ fn run_bvh(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let clip = bvh.clip(&skel).map_err(|e| anyhow!("{path}: {e}"))?;
     let model = &skel.model;
     let mut data = Data::new(model);
-    let mut q = vec![0.0; model.nq];
+    let mut q = vec![0.0; model.nq()];
     let iters = *m.get_one::<u32>("iters").unwrap_or(&20000) as usize;
     let mut rng = Rng::new(3);
     // Playback: times advancing at 90 Hz (between the file's frames), wrapping at the end.

@@ -45,7 +45,7 @@ fn answer(model: &Model, data: &mut Data, input: &DynamicsLine) -> Result<Value,
     let nle = nonlinear_effects(model, data, &q, &v).map_err(e)?.to_vec();
     let mass: Vec<Vec<f64>> = crba(model, data, &q)
         .map_err(e)?
-        .chunks(model.nv.max(1))
+        .chunks(model.nv().max(1))
         .map(<[f64]>::to_vec)
         .collect();
     let com = center_of_mass(model, data, &q).map_err(e)?;
@@ -58,7 +58,7 @@ fn answer(model: &Model, data: &mut Data, input: &DynamicsLine) -> Result<Value,
         "gravity_torque": v_to_json(model, &gravity),
         "nonlinear_effects": v_to_json(model, &nle),
         "aba": v_to_json(model, &accel),
-        "mass_matrix": if model.nv == 0 { json!([]) } else { json!(mass) },
+        "mass_matrix": if model.nv() == 0 { json!([]) } else { json!(mass) },
         "columns": model.v_labels(),
         "center_of_mass": com.0,
         "kinetic_energy": ke,

@@ -58,57 +58,57 @@ fn limit(x: f64) -> Value {
 /// The link a joint's child is: the body frame hanging from the joint's frame.
 fn child_link(model: &Model, joint: usize) -> Option<&str> {
     let jf = model
-        .frames
+        .frames()
         .iter()
         .position(|f| f.kind == FrameKind::Joint && f.parent_joint == joint)?;
     model
-        .frames
+        .frames()
         .iter()
         .find(|f| f.kind == FrameKind::Body && f.parent_frame == jf)
         .map(|f| f.name.as_str())
 }
 
 fn parent_link(model: &Model, frame: usize) -> Option<&str> {
-    let mut f = model.frames[frame].parent_frame;
+    let mut f = model.frames()[frame].parent_frame;
     // Walk up to the nearest body frame.
-    for _ in 0..model.frames.len() {
-        if model.frames[f].kind == FrameKind::Body {
-            return Some(&model.frames[f].name);
+    for _ in 0..model.frames().len() {
+        if model.frames()[f].kind == FrameKind::Body {
+            return Some(&model.frames()[f].name);
         }
-        if model.frames[f].parent_frame == f {
+        if model.frames()[f].parent_frame == f {
             return None;
         }
-        f = model.frames[f].parent_frame;
+        f = model.frames()[f].parent_frame;
     }
     None
 }
 
 fn info_json(src: &Source) -> Value {
     let model = &src.model;
-    let joints: Vec<Value> = model.joints[1..]
+    let joints: Vec<Value> = model.joints()[1..]
         .iter()
         .enumerate()
         .map(|(k, j)| {
             let id = k + 1;
             let jf = model
-                .frames
+                .frames()
                 .iter()
                 .position(|f| f.kind == FrameKind::Joint && f.parent_joint == id);
             json!({
                 "name": j.name,
                 "kind": j.kind.name(),
-                "parent_joint": model.joints[j.parent].name,
+                "parent_joint": model.joints()[j.parent].name,
                 "parent_link": jf.and_then(|f| parent_link(model, f)),
                 "child_link": child_link(model, id),
                 "axis": if j.kind.uses_axis() { json!(j.axis.0) } else { Value::Null },
                 "nq": j.nq,
                 "nv": j.nv,
-                "lower": (j.idx_q..j.idx_q + j.nq).map(|i| limit(model.lower[i])).collect::<Vec<_>>(),
-                "upper": (j.idx_q..j.idx_q + j.nq).map(|i| limit(model.upper[i])).collect::<Vec<_>>(),
-                "velocity_limit": (j.idx_v..j.idx_v + j.nv).map(|i| limit(model.velocity_limit[i])).collect::<Vec<_>>(),
-                "effort_limit": (j.idx_v..j.idx_v + j.nv).map(|i| limit(model.effort_limit[i])).collect::<Vec<_>>(),
+                "lower": (j.idx_q..j.idx_q + j.nq).map(|i| limit(model.lower()[i])).collect::<Vec<_>>(),
+                "upper": (j.idx_q..j.idx_q + j.nq).map(|i| limit(model.upper()[i])).collect::<Vec<_>>(),
+                "velocity_limit": (j.idx_v..j.idx_v + j.nv).map(|i| limit(model.velocity_limit()[i])).collect::<Vec<_>>(),
+                "effort_limit": (j.idx_v..j.idx_v + j.nv).map(|i| limit(model.effort_limit()[i])).collect::<Vec<_>>(),
                 "mimic": j.mimic.map(|mm| json!({
-                    "joint": model.joints[mm.source].name,
+                    "joint": model.joints()[mm.source].name,
                     "multiplier": mm.multiplier,
                     "offset": mm.offset,
                 })),
@@ -116,13 +116,13 @@ fn info_json(src: &Source) -> Value {
         })
         .collect();
     let fixed: Vec<Value> = model
-        .frames
+        .frames()
         .iter()
         .enumerate()
         .filter(|(_, f)| f.kind == FrameKind::FixedJoint)
         .map(|(i, f)| {
             let child = model
-                .frames
+                .frames()
                 .iter()
                 .find(|c| c.kind == FrameKind::Body && c.parent_frame == i)
                 .map(|c| c.name.clone());
@@ -130,23 +130,23 @@ fn info_json(src: &Source) -> Value {
         })
         .collect();
     let links: Vec<Value> = model
-        .frames
+        .frames()
         .iter()
         .enumerate()
         .filter(|(_, f)| f.kind == FrameKind::Body)
         .map(|(i, f)| {
             json!({
                 "name": f.name,
-                "parent_link": if model.frames[i].parent_frame == i { None } else { parent_link(model, i) },
-                "joint": model.joints[f.parent_joint].name,
+                "parent_link": if model.frames()[i].parent_frame == i { None } else { parent_link(model, i) },
+                "joint": model.joints()[f.parent_joint].name,
             })
         })
         .collect();
     json!({
-        "name": model.name,
+        "name": model.name(),
         "source": src.label,
-        "nq": model.nq,
-        "nv": model.nv,
+        "nq": model.nq(),
+        "nv": model.nv(),
         "dof": model.dof(),
         "total_mass": model.total_mass(),
         "base_mass": model.base_mass(),
@@ -171,12 +171,12 @@ fn fmt_limit(lo: f64, hi: f64) -> String {
 
 fn print_text(src: &Source, o: &mut String) {
     let model = &src.model;
-    let _ = writeln!(o, "model {} ({})", model.name, src.label);
+    let _ = writeln!(o, "model {} ({})", model.name(), src.label);
     let _ = writeln!(
         o,
         "nq {}  nv {}  DOF {}  total mass {:.4} kg (plus {:.4} kg welded to the world)",
-        model.nq,
-        model.nv,
+        model.nq(),
+        model.nv(),
         model.dof(),
         model.total_mass(),
         model.base_mass()
@@ -186,19 +186,19 @@ fn print_text(src: &Source, o: &mut String) {
         "joints ({} moving, {} fixed):",
         model.njoints() - 1,
         model
-            .frames
+            .frames()
             .iter()
             .filter(|f| f.kind == FrameKind::FixedJoint)
             .count()
     );
-    for (k, j) in model.joints.iter().enumerate().skip(1) {
+    for (k, j) in model.joints().iter().enumerate().skip(1) {
         let depth = model.support(k).len();
         let mut line = format!(
             "{:indent$}{} ({}, parent {})",
             "",
             j.name,
             j.kind.name(),
-            model.joints[j.parent].name,
+            model.joints()[j.parent].name,
             indent = 2 * depth
         );
         if j.kind.uses_axis() {
@@ -210,19 +210,21 @@ fn print_text(src: &Source, o: &mut String) {
         if j.nq == 1 {
             line += &format!(
                 " limits {}",
-                fmt_limit(model.lower[j.idx_q], model.upper[j.idx_q])
+                fmt_limit(model.lower()[j.idx_q], model.upper()[j.idx_q])
             );
         }
         if let Some(mm) = j.mimic {
             line += &format!(
                 " mimic {} × {} + {}",
-                mm.multiplier, model.joints[mm.source].name, mm.offset
+                mm.multiplier,
+                model.joints()[mm.source].name,
+                mm.offset
             );
         }
         let _ = writeln!(o, "{line}");
     }
     let links: Vec<&str> = model
-        .frames
+        .frames()
         .iter()
         .filter(|f| f.kind == FrameKind::Body)
         .map(|f| f.name.as_str())
@@ -283,8 +285,8 @@ fn print_bvh(bvh: &kinetree_formats::bvh::Bvh, src: &Source, o: &mut String) {
     let _ = writeln!(
         o,
         "as a model: nq {}  nv {}  ({} moving joints)",
-        src.model.nq,
-        src.model.nv,
+        src.model.nq(),
+        src.model.nv(),
         src.model.njoints() - 1
     );
     if !src.warnings.is_empty() {

@@ -32,7 +32,7 @@ pub fn run_fk(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         let q = q_from_json(model, input.q())?;
         frames_forward_kinematics(model, &mut data, &q).map_err(|e| e.to_string())?;
         let mut frames = Map::new();
-        for (f, pose) in model.frames.iter().zip(&data.world_from_frame) {
+        for (f, pose) in model.frames().iter().zip(&data.world_from_frame) {
             if f.kind == FrameKind::Body {
                 frames.insert(f.name.clone(), pose_to_json(pose));
             }
@@ -82,7 +82,7 @@ pub fn run_jacobian(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .unwrap_or(Reference::LocalWorldAligned);
     let columns = model.v_labels();
     let mut data = Data::new(model);
-    let mut jac = Jacobian::zeros(model.nv);
+    let mut jac = Jacobian::zeros(model.nv());
     for_each_input(m, q_flag(m)?, Some("--q"), |input: QLine| {
         let q = q_from_json(model, input.q())?;
         frame_jacobian(model, &mut data, &q, frame, reference, &mut jac)

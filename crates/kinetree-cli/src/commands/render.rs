@@ -179,7 +179,7 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
                 bail!("at most 64 frames in a strip, got {}", ts.len());
             }
             for t in ts {
-                let mut q = vec![0.0; model.nq];
+                let mut q = vec![0.0; model.nq()];
                 clip.sample(model, t, Interpolation::Linear, Wrap::Clamp, &mut q)
                     .map_err(|e| anyhow!("{e}"))?;
                 configurations.push((Some(t), q));
@@ -308,7 +308,7 @@ pub fn run_plot(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             ids.push((name, source::frame_named(model, spec, name)?));
         }
         let mut data = Data::new(model);
-        let mut q = vec![0.0; model.nq];
+        let mut q = vec![0.0; model.nq()];
         let mut curves = vec![Vec::with_capacity(frames); 3 * ids.len()];
         for f in 0..frames {
             bvh.frame_q(skeleton, f, &mut q);

@@ -64,13 +64,13 @@ impl Scene {
     fn describe(&self) -> Value {
         let model = self.model();
         let joints: Vec<Value> = model
-            .joints
+            .joints()
             .iter()
             .enumerate()
             .skip(1)
             .map(|(i, j)| {
                 let limits: Vec<Value> = (j.idx_q..j.idx_q + j.nq)
-                    .map(|k| json!([finite(model.lower[k]), finite(model.upper[k])]))
+                    .map(|k| json!([finite(model.lower()[k]), finite(model.upper()[k])]))
                     .collect();
                 json!({
                     "index": i, "name": j.name, "parent": j.parent,
@@ -80,7 +80,7 @@ impl Scene {
             })
             .collect();
         let frames: Vec<&str> = model
-            .frames
+            .frames()
             .iter()
             .filter(|f| {
                 f.parent_joint != 0
@@ -92,9 +92,9 @@ impl Scene {
             .map(|f| f.name.as_str())
             .collect();
         json!({
-            "name": model.name,
+            "name": model.name(),
             "label": self.src.label,
-            "nq": model.nq,
+            "nq": model.nq(),
             "joints": joints,
             "frames": frames,
             "q": self.src.start_q(self.clip.as_ref()),
@@ -175,7 +175,7 @@ fn body<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, (u16, String)>
 }
 
 fn checked_q(scene: &Scene, q: &[f64]) -> Result<Vec<Real>, (u16, String)> {
-    let nq = scene.model().nq;
+    let nq = scene.model().nq();
     if q.len() != nq {
         return Err(bad(format!(
             "\"q\" has {} numbers; the model needs {nq}",
@@ -278,11 +278,11 @@ fn route(scene: &mut Scene, method: &str, path: &str, request_body: &[u8]) -> Re
             // A floating base stays put unless asked: the limbs reach, the body does not fly.
             let hold = request.hold_base.unwrap_or(true);
             let floating = model
-                .joints
+                .joints()
                 .iter()
                 .position(|j| j.kind == JointKind::Floating);
             if let (true, Some(root)) = (hold, floating) {
-                let base = model.frames.iter().position(|f| {
+                let base = model.frames().iter().position(|f| {
                     f.parent_joint == root && f.kind == kinetree::model::FrameKind::Body
                 });
                 solver.set_base(base);
@@ -309,7 +309,7 @@ fn route(scene: &mut Scene, method: &str, path: &str, request_body: &[u8]) -> Re
                 .clip
                 .as_ref()
                 .ok_or_else(|| (404, "this model has no clip".to_string()))?;
-            let mut q = vec![0.0; model.nq];
+            let mut q = vec![0.0; model.nq()];
             clip.sample(&model, t, Interpolation::Linear, Wrap::Clamp, &mut q)
                 .map_err(|e| bad(e.to_string()))?;
             let mut out = scene.pose(&q)?;
@@ -342,7 +342,7 @@ fn workspace_points(model: &Model, frame: usize, n: usize) -> Result<Vec<[Real; 
     for _ in 0..n {
         let mut q = configuration::random(model, &mut rng);
         // Keep a floating base where it is: the cloud is the limbs' reach.
-        for j in &model.joints[1..] {
+        for j in &model.joints()[1..] {
             if j.kind == JointKind::Floating {
                 q[j.idx_q..j.idx_q + 3].iter_mut().for_each(|x| *x = 0.0);
             }

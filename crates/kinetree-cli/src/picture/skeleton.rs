@@ -30,23 +30,26 @@ pub fn skeleton(model: &Model, data: &mut Data, q: &[Real]) -> anyhow::Result<Sk
         .iter()
         .map(|p| p.translation)
         .collect();
-    let mut names: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
+    let mut names: Vec<String> = model.joints().iter().map(|j| j.name.clone()).collect();
     let axes = data
         .world_from_joint
         .iter()
         .map(|p| [p.rotation.col(0), p.rotation.col(1), p.rotation.col(2)])
         .collect();
     let mut bones = Vec::new();
-    for (i, j) in model.joints.iter().enumerate().skip(1) {
+    for (i, j) in model.joints().iter().enumerate().skip(1) {
         // A floating base hangs from nowhere: no bone from the world origin.
         if !(j.parent == 0 && j.kind == JointKind::Floating) {
             bones.push((j.parent, i));
         }
     }
-    for (f, frame) in model.frames.iter().enumerate() {
+    for (f, frame) in model.frames().iter().enumerate() {
         let leaf = matches!(frame.kind, FrameKind::Body | FrameKind::Operational)
             && frame.parent_joint != 0
-            && !model.joints.iter().any(|j| j.parent == frame.parent_joint);
+            && !model
+                .joints()
+                .iter()
+                .any(|j| j.parent == frame.parent_joint);
         let p = data.world_from_frame[f].translation;
         if leaf && (p - points[frame.parent_joint]).norm() > 1e-6 {
             points.push(p);

@@ -216,10 +216,24 @@ impl Bvh {
         }
         let mut end_sites = Vec::with_capacity(self.joints.len());
         for (j, &f) in self.joints.iter().zip(&frames) {
-            end_sites.push(j.end_site.and_then(|e| {
-                let name = format!("{}/end", j.name);
-                model.add_operational_frame(&name, f, Pose::from_translation(e.scale(scale)))
-            }));
+            let site = match j.end_site {
+                Some(e) => {
+                    let name = format!("{}/end", j.name);
+                    let at = Pose::from_translation(e.scale(scale));
+                    let id = model.add_operational_frame(&name, f, at).map_err(|e| {
+                        ParseError::new(
+                            Some(Position {
+                                line: j.line,
+                                column: 1,
+                            }),
+                            e.to_string(),
+                        )
+                    })?;
+                    Some(id)
+                }
+                None => None,
+            };
+            end_sites.push(site);
         }
         Ok(BvhSkeleton {
             model,
@@ -237,7 +251,7 @@ impl Bvh {
             if mj == 0 {
                 continue;
             }
-            let joint = &skeleton.model.joints[mj];
+            let joint = &skeleton.model.joints()[mj];
             let values = &row[j.channel_start..j.channel_start + j.channels.len()];
             let out = &mut q[joint.idx_q..joint.idx_q + joint.nq];
             let mut r = Mat3::IDENTITY;
@@ -263,7 +277,7 @@ impl Bvh {
 
     /// The motion as a clip on the skeleton's model (one key per frame).
     pub fn clip(&self, skeleton: &BvhSkeleton) -> Result<Clip, AnimationError> {
-        let nq = skeleton.model.nq;
+        let nq = skeleton.model.nq();
         let mut frames = vec![0.0; nq * self.frame_count.max(1)];
         if self.frame_count == 0 {
             frames.copy_from_slice(&kinetree::model::configuration::neutral(&skeleton.model));
@@ -350,7 +364,7 @@ impl Bvh {
             if mj == 0 {
                 continue;
             }
-            let joint = &skeleton.model.joints[mj];
+            let joint = &skeleton.model.joints()[mj];
             let v = &q[joint.idx_q..joint.idx_q + joint.nq];
             let (r, p) = match joint.kind {
                 JointKind::Continuous => {

@@ -115,7 +115,7 @@ impl Bvh {
         // BVH index of each model joint.
         let mut index = vec![None; model.njoints()];
         let mut start = 0;
-        for (i, j) in model.joints.iter().enumerate().skip(1) {
+        for (i, j) in model.joints().iter().enumerate().skip(1) {
             let translates = matches!(
                 j.kind,
                 JointKind::Prismatic | JointKind::Planar | JointKind::Floating
@@ -125,12 +125,12 @@ impl Bvh {
                 channels.extend([Axis::X, Axis::Y, Axis::Z].map(Channel::Position));
             }
             channels.extend(order.map(Channel::Rotation));
-            let has_children = model.joints.iter().any(|c| c.parent == i);
+            let has_children = model.joints().iter().any(|c| c.parent == i);
             let end_site = if has_children {
                 None
             } else {
                 model
-                    .frames
+                    .frames()
                     .iter()
                     .filter(|f| f.parent_joint == i)
                     .map(|f| f.placement.translation)

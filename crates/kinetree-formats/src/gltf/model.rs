@@ -125,7 +125,7 @@ impl Gltf {
             if j == 0 {
                 continue;
             }
-            let joint = &skel.model.joints[j];
+            let joint = &skel.model.joints()[j];
             let (tr, r, _) = rigid(&locals[i]);
             let slot = &mut q[joint.idx_q..joint.idx_q + joint.nq];
             match joint.kind {
@@ -149,7 +149,7 @@ impl Gltf {
         let duration = self.animations.get(animation).map_or(0.0, |a| a.duration());
         let step = 1.0 / fps.max(1e-6);
         let count = (duration / step).ceil().max(0.0) as usize + 1;
-        let nq = skel.model.nq;
+        let nq = skel.model.nq();
         let mut frames = vec![0.0; count * nq.max(1)];
         let neutral = kinetree::model::configuration::neutral(&skel.model);
         for (k, q) in frames.chunks_exact_mut(nq.max(1)).enumerate() {

@@ -75,7 +75,7 @@ pub fn write_glb(model: &Model, clip: Option<&Clip>, fps: f64) -> Result<Vec<u8>
     let mut nodes: Vec<Value> = Vec::new();
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); model.njoints()];
     let mut roots = Vec::new();
-    for (i, j) in model.joints.iter().enumerate().skip(1) {
+    for (i, j) in model.joints().iter().enumerate().skip(1) {
         let local = &data.parent_from_joint[i];
         let r = Quat::from_rotation(&local.rotation).0;
         nodes.push(json!({
@@ -90,7 +90,7 @@ pub fn write_glb(model: &Model, clip: Option<&Clip>, fps: f64) -> Result<Vec<u8>
         }
     }
     for f in model
-        .frames
+        .frames()
         .iter()
         .filter(|f| f.kind == FrameKind::Body && !f.placement.is_identity())
     {
@@ -168,7 +168,7 @@ pub fn write_glb(model: &Model, clip: Option<&Clip>, fps: f64) -> Result<Vec<u8>
             samplers.push(json!({"input": input, "output": out, "interpolation": "LINEAR"}));
             channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": i - 1, "path": "rotation"}}));
             if matches!(
-                model.joints[i].kind,
+                model.joints()[i].kind,
                 JointKind::Floating | JointKind::Prismatic | JointKind::Planar
             ) {
                 let out = bin.add(&f32s(&translations[i]), "VEC3", 3, false);

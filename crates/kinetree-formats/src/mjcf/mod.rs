@@ -956,14 +956,20 @@ impl Reader {
             .build()
             .map_err(|e| ParseError::new(None, e.problem.to_string()))?;
         for (name, parent, pose) in &self.sites {
-            if let Some(f) = model.frame_id(parent) {
-                model.add_operational_frame(name, f, *pose);
-            }
+            let f = model.frame_id(parent).ok_or_else(|| {
+                ParseError::new(
+                    None,
+                    format!("site `{name}`: its body `{parent}` is not in the model"),
+                )
+            })?;
+            model
+                .add_operational_frame(name, f, *pose)
+                .map_err(|e| ParseError::new(None, format!("site `{name}`: {e}")))?;
         }
         let mut geometry = Geometry::default();
         for (mut c, body) in self.geoms {
             if let Some(f) = model.frame_id(&body) {
-                let frame = &model.frames[f];
+                let frame = &model.frames()[f];
                 c.joint = frame.parent_joint;
                 c.placement = frame.placement.compose(&c.placement);
                 c.link = Some(f);
@@ -971,7 +977,7 @@ impl Reader {
             }
         }
         for (a, b, position) in self.excludes {
-            let joint = |name: &str| model.frame_id(name).map(|f| model.frames[f].parent_joint);
+            let joint = |name: &str| model.frame_id(name).map(|f| model.frames()[f].parent_joint);
             match (joint(&a), joint(&b)) {
                 (Some(ja), Some(jb)) => geometry.excluded.push((ja, jb)),
                 _ => self.warnings.push(Warning {
@@ -983,7 +989,7 @@ impl Reader {
         let mut initial = kinetree::model::configuration::neutral(&model);
         for (name, pose) in &self.free_poses {
             if let Some(j) = model.joint_id(name) {
-                let i = model.joints[j].idx_q;
+                let i = model.joints()[j].idx_q;
                 let r = Quat::from_rotation(&pose.rotation);
                 initial[i..i + 3].copy_from_slice(&pose.translation.0);
                 initial[i + 3..i + 7].copy_from_slice(&r.0);

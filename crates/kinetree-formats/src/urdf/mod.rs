@@ -110,7 +110,7 @@ fn collision_geometry(
         let Some(f) = model.frame_id(&c.link) else {
             continue;
         };
-        let frame = &model.frames[f];
+        let frame = &model.frames()[f];
         let joint = frame.parent_joint;
         match c.shape {
             Some(shape) => {
@@ -124,7 +124,7 @@ fn collision_geometry(
                 let first = geometry.colliders.len();
                 let mut added = 0;
                 for child in model
-                    .joints
+                    .joints()
                     .iter()
                     .filter(|j| j.parent == joint && joint != 0)
                 {

@@ -408,7 +408,8 @@ pub fn with_collider_inertias(
         } else {
             inertia
         };
-        out.set_inertia(j, inertia);
+        out.set_inertia(j, inertia)
+            .map_err(|e| GeometryError(e.to_string()))?;
     }
     Ok(out)
 }

@@ -224,7 +224,7 @@ impl std::error::Error for BuildError {}
 ///     .joint("tip", JointKind::Fixed, "fore", "tip", Pose::from_translation(Vec3::X * 0.5), Vec3::Z)
 ///     .build()
 ///     .unwrap();
-/// assert_eq!((model.nq, model.nv), (2, 2));
+/// assert_eq!((model.nq(), model.nv()), (2, 2));
 /// ```
 #[derive(Clone, Debug, Default)]
 pub struct ModelBuilder {

@@ -94,33 +94,39 @@ pub struct Frame {
     pub placement: Pose,
 }
 
-/// An articulated body, fixed after building. Algorithms take `&Model` and a
-/// reusable [`crate::Data`].
+/// An articulated body, compiled by [`crate::ModelBuilder`]. Algorithms take
+/// `&Model` and a reusable [`crate::Data`].
+///
+/// Its fields are private so that the caches the recursions use stay in
+/// step with what they are computed from: read them through the accessors,
+/// change what users legitimately change (inertias, limits, armature,
+/// damping and friction, gravity, added frames) through the `set_*` and
+/// `add_*` methods, which check their inputs and update the caches.
 ///
 /// Architecture invariant: `joints[0]` is the universe; every joint's parent
 /// has a lower index; `idx_q`/`idx_v` grow in joint order.
 #[derive(Clone, Debug)]
 pub struct Model {
-    pub name: String,
-    pub joints: Vec<Joint>,
-    pub frames: Vec<Frame>,
+    pub(crate) name: String,
+    pub(crate) joints: Vec<Joint>,
+    pub(crate) frames: Vec<Frame>,
     /// Lumped inertia of each joint's body (its link and every link fixed to it), in the joint frame.
-    pub inertias: Vec<Inertia>,
+    pub(crate) inertias: Vec<Inertia>,
     /// Configuration size.
-    pub nq: usize,
+    pub(crate) nq: usize,
     /// Velocity size.
-    pub nv: usize,
+    pub(crate) nv: usize,
     /// Position limits, per entry of `q` (`±∞` where there is none).
-    pub lower: Vec<Real>,
-    pub upper: Vec<Real>,
+    pub(crate) lower: Vec<Real>,
+    pub(crate) upper: Vec<Real>,
     /// Velocity and effort limits, per entry of `v` (`∞` where there is none).
-    pub velocity_limit: Vec<Real>,
-    pub effort_limit: Vec<Real>,
+    pub(crate) velocity_limit: Vec<Real>,
+    pub(crate) effort_limit: Vec<Real>,
     /// Per velocity DOF: rotor inertia added to the mass matrix's diagonal
     /// (and so to inverse and forward dynamics), as MuJoCo's `armature`.
-    pub armature: Vec<Real>,
+    pub(crate) armature: Vec<Real>,
     /// Gravity in world axes (m/s²).
-    pub gravity: Vec3,
+    pub(crate) gravity: Vec3,
     /// For each joint, its ancestors and itself, root first (universe excluded).
     pub(crate) supports: Vec<Vec<JointId>>,
     /// `inertias` in the form the recursive algorithms use.
@@ -133,7 +139,343 @@ pub struct Model {
     pub(crate) subtree_nv: Vec<usize>,
 }
 
+/// Why a change to a [`Model`] was refused; the model is then unchanged.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModelError {
+    /// No joint (or frame) has this index.
+    NoSuchJoint(JointId),
+    /// No frame has this index.
+    NoSuchFrame(FrameId),
+    /// A value has the wrong size for the joint (its nq or nv).
+    Size {
+        /// The joint's name.
+        joint: String,
+        /// What was given.
+        what: &'static str,
+        /// The size expected.
+        expected: usize,
+        /// The size given.
+        got: usize,
+    },
+    /// A value is not finite, negative where it must not be, or a lower
+    /// limit above its upper one.
+    Value {
+        /// The joint's (or frame's) name.
+        name: String,
+        /// What was given.
+        what: &'static str,
+    },
+    /// A frame of this name is already attached.
+    DuplicateFrame(String),
+}
+
+impl std::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ModelError::NoSuchJoint(j) => write!(f, "the model has no joint {j}"),
+            ModelError::NoSuchFrame(i) => write!(f, "the model has no frame {i}"),
+            ModelError::Size {
+                joint,
+                what,
+                expected,
+                got,
+            } => write!(
+                f,
+                "joint `{joint}`: {what} has {got} values, expected {expected}"
+            ),
+            ModelError::Value { name, what } => write!(f, "`{name}`: {what}"),
+            ModelError::DuplicateFrame(name) => {
+                write!(f, "a frame named `{name}` is already attached")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ModelError {}
+
+/// How far from symmetric an inertia matrix may be (kg·m²).
+const SYMMETRY_TOLERANCE: Real = 1e-9;
+
 impl Model {
+    /// The model's name (the file's robot or model name).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The joints in topological order; `joints()[0]` is the universe.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// The named frames: bodies, joints, fixed joints and added frames.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// Each joint's body inertia (its link and every link fixed to it), in
+    /// the joint frame; `inertias()[0]` is what is welded to the world.
+    pub fn inertias(&self) -> &[Inertia] {
+        &self.inertias
+    }
+
+    /// Configuration size.
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+
+    /// Velocity size (that of every velocity-sized vector).
+    pub fn nv(&self) -> usize {
+        self.nv
+    }
+
+    /// Lower position limits, per entry of `q` (`-∞` where there is none).
+    pub fn lower(&self) -> &[Real] {
+        &self.lower
+    }
+
+    /// Upper position limits, per entry of `q` (`∞` where there is none).
+    pub fn upper(&self) -> &[Real] {
+        &self.upper
+    }
+
+    /// Velocity limits, per entry of `v` (m/s or rad/s; `∞` where there is none).
+    pub fn velocity_limit(&self) -> &[Real] {
+        &self.velocity_limit
+    }
+
+    /// Effort limits, per entry of `v` (N or N·m; `∞` where there is none).
+    pub fn effort_limit(&self) -> &[Real] {
+        &self.effort_limit
+    }
+
+    /// Rotor inertia per entry of `v`, added to the mass matrix's diagonal
+    /// (MuJoCo's `armature`; kg·m² or kg).
+    pub fn armature(&self) -> &[Real] {
+        &self.armature
+    }
+
+    /// Gravity in world axes (m/s²).
+    pub fn gravity(&self) -> Vec3 {
+        self.gravity
+    }
+
+    /// The joint `joint`, or an error naming the index.
+    fn moving_joint(&self, joint: JointId) -> Result<&Joint, ModelError> {
+        match self.joints.get(joint) {
+            Some(j) if joint > 0 => Ok(j),
+            _ => Err(ModelError::NoSuchJoint(joint)),
+        }
+    }
+
+    /// Replaces the inertia of a joint's body (in the joint frame; joint 0
+    /// is what is welded to the world), and the form the recursions use
+    /// with it, so that RNEA, ABA, CRBA and the energies stay consistent.
+    ///
+    /// # Errors
+    /// A joint the model lacks, or a mass, centre or inertia that is not
+    /// finite, a negative mass, or an inertia that is not symmetric.
+    pub fn set_inertia(&mut self, joint: JointId, inertia: Inertia) -> Result<(), ModelError> {
+        let Some(j) = self.joints.get(joint) else {
+            return Err(ModelError::NoSuchJoint(joint));
+        };
+        let i = &inertia;
+        let symmetric = (0..3).all(|r| {
+            (0..3).all(|c| {
+                (i.inertia_com.0[r][c] - i.inertia_com.0[c][r]).abs() <= SYMMETRY_TOLERANCE
+            })
+        });
+        let finite = i.mass.is_finite() && i.com.is_finite() && i.inertia_com.is_finite();
+        if !(finite && i.mass >= 0.0 && symmetric) {
+            return Err(ModelError::Value {
+                name: j.name.clone(),
+                what: "an inertia needs a finite, non-negative mass, a finite centre and a finite, symmetric inertia",
+            });
+        }
+        self.inertias[joint] = inertia;
+        self.body_inertias[joint] = SpatialInertia::from(&inertia);
+        Ok(())
+    }
+
+    /// Replaces a joint's position limits (one value per entry of its `q`;
+    /// `±∞` for none).
+    ///
+    /// # Errors
+    /// A joint the model lacks, sizes other than its nq, NaN, or a lower
+    /// limit above the upper one.
+    pub fn set_position_limits(
+        &mut self,
+        joint: JointId,
+        lower: &[Real],
+        upper: &[Real],
+    ) -> Result<(), ModelError> {
+        let j = self.moving_joint(joint)?;
+        let (iq, nq) = (j.idx_q, j.nq);
+        for (what, x) in [("lower", lower), ("upper", upper)] {
+            if x.len() != nq {
+                return Err(ModelError::Size {
+                    joint: j.name.clone(),
+                    what,
+                    expected: nq,
+                    got: x.len(),
+                });
+            }
+        }
+        if lower
+            .iter()
+            .zip(upper)
+            .any(|(l, u)| l.is_nan() || u.is_nan() || l > u)
+        {
+            return Err(ModelError::Value {
+                name: j.name.clone(),
+                what: "limits must be numbers (±∞ for none) with lower ≤ upper",
+            });
+        }
+        self.lower[iq..iq + nq].copy_from_slice(lower);
+        self.upper[iq..iq + nq].copy_from_slice(upper);
+        Ok(())
+    }
+
+    /// Replaces a joint's velocity and effort limits (one value per entry of
+    /// its `v`; `∞` for none).
+    ///
+    /// # Errors
+    /// A joint the model lacks, sizes other than its nv, or values that are
+    /// NaN or negative.
+    pub fn set_velocity_effort_limits(
+        &mut self,
+        joint: JointId,
+        velocity: &[Real],
+        effort: &[Real],
+    ) -> Result<(), ModelError> {
+        let (iv, nv) =
+            self.checked_v_values(joint, &[("velocity", velocity), ("effort", effort)])?;
+        self.velocity_limit[iv..iv + nv].copy_from_slice(velocity);
+        self.effort_limit[iv..iv + nv].copy_from_slice(effort);
+        Ok(())
+    }
+
+    /// Replaces a joint's rotor inertia (one value per entry of its `v`).
+    ///
+    /// # Errors
+    /// A joint the model lacks, a size other than its nv, or values that are
+    /// not finite and non-negative.
+    pub fn set_armature(&mut self, joint: JointId, armature: &[Real]) -> Result<(), ModelError> {
+        let (iv, nv) = self.checked_v_values(joint, &[("armature", armature)])?;
+        if armature.iter().any(|a| a.is_infinite()) {
+            return Err(self.value_error(joint, "armature must be finite"));
+        }
+        self.armature[iv..iv + nv].copy_from_slice(armature);
+        Ok(())
+    }
+
+    /// Replaces a joint's viscous damping (N·m·s/rad or N·s/m) and dry
+    /// friction (N·m or N).
+    ///
+    /// # Errors
+    /// A joint the model lacks, or values that are not finite and non-negative.
+    pub fn set_damping_friction(
+        &mut self,
+        joint: JointId,
+        damping: Real,
+        friction: Real,
+    ) -> Result<(), ModelError> {
+        self.moving_joint(joint)?;
+        if !(damping.is_finite() && damping >= 0.0 && friction.is_finite() && friction >= 0.0) {
+            return Err(self.value_error(
+                joint,
+                "damping and friction must be finite and non-negative",
+            ));
+        }
+        self.joints[joint].damping = damping;
+        self.joints[joint].friction = friction;
+        Ok(())
+    }
+
+    /// Replaces gravity (world axes, m/s²).
+    ///
+    /// # Errors
+    /// A vector that is not finite.
+    pub fn set_gravity(&mut self, gravity: Vec3) -> Result<(), ModelError> {
+        if !gravity.is_finite() {
+            return Err(ModelError::Value {
+                name: self.name.clone(),
+                what: "gravity must be finite",
+            });
+        }
+        self.gravity = gravity;
+        Ok(())
+    }
+
+    /// Adds a user frame rigidly attached to the frame `parent`, at
+    /// `parent_from_new`; returns its id.
+    ///
+    /// # Errors
+    /// A parent the model lacks, a pose that is not finite, or a name an
+    /// added frame already has.
+    pub fn add_operational_frame(
+        &mut self,
+        name: &str,
+        parent: FrameId,
+        parent_from_new: Pose,
+    ) -> Result<FrameId, ModelError> {
+        let p = self
+            .frames
+            .get(parent)
+            .ok_or(ModelError::NoSuchFrame(parent))?;
+        if !(parent_from_new.translation.is_finite() && parent_from_new.rotation.is_finite()) {
+            return Err(ModelError::Value {
+                name: name.to_string(),
+                what: "a frame's placement must be finite",
+            });
+        }
+        if self
+            .frames
+            .iter()
+            .any(|f| f.kind == FrameKind::Operational && f.name == name)
+        {
+            return Err(ModelError::DuplicateFrame(name.to_string()));
+        }
+        let frame = Frame {
+            name: name.to_string(),
+            kind: FrameKind::Operational,
+            parent_joint: p.parent_joint,
+            parent_frame: parent,
+            placement: p.placement.compose(&parent_from_new),
+        };
+        self.frames.push(frame);
+        Ok(self.frames.len() - 1)
+    }
+
+    /// Checks per-`v` values of a joint: sizes, and not NaN or negative.
+    fn checked_v_values(
+        &self,
+        joint: JointId,
+        values: &[(&'static str, &[Real])],
+    ) -> Result<(usize, usize), ModelError> {
+        let j = self.moving_joint(joint)?;
+        for (what, x) in values {
+            if x.len() != j.nv {
+                return Err(ModelError::Size {
+                    joint: j.name.clone(),
+                    what,
+                    expected: j.nv,
+                    got: x.len(),
+                });
+            }
+            if x.iter().any(|v| v.is_nan() || *v < 0.0) {
+                return Err(self.value_error(joint, "values must be non-negative numbers"));
+            }
+        }
+        Ok((j.idx_v, j.nv))
+    }
+
+    fn value_error(&self, joint: JointId, what: &'static str) -> ModelError {
+        ModelError::Value {
+            name: self.joints[joint].name.clone(),
+            what,
+        }
+    }
+
     /// Number of joints including the universe.
     pub fn njoints(&self) -> usize {
         self.joints.len()
@@ -179,15 +521,6 @@ impl Model {
             .or_else(|| find(FrameKind::FixedJoint))
     }
 
-    /// Replaces the inertia of a joint's body (in the joint frame), keeping
-    /// the form the recursions use in step. Out-of-range joints are ignored.
-    pub fn set_inertia(&mut self, joint: JointId, inertia: Inertia) {
-        if joint < self.inertias.len() && joint < self.body_inertias.len() {
-            self.inertias[joint] = inertia;
-            self.body_inertias[joint] = SpatialInertia::from(&inertia);
-        }
-    }
-
     /// The ancestors of `joint` and the joint itself, root first.
     pub fn support(&self, joint: JointId) -> &[JointId] {
         &self.supports[joint]
@@ -226,26 +559,6 @@ impl Model {
             }
         }
         out
-    }
-
-    /// Adds a user frame rigidly attached to the frame `parent`, at
-    /// `parent_from_new`; returns its id.
-    pub fn add_operational_frame(
-        &mut self,
-        name: &str,
-        parent: FrameId,
-        parent_from_new: Pose,
-    ) -> Option<FrameId> {
-        let p = self.frames.get(parent)?;
-        let frame = Frame {
-            name: name.to_string(),
-            kind: FrameKind::Operational,
-            parent_joint: p.parent_joint,
-            parent_frame: parent,
-            placement: p.placement.compose(&parent_from_new),
-        };
-        self.frames.push(frame);
-        Some(self.frames.len() - 1)
     }
 
     /// That `data` was made for a model of this one's shape (joints, nq, nv):

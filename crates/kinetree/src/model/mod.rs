@@ -10,5 +10,5 @@ mod joint;
 pub use builder::{
     BuildError, BuildProblem, JointLimits, JointSpec, LinkSpec, MimicSpec, ModelBuilder,
 };
-pub use compiled::{Frame, FrameId, FrameKind, Joint, JointId, Mimic, Model};
+pub use compiled::{Frame, FrameId, FrameKind, Joint, JointId, Mimic, Model, ModelError};
 pub use joint::{wrap_angle, JointKind};

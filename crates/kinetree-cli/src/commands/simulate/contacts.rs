@@ -99,7 +99,7 @@ fn parse_push(model: &Model, label: &str, text: &str) -> anyhow::Result<Push> {
         bail!("{what}: the interval ends before it starts");
     }
     let f = source::frame_named(model, label, link)?;
-    let frame = &model.frames[f];
+    let frame = &model.frames()[f];
     if frame.parent_joint == 0 {
         bail!("{what}: `{link}` is fixed to the world; a push needs a moving link");
     }
@@ -133,14 +133,14 @@ fn parse_box(text: &str) -> anyhow::Result<Obstacle> {
 /// The link a collider was given on (else its joint's first body frame).
 pub fn link_of<'a>(model: &'a Model, c: &kinetree::collision::Collider) -> &'a str {
     c.link
-        .and_then(|f| model.frames.get(f))
+        .and_then(|f| model.frames().get(f))
         .or_else(|| {
             model
-                .frames
+                .frames()
                 .iter()
                 .find(|f| f.parent_joint == c.joint && f.kind == FrameKind::Body)
         })
-        .map_or(model.joints[c.joint].name.as_str(), |f| f.name.as_str())
+        .map_or(model.joints()[c.joint].name.as_str(), |f| f.name.as_str())
 }
 
 /// A BVH source in metres: the file's own units are rescaled by `--scale`,
@@ -207,7 +207,7 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
             model.total_mass()
         );
     }
-    let undamped = model.joints[1..]
+    let undamped = model.joints()[1..]
         .iter()
         .all(|j| j.kind == JointKind::Floating || j.damping == 0.0);
     if undamped && joint_damping.is_none() {
@@ -218,16 +218,22 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
         joint_damping = Some(0.05);
     }
     if let Some(d) = joint_damping {
-        for j in model.joints.iter_mut().skip(1) {
-            if j.kind != JointKind::Floating {
-                j.damping = d;
+        for j in 1..model.njoints() {
+            let joint = &model.joints()[j];
+            if joint.kind != JointKind::Floating {
+                let friction = joint.friction;
+                model
+                    .set_damping_friction(j, d, friction)
+                    .map_err(|e| anyhow!("--joint-damping: {e}"))?;
             }
         }
     }
     // BVH and glTF are y-up; robots and MJCF z-up.
     let y_up = src.y_up(m.get_one::<String>("up").map(String::as_str));
     let up = if y_up { Vec3::Y } else { Vec3::Z };
-    model.gravity = up.scale(-model.gravity.norm());
+    model
+        .set_gravity(up.scale(-model.gravity().norm()))
+        .map_err(|e| anyhow!("{label}: {e}"))?;
     let mut obstacles = src.obstacles.clone();
     let has_plane = obstacles
         .iter()
@@ -256,7 +262,7 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
                 .map_err(|e| anyhow!("{e}"))?
         }
         (Some(_), None) => bail!("--from-clip needs a BVH file as the model"),
-        (None, _) => (src.start_q(None), vec![0.0; model.nv]),
+        (None, _) => (src.start_q(None), vec![0.0; model.nv()]),
     };
     if let Some(v) = crate::batch::json_flag(m, "q0")? {
         q0 = q_from_json(&model, &v).map_err(|e| anyhow!("--q0: {e}"))?;
@@ -265,7 +271,11 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
         v0 = v_from_json(&model, "v0", &v).map_err(|e| anyhow!("--v0: {e}"))?;
     }
     if let Some(h) = number(m, "drop", -1e6, 1e6)? {
-        let Some(root) = model.joints.iter().find(|j| j.kind == JointKind::Floating) else {
+        let Some(root) = model
+            .joints()
+            .iter()
+            .find(|j| j.kind == JointKind::Floating)
+        else {
             bail!("--drop needs a floating base (--floating-base, or a free joint in the file)");
         };
         q0[root.idx_q + if y_up { 1 } else { 2 }] += h;

@@ -204,7 +204,7 @@ fn start_state(m: &ArgMatches, model: &Model) -> anyhow::Result<(Vec<Real>, Vec<
     };
     let v0 = match crate::batch::json_flag(m, "v0")? {
         Some(v) => v_from_json(model, "v0", &v).map_err(|e| anyhow!("--v0: {e}"))?,
-        None => vec![0.0; model.nv],
+        None => vec![0.0; model.nv()],
     };
     Ok((q0, v0))
 }
