@@ -9,7 +9,9 @@ use std::time::Duration;
 use kinetree::ik::ccd::{ccd, CharacterOptions};
 use kinetree::ik::closed_form::{two_bone, two_link_planar, TwoBone, TwoBoneOptions};
 use kinetree::ik::fabrik::fabrik;
-use kinetree::ik::{default_seed, Goal, GoalKind, IkOptions, IkReport, IkSolver, IkStatus, Solver};
+use kinetree::ik::{
+    default_seed, Goal, GoalKind, IkInputError, IkOptions, IkReport, IkSolver, IkStatus, Solver,
+};
 use kinetree::kinematics::frames_forward_kinematics;
 use kinetree::math::{Mat3, Vec3};
 use kinetree::model::{builtin, configuration, JointKind};
@@ -175,7 +177,10 @@ fn invalid_goals_are_reported_not_solved() {
     assert!(matches!(r.status, IkStatus::InvalidInput(_)) && !r.converged);
     let skew = Pose::new(Mat3::IDENTITY.scale(2.0), Vec3::ZERO);
     let r = solver.solve(&[Goal::new(tool, skew, GoalKind::Pose)], &seed, &budgeted());
-    assert!(matches!(r.status, IkStatus::InvalidInput(ref m) if m.contains("rotation")));
+    assert!(matches!(
+        r.status,
+        IkStatus::InvalidInput(IkInputError::NotARotation { goal: 0, .. })
+    ));
     let r = solver.solve(
         &[Goal::new(tool, Pose::IDENTITY, GoalKind::Pose)],
         &seed[..3],
@@ -503,7 +508,7 @@ fn a_secondary_goal_is_met_in_the_null_space_of_the_first() {
     )];
     let r = solver.solve_prioritized(&primary, &bad, &seed, &options);
     assert!(
-        matches!(r.status, IkStatus::InvalidInput(ref m) if m.contains("secondary goal 0")),
+        matches!(r.status, IkStatus::InvalidInput(ref e) if e.to_string().contains("secondary goal 0")),
         "{:?}",
         r.status
     );

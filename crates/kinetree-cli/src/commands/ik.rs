@@ -89,7 +89,7 @@ fn report_json(model: &Model, r: &IkReport) -> Value {
         "time_us": r.time.as_secs_f64() * 1e6,
     });
     if let kinetree::ik::IkStatus::InvalidInput(msg) = &r.status {
-        v["message"] = json!(msg);
+        v["message"] = json!(msg.to_string());
     }
     if let Some((p, a)) = r.secondary_errors {
         v["secondary_position_error"] = json!(p);
@@ -202,7 +202,7 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             None => solver.solve_prioritized(&[goal], &second, &seed, &options),
         };
         if let kinetree::ik::IkStatus::InvalidInput(msg) = &report.status {
-            return Err(msg.clone());
+            return Err(msg.to_string());
         }
         Ok(report_json(model, &report))
     })

@@ -2,7 +2,7 @@
 //! Numbers are printed in Rust's shortest form that reads back to the same
 //! value, so read → write → read is exact.
 
-use std::fmt::Write as _;
+use std::fmt;
 
 use kinetree::animation::euler::{angles_from_rotation, Axis};
 use kinetree::animation::{AnimationError, Clip, Interpolation, Wrap};
@@ -15,72 +15,77 @@ use super::{Bvh, BvhJoint, Channel};
 
 /// The BVH text of `bvh`.
 pub fn write_bvh(bvh: &Bvh) -> String {
-    let mut s = String::with_capacity(64 * bvh.joints.len() + 12 * bvh.motion.len());
-    s.push_str("HIERARCHY\n");
-    let children = |p: Option<usize>| {
-        bvh.joints
-            .iter()
-            .enumerate()
-            .filter(move |(_, j)| j.parent == p)
-            .map(|(i, _)| i)
-    };
-    fn joint(
-        s: &mut String,
-        bvh: &Bvh,
-        i: usize,
-        depth: usize,
-        kids: &dyn Fn(usize) -> Vec<usize>,
-    ) {
-        let j = &bvh.joints[i];
-        let tabs = "\t".repeat(depth);
-        let keyword = if j.parent.is_none() { "ROOT" } else { "JOINT" };
-        let _ = writeln!(s, "{tabs}{keyword} {}", j.name);
-        let _ = writeln!(s, "{tabs}{{");
-        let o = j.offset.0;
-        let _ = writeln!(s, "{tabs}\tOFFSET {} {} {}", o[0], o[1], o[2]);
-        if !j.channels.is_empty() {
-            let names: Vec<String> = j.channels.iter().map(|c| c.name()).collect();
-            let _ = writeln!(s, "{tabs}\tCHANNELS {} {}", names.len(), names.join(" "));
+    BvhText(bvh).to_string()
+}
+
+/// A BVH as text: the hierarchy (one joint after its children's parent, in
+/// file order), then the motion.
+struct BvhText<'a>(&'a Bvh);
+
+impl fmt::Display for BvhText<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let bvh = self.0;
+        writeln!(f, "HIERARCHY")?;
+        for r in children(bvh, None) {
+            write_joint(f, bvh, r, 0)?;
         }
-        for k in kids(i) {
-            joint(s, bvh, k, depth + 1, kids);
+        writeln!(f, "MOTION")?;
+        writeln!(f, "Frames: {}", bvh.frame_count)?;
+        writeln!(f, "Frame Time: {}", bvh.frame_time)?;
+        if bvh.channel_count == 0 {
+            for _ in 0..bvh.frame_count {
+                writeln!(f)?;
+            }
+            return Ok(());
         }
-        if let Some(e) = j.end_site {
-            let _ = writeln!(s, "{tabs}\tEnd Site");
-            let _ = writeln!(s, "{tabs}\t{{");
-            let _ = writeln!(s, "{tabs}\t\tOFFSET {} {} {}", e.0[0], e.0[1], e.0[2]);
-            let _ = writeln!(s, "{tabs}\t}}");
-        }
-        let _ = writeln!(s, "{tabs}}}");
-    }
-    let kids = |i: usize| children(Some(i)).collect::<Vec<_>>();
-    for r in children(None) {
-        joint(&mut s, bvh, r, 0, &kids);
-    }
-    s.push_str("MOTION\n");
-    let _ = writeln!(s, "Frames: {}", bvh.frame_count);
-    let _ = writeln!(s, "Frame Time: {}", bvh.frame_time);
-    if bvh.channel_count > 0 {
         for row in bvh
             .motion
             .chunks_exact(bvh.channel_count)
             .take(bvh.frame_count)
         {
             for (k, v) in row.iter().enumerate() {
-                if k > 0 {
-                    s.push(' ');
-                }
+                let gap = if k > 0 { " " } else { "" };
                 // `+ 0.0` turns -0 into 0.
-                let _ = write!(s, "{}", v + 0.0);
+                write!(f, "{gap}{}", v + 0.0)?;
             }
-            s.push('\n');
+            writeln!(f)?;
         }
-    } else {
-        for _ in 0..bvh.frame_count {
-            s.push('\n');
-        }
+        Ok(())
     }
-    s
+}
+
+/// The joints whose parent is `parent`, in file order.
+fn children(bvh: &Bvh, parent: Option<usize>) -> impl Iterator<Item = usize> + '_ {
+    bvh.joints
+        .iter()
+        .enumerate()
+        .filter(move |(_, j)| j.parent == parent)
+        .map(|(i, _)| i)
+}
+
+/// Joint `i` and its subtree, indented by `depth` tabs.
+fn write_joint(f: &mut fmt::Formatter<'_>, bvh: &Bvh, i: usize, depth: usize) -> fmt::Result {
+    let j = &bvh.joints[i];
+    let tabs = "\t".repeat(depth);
+    let keyword = if j.parent.is_none() { "ROOT" } else { "JOINT" };
+    writeln!(f, "{tabs}{keyword} {}", j.name)?;
+    writeln!(f, "{tabs}{{")?;
+    let o = j.offset.0;
+    writeln!(f, "{tabs}\tOFFSET {} {} {}", o[0], o[1], o[2])?;
+    if !j.channels.is_empty() {
+        let names: Vec<String> = j.channels.iter().map(|c| c.name()).collect();
+        writeln!(f, "{tabs}\tCHANNELS {} {}", names.len(), names.join(" "))?;
+    }
+    for k in children(bvh, Some(i)) {
+        write_joint(f, bvh, k, depth + 1)?;
+    }
+    if let Some(e) = j.end_site {
+        writeln!(f, "{tabs}\tEnd Site")?;
+        writeln!(f, "{tabs}\t{{")?;
+        writeln!(f, "{tabs}\t\tOFFSET {} {} {}", e.0[0], e.0[1], e.0[2])?;
+        writeln!(f, "{tabs}\t}}")?;
+    }
+    writeln!(f, "{tabs}}}")
 }
 
 /// How a model's motion becomes BVH.

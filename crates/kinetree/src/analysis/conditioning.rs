@@ -3,8 +3,9 @@
 
 use crate::data::Data;
 use crate::ik::jacobian_svd;
+use crate::kinematics::KinematicsError;
 use crate::kinematics::{frame_jacobian, Jacobian, Reference};
-use crate::math::{DimError, Real};
+use crate::math::Real;
 use crate::model::{configuration, FrameId, Model};
 use crate::random::Rng;
 
@@ -52,7 +53,7 @@ pub fn conditioning(
     q: &[Real],
     frame: FrameId,
     rows: Rows,
-) -> Result<Conditioning, DimError> {
+) -> Result<Conditioning, KinematicsError> {
     let mut j = Jacobian::zeros(model.nv);
     frame_jacobian(model, data, q, frame, Reference::LocalWorldAligned, &mut j)?;
     let rows = rows.count();
@@ -113,7 +114,7 @@ pub fn find_singularities(
     keep: usize,
     seed: u64,
     rows: Rows,
-) -> Result<Vec<Singularity>, DimError> {
+) -> Result<Vec<Singularity>, KinematicsError> {
     let mut data = Data::new(model);
     let mut rng = Rng::new(seed);
     let mut found: Vec<Singularity> = Vec::new();

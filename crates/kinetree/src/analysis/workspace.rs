@@ -5,7 +5,6 @@ use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::data::Data;
-use crate::kinematics::forward_kinematics_support;
 use crate::math::{sin_cos_lanes, Lanes, Mat3, Real, Vec3};
 use crate::model::{configuration, FrameId, JointKind, Model};
 use crate::random::Rng;
@@ -487,7 +486,7 @@ pub fn sample_workspace(
         match o.base {
             Some(b) => {
                 let f = &model.frames[b];
-                let _ = forward_kinematics_support(model, &mut data, &neutral, f.parent_joint);
+                crate::kinematics::place_support(model, &mut data, &neutral, f.parent_joint);
                 data.world_from_joint[f.parent_joint]
                     .compose(&f.placement)
                     .inverse()

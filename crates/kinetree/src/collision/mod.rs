@@ -41,7 +41,7 @@ pub enum Shape {
 
 impl Shape {
     /// Rejects non-finite, negative or zero sizes.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), ShapeError> {
         let (sizes, what): (Vec<Real>, &str) = match *self {
             Shape::Sphere { radius } => (vec![radius], "sphere radius"),
             Shape::Capsule {
@@ -65,7 +65,7 @@ impl Shape {
         if ok {
             Ok(())
         } else {
-            Err(format!("{what} must be finite and positive, got {sizes:?}"))
+            Err(ShapeError { what, sizes })
         }
     }
 
@@ -204,13 +204,82 @@ impl Obstacle {
     }
 }
 
+/// Why a shape is not valid: its sizes must be finite and positive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapeError {
+    /// What the sizes are (`sphere radius`, `box half extents`, …).
+    pub what: &'static str,
+    /// The sizes given.
+    pub sizes: Vec<Real>,
+}
+
+impl fmt::Display for ShapeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} must be finite and positive, got {:?}",
+            self.what, self.sizes
+        )
+    }
+}
+
+impl std::error::Error for ShapeError {}
+
 /// Why a collision set-up is not valid.
 #[derive(Clone, Debug, PartialEq)]
-pub struct GeometryError(pub String);
+pub enum GeometryError {
+    /// A collider is on a joint the model lacks.
+    NoSuchJoint {
+        /// The collider's name.
+        collider: String,
+        /// Its joint.
+        joint: JointId,
+        /// How many joints the model has.
+        joints: usize,
+    },
+    /// A collider's shape has bad sizes.
+    Shape {
+        /// The collider's name.
+        collider: String,
+        /// What is wrong.
+        error: ShapeError,
+    },
+    /// A collider's placement is not finite.
+    Placement {
+        /// The collider's name.
+        collider: String,
+    },
+    /// A parameter (a density, a radius ratio) is not finite and positive.
+    Parameter {
+        /// Which.
+        name: &'static str,
+        /// What it was.
+        value: Real,
+    },
+    /// The model refused an inertia computed from the shapes.
+    Model(crate::model::ModelError),
+}
 
 impl fmt::Display for GeometryError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            GeometryError::NoSuchJoint {
+                collider,
+                joint,
+                joints,
+            } => write!(
+                f,
+                "collider `{collider}` is on joint {joint} but the model has {joints} joints"
+            ),
+            GeometryError::Shape { collider, error } => write!(f, "collider `{collider}`: {error}"),
+            GeometryError::Placement { collider } => {
+                write!(f, "collider `{collider}`: its placement is not finite")
+            }
+            GeometryError::Parameter { name, value } => {
+                write!(f, "the {name} must be finite and positive, got {value}")
+            }
+            GeometryError::Model(e) => e.fmt(f),
+        }
     }
 }
 
@@ -229,21 +298,20 @@ impl Geometry {
     pub fn check(&self, model: &Model) -> Result<(), GeometryError> {
         for c in &self.colliders {
             if c.joint >= model.njoints() {
-                return Err(GeometryError(format!(
-                    "collider `{}` is on joint {} but the model has {} joints",
-                    c.name,
-                    c.joint,
-                    model.njoints()
-                )));
+                return Err(GeometryError::NoSuchJoint {
+                    collider: c.name.clone(),
+                    joint: c.joint,
+                    joints: model.njoints(),
+                });
             }
-            c.shape
-                .check()
-                .map_err(|e| GeometryError(format!("collider `{}`: {e}", c.name)))?;
+            c.shape.check().map_err(|error| GeometryError::Shape {
+                collider: c.name.clone(),
+                error,
+            })?;
             if !(c.placement.translation.is_finite() && c.placement.rotation.is_finite()) {
-                return Err(GeometryError(format!(
-                    "collider `{}`: its placement is not finite",
-                    c.name
-                )));
+                return Err(GeometryError::Placement {
+                    collider: c.name.clone(),
+                });
             }
         }
         Ok(())
@@ -307,9 +375,10 @@ impl Geometry {
 /// below them get nothing.
 pub fn bone_capsules(model: &Model, radius_ratio: Real) -> Result<Geometry, GeometryError> {
     if !(radius_ratio.is_finite() && radius_ratio > 0.0) {
-        return Err(GeometryError(format!(
-            "the capsule radius ratio must be finite and positive, got {radius_ratio}"
-        )));
+        return Err(GeometryError::Parameter {
+            name: "capsule radius ratio",
+            value: radius_ratio,
+        });
     }
     let mut colliders = Vec::new();
     let body_frame = |joint: JointId| {
@@ -390,9 +459,10 @@ pub fn with_collider_inertias(
     density: Real,
 ) -> Result<Model, GeometryError> {
     if !(density.is_finite() && density > 0.0) {
-        return Err(GeometryError(format!(
-            "the density must be finite and positive, got {density}"
-        )));
+        return Err(GeometryError::Parameter {
+            name: "density",
+            value: density,
+        });
     }
     geometry.check(model)?;
     let mut inertias = vec![Inertia::ZERO; model.njoints()];
@@ -408,8 +478,7 @@ pub fn with_collider_inertias(
         } else {
             inertia
         };
-        out.set_inertia(j, inertia)
-            .map_err(|e| GeometryError(e.to_string()))?;
+        out.set_inertia(j, inertia).map_err(GeometryError::Model)?;
     }
     Ok(out)
 }

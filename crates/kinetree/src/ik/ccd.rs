@@ -6,9 +6,9 @@
 use std::time::Instant;
 
 use super::closed_form::rotation_between;
-use super::{Goal, IkReport, IkStatus};
+use super::{Goal, GoalList, IkInputError, IkReport, IkStatus};
 use crate::data::Data;
-use crate::kinematics::frames_forward_kinematics;
+use crate::kinematics::{place_joints, update_frame_placements};
 use crate::math::{Quat, Real, Vec3};
 use crate::model::{FrameId, JointId, JointKind, Model};
 
@@ -165,7 +165,8 @@ pub(crate) fn finish(
     start: Instant,
 ) -> IkReport {
     let tolerance = options.tolerance;
-    let _ = frames_forward_kinematics(model, data, &q);
+    place_joints(model, data, &q);
+    update_frame_placements(model, data);
     let worst = goals
         .iter()
         .map(|g| (effector(model, data, g.frame) - g.target.translation).norm())
@@ -198,22 +199,36 @@ pub(crate) fn finish(
 
 pub(crate) fn check(
     model: &Model,
+    data: &Data,
     seed: &[Real],
     goals: &[Goal],
     start: Instant,
 ) -> Option<IkReport> {
-    let bad = |msg: &str| Some(IkReport::invalid(model, seed, msg.to_string(), start));
-    if seed.len() != model.nq || seed.iter().any(|x| !x.is_finite()) {
-        return bad("the seed has the wrong size or a non-finite value");
+    let bad = |e: IkInputError| Some(IkReport::invalid(model, seed, e, start));
+    if let Err(e) = model.check_q(seed).and_then(|()| model.check_data(data)) {
+        return bad(e.into());
+    }
+    if let Some(index) = seed.iter().position(|x| !x.is_finite()) {
+        return bad(IkInputError::NotFinite {
+            what: "seed",
+            index,
+        });
     }
     if goals.is_empty() {
-        return bad("no goal");
+        return bad(IkInputError::NoGoal);
     }
-    if goals
-        .iter()
-        .any(|g| g.frame >= model.frames.len() || !g.target.translation.is_finite())
-    {
-        return bad("a goal names no frame or has a non-finite target");
+    for (goal, g) in goals.iter().enumerate() {
+        let list = GoalList::Primary;
+        if g.frame >= model.frames.len() {
+            return bad(IkInputError::NoSuchFrame {
+                list,
+                goal,
+                frame: g.frame,
+            });
+        }
+        if !g.target.translation.is_finite() {
+            return bad(IkInputError::BadTarget { list, goal });
+        }
     }
     None
 }
@@ -227,7 +242,7 @@ pub fn ccd(
     options: &CharacterOptions,
 ) -> IkReport {
     let start = Instant::now();
-    if let Some(r) = check(model, seed, goals, start) {
+    if let Some(r) = check(model, data, seed, goals, start) {
         return r;
     }
     let mut q = seed.to_vec();
@@ -254,7 +269,8 @@ pub fn ccd(
     shared.sort_unstable_by(|a, b| b.cmp(a));
     let mut iterations = 0;
     for _ in 0..options.max_iterations {
-        let _ = frames_forward_kinematics(model, data, &q);
+        place_joints(model, data, &q);
+        update_frame_placements(model, data);
         if goals.iter().all(|g| {
             (effector(model, data, g.frame) - g.target.translation).norm() <= options.tolerance
         }) {
@@ -266,7 +282,7 @@ pub fn ccd(
                 if shared.contains(&j) {
                     continue;
                 }
-                let _ = crate::kinematics::forward_kinematics(model, data, &q);
+                place_joints(model, data, &q);
                 let current = effector(model, data, g.frame);
                 // A hinge below a ball joint is a two-bone limb: bend it to
                 // the target's distance, which turning alone cannot do.
@@ -293,7 +309,7 @@ pub fn ccd(
             }
         }
         for &j in &shared {
-            let _ = crate::kinematics::forward_kinematics(model, data, &q);
+            place_joints(model, data, &q);
             let (mut current, mut wanted, mut n) = (Vec3::ZERO, Vec3::ZERO, 0.0);
             for (g, c) in goals.iter().zip(&chains) {
                 if c.contains(&j) {

@@ -4,7 +4,6 @@
 //! softened reach.
 
 use crate::data::Data;
-use crate::kinematics::forward_kinematics_support;
 use crate::math::{Mat3, Quat, Real, Vec3};
 use crate::model::{FrameId, JointId, JointKind, Model};
 
@@ -92,12 +91,16 @@ pub struct TwoBoneOptions {
 /// Why [`two_bone`] cannot run.
 #[derive(Clone, Debug, PartialEq)]
 pub enum TwoBoneError {
+    /// The limb's root joint is not a ball joint.
     RootNotSpherical,
+    /// Its middle joint is not a hinge.
     MidNotRevolute,
-    /// The joints are not root above mid above tip.
+    /// The joints are not root above mid above tip (or the model lacks one).
     NotAChain,
+    /// The target, pole, twist or softening is not finite.
     NonFinite,
-    Dim,
+    /// `q` or `data` has the wrong size.
+    Dim(crate::math::DimError),
 }
 
 impl std::fmt::Display for TwoBoneError {
@@ -107,7 +110,7 @@ impl std::fmt::Display for TwoBoneError {
             TwoBoneError::MidNotRevolute => "the middle joint of a two-bone limb must be revolute",
             TwoBoneError::NotAChain => "root, middle joint and tip do not form a chain",
             TwoBoneError::NonFinite => "the target or pole is not finite",
-            TwoBoneError::Dim => "q has the wrong size",
+            TwoBoneError::Dim(e) => return e.fmt(f),
         })
     }
 }
@@ -125,9 +128,8 @@ pub fn two_bone(
     target: Vec3,
     options: &TwoBoneOptions,
 ) -> Result<TwoBoneReport, TwoBoneError> {
-    if q.len() != model.nq {
-        return Err(TwoBoneError::Dim);
-    }
+    model.check_q(q).map_err(TwoBoneError::Dim)?;
+    model.check_data(data).map_err(TwoBoneError::Dim)?;
     if !target.is_finite()
         || !options.pole.is_finite()
         || !options.twist.is_finite()
@@ -135,7 +137,9 @@ pub fn two_bone(
     {
         return Err(TwoBoneError::NonFinite);
     }
-    let (root, mid) = (&model.joints[limb.root], &model.joints[limb.mid]);
+    let (Some(root), Some(mid)) = (model.joints.get(limb.root), model.joints.get(limb.mid)) else {
+        return Err(TwoBoneError::NotAChain);
+    };
     if root.kind != JointKind::Spherical {
         return Err(TwoBoneError::RootNotSpherical);
     }
@@ -157,7 +161,7 @@ pub fn two_bone(
     // Only the tip's path to the root of the tree moves: place just that.
     let tip_placement = model.frames[limb.tip].placement;
     let place = |data: &mut Data, q: &[Real]| {
-        let _ = forward_kinematics_support(model, data, q, tip_joint);
+        crate::kinematics::place_support(model, data, q, tip_joint);
         (
             data.world_from_joint[limb.root].translation,
             data.world_from_joint[limb.mid],

@@ -12,7 +12,7 @@ use super::ccd::{
 };
 use super::{Goal, IkReport};
 use crate::data::Data;
-use crate::kinematics::{forward_kinematics, frames_forward_kinematics};
+use crate::kinematics::{place_joints, update_frame_placements};
 use crate::math::{Real, Vec3};
 use crate::model::{JointId, JointKind, Model};
 
@@ -36,11 +36,12 @@ pub fn fabrik(
     options: &CharacterOptions,
 ) -> IkReport {
     let start = Instant::now();
-    if let Some(r) = check(model, seed, goals, start) {
+    if let Some(r) = check(model, data, seed, goals, start) {
         return r;
     }
     let mut q = seed.to_vec();
-    let _ = frames_forward_kinematics(model, data, &q);
+    place_joints(model, data, &q);
+    update_frame_placements(model, data);
     // The reaching tree, root first: joints shared by several chains appear once.
     let mut nodes: Vec<Node> = Vec::new();
     let mut node_of_joint = std::collections::HashMap::new();
@@ -138,7 +139,7 @@ pub fn fabrik(
                 if skip == Some(j) {
                     continue;
                 }
-                let _ = forward_kinematics(model, data, &q);
+                place_joints(model, data, &q);
                 let below = |data: &Data, k: usize, from: Vec3| {
                     joints[..k]
                         .iter()
@@ -170,7 +171,7 @@ pub fn fabrik(
                         current,
                         (desired - pivot).norm(),
                     );
-                    let _ = forward_kinematics(model, data, &q);
+                    place_joints(model, data, &q);
                     let (current, desired) =
                         below(data, k - 1, data.world_from_joint[h].translation);
                     aim_joint(model, data, &mut q, j, current, desired, options.cone_limit);
@@ -183,7 +184,8 @@ pub fn fabrik(
             }
         }
         // Positions as the joints now place them: constraints hold exactly.
-        let _ = frames_forward_kinematics(model, data, &q);
+        place_joints(model, data, &q);
+        update_frame_placements(model, data);
         positions(data, &mut p);
     }
     finish(model, data, q, goals, iterations, options, start)

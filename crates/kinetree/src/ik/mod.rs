@@ -14,8 +14,10 @@
 pub mod ccd;
 pub mod closed_form;
 pub mod fabrik;
+mod input_error;
 mod numeric;
 
+pub use input_error::{GoalList, IkInputError};
 pub use numeric::IkSolver;
 
 /// Singular values and left singular vectors (by columns, `rows` long each)
@@ -249,12 +251,12 @@ impl IkReport {
     pub(crate) fn invalid(
         model: &crate::Model,
         seed: &[Real],
-        msg: String,
+        error: IkInputError,
         start: std::time::Instant,
     ) -> IkReport {
         let usable = seed.len() == model.nq && seed.iter().all(|x| x.is_finite());
         IkReport {
-            status: IkStatus::InvalidInput(msg),
+            status: IkStatus::InvalidInput(error),
             converged: false,
             q: if usable {
                 seed.to_vec()
@@ -282,8 +284,8 @@ pub enum IkStatus {
     TimeBudget,
     /// A goal lies beyond the chain's reach: the closest configuration found is returned.
     Unreachable,
-    /// The problem could not be posed (the message says why); `q` is the seed.
-    InvalidInput(String),
+    /// The problem could not be posed (the error says why); `q` is the seed.
+    InvalidInput(IkInputError),
 }
 
 impl IkStatus {

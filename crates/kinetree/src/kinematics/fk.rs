@@ -1,13 +1,23 @@
 //! Forward kinematics: world placements composed from the root down.
 
+use super::KinematicsError;
 use crate::data::Data;
 use crate::math::{DimError, Real};
-use crate::model::Model;
+use crate::model::{JointId, Model};
 
 /// Places every joint: `data.world_from_joint[i] = world_from_parent · placement · M(q)`.
+///
+/// # Errors
+/// `q` or `data` of another size than the model's.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[Real]) -> Result<(), DimError> {
     model.check_q(q)?;
     model.check_data(data)?;
+    place_joints(model, data, q);
+    Ok(())
+}
+
+/// [`forward_kinematics`] on inputs already checked.
+pub(crate) fn place_joints(model: &Model, data: &mut Data, q: &[Real]) {
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         let local = j
             .motion
@@ -15,7 +25,6 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[Real]) -> Result<
         data.parent_from_joint[i] = local;
         data.world_from_joint[i] = data.world_from_joint[j.parent].compose(&local);
     }
-    Ok(())
 }
 
 /// Places every frame from the joint placements of the last forward kinematics.
@@ -26,6 +35,9 @@ pub fn update_frame_placements(model: &Model, data: &mut Data) {
 }
 
 /// [`forward_kinematics`] then [`update_frame_placements`].
+///
+/// # Errors
+/// `q` or `data` of another size than the model's.
 pub fn frames_forward_kinematics(
     model: &Model,
     data: &mut Data,
@@ -39,21 +51,29 @@ pub fn frames_forward_kinematics(
 /// Places only `joint` and its ancestors (the others keep their placements):
 /// what a single frame's pose needs. Writes `world_from_joint` only
 /// (`parent_from_joint` is left to [`forward_kinematics`] and the dynamics).
+///
+/// # Errors
+/// `q` or `data` of another size than the model's, or a joint it lacks.
 pub fn forward_kinematics_support(
     model: &Model,
     data: &mut Data,
     q: &[Real],
-    joint: usize,
-) -> Result<(), DimError> {
+    joint: JointId,
+) -> Result<(), KinematicsError> {
     model.check_q(q)?;
     model.check_data(data)?;
     if joint >= model.njoints() {
-        return Err(DimError {
-            what: "joint index",
-            expected: model.njoints(),
-            got: joint,
+        return Err(KinematicsError::NoSuchJoint {
+            joint,
+            joints: model.njoints(),
         });
     }
+    place_support(model, data, q, joint);
+    Ok(())
+}
+
+/// [`forward_kinematics_support`] on inputs already checked.
+pub(crate) fn place_support(model: &Model, data: &mut Data, q: &[Real], joint: JointId) {
     for &i in model.support(joint) {
         let j = &model.joints[i];
         data.world_from_joint[i] = j.motion.world_pose(
@@ -63,5 +83,4 @@ pub fn forward_kinematics_support(
             &q[j.idx_q..j.idx_q + j.nq],
         );
     }
-    Ok(())
 }

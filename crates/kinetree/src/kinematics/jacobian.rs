@@ -1,5 +1,6 @@
 //! Jacobians: how a frame's velocity depends on the joint velocities `v`.
 
+use super::KinematicsError;
 use crate::data::Data;
 use crate::math::{DimError, Real, Vec3};
 use crate::model::{FrameId, Model};
@@ -82,20 +83,14 @@ pub fn frame_jacobian(
     frame: FrameId,
     reference: Reference,
     jacobian: &mut Jacobian,
-) -> Result<(), DimError> {
+) -> Result<(), KinematicsError> {
     model.check_q(q)?;
     model.check_data(data)?;
     check_frame(model, frame)?;
-    for &i in model.support(model.frames[frame].parent_joint) {
-        let j = &model.joints[i];
-        data.world_from_joint[i] = j.motion.world_pose(
-            &data.world_from_joint[j.parent],
-            &j.placement,
-            j.placement_columns,
-            &q[j.idx_q..j.idx_q + j.nq],
-        );
-    }
-    frame_jacobian_from_placements(model, data, frame, reference, jacobian)
+    check_columns(model, jacobian)?;
+    super::place_support(model, data, q, model.frames[frame].parent_joint);
+    fill_frame_jacobian(model, data, frame, reference, jacobian);
+    Ok(())
 }
 
 /// The Jacobian of `frame` from the joint placements already in `data`.
@@ -105,15 +100,22 @@ pub fn frame_jacobian_from_placements(
     frame: FrameId,
     reference: Reference,
     jacobian: &mut Jacobian,
-) -> Result<(), DimError> {
+) -> Result<(), KinematicsError> {
+    model.check_data(data)?;
     check_frame(model, frame)?;
-    if jacobian.nv() != model.nv {
-        return Err(DimError {
-            what: "jacobian columns",
-            expected: model.nv,
-            got: jacobian.nv(),
-        });
-    }
+    check_columns(model, jacobian)?;
+    fill_frame_jacobian(model, data, frame, reference, jacobian);
+    Ok(())
+}
+
+/// [`frame_jacobian_from_placements`] on inputs already checked.
+pub(crate) fn fill_frame_jacobian(
+    model: &Model,
+    data: &Data,
+    frame: FrameId,
+    reference: Reference,
+    jacobian: &mut Jacobian,
+) {
     jacobian.set_zero();
     let f = &model.frames[frame];
     let world_from_frame = data.world_from_joint[f.parent_joint].compose(&f.placement);
@@ -132,7 +134,6 @@ pub fn frame_jacobian_from_placements(
         };
         put(&mut jacobian.cols[iv], v, w);
     });
-    Ok(())
 }
 
 /// For each entry `iv` of `v` that moves `joint`'s body: the velocity (world
@@ -157,14 +158,25 @@ pub(crate) fn for_each_point_column(
     }
 }
 
-fn check_frame(model: &Model, frame: FrameId) -> Result<(), DimError> {
+fn check_frame(model: &Model, frame: FrameId) -> Result<(), KinematicsError> {
     if frame < model.frames.len() {
         Ok(())
     } else {
+        Err(KinematicsError::NoSuchFrame {
+            frame,
+            frames: model.frames.len(),
+        })
+    }
+}
+
+fn check_columns(model: &Model, jacobian: &Jacobian) -> Result<(), DimError> {
+    if jacobian.nv() == model.nv {
+        Ok(())
+    } else {
         Err(DimError {
-            what: "frame index",
-            expected: model.frames.len(),
-            got: frame,
+            what: "jacobian columns",
+            expected: model.nv,
+            got: jacobian.nv(),
         })
     }
 }

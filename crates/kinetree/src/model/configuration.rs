@@ -85,8 +85,7 @@ pub fn integrate(model: &Model, q: &[Real], v: &[Real], out: &mut [Real]) -> Res
     }
     for j in &model.joints[1..] {
         let (qs, vs) = (j.idx_q..j.idx_q + j.nq, j.idx_v..j.idx_v + j.nv);
-        j.motion
-            .integrate(j.kind, &q[qs.clone()], &v[vs], &mut out[qs]);
+        j.motion.integrate(&q[qs.clone()], &v[vs], &mut out[qs]);
     }
     Ok(())
 }

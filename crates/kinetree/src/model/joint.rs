@@ -304,7 +304,7 @@ impl Motion {
     }
 
     /// `q_out = q ⊕ v` on this joint's slices.
-    pub(crate) fn integrate(&self, kind: JointKind, q: &[Real], v: &[Real], out: &mut [Real]) {
+    pub(crate) fn integrate(&self, q: &[Real], v: &[Real], out: &mut [Real]) {
         match *self {
             Motion::Universe => {}
             Motion::Spherical => {
@@ -330,10 +330,7 @@ impl Motion {
                 out[1] = q[1] + s0 * dx + c0 * dy;
                 out[2] = q[2] + v[2];
             }
-            _ => {
-                let _ = kind;
-                out[0] = q[0] + v[0];
-            }
+            _ => out[0] = q[0] + v[0],
         }
     }
 
@@ -455,7 +452,7 @@ mod tests {
         let q = [0.3, -0.2, 1.0];
         let v = [0.5, 0.7, -1.3];
         let mut q1 = [0.0; 3];
-        m.integrate(JointKind::Planar, &q, &v, &mut q1);
+        m.integrate(&q, &v, &mut q1);
         let mut d = [0.0; 3];
         m.difference(JointKind::Planar, &q, &q1, &mut d);
         for k in 0..3 {

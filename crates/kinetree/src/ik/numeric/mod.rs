@@ -11,10 +11,10 @@ mod redundancy;
 mod restart_pool;
 mod restarts;
 
-use super::{finite_norm, Goal, IkOptions, IkReport, IkStatus, Solver};
+use super::{finite_norm, Goal, GoalList, IkInputError, IkOptions, IkReport, IkStatus, Solver};
 use crate::data::Data;
 use crate::kinematics::{
-    forward_kinematics_support, frame_jacobian, frame_jacobian_from_placements, Jacobian, Reference,
+    fill_frame_jacobian, forward_kinematics_support, place_support, Jacobian, Reference,
 };
 use crate::linalg::{cholesky_factor, cholesky_substitute, jacobi_svd, row_space_step};
 use crate::math::Real;
@@ -186,14 +186,13 @@ impl<'m> IkSolver<'m> {
         let start = Instant::now();
         let checked = self
             .check(goals, seed, options)
-            .and_then(|()| check_goals(self.model, secondary, "secondary goal"));
-        if let Err(msg) = checked {
-            return IkReport::invalid(self.model, seed, msg, start);
+            .and_then(|()| check_goals(self.model, secondary, GoalList::Secondary));
+        if let Err(e) = checked {
+            return IkReport::invalid(self.model, seed, e, start);
         }
         self.setup(goals, secondary);
         if self.dofs.is_empty() {
-            let msg = "no joint between the base and the goal frames moves them";
-            return IkReport::invalid(self.model, seed, msg.into(), start);
+            return IkReport::invalid(self.model, seed, IkInputError::NothingMoves, start);
         }
         let solver = match options.solver {
             Solver::Auto => Solver::LevenbergMarquardt,
@@ -287,36 +286,39 @@ impl<'m> IkSolver<'m> {
         }
     }
 
-    fn check(&self, goals: &[Goal], seed: &[Real], options: &IkOptions) -> Result<(), String> {
+    fn check(
+        &self,
+        goals: &[Goal],
+        seed: &[Real],
+        options: &IkOptions,
+    ) -> Result<(), IkInputError> {
         let m = self.model;
-        if seed.len() != m.nq {
-            return Err(format!(
-                "the seed has {} values, expected {}",
-                seed.len(),
-                m.nq
-            ));
-        }
-        if seed.iter().any(|x| !x.is_finite()) {
-            return Err("the seed has a non-finite value".into());
+        m.check_q(seed)?;
+        if let Some(index) = seed.iter().position(|x| !x.is_finite()) {
+            return Err(IkInputError::NotFinite {
+                what: "seed",
+                index,
+            });
         }
         if goals.is_empty() {
-            return Err("no goal".into());
+            return Err(IkInputError::NoGoal);
         }
         if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
-            return Err(format!(
-                "the tolerance must be positive, got {}",
-                options.tolerance
-            ));
+            return Err(IkInputError::Tolerance(options.tolerance));
         }
         if let Some(b) = self.base {
             if b >= m.frames.len() {
-                return Err(format!("base frame index {b} does not exist"));
+                return Err(IkInputError::NoSuchBase(b));
             }
         }
-        check_goals(m, goals, "goal")?;
+        check_goals(m, goals, GoalList::Primary)?;
         if let Some(r) = &options.rest_pose {
-            if r.len() != m.nq || r.iter().any(|x| !x.is_finite()) {
-                return Err(format!("the rest pose must have {} finite values", m.nq));
+            m.check_q(r)?;
+            if let Some(index) = r.iter().position(|x| !x.is_finite()) {
+                return Err(IkInputError::NotFinite {
+                    what: "rest pose",
+                    index,
+                });
             }
         }
         Ok(())
@@ -410,16 +412,16 @@ impl<'m> IkSolver<'m> {
             let row0 = row;
             if with_jacobian {
                 // One call places the support and fills the Jacobian.
-                let _ = frame_jacobian(
+                place_support(m, &mut self.data, q, f.parent_joint);
+                fill_frame_jacobian(
                     m,
-                    &mut self.data,
-                    q,
+                    &self.data,
                     g.frame,
                     Reference::LocalWorldAligned,
                     &mut self.jac,
                 );
             } else {
-                let _ = forward_kinematics_support(m, &mut self.data, q, f.parent_joint);
+                place_support(m, &mut self.data, q, f.parent_joint);
             }
             let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
             let (err, np, nr) = goal_error(g, &pose);
@@ -480,7 +482,7 @@ impl<'m> IkSolver<'m> {
     fn jacobian_rows(&mut self, goals: &[Goal]) {
         let mut row = 0;
         for g in goals {
-            let _ = frame_jacobian_from_placements(
+            fill_frame_jacobian(
                 self.model,
                 &self.data,
                 g.frame,
@@ -753,8 +755,9 @@ impl<'m> IkSolver<'m> {
     }
 
     /// Evaluates `q` into the current Jacobian and residual, and keeps it as `self.q`.
+    /// (The callers compare secondary costs; the primary cost is not needed.)
     fn set_current(&mut self, goals: &[Goal], q: Vec<Real>) {
-        let _ = self.evaluate(goals, &q, true);
+        self.evaluate(goals, &q, true);
         std::mem::swap(&mut self.jm, &mut self.jm_try);
         std::mem::swap(&mut self.e, &mut self.e_try);
         self.q = q;
@@ -793,7 +796,6 @@ impl<'m> IkSolver<'m> {
                 self.q_try[joint.idx_q] += self.step[c];
             } else {
                 joint.motion.integrate(
-                    joint.kind,
                     &self.q[qs.clone()],
                     &self.step[c..c + joint.nv],
                     &mut self.q_try[qs],
@@ -880,23 +882,20 @@ fn goal_error(g: &Goal, pose: &Pose) -> ([Real; 6], Real, Real) {
 
 /// Each goal names a frame of `m`, has a finite target and positive weight,
 /// and a rotation matrix where it constrains rotation.
-fn check_goals(m: &Model, goals: &[Goal], what: &str) -> Result<(), String> {
-    for (k, g) in goals.iter().enumerate() {
+fn check_goals(m: &Model, goals: &[Goal], list: GoalList) -> Result<(), IkInputError> {
+    for (goal, g) in goals.iter().enumerate() {
         if g.frame >= m.frames.len() {
-            return Err(format!(
-                "{what} {k}: frame index {} does not exist",
-                g.frame
-            ));
+            return Err(IkInputError::NoSuchFrame {
+                list,
+                goal,
+                frame: g.frame,
+            });
         }
         if !g.target.is_finite() || !g.weight.is_finite() || g.weight <= 0.0 {
-            return Err(format!(
-                "{what} {k}: the target or weight is not finite (or the weight not positive)"
-            ));
+            return Err(IkInputError::BadTarget { list, goal });
         }
         if g.constrains_rotation() && !is_rotation(&g.target.rotation) {
-            return Err(format!(
-                "{what} {k}: the target rotation is not a rotation matrix (orthonormal, determinant 1)"
-            ));
+            return Err(IkInputError::NotARotation { list, goal });
         }
     }
     Ok(())

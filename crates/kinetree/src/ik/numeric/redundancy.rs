@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use super::{factor_normal_equations, goal_error, Eval, IkSolver};
 use crate::ik::{finite_norm, Goal, IkOptions, Solver};
-use crate::kinematics::{frame_jacobian, Reference};
+use crate::kinematics::{fill_frame_jacobian, place_support, Reference};
 use crate::linalg::{cholesky_factor, cholesky_substitute};
 use crate::math::Real;
 
@@ -20,10 +20,10 @@ impl IkSolver<'_> {
         let (mut cost, mut worst_p, mut worst_r): (Real, Real, Real) = (0.0, 0.0, 0.0);
         for g in secondary {
             let f = &m.frames[g.frame];
-            let _ = frame_jacobian(
+            place_support(m, &mut self.data, q, f.parent_joint);
+            fill_frame_jacobian(
                 m,
-                &mut self.data,
-                q,
+                &self.data,
                 g.frame,
                 Reference::LocalWorldAligned,
                 &mut self.jac,

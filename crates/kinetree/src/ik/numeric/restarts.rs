@@ -110,7 +110,7 @@ impl IkSolver<'_> {
                 let base = self.world_from_base(&q);
                 for g in goals.iter().chain(secondary) {
                     let f = &m.frames[g.frame];
-                    let _ = forward_kinematics_support(m, &mut self.data, &q, f.parent_joint);
+                    crate::kinematics::place_support(m, &mut self.data, &q, f.parent_joint);
                     let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
                     self.pool.push_pose(base.inverse_compose(&pose));
                 }
