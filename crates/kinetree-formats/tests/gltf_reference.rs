@@ -10,7 +10,7 @@
 
 mod common;
 
-use kinetree_formats::gltf::{parse_gltf, skin, Mat4, SkinMethod};
+use kinetree_formats::gltf::{parse_gltf, Mat4, SkinMethod, Skinner};
 use serde_json::Value;
 
 fn load(corpus: &std::path::Path, file: &str) -> kinetree_formats::gltf::LoadedGltf {
@@ -107,7 +107,9 @@ fn check(corpus: &std::path::Path, files: &[&str]) {
                     }
                 }
                 let joints = g.joint_matrices(skinned.skin, &world);
-                skin(skinned, &joints, SkinMethod::Linear, &mut out);
+                Skinner::default()
+                    .skin(&skinned.binding(), &joints, SkinMethod::Linear, &mut out)
+                    .unwrap();
                 for (n, &v) in vertices.iter().enumerate() {
                     let r = &s["skinned_positions"][n];
                     for c in 0..3 {
@@ -179,8 +181,17 @@ fn dual_quaternions_keep_a_twisted_cylinder_round() {
     let (prim, joints) = twisted_cylinder();
     let mut lbs = vec![[0.0; 3]; prim.positions.len()];
     let mut dqs = lbs.clone();
-    skin(&prim, &joints, SkinMethod::Linear, &mut lbs);
-    skin(&prim, &joints, SkinMethod::DualQuaternion, &mut dqs);
+    Skinner::default()
+        .skin(&prim.binding(), &joints, SkinMethod::Linear, &mut lbs)
+        .unwrap();
+    Skinner::default()
+        .skin(
+            &prim.binding(),
+            &joints,
+            SkinMethod::DualQuaternion,
+            &mut dqs,
+        )
+        .unwrap();
     // The mid ring (weights ½, ½): linear blending collapses it to the axis.
     let ring = |pts: &[[f64; 3]], r: usize| {
         pts[r * 32..(r + 1) * 32]
@@ -210,9 +221,16 @@ fn dual_quaternions_keep_a_twisted_cylinder_round() {
         volume(&dqs)
     );
     // Normals: the mid ring's outward normals turn a quarter turn with DQS.
-    let mut skinner = kinetree_formats::gltf::Skinner::default();
+    let mut skinner = Skinner::default();
     let mut normals = vec![[0.0; 3]; prim.positions.len()];
-    skinner.skin_normals(&prim, &joints, SkinMethod::DualQuaternion, &mut normals);
+    skinner
+        .skin_normals(
+            &prim.binding(),
+            &joints,
+            SkinMethod::DualQuaternion,
+            &mut normals,
+        )
+        .unwrap();
     let v = 10 * 32;
     let (p, n) = (dqs[v], normals[v]);
     let radial = [p[0] / 0.5, p[1] / 0.5];
@@ -226,8 +244,17 @@ fn dual_quaternions_keep_a_twisted_cylinder_round() {
     one.weights
         .iter_mut()
         .for_each(|w| *w = [0.0, 1.0, 0.0, 0.0]);
-    skin(&one, &joints, SkinMethod::Linear, &mut lbs);
-    skin(&one, &joints, SkinMethod::DualQuaternion, &mut dqs);
+    Skinner::default()
+        .skin(&one.binding(), &joints, SkinMethod::Linear, &mut lbs)
+        .unwrap();
+    Skinner::default()
+        .skin(
+            &one.binding(),
+            &joints,
+            SkinMethod::DualQuaternion,
+            &mut dqs,
+        )
+        .unwrap();
     for (a, b) in lbs.iter().zip(&dqs) {
         for c in 0..3 {
             assert!((a[c] - b[c]).abs() < 1e-12);
@@ -235,8 +262,17 @@ fn dual_quaternions_keep_a_twisted_cylinder_round() {
     }
     let mut n_lbs = vec![[0.0; 3]; one.positions.len()];
     let mut n_dqs = n_lbs.clone();
-    skinner.skin_normals(&one, &joints, SkinMethod::Linear, &mut n_lbs);
-    skinner.skin_normals(&one, &joints, SkinMethod::DualQuaternion, &mut n_dqs);
+    skinner
+        .skin_normals(&one.binding(), &joints, SkinMethod::Linear, &mut n_lbs)
+        .unwrap();
+    skinner
+        .skin_normals(
+            &one.binding(),
+            &joints,
+            SkinMethod::DualQuaternion,
+            &mut n_dqs,
+        )
+        .unwrap();
     for (a, b) in n_lbs.iter().zip(&n_dqs) {
         for c in 0..3 {
             assert!((a[c] - b[c]).abs() < 1e-12);

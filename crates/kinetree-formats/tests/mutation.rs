@@ -215,7 +215,7 @@ fn mutated_mjcf_never_panics() {
 
 #[test]
 fn mutated_gltf_never_panics() {
-    use kinetree_formats::gltf::{parse_gltf, skin, SkinMethod};
+    use kinetree_formats::gltf::{parse_gltf, SkinMethod, Skinner};
     let Some(corpus) = common::corpus_dir() else {
         return;
     };
@@ -254,7 +254,9 @@ fn mutated_gltf_never_panics() {
                     if let Some(p) = &g.skinned {
                         let joints = g.joint_matrices(p.skin, &world);
                         let mut out = vec![[0.0; 3]; p.positions.len()];
-                        skin(p, &joints, SkinMethod::DualQuaternion, &mut out);
+                        Skinner::default()
+                            .skin(&p.binding(), &joints, SkinMethod::DualQuaternion, &mut out)
+                            .unwrap();
                     }
                 }
                 Ok::<_, kinetree_formats::ParseError>(())

@@ -5,9 +5,9 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use kinetree::animation::clip::slerp;
 use kinetree::animation::{Clip, Interpolation, Wrap};
 use kinetree::kinematics::forward_kinematics;
+use kinetree::math::slerp;
 use kinetree::math::Quat;
 use kinetree::model::{builtin, configuration};
 use kinetree::random::Rng;
@@ -16,7 +16,7 @@ use kinetree::Data;
 fn animation(c: &mut Criterion) {
     let mut rng = Rng::new(1);
     let a = rng.unit_quaternion();
-    let b = a.mul(&Quat::exp(kinetree::math::Vec3::new(0.01, 0.02, -0.01)));
+    let b = a * Quat::exp(kinetree::math::Vec3::new(0.01, 0.02, -0.01));
     let mut u = 0.0;
     c.bench_function("slerp_near", |bch| {
         bch.iter(|| {

@@ -6,7 +6,6 @@
 #![allow(clippy::unwrap_used)]
 
 use kinetree::animation::blend::{add_layer, blend, crossfade_weight, TimeWarp};
-use kinetree::animation::clip::slerp;
 use kinetree::animation::examples::ExamplePoses;
 use kinetree::animation::keyframe::{
     clip_from_joint_keys, minimum_jerk, solve_goal_motion, Contact, GoalKeys, JointKeys,
@@ -15,6 +14,7 @@ use kinetree::animation::keyframe::{
 use kinetree::animation::{Clip, Interpolation, Wrap};
 use kinetree::ik::{Goal, GoalKind, IkOptions, IkSolver};
 use kinetree::kinematics::frames_forward_kinematics;
+use kinetree::math::slerp;
 use kinetree::math::{Quat, Vec3};
 use kinetree::model::{builtin, configuration};
 use kinetree::random::Rng;
@@ -105,7 +105,7 @@ fn one_sided(clip: &Clip, model: &kinetree::Model, t: f64, h: f64, order: u32) -
     let rot = |a: &[f64], b: &[f64]| {
         let qa = Quat([a[sh], a[sh + 1], a[sh + 2], a[sh + 3]]);
         let qb = Quat([b[sh], b[sh + 1], b[sh + 2], b[sh + 3]]);
-        qa.conjugate().mul(&qb).log()
+        (qa.conjugate() * qb).log()
     };
     let (q0, qm, qp) = (at(t), at(t - h), at(t + h));
     if order == 1 {
@@ -174,20 +174,20 @@ fn slerp_is_unit_on_the_short_path() {
         let a = rng.unit_quaternion();
         // Near and far pairs, to exercise both branches.
         let b = if i % 2 == 0 {
-            a.mul(&Quat::exp(Vec3::new(
+            a * Quat::exp(Vec3::new(
                 rng.uniform(-0.1, 0.1),
                 rng.uniform(-0.1, 0.1),
                 0.05,
-            )))
+            ))
         } else {
             rng.unit_quaternion()
         };
-        let angle = a.conjugate().mul(&b).log().norm();
+        let angle = (a.conjugate() * b).log().norm();
         for u in [0.0, 0.1, 0.5, 0.77, 1.0] {
             let s = slerp(a, b, u);
             assert!((s.norm() - 1.0).abs() < 1e-12);
             // Along the geodesic: the angle from a grows as u·angle.
-            let from_a = a.conjugate().mul(&s).log().norm();
+            let from_a = (a.conjugate() * s).log().norm();
             assert!(
                 (from_a - u * angle).abs() < 1e-9,
                 "u {u}: {from_a} vs {}",
@@ -195,7 +195,7 @@ fn slerp_is_unit_on_the_short_path() {
             );
             // -b is the same rotation: the same result.
             let s2 = slerp(a, Quat(b.0.map(|x| -x)), u);
-            assert!(s.conjugate().mul(&s2).log().norm() < 1e-9);
+            assert!((s.conjugate() * s2).log().norm() < 1e-9);
         }
     }
 }

@@ -179,7 +179,9 @@ pub fn run_skin(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     for t in times(m)? {
         let world = g.world(&g.locals_at(anim, t));
         let joints = g.joint_matrices(prim.skin, &world);
-        skinner.skin(prim, &joints, method, &mut out);
+        skinner
+            .skin(&prim.binding(), &joints, method, &mut out)
+            .map_err(|e| anyhow!("{path}: {e}"))?;
         let positions: Vec<[f64; 3]> = vertices.iter().map(|&v| out[v]).collect();
         frames.push(json!({"time": t, "positions": positions}));
     }
@@ -291,7 +293,14 @@ pub fn run_bench(path: &str) -> anyhow::Result<ExitCode> {
         for _ in 0..9 {
             let t0 = Instant::now();
             for _ in 0..rounds {
-                skinner.skin(prim, std::hint::black_box(&joints), method, &mut out);
+                skinner
+                    .skin(
+                        &prim.binding(),
+                        std::hint::black_box(&joints),
+                        method,
+                        &mut out,
+                    )
+                    .map_err(|e| anyhow!("{path}: {e}"))?;
             }
             times.push(t0.elapsed().as_secs_f64() / rounds as f64);
         }

@@ -661,7 +661,7 @@ pub fn sample_workspace(
                 full.0[a][b] = full.0[b][a];
             }
         }
-        outer = outer.add(&full);
+        outer = outer + full;
         chunks_points.extend(part.points);
     }
     let unpack_oriented = |ok: u64| unpack_oriented(ok, bits);
@@ -740,7 +740,7 @@ pub fn sample_workspace(
 /// that plane. Needs the points' first and second moments.
 fn planar_area(map: &WorkspaceMap, sum: Vec3, outer: Mat3, n: Real) -> Option<PlanarWorkspace> {
     let mean = sum.scale(1.0 / n);
-    let cov = outer.scale(1.0 / n).sub(&Mat3::outer(mean, mean));
+    let cov = outer.scale(1.0 / n) - Mat3::outer(mean, mean);
     // The plane's normal: the direction of least spread (inverse iteration on cov).
     let extent = (map.max - map.min).norm();
     if extent <= 0.0 {

@@ -2,7 +2,8 @@
 //! additive layers and time warps. Everything works joint by joint on `q`,
 //! so it applies to any model.
 
-use super::clip::{layout, quat, slerp};
+use super::clip::layout;
+use crate::math::slerp;
 use crate::math::{DimError, Quat, Real};
 use crate::model::Model;
 
@@ -44,7 +45,7 @@ pub fn blend(
             o[c] = ja[c] + w * (jb[c] - ja[c]);
         }
         if let Some(at) = quat_at {
-            let q = slerp(quat(ja, at), quat(jb, at), w);
+            let q = slerp(Quat::at(ja, at), Quat::at(jb, at), w);
             o[at..at + 4].copy_from_slice(&q.0);
         }
     }
@@ -74,10 +75,9 @@ pub fn add_layer(
             o[c] = b[c] + w * (l[c] - f[c]);
         }
         if let Some(at) = quat_at {
-            let delta = quat(f, at).conjugate().mul(&quat(l, at));
+            let delta = Quat::at(f, at).conjugate() * Quat::at(l, at);
             let scaled = slerp(Quat::IDENTITY, delta, w);
-            let q = quat(b, at)
-                .mul(&scaled)
+            let q = (Quat::at(b, at) * scaled)
                 .normalized()
                 .unwrap_or(Quat::IDENTITY);
             o[at..at + 4].copy_from_slice(&q.0);

@@ -8,7 +8,7 @@
 
 use std::fmt;
 
-use crate::math::{DimError, Quat, Real, Vec3};
+use crate::math::{slerp, DimError, Quat, Real, Vec3};
 use crate::model::{JointId, JointKind, Model};
 
 /// How values between keys are found.
@@ -219,7 +219,7 @@ impl Track {
                     out[c] = a[c] + u * (b[c] - a[c]);
                 }
                 if let Some(o) = quat_at {
-                    let r = slerp(quat(a, o), quat(b, o), u);
+                    let r = slerp(Quat::at(a, o), Quat::at(b, o), u);
                     out[o..o + 4].copy_from_slice(&r.0);
                 }
             }
@@ -270,23 +270,23 @@ impl Track {
             };
         }
         if let Some(o) = quat_at {
-            let q = |i: usize| quat(&self.values[i * nq..(i + 1) * nq], o);
+            let q = |i: usize| Quat::at(&self.values[i * nq..(i + 1) * nq], o);
             let (q0, q1) = (q(k), q(k + 1));
-            let d = q0.conjugate().mul(&q1).log().scale(1.0 / h);
+            let d = (q0.conjugate() * q1).log().scale(1.0 / h);
             let w0 = if k > 0 {
-                let dp = q(k - 1).conjugate().mul(&q0).log().scale(1.0 / hp);
+                let dp = (q(k - 1).conjugate() * q0).log().scale(1.0 / hp);
                 bessel_vec(hp, dp, h, d)
             } else {
                 d
             };
             let w1 = if k + 2 < n {
-                let dn = q1.conjugate().mul(&q(k + 2)).log().scale(1.0 / hn);
+                let dn = (q1.conjugate() * q(k + 2)).log().scale(1.0 / hn);
                 bessel_vec(h, d, hn, dn)
             } else {
                 d
             };
-            let ca = q0.mul(&Quat::exp(w0.scale(h / 3.0)));
-            let cb = q1.mul(&Quat::exp(w1.scale(-h / 3.0)));
+            let ca = q0 * Quat::exp(w0.scale(h / 3.0));
+            let cb = q1 * Quat::exp(w1.scale(-h / 3.0));
             let r = spherical_bezier(q0, ca, cb, q1, u);
             out[o..o + 4].copy_from_slice(&r.0);
         }
@@ -331,60 +331,6 @@ fn copy_small(dst: &mut [Real], src: &[Real]) {
         (7, 7) => dst[..7].copy_from_slice(&src[..7]),
         _ => dst.copy_from_slice(src),
     }
-}
-
-#[inline(always)]
-pub(crate) fn quat(q: &[Real], at: usize) -> Quat {
-    Quat([q[at], q[at + 1], q[at + 2], q[at + 3]])
-}
-
-/// Slerp along the shorter arc, renormalised; plain normalised lerp where
-/// the arc is tiny (where the two agree to rounding).
-#[inline(always)]
-pub fn slerp(a: Quat, b: Quat, u: Real) -> Quat {
-    let mut d = a.dot(&b);
-    let sign = if d < 0.0 {
-        d = -d;
-        -1.0
-    } else {
-        1.0
-    };
-    let x = 1.0 - d;
-    let (wa, wb) = if x < 1e-2 {
-        // sin(aφ)/sin φ = a (1 + (1 − a²) φ²/6 + (1 − a²)(7 − 3a²) φ⁴/360 + …), with
-        // φ² = acos(1 − x)² = 2x + x²/3 + 8x³/45 + …: exact to ~1e-10 without acos or sin.
-        let p2 = x * (2.0 + x * (1.0 / 3.0 + x * 8.0 / 45.0));
-        let w = |a: Real| {
-            let b = 1.0 - a * a;
-            a * (1.0 + b * p2 * (1.0 / 6.0) + b * (7.0 - 3.0 * a * a) * p2 * p2 * (1.0 / 360.0))
-        };
-        (w(1.0 - u), w(u))
-    } else {
-        let theta = d.min(1.0).acos();
-        let inv = 1.0 / (1.0 - d * d).sqrt();
-        let (sa, _) = crate::math::sin_cos((1.0 - u) * theta);
-        let (sb, _) = crate::math::sin_cos(u * theta);
-        (sa * inv, sb * inv)
-    };
-    let wb = wb * sign;
-    let r = [
-        wa * a.0[0] + wb * b.0[0],
-        wa * a.0[1] + wb * b.0[1],
-        wa * a.0[2] + wb * b.0[2],
-        wa * a.0[3] + wb * b.0[3],
-    ];
-    let n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
-    // Exact weights give a unit result up to rounding (and unit inputs up to
-    // their own error): one Newton step for 1/√n² then suffices, without a
-    // square root or a division. Anything further off is normalised in full.
-    let inv = if (n2 - 1.0).abs() < 1e-6 {
-        1.5 - 0.5 * n2
-    } else if n2 > 1e-24 && n2.is_finite() {
-        1.0 / n2.sqrt()
-    } else {
-        return a;
-    };
-    Quat(r.map(|x| x * inv))
 }
 
 /// [`slerp`] of two pairs at once (two joints' rotations), in SSE2 lanes
@@ -547,7 +493,9 @@ impl Clip {
                 let mut previous = Quat::IDENTITY;
                 for k in 0..n {
                     let at = k * joint.nq + o;
-                    let mut r = quat(&tr.values, at).normalized().unwrap_or(Quat::IDENTITY);
+                    let mut r = Quat::at(&tr.values, at)
+                        .normalized()
+                        .unwrap_or(Quat::IDENTITY);
                     if k > 0 && r.dot(&previous) < 0.0 {
                         r = Quat(r.0.map(|x| -x));
                     }
@@ -750,7 +698,7 @@ impl Clip {
                 out[c] = a[c] + u * (b[c] - a[c]);
             }
             let Some(o) = quat_at else { continue };
-            let this = (quat(a, at + o), quat(b, at + o), at + o);
+            let this = (Quat::at(a, at + o), Quat::at(b, at + o), at + o);
             // Rotations are interpolated two at a time.
             match pending.take() {
                 None => pending = Some(this),

@@ -7,11 +7,13 @@
 //!   goals → IK frame by frame, with foot locking.
 //! - [`examples`]: example-based IK that stays near a set of example poses.
 //! - [`euler`]: axis-angle sequences as motion-capture channels write them.
+//! - [`skinning`]: meshes moved by their joints, linear or dual-quaternion.
 
 pub mod blend;
 pub mod clip;
 pub mod euler;
 pub mod examples;
 pub mod keyframe;
+pub mod skinning;
 
 pub use clip::{AnimationError, Clip, Interpolation, Times, Track, Wrap};

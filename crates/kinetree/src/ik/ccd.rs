@@ -138,13 +138,13 @@ fn limit_swing(r: Quat, bone: Vec3, limit: Real) -> Quat {
     let twist = Quat([p.x(), p.y(), p.z(), w])
         .normalized()
         .unwrap_or(Quat::IDENTITY);
-    let swing = r.mul(&twist.conjugate());
+    let swing = r * twist.conjugate();
     let sv = swing.log();
     let angle = sv.norm();
     if angle <= limit {
         return r;
     }
-    Quat::exp(sv.scale(limit / angle)).mul(&twist)
+    Quat::exp(sv.scale(limit / angle)) * twist
 }
 
 /// World position of every goal's frame at `q` (placements into `data`).

@@ -36,10 +36,7 @@ fn rod(mass: Real, length: Real, dir: Vec3) -> Inertia {
     let d = dir.normalized().unwrap_or(Vec3::X);
     let outer = Mat3::from_cols(d.scale(d.x()), d.scale(d.y()), d.scale(d.z()));
     // across · (1 - d dᵀ) + about_axis · d dᵀ
-    let inertia = Mat3::IDENTITY
-        .sub(&outer)
-        .scale(across)
-        .add(&outer.scale(about_axis));
+    let inertia = (Mat3::IDENTITY - outer).scale(across) + outer.scale(about_axis);
     Inertia::new(mass, d.scale(0.5 * length), inertia)
 }
 

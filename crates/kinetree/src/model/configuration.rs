@@ -2,7 +2,7 @@
 //! spherical and floating joints), velocities in a vector space of size `nv`.
 
 use super::compiled::Model;
-use super::joint::{put_quat, quat_at, JointKind};
+use super::joint::{put_quat, JointKind};
 use crate::math::{DimError, Quat, Real};
 use crate::random::Rng;
 
@@ -133,7 +133,7 @@ pub fn normalize(model: &Model, q: &mut [Real]) -> Result<(), DimError> {
             JointKind::Floating => j.idx_q + 3,
             _ => continue,
         };
-        let r = quat_at(q, at).normalized().unwrap_or(Quat::IDENTITY);
+        let r = Quat::at(q, at).normalized().unwrap_or(Quat::IDENTITY);
         put_quat(q, at, &r);
     }
     Ok(())

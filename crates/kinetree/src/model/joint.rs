@@ -244,12 +244,14 @@ impl Motion {
             Motion::RevoluteZ => Pose::new(Mat3::from_axis_angle(Vec3::Z, q[0]), Vec3::ZERO),
             Motion::Revolute(axis) => Pose::new(Mat3::from_axis_angle(axis, q[0]), Vec3::ZERO),
             Motion::Prismatic(axis) => Pose::from_translation(axis.scale(q[0])),
-            Motion::Spherical => Pose::new(quat_at(q, 0).to_rotation(), Vec3::ZERO),
+            Motion::Spherical => Pose::new(Quat::at(q, 0).to_rotation(), Vec3::ZERO),
             Motion::Planar { u, w, n } => Pose::new(
                 Mat3::from_axis_angle(n, q[2]),
                 u.scale(q[0]) + w.scale(q[1]),
             ),
-            Motion::Floating => Pose::new(quat_at(q, 3).to_rotation(), Vec3::new(q[0], q[1], q[2])),
+            Motion::Floating => {
+                Pose::new(Quat::at(q, 3).to_rotation(), Vec3::new(q[0], q[1], q[2]))
+            }
         }
     }
 
@@ -308,7 +310,7 @@ impl Motion {
         match *self {
             Motion::Universe => {}
             Motion::Spherical => {
-                let r = quat_at(q, 0).mul(&Quat::exp(Vec3::new(v[0], v[1], v[2])));
+                let r = Quat::at(q, 0) * Quat::exp(Vec3::new(v[0], v[1], v[2]));
                 put_quat(out, 0, &r.normalized().unwrap_or(Quat::IDENTITY));
             }
             Motion::Floating => {
@@ -317,8 +319,7 @@ impl Motion {
                 let r = m.compose(&step);
                 out[..3].copy_from_slice(&r.translation.0);
                 // Compose quaternions directly so no precision is lost through matrices.
-                let qr = quat_at(q, 3)
-                    .mul(&Quat::exp(Vec3::new(v[3], v[4], v[5])))
+                let qr = (Quat::at(q, 3) * Quat::exp(Vec3::new(v[3], v[4], v[5])))
                     .normalized()
                     .unwrap_or(Quat::IDENTITY);
                 put_quat(out, 3, &qr);
@@ -339,7 +340,7 @@ impl Motion {
         match *self {
             Motion::Universe => {}
             Motion::Spherical => {
-                let d = quat_at(q0, 0).conjugate().mul(&quat_at(q1, 0)).log();
+                let d = (Quat::at(q0, 0).conjugate() * Quat::at(q1, 0)).log();
                 out[..3].copy_from_slice(&d.0);
             }
             Motion::Floating => {
@@ -377,12 +378,8 @@ fn unit(k: usize) -> Vec3 {
     v
 }
 
-/// The quaternion stored as `[x, y, z, w]` at `q[at..at + 4]`.
+/// Stores `r` as `[x, y, z, w]` at `q[at..at + 4]`.
 #[inline(always)]
-pub(crate) fn quat_at(q: &[Real], at: usize) -> Quat {
-    Quat([q[at], q[at + 1], q[at + 2], q[at + 3]])
-}
-
 pub(crate) fn put_quat(q: &mut [Real], at: usize, r: &Quat) {
     q[at..at + 4].copy_from_slice(&r.0);
 }

@@ -35,18 +35,18 @@ impl SpatialMatrix {
 
     #[inline(always)]
     pub fn add_assign(&mut self, o: &SpatialMatrix) {
-        self.a = self.a.add(&o.a);
-        self.b = self.b.add(&o.b);
-        self.c = self.c.add(&o.c);
+        self.a = self.a + o.a;
+        self.b = self.b + o.b;
+        self.c = self.c + o.c;
     }
 
     /// `self -= a bᵀ`, block by block. Only valid inside a sum of such terms
     /// that is symmetric as a whole (the lower-left block is implied).
     #[inline(always)]
     pub fn sub_outer_pair(&mut self, a: Force, b: Force) {
-        self.a = self.a.sub(&Mat3::outer(a.linear, b.linear));
-        self.b = self.b.sub(&Mat3::outer(a.linear, b.angular));
-        self.c = self.c.sub(&Mat3::outer(a.angular, b.angular));
+        self.a = self.a - Mat3::outer(a.linear, b.linear);
+        self.b = self.b - Mat3::outer(a.linear, b.angular);
+        self.c = self.c - Mat3::outer(a.angular, b.angular);
     }
 
     /// The same operator for motions and forces expressed in frame `a`, given
@@ -62,8 +62,8 @@ impl SpatialMatrix {
         let ap = a.mul_skew(p);
         let pb = Mat3::skew_mul(p, &b);
         let pap = Mat3::skew_mul(p, &ap);
-        let b2 = b.sub(&ap);
-        let c2 = c.add(&pb).add(&pb.transpose()).sub(&pap);
+        let b2 = b - ap;
+        let c2 = ((c + pb) + pb.transpose()) - pap;
         SpatialMatrix { a, b: b2, c: c2 }
     }
 }

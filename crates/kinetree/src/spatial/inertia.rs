@@ -57,12 +57,12 @@ impl Inertia {
             let d = i.com - com;
             let dd = Mat3::IDENTITY.scale(d.dot(d));
             let outer = Mat3::from_cols(d.scale(d.0[0]), d.scale(d.0[1]), d.scale(d.0[2]));
-            i.inertia_com.add(&dd.sub(&outer).scale(i.mass))
+            i.inertia_com + (dd - outer).scale(i.mass)
         };
         Inertia {
             mass: m,
             com,
-            inertia_com: shift(self).add(&shift(o)),
+            inertia_com: (shift(self) + shift(o)),
         }
     }
 }
@@ -144,11 +144,7 @@ impl SpatialInertia {
         // R I Rᵀ - (p uᵀ + u pᵀ) - m p pᵀ + (2 u·p + m |p|²) 1
         let w = u + p.scale(0.5 * self.mass);
         let diag = 2.0 * u.dot(p) + self.mass * p.dot(p);
-        let mut rot = self
-            .rot_origin
-            .rotate_symmetric(r)
-            .sub(&Mat3::outer(p, w))
-            .sub(&Mat3::outer(w, p));
+        let mut rot = (self.rot_origin.rotate_symmetric(r) - Mat3::outer(p, w)) - Mat3::outer(w, p);
         rot.0[0][0] += diag;
         rot.0[1][1] += diag;
         rot.0[2][2] += diag;
@@ -163,7 +159,7 @@ impl SpatialInertia {
     pub fn add_assign(&mut self, o: &SpatialInertia) {
         self.mass += o.mass;
         self.h += o.h;
-        self.rot_origin = self.rot_origin.add(&o.rot_origin);
+        self.rot_origin = self.rot_origin + o.rot_origin;
     }
 }
 
@@ -180,10 +176,7 @@ impl SpatialInertia {
         let c = a_from_b.transform_point(i.com);
         let mc = c.scale(m);
         // I_o = R I_c Rᵀ + m (|c|² 1 - c cᵀ)
-        let mut rot = i
-            .inertia_com
-            .rotate_symmetric(&a_from_b.rotation)
-            .sub(&Mat3::outer(mc, c));
+        let mut rot = i.inertia_com.rotate_symmetric(&a_from_b.rotation) - Mat3::outer(mc, c);
         let d = mc.dot(c);
         rot.0[0][0] += d;
         rot.0[1][1] += d;
@@ -203,7 +196,7 @@ impl From<&Inertia> for SpatialInertia {
         SpatialInertia {
             mass: i.mass,
             h: c.scale(i.mass),
-            rot_origin: i.inertia_com.sub(&cx.mul_mat(&cx).scale(i.mass)),
+            rot_origin: (i.inertia_com - cx.mul_mat(&cx).scale(i.mass)),
         }
     }
 }

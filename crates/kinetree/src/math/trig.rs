@@ -1,0 +1,125 @@
+//! Sines and cosines: one argument reduction for both, in scalars and in
+//! two-lane pairs.
+
+use super::Real;
+
+/// `(sin x, cos x)`, within 2 ulp of the exact values for |x| < 2²⁰, where the
+/// joint angles of FK live; larger or non-finite arguments go to the standard
+/// library. One argument reduction serves both, which makes it about twice
+/// as fast as the library's `sin_cos` on the forward-kinematics hot path.
+#[inline]
+pub fn sin_cos(x: Real) -> (Real, Real) {
+    // Large, infinite or NaN arguments (NaN fails every comparison).
+    if x.is_nan() || x.abs() >= 1048576.0 {
+        return x.sin_cos();
+    }
+    // x = k·π/2 + r with |r| ≤ π/4; π/2 split in three so that k·P1 and k·P2 are exact.
+    const P1: Real = 1.5707963267341256;
+    const P2: Real = 6.077100506303966e-11;
+    const P3: Real = 2.0222662487959506e-21;
+    const TWO_OVER_PI: Real = std::f64::consts::FRAC_2_PI;
+    // Round to nearest by truncating x·2/π ± ½ (a single instruction, unlike `round`).
+    let t = x * TWO_OVER_PI;
+    let k = (t + 0.5_f64.copysign(t)) as i64 as Real;
+    let r = ((x - k * P1) - k * P2) - k * P3;
+    let (s, c) = sin_cos_polynomials(r, |x| x);
+    match (k as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// Sine and cosine of `r` (|r| ≤ π/4) by minimax polynomials (the classic
+/// fdlibm coefficients), evaluated in two halves (Estrin) so that the
+/// multiplications overlap. Generic so that [`sin_cos_lanes`] runs the very
+/// same operations on two numbers at once.
+#[inline(always)]
+fn sin_cos_polynomials<T>(r: T, k: impl Fn(Real) -> T) -> (T, T)
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Mul<Output = T>,
+{
+    let r2 = r * r;
+    let (r4, r6) = (r2 * r2, r2 * r2 * r2);
+    let s_lo = k(-1.666_666_666_666_663_2e-1)
+        + r2 * k(8.333_333_333_322_49e-3)
+        + r4 * k(-1.984_126_982_985_795e-4);
+    let s_hi = k(2.755_731_370_707_007e-6)
+        + r2 * k(-2.505_076_025_340_686_3e-8)
+        + r4 * k(1.589_690_995_211_55e-10);
+    let s = r + r * r2 * (s_lo + r6 * s_hi);
+    let c_lo = k(0.0416666666666666)
+        + r2 * k(-1.388_888_888_887_411e-3)
+        + r4 * k(2.480_158_728_947_673e-5);
+    let c_hi = k(-2.755_731_435_139_066_3e-7)
+        + r2 * k(2.087_572_321_298_175e-9)
+        + r4 * k(-1.135_964_755_778_819_5e-11);
+    let c = k(1.0) + k(-0.5) * r2 + r4 * (c_lo + r6 * c_hi);
+    (s, c)
+}
+
+/// Two numbers side by side, so that the same arithmetic on both runs in
+/// one SSE2 instruction (two samples of a chain, two angles).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Lanes(pub [Real; 2]);
+
+impl Lanes {
+    #[inline(always)]
+    pub(crate) fn splat(x: Real) -> Lanes {
+        Lanes([x, x])
+    }
+}
+
+impl std::ops::Add for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn add(self, o: Lanes) -> Lanes {
+        Lanes([self.0[0] + o.0[0], self.0[1] + o.0[1]])
+    }
+}
+impl std::ops::Sub for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn sub(self, o: Lanes) -> Lanes {
+        Lanes([self.0[0] - o.0[0], self.0[1] - o.0[1]])
+    }
+}
+impl std::ops::Mul for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn mul(self, o: Lanes) -> Lanes {
+        Lanes([self.0[0] * o.0[0], self.0[1] * o.0[1]])
+    }
+}
+
+/// [`sin_cos`] of two angles at once, equal to it bit for bit.
+#[inline]
+pub(crate) fn sin_cos_lanes(x: Lanes) -> (Lanes, Lanes) {
+    let [a, b] = x.0;
+    if a.is_nan() || b.is_nan() || a.abs() >= 1048576.0 || b.abs() >= 1048576.0 {
+        let ((sa, ca), (sb, cb)) = (sin_cos(a), sin_cos(b));
+        return (Lanes([sa, sb]), Lanes([ca, cb]));
+    }
+    const P1: Real = 1.5707963267341256;
+    const P2: Real = 6.077100506303966e-11;
+    const P3: Real = 2.0222662487959506e-21;
+    const TWO_OVER_PI: Real = std::f64::consts::FRAC_2_PI;
+    let k = x.0.map(|v| {
+        let t = v * TWO_OVER_PI;
+        (t + 0.5_f64.copysign(t)) as i64 as Real
+    });
+    let r = Lanes([
+        ((a - k[0] * P1) - k[0] * P2) - k[0] * P3,
+        ((b - k[1] * P1) - k[1] * P2) - k[1] * P3,
+    ]);
+    let (s, c) = sin_cos_polynomials(r, Lanes::splat);
+    let quadrant = |i: usize| match (k[i] as i64) & 3 {
+        0 => (s.0[i], c.0[i]),
+        1 => (c.0[i], -s.0[i]),
+        2 => (-s.0[i], -c.0[i]),
+        _ => (-c.0[i], s.0[i]),
+    };
+    let ((sa, ca), (sb, cb)) = (quadrant(0), quadrant(1));
+    (Lanes([sa, sb]), Lanes([ca, cb]))
+}
