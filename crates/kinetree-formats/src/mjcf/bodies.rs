@@ -16,7 +16,12 @@ use crate::urdf::Loaded;
 
 impl Reader {
     /// A child of a body (or of the world): body, geom, site, …
-    pub(super) fn element(&mut self, el: &El, parent: &str, childclass: &str) -> Result<(), ParseError> {
+    pub(super) fn element(
+        &mut self,
+        el: &El,
+        parent: &str,
+        childclass: &str,
+    ) -> Result<(), ParseError> {
         match el.tag.as_str() {
             "body" => self.body(el, parent, childclass),
             "site" => {
@@ -38,7 +43,12 @@ impl Reader {
 
     /// A geom as a collider of its body, or as an obstacle where it is a
     /// plane or a box of the world body.
-    pub(super) fn geom(&mut self, el: &El, parent: &str, childclass: &str) -> Result<(), ParseError> {
+    pub(super) fn geom(
+        &mut self,
+        el: &El,
+        parent: &str,
+        childclass: &str,
+    ) -> Result<(), ParseError> {
         let g = self
             .defaults
             .apply(el, el.get("class").unwrap_or(childclass));
@@ -125,7 +135,12 @@ impl Reader {
             .map_or_else(|| format!("{what}{n}"), str::to_string)
     }
 
-    pub(super) fn body(&mut self, el: &El, parent: &str, inherited: &str) -> Result<(), ParseError> {
+    pub(super) fn body(
+        &mut self,
+        el: &El,
+        parent: &str,
+        inherited: &str,
+    ) -> Result<(), ParseError> {
         let name = self.next_name(el, "body");
         let childclass = el.get("childclass").unwrap_or(inherited).to_string();
         let body_frame = self.compiler.frame(el)?;

@@ -10,7 +10,10 @@ use super::xml::El;
 use crate::diagnostics::ParseError;
 
 /// A geom's type, sizes (with `fromto` turned into a half length) and frame in its body.
-pub(super) fn geom_shape<'g>(g: &'g El, c: &Compiler) -> Result<(&'g str, Vec<Real>, Pose), ParseError> {
+pub(super) fn geom_shape<'g>(
+    g: &'g El,
+    c: &Compiler,
+) -> Result<(&'g str, Vec<Real>, Pose), ParseError> {
     let kind = g.get("type").unwrap_or("sphere");
     let size = numbers(g, "size", 0)?.unwrap_or_default();
     let mut frame = c.frame(g)?;

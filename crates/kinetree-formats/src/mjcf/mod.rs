@@ -31,8 +31,8 @@ use crate::diagnostics::{ParseError, Position, Warning};
 use crate::urdf::Loaded;
 use compiler::{numbers, Compiler};
 use defaults::Defaults;
-pub use xml::IncludeReader;
 use xml::parse_tree;
+pub use xml::IncludeReader;
 
 /// Elements MuJoCo has that kinetree reads nothing from (warned about once each).
 const IGNORED: [&str; 9] = [

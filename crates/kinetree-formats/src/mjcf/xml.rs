@@ -40,7 +40,12 @@ impl El {
 /// Reads an included file by the name the `file` attribute gives.
 pub type IncludeReader<'a> = &'a dyn Fn(&str) -> Result<String, String>;
 
-pub(super) fn parse_tree(text: &str, file: &str, read: IncludeReader, depth: usize) -> Result<El, ParseError> {
+pub(super) fn parse_tree(
+    text: &str,
+    file: &str,
+    read: IncludeReader,
+    depth: usize,
+) -> Result<El, ParseError> {
     let doc = roxmltree::Document::parse(text).map_err(|e| {
         let p = e.pos();
         let msg = if file.is_empty() {
