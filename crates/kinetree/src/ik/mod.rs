@@ -11,12 +11,12 @@
 //! Every solve returns an [`IkReport`] whose errors are measured by forward
 //! kinematics of the returned `q`, which is always finite and within limits.
 
-pub mod ccd;
+pub mod character;
 pub mod closed_form;
-pub mod fabrik;
 mod input_error;
 mod numeric;
 
+pub use character::{ccd, fabrik};
 pub use input_error::{GoalList, IkInputError};
 pub use numeric::IkSolver;
 

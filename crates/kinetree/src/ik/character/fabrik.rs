@@ -7,11 +7,9 @@
 
 use std::time::Instant;
 
-use super::ccd::{
-    aim_joint, bend_hinge_to_distance, chain, check, effector, finish, CharacterOptions,
-};
-use super::{Goal, IkReport};
+use super::{aim_joint, bend_hinge_to_distance, chain, check, effector, finish, CharacterOptions};
 use crate::data::Data;
+use crate::ik::{Goal, IkReport};
 use crate::kinematics::{place_joints, update_frame_placements};
 use crate::math::{Real, Vec3};
 use crate::model::{JointId, JointKind, Model};
