@@ -3,6 +3,7 @@
 
 mod builder;
 pub mod builtin;
+mod compile;
 mod compiled;
 pub mod configuration;
 mod joint;
