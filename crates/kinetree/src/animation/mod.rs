@@ -15,5 +15,6 @@ pub mod euler;
 pub mod examples;
 pub mod keyframe;
 pub mod skinning;
+mod track;
 
 pub use clip::{AnimationError, Clip, Interpolation, Times, Track, Wrap};

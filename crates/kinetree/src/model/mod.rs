@@ -6,10 +6,12 @@ pub mod builtin;
 mod compile;
 mod compiled;
 pub mod configuration;
+mod edit;
 mod joint;
 
 pub use builder::{
     BuildError, BuildProblem, JointLimits, JointSpec, LinkSpec, MimicSpec, ModelBuilder,
 };
-pub use compiled::{Frame, FrameId, FrameKind, Joint, JointId, Mimic, Model, ModelError};
+pub use compiled::{Frame, FrameId, FrameKind, Joint, JointId, Mimic, Model};
+pub use edit::ModelError;
 pub use joint::{wrap_angle, JointKind};
