@@ -1,0 +1,271 @@
+//! URDF `<collision>`: shapes on the model's joints, meshes standing in as
+//! capsules until their files are read for a bounding box.
+
+use kinetree::collision::{capsule_between, Collider, Geometry, Shape};
+use kinetree::math::{Real, Vec3};
+use kinetree::model::Model;
+use kinetree::spatial::Pose;
+use roxmltree::Node;
+
+use super::Reader;
+use crate::diagnostics::{ParseError, Position, Warning};
+
+/// Bone capsules are this thick for their length where a mesh stands in.
+const MESH_CAPSULE_RATIO: Real = 0.15;
+
+/// The links' shapes on the model's joints. A mesh (not read: kinetree
+/// reads no mesh files) stands in as capsules from the link's origin to
+/// the joints below it, with a warning.
+pub(super) fn collision_geometry(
+    model: &Model,
+    collisions: &[LinkCollision],
+    warnings: &mut Vec<Warning>,
+    meshes: &mut Vec<MeshCollision>,
+) -> Geometry {
+    let mut geometry = Geometry::default();
+    for c in collisions {
+        let Some(f) = model.frame_id(&c.link) else {
+            continue;
+        };
+        let frame = &model.frames()[f];
+        let joint = frame.parent_joint;
+        match c.shape {
+            Some(shape) => {
+                let mut collider =
+                    Collider::new(&c.name, joint, frame.placement.compose(&c.origin), shape);
+                collider.link = Some(f);
+                geometry.colliders.push(collider);
+            }
+            None => {
+                let start = frame.placement.translation;
+                let first = geometry.colliders.len();
+                let mut added = 0;
+                for child in model
+                    .joints()
+                    .iter()
+                    .filter(|j| j.parent == joint && joint != 0)
+                {
+                    let name = format!("{}→{}", c.name, child.name);
+                    let end = child.placement.translation;
+                    if let Some(mut collider) =
+                        capsule_between(&name, joint, start, end, MESH_CAPSULE_RATIO)
+                    {
+                        collider.link = Some(f);
+                        geometry.colliders.push(collider);
+                        added += 1;
+                    }
+                }
+                let message = if added > 0 {
+                    format!(
+                        "link `{}`: collision mesh not read; {added} capsule(s) along the link stand in",
+                        c.link
+                    )
+                } else {
+                    format!(
+                        "link `{}`: collision mesh not read and no joint below it to span; it does not collide",
+                        c.link
+                    )
+                };
+                if let Some((filename, scale)) = &c.mesh {
+                    meshes.push(MeshCollision {
+                        filename: filename.clone(),
+                        scale: *scale,
+                        joint,
+                        placement: frame.placement.compose(&c.origin),
+                        link: f,
+                        name: c.name.clone(),
+                        stand_in: first..geometry.colliders.len(),
+                        warning: warnings.len(),
+                    });
+                }
+                warnings.push(Warning {
+                    position: Some(c.position),
+                    message,
+                });
+            }
+        }
+    }
+    geometry
+}
+
+pub(super) struct LinkCollision {
+    pub(super) link: String,
+    pub(super) name: String,
+    pub(super) shape: Option<Shape>,
+    /// For a mesh: its file name and scale.
+    pub(super) mesh: Option<(String, Vec3)>,
+    pub(super) origin: Pose,
+    pub(super) position: Position,
+}
+
+/// A collision mesh of a URDF, and the capsules standing in for it until
+/// [`read_collision_meshes`] puts its bounding box in their place.
+#[derive(Clone, Debug)]
+pub struct MeshCollision {
+    pub filename: String,
+    pub scale: Vec3,
+    pub joint: usize,
+    /// `joint_from_mesh`.
+    pub placement: Pose,
+    pub link: usize,
+    pub name: String,
+    /// The stand-in colliders, `geometry.colliders[range]`.
+    pub stand_in: std::ops::Range<usize>,
+    /// Its entry in `collision_warnings`.
+    pub warning: usize,
+}
+
+/// Replaces each mesh's stand-in capsules by the mesh's bounding box, for
+/// the meshes `read` can open (`read` gets the file name as the URDF states
+/// it, `package://` and all); the others keep their stand-ins and warnings.
+pub fn read_collision_meshes(
+    geometry: &mut Geometry,
+    warnings: &mut [Warning],
+    meshes: &[MeshCollision],
+    read: &dyn Fn(&str) -> Result<Vec<u8>, String>,
+) {
+    for m in meshes.iter().rev() {
+        let bounds =
+            read(&m.filename).and_then(|bytes| crate::mesh::mesh_bounds(&bytes, &m.filename));
+        let Some(warning) = warnings.get_mut(m.warning) else {
+            continue;
+        };
+        match bounds {
+            Ok((lo, hi)) => {
+                let s = m.scale;
+                let scaled = |v: Vec3| Vec3::new(v.0[0] * s.0[0], v.0[1] * s.0[1], v.0[2] * s.0[2]);
+                let (lo, hi) = (scaled(lo), scaled(hi));
+                let half = Vec3::new(
+                    0.5 * (hi.0[0] - lo.0[0]).abs(),
+                    0.5 * (hi.0[1] - lo.0[1]).abs(),
+                    0.5 * (hi.0[2] - lo.0[2]).abs(),
+                );
+                let center = (lo + hi).scale(0.5);
+                // A flat mesh still gets some thickness, so the box is a valid shape.
+                let floor = 1e-3 * half.norm().max(1e-3);
+                let half = Vec3::new(
+                    half.0[0].max(floor),
+                    half.0[1].max(floor),
+                    half.0[2].max(floor),
+                );
+                let placement = m.placement.compose(&Pose::from_translation(center));
+                let mut c = Collider::new(
+                    &m.name,
+                    m.joint,
+                    placement,
+                    Shape::Box { half_extents: half },
+                );
+                c.link = Some(m.link);
+                if m.stand_in.end <= geometry.colliders.len() {
+                    geometry.colliders.splice(m.stand_in.clone(), [c]);
+                }
+                warning.message = format!(
+                    "collision mesh `{}` collides as its bounding box ({:.3} × {:.3} × {:.3} m)",
+                    m.filename,
+                    2.0 * half.0[0],
+                    2.0 * half.0[1],
+                    2.0 * half.0[2]
+                );
+            }
+            Err(e) => warning.message = format!("{} ({e})", warning.message),
+        }
+    }
+}
+
+impl Reader<'_, '_> {
+    pub(super) fn read_collision(&mut self, node: Node, link: &str) -> Result<(), ParseError> {
+        let mut origin = Pose::IDENTITY;
+        let mut geometry = None;
+        for child in node.children().filter(Node::is_element) {
+            match child.tag_name().name() {
+                "origin" => origin = self.read_origin(child)?,
+                "geometry" => geometry = Some(child),
+                other => self.warn(child, format!("ignored element <{other}> in <collision>")),
+            }
+        }
+        let Some(g) = geometry else {
+            self.warn(
+                node,
+                format!("link `{link}`: <collision> without <geometry>"),
+            );
+            return Ok(());
+        };
+        let Some(shape_node) = g.children().find(Node::is_element) else {
+            return Err(self.error(g, "<geometry> names no shape"));
+        };
+        let positive = |this: &Self, attr: &str| -> Result<Real, ParseError> {
+            let v = this.number_attr(shape_node, attr)?;
+            if v > 0.0 {
+                Ok(v)
+            } else {
+                Err(this.error(
+                    shape_node,
+                    format!(
+                        "<{}> attribute `{attr}`: expected a positive number, got {v}",
+                        shape_node.tag_name().name()
+                    ),
+                ))
+            }
+        };
+        let mut mesh = None;
+        let shape = match shape_node.tag_name().name() {
+            "sphere" => Some(Shape::Sphere {
+                radius: positive(self, "radius")?,
+            }),
+            "cylinder" => Some(Shape::Cylinder {
+                radius: positive(self, "radius")?,
+                half_length: 0.5 * positive(self, "length")?,
+            }),
+            "capsule" => Some(Shape::Capsule {
+                radius: positive(self, "radius")?,
+                half_length: 0.5 * positive(self, "length")?,
+            }),
+            "box" => {
+                let size = self
+                    .optional_vec3(shape_node, "size")?
+                    .ok_or_else(|| self.error(shape_node, "<box> has no `size` attribute"))?;
+                if size.0.iter().any(|x| *x <= 0.0) {
+                    return Err(self.error(
+                        shape_node,
+                        format!(
+                            "<box> attribute `size`: expected positive sizes, got {:?}",
+                            size.0
+                        ),
+                    ));
+                }
+                Some(Shape::Box {
+                    half_extents: size.scale(0.5),
+                })
+            }
+            "mesh" => {
+                let filename = self.required_attr(shape_node, "filename")?.to_string();
+                let scale = self
+                    .optional_vec3(shape_node, "scale")?
+                    .unwrap_or(Vec3::new(1.0, 1.0, 1.0));
+                mesh = Some((filename, scale));
+                None
+            }
+            other => {
+                self.warn(
+                    shape_node,
+                    format!("link `{link}`: unknown collision geometry <{other}> was not read"),
+                );
+                return Ok(());
+            }
+        };
+        let name = node.attribute("name").map_or_else(
+            || format!("{link}/collision{}", self.collisions.len()),
+            str::to_string,
+        );
+        let position = self.pos(node);
+        self.collisions.push(LinkCollision {
+            link: link.to_string(),
+            name,
+            shape,
+            mesh,
+            origin,
+            position,
+        });
+        Ok(())
+    }
+}
