@@ -70,3 +70,12 @@ pub fn scratch(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// The shared corpus, if it is there (see `kinetree_testkit`).
+pub fn corpus() -> Option<std::path::PathBuf> {
+    kinetree_testkit::corpus()
+}
+
+/// A time budget (ms) for IK runs whose answers are asserted: they are bounded
+/// by `--max-restarts`, never by the clock of a loaded machine.
+pub const GENEROUS_MS: &str = "60000";
