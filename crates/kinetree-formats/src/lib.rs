@@ -6,6 +6,8 @@
 //! the line. **Does not**: open files; the
 //! caller reads them, so that errors can also name the file.
 
+#![warn(missing_docs)]
+
 pub mod bvh;
 pub mod diagnostics;
 pub mod gltf;

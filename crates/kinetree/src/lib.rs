@@ -22,6 +22,8 @@
 //! assert!((p.x() - 1.0).abs() < 1e-12 && (p.y() - 1.0).abs() < 1e-12);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod analysis;
 pub mod animation;
 pub mod collision;

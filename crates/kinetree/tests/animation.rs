@@ -8,7 +8,7 @@
 use kinetree::animation::blend::{add_layer, blend, crossfade_weight, TimeWarp};
 use kinetree::animation::examples::ExamplePoses;
 use kinetree::animation::keyframe::{
-    clip_from_joint_keys, minimum_jerk, solve_goal_motion, Contact, GoalKeys, JointKeys,
+    clip_from_joint_keys, minimum_jerk, solve_goal_motion, ContactKey, GoalKeys, JointKeys,
     MotionOptions, Smoothness, Timing,
 };
 use kinetree::animation::{Clip, Interpolation, Wrap};
@@ -302,7 +302,7 @@ fn a_planted_foot_stays_put_while_the_body_moves() {
         )
         .unwrap(),
     ];
-    let contacts = [Contact {
+    let contacts = [ContactKey {
         frame: left_foot,
         kind: GoalKind::Pose,
         start: 0.0,

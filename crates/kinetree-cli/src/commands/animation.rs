@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{anyhow, bail, Context};
 use clap::{Arg, ArgAction, ArgMatches, Command};
 use kinetree::animation::keyframe::{
-    clip_from_joint_keys, solve_goal_motion, Contact, GoalKeys, JointKeys, MotionOptions,
+    clip_from_joint_keys, solve_goal_motion, ContactKey, GoalKeys, JointKeys, MotionOptions,
 };
 use kinetree::animation::{Clip, Interpolation, Wrap};
 use kinetree::ik::{GoalKind, IkOptions};
@@ -362,7 +362,7 @@ pub fn run_animate(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             bail!("{at}: `to` is before `from`");
         }
         last_time = last_time.max(end);
-        contacts.push(Contact {
+        contacts.push(ContactKey {
             frame: source::frame_named(model, &src.label, &c.frame)?,
             kind: c.kind.map_or(GoalKind::Pose, KindInput::goal_kind),
             start,

@@ -176,7 +176,7 @@ impl GoalKeys {
 /// (and, for a pose contact, the orientation) it had at the first frame of
 /// the interval. A contact's goal replaces any goal keys on the same frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Contact {
+pub struct ContactKey {
     pub frame: FrameId,
     pub kind: GoalKind,
     pub start: Real,
@@ -209,7 +209,7 @@ pub struct SolvedMotion {
 pub fn solve_goal_motion(
     model: &Model,
     goals: &[GoalKeys],
-    contacts: &[Contact],
+    contacts: &[ContactKey],
     base: Option<&Clip>,
     seed: &[Real],
     options: &MotionOptions,

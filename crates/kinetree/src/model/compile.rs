@@ -7,7 +7,7 @@ use std::collections::HashMap;
 
 use super::builder::{BuildError, BuildProblem, JointSpec, ModelBuilder};
 use super::compiled::{Frame, FrameKind, Joint, Mimic, Model};
-use super::joint::{JointKind, Motion};
+use super::joint::{JointKind, JointMotion};
 use crate::math::{Real, Vec3};
 use crate::spatial::{Inertia, Pose, SpatialInertia};
 
@@ -457,7 +457,7 @@ fn universe() -> Joint {
         mimic: None,
         damping: 0.0,
         friction: 0.0,
-        motion: Motion::Universe,
+        motion: JointMotion::Universe,
         placement_columns: None,
     }
 }
@@ -484,7 +484,7 @@ fn push_joint(
         mimic: None,
         damping: spec.damping,
         friction: spec.friction,
-        motion: Motion::new(kind, axis),
+        motion: JointMotion::new(kind, axis),
         placement_columns: super::compiled::signed_permutation(&placement.rotation),
     };
     model.nq += nq;

@@ -1,6 +1,6 @@
 //! The compiled, immutable model: joints in topological order, frames, inertias.
 
-use super::joint::{JointKind, Motion};
+use super::joint::{JointKind, JointMotion};
 use crate::math::{DimError, Mat3, Real, Vec3};
 use crate::spatial::{Inertia, Pose, SpatialInertia};
 
@@ -31,7 +31,7 @@ pub struct Joint {
     /// Viscous damping (N·m·s/rad or N·s/m) and dry friction (N·m or N), from URDF `<dynamics>`.
     pub damping: Real,
     pub friction: Real,
-    pub(crate) motion: Motion,
+    pub(crate) motion: JointMotion,
     /// When the placement's rotation permutes axes with signs (the ±90° turns
     /// URDF chains are full of): column k is `sign · e[index]`. Lets chain
     /// products pick columns instead of multiplying matrices.

@@ -80,7 +80,7 @@ impl JointKind {
 
 /// The joint's motion, specialised so that the hot loops do the least work.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum Motion {
+pub(crate) enum JointMotion {
     /// The world (joint 0).
     Universe,
     RevoluteX,
@@ -98,22 +98,22 @@ pub(crate) enum Motion {
     Floating,
 }
 
-impl Motion {
-    pub(crate) fn new(kind: JointKind, axis: Vec3) -> Motion {
+impl JointMotion {
+    pub(crate) fn new(kind: JointKind, axis: Vec3) -> JointMotion {
         match kind {
             JointKind::Revolute | JointKind::Continuous => {
                 if axis == Vec3::X {
-                    Motion::RevoluteX
+                    JointMotion::RevoluteX
                 } else if axis == Vec3::Y {
-                    Motion::RevoluteY
+                    JointMotion::RevoluteY
                 } else if axis == Vec3::Z {
-                    Motion::RevoluteZ
+                    JointMotion::RevoluteZ
                 } else {
-                    Motion::Revolute(axis)
+                    JointMotion::Revolute(axis)
                 }
             }
-            JointKind::Prismatic => Motion::Prismatic(axis),
-            JointKind::Spherical => Motion::Spherical,
+            JointKind::Prismatic => JointMotion::Prismatic(axis),
+            JointKind::Spherical => JointMotion::Spherical,
             JointKind::Planar => {
                 let n = axis;
                 // Any in-plane unit vector: the world axis least aligned with n.
@@ -122,10 +122,10 @@ impl Motion {
                     .normalized()
                     .unwrap_or(Vec3::X);
                 let w = n.cross(u);
-                Motion::Planar { u, w, n }
+                JointMotion::Planar { u, w, n }
             }
-            JointKind::Floating => Motion::Floating,
-            JointKind::Fixed => Motion::Universe,
+            JointKind::Floating => JointMotion::Floating,
+            JointKind::Fixed => JointMotion::Universe,
         }
     }
 
@@ -133,15 +133,15 @@ impl Motion {
     pub(crate) fn is_axis_rotation(&self) -> bool {
         matches!(
             self,
-            Motion::RevoluteX | Motion::RevoluteY | Motion::RevoluteZ
+            JointMotion::RevoluteX | JointMotion::RevoluteY | JointMotion::RevoluteZ
         )
     }
 
     /// The axis of an axis rotation (0, 1, 2 for x, y, z; 2 otherwise).
     pub(crate) fn axis_index(&self) -> usize {
         match self {
-            Motion::RevoluteX => 0,
-            Motion::RevoluteY => 1,
+            JointMotion::RevoluteX => 0,
+            JointMotion::RevoluteY => 1,
             _ => 2,
         }
     }
@@ -158,9 +158,9 @@ impl Motion {
         q: &[Real],
     ) -> Pose {
         let axis = match *self {
-            Motion::RevoluteX => 0,
-            Motion::RevoluteY => 1,
-            Motion::RevoluteZ => 2,
+            JointMotion::RevoluteX => 0,
+            JointMotion::RevoluteY => 1,
+            JointMotion::RevoluteZ => 2,
             _ => return world.compose(&self.local_pose(placement, q)),
         };
         let t = world.translation + world.rotation.mul_vec(placement.translation);
@@ -187,9 +187,9 @@ impl Motion {
     pub(crate) fn local_pose(&self, placement: &Pose, q: &[Real]) -> Pose {
         let r = &placement.rotation;
         match *self {
-            Motion::Universe => *placement,
+            JointMotion::Universe => *placement,
             // Right-multiplying by an axis rotation only mixes two columns.
-            Motion::RevoluteX => {
+            JointMotion::RevoluteX => {
                 let (s, c) = crate::math::sin_cos(q[0]);
                 let (c0, c1, c2) = (r.col(0), r.col(1), r.col(2));
                 Pose::new(
@@ -197,7 +197,7 @@ impl Motion {
                     placement.translation,
                 )
             }
-            Motion::RevoluteY => {
+            JointMotion::RevoluteY => {
                 let (s, c) = crate::math::sin_cos(q[0]);
                 let (c0, c1, c2) = (r.col(0), r.col(1), r.col(2));
                 Pose::new(
@@ -205,7 +205,7 @@ impl Motion {
                     placement.translation,
                 )
             }
-            Motion::RevoluteZ => {
+            JointMotion::RevoluteZ => {
                 let (s, c) = crate::math::sin_cos(q[0]);
                 let (c0, c1, c2) = (r.col(0), r.col(1), r.col(2));
                 Pose::new(
@@ -213,20 +213,22 @@ impl Motion {
                     placement.translation,
                 )
             }
-            Motion::Revolute(axis) => {
+            JointMotion::Revolute(axis) => {
                 let (s, c) = crate::math::sin_cos(q[0]);
                 Pose::new(
                     r.mul_mat(&Mat3::from_axis_sin_cos(axis, s, c)),
                     placement.translation,
                 )
             }
-            Motion::Prismatic(axis) => {
+            JointMotion::Prismatic(axis) => {
                 Pose::new(*r, placement.translation + r.mul_vec(axis.scale(q[0])))
             }
             // A floating base usually sits on the world with no offset.
-            Motion::Floating if placement.is_identity() => self.joint_pose(q),
+            JointMotion::Floating if placement.is_identity() => self.joint_pose(q),
             // Skeletons (BVH, glTF) place joints by offsets alone: skip the rotation product.
-            Motion::Spherical | Motion::Floating if placement.rotation == Mat3::IDENTITY => {
+            JointMotion::Spherical | JointMotion::Floating
+                if placement.rotation == Mat3::IDENTITY =>
+            {
                 let m = self.joint_pose(q);
                 Pose::new(m.rotation, placement.translation + m.translation)
             }
@@ -238,18 +240,18 @@ impl Motion {
     #[inline(always)]
     pub(crate) fn joint_pose(&self, q: &[Real]) -> Pose {
         match *self {
-            Motion::Universe => Pose::IDENTITY,
-            Motion::RevoluteX => Pose::new(Mat3::from_axis_angle(Vec3::X, q[0]), Vec3::ZERO),
-            Motion::RevoluteY => Pose::new(Mat3::from_axis_angle(Vec3::Y, q[0]), Vec3::ZERO),
-            Motion::RevoluteZ => Pose::new(Mat3::from_axis_angle(Vec3::Z, q[0]), Vec3::ZERO),
-            Motion::Revolute(axis) => Pose::new(Mat3::from_axis_angle(axis, q[0]), Vec3::ZERO),
-            Motion::Prismatic(axis) => Pose::from_translation(axis.scale(q[0])),
-            Motion::Spherical => Pose::new(Quat::at(q, 0).to_rotation(), Vec3::ZERO),
-            Motion::Planar { u, w, n } => Pose::new(
+            JointMotion::Universe => Pose::IDENTITY,
+            JointMotion::RevoluteX => Pose::new(Mat3::from_axis_angle(Vec3::X, q[0]), Vec3::ZERO),
+            JointMotion::RevoluteY => Pose::new(Mat3::from_axis_angle(Vec3::Y, q[0]), Vec3::ZERO),
+            JointMotion::RevoluteZ => Pose::new(Mat3::from_axis_angle(Vec3::Z, q[0]), Vec3::ZERO),
+            JointMotion::Revolute(axis) => Pose::new(Mat3::from_axis_angle(axis, q[0]), Vec3::ZERO),
+            JointMotion::Prismatic(axis) => Pose::from_translation(axis.scale(q[0])),
+            JointMotion::Spherical => Pose::new(Quat::at(q, 0).to_rotation(), Vec3::ZERO),
+            JointMotion::Planar { u, w, n } => Pose::new(
                 Mat3::from_axis_angle(n, q[2]),
                 u.scale(q[0]) + w.scale(q[1]),
             ),
-            Motion::Floating => {
+            JointMotion::Floating => {
                 Pose::new(Quat::at(q, 3).to_rotation(), Vec3::new(q[0], q[1], q[2]))
             }
         }
@@ -260,19 +262,19 @@ impl Motion {
     #[inline(always)]
     pub(crate) fn motion_column(&self, k: usize) -> (Vec3, Vec3) {
         match *self {
-            Motion::Universe => (Vec3::ZERO, Vec3::ZERO),
-            Motion::RevoluteX => (Vec3::ZERO, Vec3::X),
-            Motion::RevoluteY => (Vec3::ZERO, Vec3::Y),
-            Motion::RevoluteZ => (Vec3::ZERO, Vec3::Z),
-            Motion::Revolute(axis) => (Vec3::ZERO, axis),
-            Motion::Prismatic(axis) => (axis, Vec3::ZERO),
-            Motion::Spherical => (Vec3::ZERO, unit(k)),
-            Motion::Planar { u, w, n } => match k {
+            JointMotion::Universe => (Vec3::ZERO, Vec3::ZERO),
+            JointMotion::RevoluteX => (Vec3::ZERO, Vec3::X),
+            JointMotion::RevoluteY => (Vec3::ZERO, Vec3::Y),
+            JointMotion::RevoluteZ => (Vec3::ZERO, Vec3::Z),
+            JointMotion::Revolute(axis) => (Vec3::ZERO, axis),
+            JointMotion::Prismatic(axis) => (axis, Vec3::ZERO),
+            JointMotion::Spherical => (Vec3::ZERO, unit(k)),
+            JointMotion::Planar { u, w, n } => match k {
                 0 => (u, Vec3::ZERO),
                 1 => (w, Vec3::ZERO),
                 _ => (Vec3::ZERO, n),
             },
-            Motion::Floating => {
+            JointMotion::Floating => {
                 if k < 3 {
                     (unit(k), Vec3::ZERO)
                 } else {
@@ -290,14 +292,14 @@ impl Motion {
     pub(crate) fn world_column(&self, world_from_joint: &Pose, k: usize) -> (Vec3, Vec3) {
         let r = &world_from_joint.rotation;
         match *self {
-            Motion::RevoluteX => (Vec3::ZERO, r.col(0)),
-            Motion::RevoluteY => (Vec3::ZERO, r.col(1)),
-            Motion::RevoluteZ => (Vec3::ZERO, r.col(2)),
-            Motion::Revolute(axis) => (Vec3::ZERO, r.mul_vec(axis)),
-            Motion::Prismatic(axis) => (r.mul_vec(axis), Vec3::ZERO),
-            Motion::Spherical => (Vec3::ZERO, r.col(k.min(2))),
-            Motion::Floating if k < 3 => (r.col(k), Vec3::ZERO),
-            Motion::Floating => (Vec3::ZERO, r.col((k - 3).min(2))),
+            JointMotion::RevoluteX => (Vec3::ZERO, r.col(0)),
+            JointMotion::RevoluteY => (Vec3::ZERO, r.col(1)),
+            JointMotion::RevoluteZ => (Vec3::ZERO, r.col(2)),
+            JointMotion::Revolute(axis) => (Vec3::ZERO, r.mul_vec(axis)),
+            JointMotion::Prismatic(axis) => (r.mul_vec(axis), Vec3::ZERO),
+            JointMotion::Spherical => (Vec3::ZERO, r.col(k.min(2))),
+            JointMotion::Floating if k < 3 => (r.col(k), Vec3::ZERO),
+            JointMotion::Floating => (Vec3::ZERO, r.col((k - 3).min(2))),
             _ => {
                 let (v, w) = self.motion_column(k);
                 (r.mul_vec(v), r.mul_vec(w))
@@ -308,13 +310,13 @@ impl Motion {
     /// `q_out = q ⊕ v` on this joint's slices.
     pub(crate) fn integrate(&self, q: &[Real], v: &[Real], out: &mut [Real]) {
         match *self {
-            Motion::Universe => {}
-            Motion::Spherical => {
+            JointMotion::Universe => {}
+            JointMotion::Spherical => {
                 let r = Quat::at(q, 0) * Quat::exp(Vec3::new(v[0], v[1], v[2]));
                 put_quat(out, 0, &r.normalized().unwrap_or(Quat::IDENTITY));
             }
-            Motion::Floating => {
-                let m = Motion::Floating.joint_pose(q);
+            JointMotion::Floating => {
+                let m = JointMotion::Floating.joint_pose(q);
                 let step = Pose::exp(Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
                 let r = m.compose(&step);
                 out[..3].copy_from_slice(&r.translation.0);
@@ -324,7 +326,7 @@ impl Motion {
                     .unwrap_or(Quat::IDENTITY);
                 put_quat(out, 3, &qr);
             }
-            Motion::Planar { .. } => {
+            JointMotion::Planar { .. } => {
                 let (s0, c0) = q[2].sin_cos();
                 let (dx, dy) = se2_exp_translation(v[0], v[1], v[2]);
                 out[0] = q[0] + c0 * dx - s0 * dy;
@@ -338,19 +340,19 @@ impl Motion {
     /// `v_out = q1 ⊖ q0`: the velocity that moves `q0` to `q1` in unit time.
     pub(crate) fn difference(&self, kind: JointKind, q0: &[Real], q1: &[Real], out: &mut [Real]) {
         match *self {
-            Motion::Universe => {}
-            Motion::Spherical => {
+            JointMotion::Universe => {}
+            JointMotion::Spherical => {
                 let d = (Quat::at(q0, 0).conjugate() * Quat::at(q1, 0)).log();
                 out[..3].copy_from_slice(&d.0);
             }
-            Motion::Floating => {
-                let m0 = Motion::Floating.joint_pose(q0);
-                let m1 = Motion::Floating.joint_pose(q1);
+            JointMotion::Floating => {
+                let m0 = JointMotion::Floating.joint_pose(q0);
+                let m1 = JointMotion::Floating.joint_pose(q1);
                 let (v, w) = m0.inverse_compose(&m1).log();
                 out[..3].copy_from_slice(&v.0);
                 out[3..6].copy_from_slice(&w.0);
             }
-            Motion::Planar { .. } => {
+            JointMotion::Planar { .. } => {
                 let dth = wrap_angle(q1[2] - q0[2]);
                 let (s0, c0) = q0[2].sin_cos();
                 let (ex, ey) = (q1[0] - q0[0], q1[1] - q0[1]);
@@ -424,12 +426,12 @@ mod tests {
     fn specialised_revolute_equals_generic() {
         let placement = Pose::from_xyz_rpy(Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.4, -0.5, 0.6));
         for (special, axis) in [
-            (Motion::RevoluteX, Vec3::X),
-            (Motion::RevoluteY, Vec3::Y),
-            (Motion::RevoluteZ, Vec3::Z),
+            (JointMotion::RevoluteX, Vec3::X),
+            (JointMotion::RevoluteY, Vec3::Y),
+            (JointMotion::RevoluteZ, Vec3::Z),
         ] {
             let a = special.local_pose(&placement, &[0.77]);
-            let b = placement.compose(&Motion::Revolute(axis).joint_pose(&[0.77]));
+            let b = placement.compose(&JointMotion::Revolute(axis).joint_pose(&[0.77]));
             assert!(a.rotation.max_abs_diff(&b.rotation) < 1e-15);
         }
     }
@@ -445,7 +447,7 @@ mod tests {
 
     #[test]
     fn planar_difference_inverts_integrate() {
-        let m = Motion::new(JointKind::Planar, Vec3::Z);
+        let m = JointMotion::new(JointKind::Planar, Vec3::Z);
         let q = [0.3, -0.2, 1.0];
         let v = [0.5, 0.7, -1.3];
         let mut q1 = [0.0; 3];
