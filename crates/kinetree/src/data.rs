@@ -6,6 +6,7 @@ use crate::math::{Real, Vec3};
 use crate::model::Model;
 use crate::spatial::{Force, Motion, Pose, SpatialInertia, SpatialMatrix};
 
+/// The workspace of the algorithms for one model: every buffer sized once, so that the algorithms allocate nothing. It remembers the shape of the model it was made for, and every algorithm refuses a `Data` of another shape.
 #[derive(Clone, Debug)]
 pub struct Data {
     /// `parent_from_joint` at the last `q` given to forward kinematics.
@@ -57,6 +58,7 @@ pub(crate) struct DynamicsScratch {
 }
 
 impl Data {
+    /// A workspace for `model`.
     pub fn new(model: &Model) -> Data {
         Data {
             shape: Data::shape_of(model),

@@ -30,11 +30,14 @@ use crate::diagnostics::{ParseError, Position, Warning};
 /// One channel of a joint.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Channel {
+    /// `Xposition`, `Yposition` or `Zposition`.
     Position(Axis),
+    /// `Xrotation`, `Yrotation` or `Zrotation` (degrees in the file).
     Rotation(Axis),
 }
 
 impl Channel {
+    /// The channel's name as BVH writes it.
     pub fn name(self) -> String {
         match self {
             Channel::Position(a) => format!("{}position", a.letter()),
@@ -46,9 +49,13 @@ impl Channel {
 /// A joint of the hierarchy, in file order (parents before children).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BvhJoint {
+    /// The joint's name.
     pub name: String,
+    /// Its parent joint, by index (None for a root).
     pub parent: Option<usize>,
+    /// `OFFSET`: where it sits in its parent's frame (the file's units).
     pub offset: Vec3,
+    /// `CHANNELS`, in file order.
     pub channels: Vec<Channel>,
     /// Index of this joint's first channel in a frame row.
     pub channel_start: usize,
@@ -96,11 +103,13 @@ impl BvhJoint {
 /// A BVH document: hierarchy and motion in the file's own units and degrees.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bvh {
+    /// Every joint, parents first (file order).
     pub joints: Vec<BvhJoint>,
     /// Values per frame row.
     pub channel_count: usize,
     /// Seconds per frame.
     pub frame_time: Real,
+    /// Rows of motion (`Frames:`).
     pub frame_count: usize,
     /// `frame_count × channel_count` values, row after row.
     pub motion: Vec<Real>,
@@ -109,6 +118,7 @@ pub struct Bvh {
 /// A BVH hierarchy as a kinetree model, with where each BVH joint went.
 #[derive(Clone, Debug)]
 pub struct BvhSkeleton {
+    /// The skeleton as a model (in metres after the scale).
     pub model: Model,
     /// Scale applied to the file's lengths (1: the file's units).
     pub scale: Real,
@@ -126,6 +136,7 @@ impl Bvh {
         self.frame_count.saturating_sub(1) as Real * self.frame_time
     }
 
+    /// The channel values of frame `frame` (file order).
     pub fn row(&self, frame: usize) -> &[Real] {
         &self.motion[frame * self.channel_count..(frame + 1) * self.channel_count]
     }

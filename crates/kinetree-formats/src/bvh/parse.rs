@@ -12,7 +12,9 @@ use crate::diagnostics::{ParseError, Position, Warning};
 /// A BVH file read, with what it held that was not used.
 #[derive(Clone, Debug)]
 pub struct LoadedBvh {
+    /// The file in its own numbers.
     pub bvh: Bvh,
+    /// What was repaired or not read, with where.
     pub warnings: Vec<Warning>,
 }
 

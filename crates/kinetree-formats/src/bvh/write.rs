@@ -93,6 +93,7 @@ fn write_joint(f: &mut fmt::Formatter<'_>, bvh: &Bvh, i: usize, depth: usize) ->
 pub struct BvhFromModelOptions {
     /// Seconds between frames.
     pub frame_time: Real,
+    /// How the clip is sampled at the frame times.
     pub interpolation: Interpolation,
     /// File units per model unit (100 writes centimetres from metres).
     pub scale: Real,

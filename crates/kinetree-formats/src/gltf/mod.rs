@@ -36,51 +36,75 @@ use crate::diagnostics::Warning;
 /// A node's local transform.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Local {
+    /// A `matrix`, row-major here (the file's is column-major).
     Matrix(Mat4),
     /// Translation, rotation `[x, y, z, w]`, scale.
     Trs([f64; 3], [f64; 4], [f64; 3]),
 }
 
+/// A node of the scene graph.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Node {
+    /// Its `name`, when it has one.
     pub name: Option<String>,
+    /// Its local transform at rest.
     pub local: Local,
+    /// Its children, by node index.
     pub children: Vec<usize>,
+    /// The mesh it carries, by index.
     pub mesh: Option<usize>,
+    /// The skin its mesh is bound with, by index.
     pub skin: Option<usize>,
 }
 
+/// What an animation channel drives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Path {
+    /// The node's translation (3 numbers).
     Translation,
+    /// Its rotation, `[x, y, z, w]` (4 numbers).
     Rotation,
+    /// Its scale (3 numbers).
     Scale,
 }
 
+/// How a sampler interpolates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Interp {
+    /// The previous key's value.
     Step,
+    /// Linear (slerp on the short path for rotations).
     Linear,
+    /// The spec's cubic Hermite form, tangents scaled by the key interval.
     CubicSpline,
 }
 
+/// One animated property of one node.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Channel {
+    /// The node, by index.
     pub node: usize,
+    /// The property.
     pub path: Path,
+    /// How values between keys are found.
     pub interpolation: Interp,
+    /// Key times (s), increasing.
     pub times: Vec<f64>,
     /// Per key: the value (3 or 4 numbers); CUBICSPLINE: in-tangent, value, out-tangent.
     pub values: Vec<f64>,
 }
 
+/// A named set of channels played together.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Animation {
+    /// Its `name`, when it has one.
     pub name: Option<String>,
+    /// Its channels.
     pub channels: Vec<Channel>,
 }
 
 impl Animation {
+    /// The last key time over its channels (s).
     pub fn duration(&self) -> f64 {
         self.channels
             .iter()
@@ -89,21 +113,31 @@ impl Animation {
     }
 }
 
+/// Joints bound to a mesh and their inverse bind matrices.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Skin {
+    /// Its `name`, when it has one.
     pub name: Option<String>,
+    /// Its joints, by node index.
     pub joints: Vec<usize>,
+    /// Per joint: the mesh frame in the joint frame at bind time (identity by default).
     pub inverse_bind: Vec<Mat4>,
 }
 
 /// A primitive of a skinned mesh: positions and up to four influences each.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SkinnedPrimitive {
+    /// The node that carries the mesh.
     pub node: usize,
+    /// The skin, by index.
     pub skin: usize,
+    /// The mesh, by index.
     pub mesh: usize,
+    /// The primitive within the mesh.
     pub primitive: usize,
+    /// POSITION, in the mesh frame.
     pub positions: Vec<[f64; 3]>,
+    /// JOINTS_0: indices into the skin's joints.
     pub joints: Vec<[usize; 4]>,
     /// Renormalised to sum to one.
     pub weights: Vec<[f64; 4]>,
@@ -129,20 +163,28 @@ impl SkinnedPrimitive {
 /// A glTF asset's scene graph.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Gltf {
+    /// Every node.
     pub nodes: Vec<Node>,
+    /// Each node's parent (None for a root).
     pub parents: Vec<Option<usize>>,
     /// Nodes parents first.
     pub order: Vec<usize>,
+    /// Every skin.
     pub skins: Vec<Skin>,
+    /// Every animation.
     pub animations: Vec<Animation>,
+    /// The first skinned primitive (what `skin` deforms by default).
     pub skinned: Option<SkinnedPrimitive>,
     /// Every skinned primitive, mesh by mesh.
     pub all_skinned: Vec<SkinnedPrimitive>,
 }
 
+/// A glTF asset and what reading it warned about.
 #[derive(Clone, Debug)]
 pub struct LoadedGltf {
+    /// The asset.
     pub gltf: Gltf,
+    /// Unsupported or repaired content (lenient reads), with where it is.
     pub warnings: Vec<Warning>,
 }
 

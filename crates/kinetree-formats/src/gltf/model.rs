@@ -17,6 +17,7 @@ use crate::diagnostics::{ParseError, Warning};
 /// The model of a glTF hierarchy and where each node went.
 #[derive(Clone, Debug)]
 pub struct GltfSkeleton {
+    /// The node hierarchy as a model (one joint per node the skins and animations use).
     pub model: Model,
     /// Per node: its link frame.
     pub frames: Vec<FrameId>,

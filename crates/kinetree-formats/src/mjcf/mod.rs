@@ -1,5 +1,5 @@
 //! MJCF (MuJoCo's XML): bodies, joints, geoms and inertials → a kinetree
-//! [`Model`], read as MuJoCo's compiler reads them.
+//! [`kinetree::Model`], read as MuJoCo's compiler reads them.
 //!
 //! Read: `<compiler angle eulerseq inertiafromgeom settotalmass coordinate>`,
 //! `<default>` classes (nested, `class`, `childclass`), `<include>` (through

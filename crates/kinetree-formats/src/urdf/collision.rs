@@ -102,12 +102,17 @@ pub(super) struct LinkCollision {
 /// [`read_collision_meshes`] puts its bounding box in their place.
 #[derive(Clone, Debug)]
 pub struct MeshCollision {
+    /// The mesh's file name as the URDF states it (`package://` and all).
     pub filename: String,
+    /// Its `scale`.
     pub scale: Vec3,
+    /// The joint whose body carries it.
     pub joint: usize,
     /// `joint_from_mesh`.
     pub placement: Pose,
+    /// Its link, by frame index.
     pub link: usize,
+    /// The collider name its shapes get.
     pub name: String,
     /// The stand-in colliders, `geometry.colliders[range]`.
     pub stand_in: std::ops::Range<usize>,

@@ -32,7 +32,9 @@ pub struct UrdfOptions {
 /// A model read from a file, with what was read but not used.
 #[derive(Clone, Debug)]
 pub struct Loaded {
+    /// The model.
     pub model: Model,
+    /// What was not read, with where.
     pub warnings: Vec<Warning>,
     /// Collision shapes on the model's joints.
     pub geometry: Geometry,

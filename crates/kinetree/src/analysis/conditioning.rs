@@ -17,6 +17,7 @@ pub struct Conditioning {
     pub manipulability: Real,
     /// `σ_max / σ_min` (∞ at a singularity).
     pub condition_number: Real,
+    /// The smallest singular value of the rows.
     pub min_singular_value: Real,
     /// Singular values, largest first.
     pub singular_values: Vec<Real>,
@@ -101,7 +102,9 @@ pub fn conditioning(
 /// A singular (or nearly singular) configuration found by [`find_singularities`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Singularity {
+    /// The configuration.
     pub q: Vec<Real>,
+    /// Its conditioning there.
     pub conditioning: Conditioning,
 }
 

@@ -17,17 +17,22 @@ pub use super::track::{Interpolation, Times, Track, Wrap};
 /// Why a clip could not be made.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AnimationError {
+    /// A size does not fit the model.
     Dim(DimError),
     /// A track names a joint the model lacks.
     UnknownJoint(JointId),
     /// A track has no keys, or times that are not finite and strictly increasing.
     BadTimes {
+        /// The joint, by name or index.
         joint: String,
+        /// What is wrong with it.
         reason: String,
     },
     /// Values of the wrong count or not finite.
     BadValues {
+        /// The joint.
         joint: String,
+        /// What is wrong.
         reason: String,
     },
 }
@@ -58,6 +63,7 @@ impl From<DimError> for AnimationError {
 /// A motion: tracks for some joints, a rest configuration for the others.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Clip {
+    /// The clip's name (the file's take or animation name).
     pub name: String,
     tracks: Vec<Track>,
     rest: Vec<Real>,
@@ -215,6 +221,7 @@ impl Clip {
         Ok(clip)
     }
 
+    /// Its tracks, one per animated joint.
     pub fn tracks(&self) -> &[Track] {
         &self.tracks
     }
@@ -254,6 +261,7 @@ impl Clip {
         Ok((q, v))
     }
 
+    /// `end - start` (s).
     pub fn duration(&self) -> Real {
         self.end - self.start
     }

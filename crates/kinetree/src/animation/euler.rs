@@ -7,12 +7,16 @@ use crate::math::{Mat3, Real, Vec3};
 /// A coordinate axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Axis {
+    /// The x axis.
     X,
+    /// The y axis.
     Y,
+    /// The z axis.
     Z,
 }
 
 impl Axis {
+    /// 0, 1 or 2.
     pub fn index(self) -> usize {
         match self {
             Axis::X => 0,
@@ -20,6 +24,7 @@ impl Axis {
             Axis::Z => 2,
         }
     }
+    /// The unit vector.
     pub fn unit(self) -> Vec3 {
         match self {
             Axis::X => Vec3::X,
@@ -27,6 +32,7 @@ impl Axis {
             Axis::Z => Vec3::Z,
         }
     }
+    /// `X`, `Y` or `Z`.
     pub fn letter(self) -> char {
         match self {
             Axis::X => 'X',
@@ -34,6 +40,7 @@ impl Axis {
             Axis::Z => 'Z',
         }
     }
+    /// The axis of index `i` (clamped to 2).
     pub fn from_index(i: usize) -> Axis {
         match i {
             0 => Axis::X,

@@ -58,12 +58,15 @@ impl ExamplePoses {
         })
     }
 
+    /// How many example poses.
     pub fn len(&self) -> usize {
         self.poses.len() / self.nq.max(1)
     }
+    /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// Example pose `k`'s `q`.
     pub fn pose(&self, k: usize) -> &[Real] {
         &self.poses[k * self.nq..(k + 1) * self.nq]
     }

@@ -16,8 +16,11 @@ use crate::spatial::Pose;
 /// values per key.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointKeys {
+    /// The joint keyed.
     pub joint: JointId,
+    /// Key times (s), strictly increasing.
     pub times: Vec<Real>,
+    /// The joint's `nq` values per key, key after key.
     pub values: Vec<Real>,
 }
 
@@ -65,6 +68,7 @@ pub enum Timing {
 }
 
 impl Timing {
+    /// The timing named `linear`, `spline` or `minimum-jerk`.
     pub fn from_name(s: &str) -> Option<Timing> {
         match s {
             "linear" => Some(Timing::Linear),
@@ -84,9 +88,13 @@ pub fn minimum_jerk(u: Real) -> Real {
 /// Keys on where a frame should be (world poses at times).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GoalKeys {
+    /// The frame to place.
     pub frame: FrameId,
+    /// Which parts of its pose count.
     pub kind: GoalKind,
+    /// How the target moves between keys.
     pub timing: Timing,
+    /// Relative importance among goals (default 1).
     pub weight: Real,
     track: Track,
 }
@@ -139,9 +147,11 @@ impl GoalKeys {
         })
     }
 
+    /// The first key time (s).
     pub fn start(&self) -> Real {
         self.track.times.first()
     }
+    /// The last key time (s).
     pub fn end(&self) -> Real {
         self.track.times.last()
     }
@@ -177,9 +187,13 @@ impl GoalKeys {
 /// the interval. A contact's goal replaces any goal keys on the same frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactKey {
+    /// The frame held.
     pub frame: FrameId,
+    /// Whether its position only or its whole pose is held.
     pub kind: GoalKind,
+    /// When the hold starts (s).
     pub start: Real,
+    /// When it ends (s).
     pub end: Real,
 }
 
@@ -188,16 +202,22 @@ pub struct ContactKey {
 pub struct MotionOptions {
     /// Frames per second of the result.
     pub fps: Real,
+    /// The first time solved (s).
     pub start: Real,
+    /// The last time solved (s).
     pub end: Real,
+    /// The IK options of every frame.
     pub ik: IkOptions,
 }
 
 /// A solved goal motion: the clip and the IK report of every frame.
 #[derive(Clone, Debug)]
 pub struct SolvedMotion {
+    /// The motion, one frame per time.
     pub clip: Clip,
+    /// The times solved (s).
     pub times: Vec<Real>,
+    /// The IK report of each frame.
     pub reports: Vec<IkReport>,
 }
 

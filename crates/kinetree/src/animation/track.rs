@@ -18,6 +18,7 @@ pub enum Interpolation {
 }
 
 impl Interpolation {
+    /// The interpolation named `step`, `linear` or `cubic`.
     pub fn from_name(s: &str) -> Option<Interpolation> {
         match s {
             "step" => Some(Interpolation::Step),
@@ -42,8 +43,11 @@ pub enum Wrap {
 pub enum Times {
     /// `start + k · step` for `k` in `0..count` (motion capture).
     Uniform {
+        /// The first time (s).
         start: Real,
+        /// The time between keys (s, positive).
         step: Real,
+        /// How many keys.
         count: usize,
     },
     /// Strictly increasing times (keyframes).
@@ -51,24 +55,29 @@ pub enum Times {
 }
 
 impl Times {
+    /// How many keys.
     pub fn len(&self) -> usize {
         match self {
             Times::Uniform { count, .. } => *count,
             Times::Keys(t) => t.len(),
         }
     }
+    /// Whether there are no keys.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// The time of key `k` (s).
     pub fn at(&self, k: usize) -> Real {
         match self {
             Times::Uniform { start, step, .. } => start + k as Real * step,
             Times::Keys(t) => t[k],
         }
     }
+    /// The first key time (s).
     pub fn first(&self) -> Real {
         self.at(0)
     }
+    /// The last key time (s).
     pub fn last(&self) -> Real {
         self.at(self.len().saturating_sub(1))
     }
@@ -111,7 +120,9 @@ pub(crate) fn layout(kind: JointKind) -> (usize, Option<usize>) {
 /// One joint's values over time.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Track {
+    /// The joint the track drives.
     pub joint: JointId,
+    /// Its key times.
     pub times: Times,
     /// The joint's `nq` values per key, key after key.
     pub values: Vec<Real>,
@@ -121,6 +132,7 @@ pub struct Track {
 }
 
 impl Track {
+    /// A track of `joint` with `values` (its `nq` values per key), linear between keys.
     pub fn new(joint: JointId, times: Times, values: Vec<Real>) -> Track {
         Track {
             joint,

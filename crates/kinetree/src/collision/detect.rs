@@ -24,7 +24,9 @@ pub enum Other {
 /// One contact point, in world coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
+    /// The collider touched, by index in the geometry.
     pub collider: usize,
+    /// What it touches.
     pub other: Other,
     /// Midway between the two surfaces.
     pub point: Vec3,
@@ -37,6 +39,7 @@ pub struct Contact {
 /// The candidate pairs, fixed once, and the posed shapes of the last call.
 #[derive(Clone, Debug)]
 pub struct Detector {
+    /// The collider pairs tested, by index.
     pub pairs: Vec<(usize, usize)>,
     posed: Vec<Posed>,
 }

@@ -20,21 +20,29 @@ use crate::spatial::{Inertia, Pose};
 /// A convex collision shape in its own frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shape {
+    /// A sphere about the shape frame's origin.
     Sphere {
+        /// Its radius (m).
         radius: Real,
     },
     /// A segment of length `2 half_length` along z, swept by a sphere.
     Capsule {
+        /// The radius (m).
         radius: Real,
+        /// Half the length of the core segment, along z (m).
         half_length: Real,
     },
+    /// A box centred on the origin, edges along the axes.
     Box {
+        /// Half its edge lengths (m).
         half_extents: Vec3,
     },
     /// Axis along z. Against the ground its rims are exact; against other
     /// shapes it counts as the capsule of the same radius and length.
     Cylinder {
+        /// The radius (m).
         radius: Real,
+        /// Half the length, along z (m).
         half_length: Real,
     },
 }
@@ -148,14 +156,18 @@ impl Shape {
 /// A shape fixed to a joint's body.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Collider {
+    /// The collider's name (the file's, or made up from its link).
     pub name: String,
+    /// The joint whose body carries it.
     pub joint: JointId,
     /// `joint_from_shape`.
     pub placement: Pose,
+    /// The shape.
     pub shape: Shape,
     /// Two colliders may touch only if `a.group & b.mask` or `b.group & a.mask`
     /// is non-zero (MJCF's contype and conaffinity).
     pub group: u32,
+    /// See `group`.
     pub mask: u32,
     /// No friction between two frictionless colliders (MJCF `condim="1"`);
     /// against obstacles, or where either side has friction, it applies.
@@ -165,6 +177,7 @@ pub struct Collider {
 }
 
 impl Collider {
+    /// A collider of `shape` on `joint`, at `placement` (`joint_from_shape`), colliding with everything.
     pub fn new(name: &str, joint: JointId, placement: Pose, shape: Shape) -> Collider {
         Collider {
             name: name.to_string(),
@@ -183,9 +196,19 @@ impl Collider {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Obstacle {
     /// The half-space `normal · x ≤ offset` is solid (`normal` unit).
-    Plane { normal: Vec3, offset: Real },
+    Plane {
+        /// Unit normal, world axes, pointing out of the solid.
+        normal: Vec3,
+        /// `normal · x` on the plane (m).
+        offset: Real,
+    },
     /// A box at `pose` (world from box) with half extents.
-    Box { pose: Pose, half_extents: Vec3 },
+    Box {
+        /// `world_from_box`.
+        pose: Pose,
+        /// Half its edge lengths (m).
+        half_extents: Vec3,
+    },
 }
 
 impl Obstacle {
@@ -288,6 +311,7 @@ impl std::error::Error for GeometryError {}
 /// The collision shapes of a model and which of their pairs may touch.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Geometry {
+    /// Every shape, on its joint.
     pub colliders: Vec<Collider>,
     /// Joint pairs whose bodies never collide (MJCF `<contact><exclude>`).
     pub excluded: Vec<(JointId, JointId)>,

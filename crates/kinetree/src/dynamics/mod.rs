@@ -30,10 +30,16 @@ pub enum DynamicsError {
     /// The articulated inertia of a joint is singular: the bodies it moves
     /// carry no mass (or no inertia about its axis), so no acceleration follows
     /// from a torque.
-    Singular { joint: String },
+    Singular {
+        /// The joint, by name.
+        joint: String,
+    },
     /// A simulation's state stopped being finite: the step is too large for
     /// the stiffness of the model or its controller.
-    Diverged { t: crate::math::Real },
+    Diverged {
+        /// The time it diverged at (s).
+        t: crate::math::Real,
+    },
 }
 
 impl fmt::Display for DynamicsError {

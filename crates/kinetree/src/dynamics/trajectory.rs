@@ -10,15 +10,20 @@ use crate::model::{configuration, Model};
 /// Velocities, accelerations and torques at each sample of a motion.
 #[derive(Clone, Debug, Default)]
 pub struct TorqueProfile {
+    /// Velocities at each sample (finite differences).
     pub v: Vec<Vec<Real>>,
+    /// Accelerations at each sample.
     pub a: Vec<Vec<Real>>,
+    /// The torques that produce them (RNEA).
     pub tau: Vec<Vec<Real>>,
 }
 
 /// Why a motion could not be differentiated.
 #[derive(Clone, Debug, PartialEq)]
 pub enum MotionError {
+    /// A configuration has the wrong size.
     Dim(DimError),
+    /// Fewer than two samples (how many were given).
     TooFewSamples(usize),
     /// Times must increase strictly; the sample index where they do not.
     TimesNotIncreasing(usize),

@@ -10,7 +10,9 @@ use crate::model::{FrameId, JointId, JointKind, Model};
 /// One solution of the planar two-link arm: joint angles (rad).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TwoLinkSolution {
+    /// The shoulder angle (rad).
     pub theta1: Real,
+    /// The elbow angle (rad).
     pub theta2: Real,
 }
 
@@ -68,6 +70,7 @@ pub struct TwoBone {
 /// The answer of [`two_bone`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct TwoBoneReport {
+    /// The configuration with the limb's two joints set.
     pub q: Vec<Real>,
     /// Whether the target lies within the limb's reach (and the hinge's limits).
     pub reached: bool,

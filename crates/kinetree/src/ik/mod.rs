@@ -115,7 +115,10 @@ pub enum Solver {
     /// `Δq = J⁺ e` by SVD, singular values below a threshold dropped.
     PseudoInverse,
     /// `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e` with a fixed λ.
-    DampedLeastSquares { damping: Real },
+    DampedLeastSquares {
+        /// λ.
+        damping: Real,
+    },
     /// Damped least squares with λ² = ½|e|² + ε (Sugihara's rule): little
     /// damping near the goal, much far away or near singularities.
     AdaptiveDampedLeastSquares,
@@ -127,6 +130,7 @@ pub enum Solver {
 }
 
 impl Solver {
+    /// The names `from_name` accepts, as the CLI lists them.
     pub const NAMES: [&'static str; 7] = [
         "auto",
         "transpose",
@@ -137,6 +141,7 @@ impl Solver {
         "lm",
     ];
 
+    /// The solver named as the CLI names it (`auto`, `transpose`, `pinv`, `dls`, `adaptive-dls`, `sdls`, `lm`).
     pub fn from_name(s: &str) -> Option<Solver> {
         Some(match s {
             "auto" => Solver::Auto,
@@ -150,6 +155,7 @@ impl Solver {
         })
     }
 
+    /// Its CLI name.
     pub fn name(self) -> &'static str {
         match self {
             Solver::Auto => "auto",
@@ -166,8 +172,11 @@ impl Solver {
 /// Which components of a frame's pose a goal constrains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GoalKind {
+    /// Position and orientation.
     Pose,
+    /// Position only.
     Position,
+    /// Orientation only.
     Orientation,
 }
 
@@ -175,16 +184,19 @@ pub enum GoalKind {
 /// (world axes) that count.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Goal {
+    /// The frame to place.
     pub frame: FrameId,
     /// The wanted world pose of the frame (only its translation for a
     /// position goal, only its rotation for an orientation goal).
     pub target: Pose,
+    /// Which rows `[x, y, z, rx, ry, rz]` count.
     pub mask: [bool; 6],
     /// Relative importance among several goals (errors are scaled by it).
     pub weight: Real,
 }
 
 impl Goal {
+    /// A goal on `frame` at `target`, of weight 1, with the mask of `kind`.
     pub fn new(frame: FrameId, target: Pose, kind: GoalKind) -> Goal {
         let mask = match kind {
             GoalKind::Pose => [true; 6],
@@ -198,9 +210,11 @@ impl Goal {
             weight: 1.0,
         }
     }
+    /// Whether any position row counts.
     pub fn constrains_position(&self) -> bool {
         self.mask[..3].iter().any(|m| *m)
     }
+    /// Whether any rotation row counts.
     pub fn constrains_rotation(&self) -> bool {
         self.mask[3..].iter().any(|m| *m)
     }
@@ -209,6 +223,7 @@ impl Goal {
 /// How to solve.
 #[derive(Clone, Debug, PartialEq)]
 pub struct IkOptions {
+    /// The step rule. Default [`Solver::Auto`].
     pub solver: Solver,
     /// Success: every goal's position error norm (m) and rotation angle (rad) at most this.
     pub tolerance: Real,
@@ -226,6 +241,7 @@ pub struct IkOptions {
     /// A preferred configuration, pulled towards in the goals' null space
     /// (redundancy resolution); `rest_weight` scales the pull.
     pub rest_pose: Option<Vec<Real>>,
+    /// How strongly the rest pose pulls (default 0.1).
     pub rest_weight: Real,
 }
 
@@ -289,6 +305,7 @@ pub enum IkStatus {
 }
 
 impl IkStatus {
+    /// The status as reports name it (`converged`, `iteration_cap`, `time_budget`, `unreachable`, `invalid_input`).
     pub fn name(&self) -> &'static str {
         match self {
             IkStatus::Converged => "converged",
@@ -303,15 +320,21 @@ impl IkStatus {
 /// The outcome of a solve. The errors are those of `q`, measured by FK.
 #[derive(Clone, Debug, PartialEq)]
 pub struct IkReport {
+    /// Why the solve ended.
     pub status: IkStatus,
+    /// Whether every goal is within tolerance.
     pub converged: bool,
+    /// The configuration found (the best one seen; the seed for invalid input).
     pub q: Vec<Real>,
     /// Largest position error norm over the goals (m).
     pub position_error: Real,
     /// Largest rotation error angle over the goals (rad).
     pub rotation_error: Real,
+    /// Iterations over every attempt.
     pub iterations: usize,
+    /// Attempts after the first.
     pub restarts: usize,
+    /// Wall-clock time of the solve.
     pub time: Duration,
     /// With secondary goals ([`IkSolver::solve_prioritized`]): their largest
     /// position and rotation errors at `q` (m, rad), measured by FK.

@@ -17,6 +17,7 @@ pub enum Reference {
 }
 
 impl Reference {
+    /// The axes named `world`, `local` or `local-world-aligned`.
     pub fn from_name(s: &str) -> Option<Reference> {
         Some(match s {
             "world" => Reference::World,
@@ -30,18 +31,22 @@ impl Reference {
 /// A 6 × nv matrix, stored by columns; rows are `[vx, vy, vz, wx, wy, wz]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Jacobian {
+    /// Columns, one per entry of `v`: `[vx, vy, vz, wx, wy, wz]`.
     pub cols: Vec<[Real; 6]>,
 }
 
 impl Jacobian {
+    /// A zero Jacobian of `nv` columns.
     pub fn zeros(nv: usize) -> Jacobian {
         Jacobian {
             cols: vec![[0.0; 6]; nv],
         }
     }
+    /// Its number of columns.
     pub fn nv(&self) -> usize {
         self.cols.len()
     }
+    /// The entry at `row` (0–5) and `col`.
     pub fn get(&self, row: usize, col: usize) -> Real {
         self.cols[col][row]
     }
@@ -49,6 +54,7 @@ impl Jacobian {
     pub fn row(&self, r: usize) -> Vec<Real> {
         self.cols.iter().map(|c| c[r]).collect()
     }
+    /// Sets every entry to zero.
     pub fn set_zero(&mut self) {
         self.cols.iter_mut().for_each(|c| *c = [0.0; 6]);
     }

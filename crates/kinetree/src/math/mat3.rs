@@ -15,7 +15,9 @@ impl Default for Mat3 {
 }
 
 impl Mat3 {
+    /// The identity.
     pub const IDENTITY: Mat3 = Mat3([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+    /// The zero matrix.
     pub const ZERO: Mat3 = Mat3([[0.0; 3]; 3]);
 
     /// The matrix whose columns are `c0, c1, c2`.
@@ -27,10 +29,12 @@ impl Mat3 {
             [c0.0[2], c1.0[2], c2.0[2]],
         ])
     }
+    /// Column `c`.
     #[inline(always)]
     pub fn col(&self, c: usize) -> Vec3 {
         Vec3([self.0[0][c], self.0[1][c], self.0[2][c]])
     }
+    /// The transpose.
     #[inline(always)]
     pub fn transpose(&self) -> Mat3 {
         let m = &self.0;
@@ -40,6 +44,7 @@ impl Mat3 {
             [m[0][2], m[1][2], m[2][2]],
         ])
     }
+    /// `self · v`.
     #[inline(always)]
     pub fn mul_vec(&self, v: Vec3) -> Vec3 {
         let m = &self.0;
@@ -61,6 +66,7 @@ impl Mat3 {
             m[0][2] * x + m[1][2] * y + m[2][2] * z,
         ])
     }
+    /// `self · o`.
     #[inline(always)]
     pub fn mul_mat(&self, o: &Mat3) -> Mat3 {
         let a = &self.0;
@@ -102,6 +108,7 @@ impl Mat3 {
         let [x, y, z] = v.0;
         Mat3([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     }
+    /// `s · self`.
     #[inline(always)]
     pub fn scale(&self, s: Real) -> Mat3 {
         let a = &self.0;
@@ -114,9 +121,11 @@ impl Mat3 {
         let row = |x: Real| [x * v.0[0], x * v.0[1], x * v.0[2]];
         Mat3([row(u.0[0]), row(u.0[1]), row(u.0[2])])
     }
+    /// Whether every entry is finite.
     pub fn is_finite(&self) -> bool {
         self.0.iter().flatten().all(|v| v.is_finite())
     }
+    /// The largest entry-wise difference to `o`.
     pub fn max_abs_diff(&self, o: &Mat3) -> Real {
         let mut d: Real = 0.0;
         for i in 0..3 {
@@ -133,6 +142,7 @@ impl Mat3 {
         let (s, c) = sin_cos(angle);
         Self::from_axis_sin_cos(axis, s, c)
     }
+    /// The rotation about the unit `axis` whose angle has sine `s` and cosine `c`.
     #[inline(always)]
     pub fn from_axis_sin_cos(axis: Vec3, s: Real, c: Real) -> Mat3 {
         let [x, y, z] = axis.0;

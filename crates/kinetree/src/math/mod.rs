@@ -24,8 +24,11 @@ pub type Real = f64;
 /// Sizes that do not agree with what a model expects.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DimError {
+    /// What has the wrong size.
     pub what: &'static str,
+    /// The size expected.
     pub expected: usize,
+    /// The size given.
     pub got: usize,
 }
 

@@ -15,6 +15,7 @@ impl Default for Quat {
 }
 
 impl Quat {
+    /// No rotation.
     pub const IDENTITY: Quat = Quat([0.0, 0.0, 0.0, 1.0]);
 
     /// The quaternion stored at `q[at..at + 4]` (a ball or free joint's
@@ -30,9 +31,11 @@ impl Quat {
         slerp(*self, *o, t)
     }
 
+    /// The quaternion `x i + y j + z k + w`.
     pub fn new(x: Real, y: Real, z: Real, w: Real) -> Quat {
         Quat([x, y, z, w])
     }
+    /// Its Euclidean norm.
     pub fn norm(&self) -> Real {
         self.0.iter().map(|v| v * v).sum::<Real>().sqrt()
     }
@@ -46,6 +49,7 @@ impl Quat {
             None
         }
     }
+    /// `[-x, -y, -z, w]`: the inverse rotation of a unit quaternion.
     pub fn conjugate(&self) -> Quat {
         let [x, y, z, w] = self.0;
         Quat([-x, -y, -z, w])
@@ -138,6 +142,7 @@ impl Quat {
         };
         Vec3([x * k, y * k, z * k])
     }
+    /// The four-component dot product.
     pub fn dot(&self, o: &Quat) -> Real {
         (0..4).map(|i| self.0[i] * o.0[i]).sum()
     }

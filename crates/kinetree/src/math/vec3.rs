@@ -9,37 +9,48 @@ use super::Real;
 pub struct Vec3(pub [Real; 3]);
 
 impl Vec3 {
+    /// The zero vector.
     pub const ZERO: Vec3 = Vec3([0.0; 3]);
+    /// The unit x axis.
     pub const X: Vec3 = Vec3([1.0, 0.0, 0.0]);
+    /// The unit y axis.
     pub const Y: Vec3 = Vec3([0.0, 1.0, 0.0]);
+    /// The unit z axis.
     pub const Z: Vec3 = Vec3([0.0, 0.0, 1.0]);
 
+    /// The vector `(x, y, z)`.
     #[inline(always)]
     pub const fn new(x: Real, y: Real, z: Real) -> Self {
         Vec3([x, y, z])
     }
+    /// Its x component.
     #[inline(always)]
     pub fn x(self) -> Real {
         self.0[0]
     }
+    /// Its y component.
     #[inline(always)]
     pub fn y(self) -> Real {
         self.0[1]
     }
+    /// Its z component.
     #[inline(always)]
     pub fn z(self) -> Real {
         self.0[2]
     }
+    /// The dot product.
     #[inline(always)]
     pub fn dot(self, o: Vec3) -> Real {
         self.0[0] * o.0[0] + self.0[1] * o.0[1] + self.0[2] * o.0[2]
     }
+    /// The cross product `self × o`.
     #[inline(always)]
     pub fn cross(self, o: Vec3) -> Vec3 {
         let [a0, a1, a2] = self.0;
         let [b0, b1, b2] = o.0;
         Vec3([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
     }
+    /// `|self|²`.
     #[inline(always)]
     pub fn norm_squared(self) -> Real {
         self.dot(self)
@@ -63,6 +74,7 @@ impl Vec3 {
         }
         m * self.scale(1.0 / m).norm_squared().sqrt()
     }
+    /// `s · self`.
     #[inline(always)]
     pub fn scale(self, s: Real) -> Vec3 {
         Vec3([self.0[0] * s, self.0[1] * s, self.0[2] * s])
@@ -76,9 +88,11 @@ impl Vec3 {
             None
         }
     }
+    /// Whether every component is finite.
     pub fn is_finite(self) -> bool {
         self.0.iter().all(|v| v.is_finite())
     }
+    /// The largest component-wise difference to `o`.
     pub fn max_abs_diff(self, o: Vec3) -> Real {
         (0..3)
             .map(|i| (self.0[i] - o.0[i]).abs())

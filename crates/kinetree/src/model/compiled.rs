@@ -12,7 +12,9 @@ pub type FrameId = usize;
 /// A joint with at least one degree of freedom (fixed joints become frames).
 #[derive(Clone, Debug)]
 pub struct Joint {
+    /// The joint's name (the file's).
     pub name: String,
+    /// What kind of motion it allows.
     pub kind: JointKind,
     /// Unit axis in the joint frame (revolute, prismatic) or the plane's normal (planar).
     pub axis: Vec3,
@@ -22,14 +24,17 @@ pub struct Joint {
     pub placement: Pose,
     /// First index of this joint in `q`, and its size.
     pub idx_q: usize,
+    /// Its size in `q`.
     pub nq: usize,
     /// First index of this joint in `v` (and in every velocity-sized vector), and its size.
     pub idx_v: usize,
+    /// Its size in `v`.
     pub nv: usize,
     /// For a mimic joint: `q = multiplier · q[source] + offset`.
     pub mimic: Option<Mimic>,
     /// Viscous damping (N·m·s/rad or N·s/m) and dry friction (N·m or N), from URDF `<dynamics>`.
     pub damping: Real,
+    /// Dry friction (N·m or N), from URDF `<dynamics>` or MJCF `frictionloss`.
     pub friction: Real,
     pub(crate) motion: JointMotion,
     /// When the placement's rotation permutes axes with signs (the ±90° turns
@@ -64,7 +69,9 @@ pub(crate) fn signed_permutation(r: &Mat3) -> Option<[(usize, Real); 3]> {
 pub struct Mimic {
     /// The joint followed (never itself a mimic: chains are resolved at build time).
     pub source: JointId,
+    /// `q = multiplier · q[source] + offset`.
     pub multiplier: Real,
+    /// See `multiplier` (rad or m).
     pub offset: Real,
 }
 
@@ -84,7 +91,9 @@ pub enum FrameKind {
 /// A named frame rigidly attached to a joint.
 #[derive(Clone, Debug)]
 pub struct Frame {
+    /// The frame's name (the file's link, joint or site name).
     pub name: String,
+    /// What it stands for.
     pub kind: FrameKind,
     /// The joint that carries the frame.
     pub parent_joint: JointId,
@@ -94,7 +103,7 @@ pub struct Frame {
     pub placement: Pose,
 }
 
-/// An articulated body, compiled by [`crate::ModelBuilder`]. Algorithms take
+/// An articulated body, compiled by [`crate::model::ModelBuilder`]. Algorithms take
 /// `&Model` and a reusable [`crate::Data`].
 ///
 /// Its fields are private so that the caches the recursions use stay in
@@ -230,6 +239,7 @@ impl Model {
         self.inertias[0].mass
     }
 
+    /// The joint named `name` (the universe is `universe`).
     pub fn joint_id(&self, name: &str) -> Option<JointId> {
         self.joints.iter().position(|j| j.name == name)
     }

@@ -38,6 +38,7 @@ impl JointKind {
             JointKind::Fixed => "fixed",
         }
     }
+    /// The kind a URDF names (`revolute`, `continuous`, `prismatic`, `fixed`, `floating`, `planar`) or `spherical`.
     pub fn from_name(s: &str) -> Option<JointKind> {
         Some(match s {
             "revolute" => JointKind::Revolute,

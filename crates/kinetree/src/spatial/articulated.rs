@@ -5,10 +5,14 @@
 use crate::math::Mat3;
 use crate::spatial::{Force, Motion, Pose, SpatialInertia};
 
+/// A symmetric 6×6 matrix `[[a, b], [bᵀ, c]]` mapping motions to forces: an articulated inertia.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpatialMatrix {
+    /// The linear–linear block.
     pub a: Mat3,
+    /// The linear–angular block.
     pub b: Mat3,
+    /// The angular–angular block.
     pub c: Mat3,
 }
 
@@ -19,12 +23,14 @@ impl Default for SpatialMatrix {
 }
 
 impl SpatialMatrix {
+    /// Zero.
     pub const ZERO: SpatialMatrix = SpatialMatrix {
         a: Mat3::ZERO,
         b: Mat3::ZERO,
         c: Mat3::ZERO,
     };
 
+    /// The force `self · m`.
     #[inline(always)]
     pub fn apply(&self, m: Motion) -> Force {
         Force::new(
@@ -33,6 +39,7 @@ impl SpatialMatrix {
         )
     }
 
+    /// `self += o`.
     #[inline(always)]
     pub fn add_assign(&mut self, o: &SpatialMatrix) {
         self.a = self.a + o.a;

@@ -21,12 +21,14 @@ impl Default for Inertia {
 }
 
 impl Inertia {
+    /// No mass.
     pub const ZERO: Inertia = Inertia {
         mass: 0.0,
         com: Vec3::ZERO,
         inertia_com: Mat3::ZERO,
     };
 
+    /// From mass (kg), centre of mass (m) and the inertia about it (kg·m²).
     pub fn new(mass: Real, com: Vec3, inertia_com: Mat3) -> Inertia {
         Inertia {
             mass,
@@ -112,12 +114,16 @@ mod tests {
 /// first moment `h = m·c`, and rotational inertia about the frame origin.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpatialInertia {
+    /// Mass (kg).
     pub mass: Real,
+    /// `m · c`: the first moment (kg·m).
     pub h: Vec3,
+    /// The inertia about the frame's origin (kg·m²).
     pub rot_origin: Mat3,
 }
 
 impl SpatialInertia {
+    /// No mass.
     pub const ZERO: SpatialInertia = SpatialInertia {
         mass: 0.0,
         h: Vec3::ZERO,
@@ -155,6 +161,7 @@ impl SpatialInertia {
         }
     }
 
+    /// `self += o`.
     #[inline(always)]
     pub fn add_assign(&mut self, o: &SpatialInertia) {
         self.mass += o.mass;

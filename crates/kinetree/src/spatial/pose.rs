@@ -5,22 +5,27 @@ use crate::math::{Mat3, Quat, Real, Vec3};
 /// A rigid transform: `p_a = rotation · p_b + translation`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pose {
+    /// `a_from_b`'s rotation: the columns are b's axes in a.
     pub rotation: Mat3,
+    /// b's origin in a (m).
     pub translation: Vec3,
 }
 
 impl Pose {
+    /// No rotation, no translation.
     pub const IDENTITY: Pose = Pose {
         rotation: Mat3::IDENTITY,
         translation: Vec3::ZERO,
     };
 
+    /// From a rotation and a translation.
     pub fn new(rotation: Mat3, translation: Vec3) -> Pose {
         Pose {
             rotation,
             translation,
         }
     }
+    /// A pure translation.
     pub fn from_translation(t: Vec3) -> Pose {
         Pose::new(Mat3::IDENTITY, t)
     }
@@ -52,13 +57,16 @@ impl Pose {
             translation: rt.mul_vec(o.translation - self.translation),
         }
     }
+    /// `R p + t`: a point of b in a.
     #[inline(always)]
     pub fn transform_point(&self, p: Vec3) -> Vec3 {
         self.rotation.mul_vec(p) + self.translation
     }
+    /// Whether exactly the identity.
     pub fn is_identity(&self) -> bool {
         self.rotation == Mat3::IDENTITY && self.translation == Vec3::ZERO
     }
+    /// Whether every entry is finite.
     pub fn is_finite(&self) -> bool {
         self.rotation.is_finite() && self.translation.is_finite()
     }

@@ -11,36 +11,45 @@ use crate::spatial::Pose;
 /// A spatial velocity or acceleration: linear part at the frame origin, angular part.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Motion {
+    /// Linear velocity of the point at the frame's origin (m/s).
     pub linear: Vec3,
+    /// Angular velocity (rad/s).
     pub angular: Vec3,
 }
 
 /// A spatial force: force, and moment about the frame origin.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Force {
+    /// Force (N), at the frame's origin.
     pub linear: Vec3,
+    /// Torque about the frame's origin (N·m).
     pub angular: Vec3,
 }
 
 macro_rules! vector_ops {
     ($t:ident) => {
         impl $t {
+            /// Zero.
             pub const ZERO: $t = $t {
                 linear: Vec3::ZERO,
                 angular: Vec3::ZERO,
             };
+            /// From its linear and angular parts.
             #[inline(always)]
             pub fn new(linear: Vec3, angular: Vec3) -> $t {
                 $t { linear, angular }
             }
+            /// Both parts times `s`.
             #[inline(always)]
             pub fn scale(self, s: Real) -> $t {
                 $t::new(self.linear.scale(s), self.angular.scale(s))
             }
+            /// `[linear; angular]`.
             pub fn to_array(self) -> [Real; 6] {
                 let (l, a) = (self.linear.0, self.angular.0);
                 [l[0], l[1], l[2], a[0], a[1], a[2]]
             }
+            /// From `[linear; angular]`.
             pub fn from_array(x: &[Real; 6]) -> $t {
                 $t::new(Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5]))
             }

@@ -23,9 +23,11 @@ use crate::spatial::Pose;
 /// How to sample.
 #[derive(Clone, Debug)]
 pub struct WorkspaceOptions {
+    /// Samples to draw. Default 100 000.
     pub samples: usize,
     /// Edge of a voxel (m); `None`: 1 % of the chain's reach bound.
     pub voxel: Option<Real>,
+    /// Seed of the samples: a run is reproducible. Default 1.
     pub seed: u64,
     /// Threads to sample on (the result does not depend on it).
     pub threads: usize,
@@ -71,19 +73,24 @@ pub struct PlanarWorkspace {
     pub normal: Vec3,
     /// Area of the reachable set (m²), from pixels of `voxel` × `voxel`.
     pub area: Real,
+    /// Pixels of `voxel` × `voxel` reached.
     pub pixels: usize,
 }
 
 /// The sampled workspace, in the base frame.
 #[derive(Clone, Debug)]
 pub struct WorkspaceMap {
+    /// Samples drawn.
     pub samples: usize,
+    /// Voxel edge (m).
     pub voxel: Real,
     /// Samples per reached voxel (integer voxel coordinates `floor(p / voxel)`), sorted by voxel.
     pub counts: Vec<([i32; 3], u32)>,
     /// Distinct orientation bins reached in each voxel, sorted by voxel.
     pub dexterity: Vec<([i32; 3], u32)>,
+    /// Lower corner of the points' bounding box (m, base frame).
     pub min: Vec3,
+    /// Upper corner (m, base frame).
     pub max: Vec3,
     /// Largest distance from the base origin (m).
     pub reach: Real,
@@ -91,15 +98,20 @@ pub struct WorkspaceMap {
     /// fill every voxel; [`crate::analysis::estimate_volume`] corrects it and
     /// says how converged it is.
     pub volume: Real,
+    /// The plane and area, for a planar chain.
     pub planar: Option<PlanarWorkspace>,
+    /// Every sampled point, when asked for (m, base frame).
     pub points: Vec<Vec3>,
 }
 
 /// Why sampling could not run.
 #[derive(Clone, Debug, PartialEq)]
 pub enum WorkspaceError {
+    /// The frame or the base is not in the model.
     NoSuchFrame,
+    /// No samples were asked for.
     NoSamples,
+    /// The voxel edge is not finite and positive.
     BadVoxel,
 }
 

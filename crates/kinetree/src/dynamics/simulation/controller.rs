@@ -7,6 +7,7 @@ use crate::model::{configuration, JointKind, Model};
 
 /// What drives the joints: writes the actuator torques (nv) for time `t` at `(q, v)`.
 pub trait Controller {
+    /// Writes the actuator torques (N·m or N, one per entry of `v`) for time `t` (s) at `(q, v)`; `data` is scratch the controller may use.
     fn torque(
         &mut self,
         model: &Model,
@@ -37,7 +38,9 @@ impl Controller for Passive {
 
 /// Torques given at times, interpolated linearly, held before the first and after the last.
 pub struct TorqueSchedule {
+    /// Times (s), increasing.
     pub times: Vec<Real>,
+    /// The torques at each time (nv each).
     pub torques: Vec<Vec<Real>>,
 }
 
@@ -93,9 +96,13 @@ impl Controller for GravityCompensation {
 /// compensation: `τ = kp (q* ⊖ q) - kd v (+ g(q))`, gains per entry of `v`.
 /// A floating base is not actuated.
 pub struct Pd {
+    /// The configuration to reach.
     pub target: Vec<Real>,
+    /// Stiffness per entry of `v` (N·m/rad or N/m).
     pub kp: Vec<Real>,
+    /// Damping per entry of `v` (N·m·s/rad or N·s/m).
     pub kd: Vec<Real>,
+    /// Whether gravity torques are added.
     pub gravity_compensation: bool,
     error: Vec<Real>,
 }

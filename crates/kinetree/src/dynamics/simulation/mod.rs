@@ -7,7 +7,7 @@
 //! friction and position limits on or off; they mean the same with or
 //! without contacts:
 //!
-//! - **without contacts** ([`smooth`]): the smooth dynamics by semi-implicit
+//! - **without contacts** (`smooth`): the smooth dynamics by semi-implicit
 //!   Euler or RK4, then damping, friction and limits implicitly over the step;
 //! - **with contacts** ([`Simulation::with_contacts`], [`contact`]): a
 //!   semi-implicit Euler step on velocities, with contacts, limits and dry

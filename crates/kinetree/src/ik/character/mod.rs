@@ -19,6 +19,7 @@ use crate::model::{FrameId, JointId, JointKind, Model};
 pub struct CharacterOptions {
     /// Success: every effector within this distance of its target (m).
     pub tolerance: Real,
+    /// Sweeps over the chain at most.
     pub max_iterations: usize,
     /// The largest swing of a ball joint away from its rest direction (rad).
     pub cone_limit: Real,

@@ -102,6 +102,7 @@ struct Eval {
 }
 
 impl<'m> IkSolver<'m> {
+    /// A solver for `model`, its buffers sized for it.
     pub fn new(model: &'m Model) -> IkSolver<'m> {
         IkSolver {
             model,
