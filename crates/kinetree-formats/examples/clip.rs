@@ -6,7 +6,7 @@ use kinetree::animation::{Interpolation, Wrap};
 use kinetree::prelude::*;
 use kinetree_formats::bvh::parse_bvh;
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args().nth(1).unwrap_or_else(|| {
         concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/bvh/walk.bvh").into()
     });

@@ -6,7 +6,7 @@
 use kinetree::dynamics::simulation::{ContactOptions, Passive, Simulation, SimulationOptions};
 use kinetree_formats::mjcf::parse_mjcf;
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/mjcf");
     let text = std::fs::read_to_string(format!("{dir}/free_creature.xml"))?;
     let read =

@@ -6,7 +6,7 @@
 use kinetree::prelude::*;
 use kinetree_formats::{parse_urdf, UrdfOptions};
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../tests/data/urdf/branching_arm.urdf"

@@ -4,7 +4,7 @@
 
 use kinetree::prelude::*;
 
-fn main() {
+pub fn main() {
     let model = builtin::arm6();
     let tool = model.frame_id("tool0").expect("arm6 has tool0");
     // A target the arm can reach: where some configuration puts the tool.

@@ -5,7 +5,7 @@
 use kinetree::prelude::*;
 use kinetree_formats::{parse_urdf, UrdfOptions};
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args().nth(1).unwrap_or_else(|| {
         concat!(
             env!("CARGO_MANIFEST_DIR"),
