@@ -1,6 +1,7 @@
 //! Small dense linear algebra for the solvers (ABA's joint blocks, IK): Cholesky solves and a
 //! one-sided Jacobi SVD, on row-major slices, allocation-free.
 
+use crate::math::tolerance::TINY;
 use crate::math::Real;
 
 /// Solves `A x = b` for symmetric positive definite `A` (n × n, row-major,
@@ -22,7 +23,7 @@ pub(crate) fn cholesky_factor(a: &mut [Real], n: usize) -> bool {
         for k in 0..c {
             d -= a[c * n + k] * a[c * n + k];
         }
-        if !(d > 1e-300 && d.is_finite()) {
+        if !(d > TINY && d.is_finite()) {
             return false;
         }
         let d = d.sqrt();
@@ -87,7 +88,7 @@ pub(crate) fn row_space_step<const M: usize>(
         for k in 0..c {
             d -= a[c][k] * a[c][k] * a[k][k];
         }
-        if !(d > 1e-300 && d.is_finite()) {
+        if !(d > TINY && d.is_finite()) {
             return false;
         }
         a[c][c] = d;

@@ -1,6 +1,7 @@
 //! `<compiler>` settings: angles in degrees or radians, the Euler sequence,
 //! and every orientation form read into a frame.
 
+use kinetree::math::tolerance::NORM_EPSILON;
 use kinetree::math::{Mat3, Quat, Real, Vec3};
 use kinetree::spatial::Pose;
 
@@ -52,7 +53,7 @@ pub(super) fn z_to(d: Vec3) -> Option<Mat3> {
     let axis = Vec3::Z.cross(d);
     let s = axis.norm();
     let c = Vec3::Z.dot(d);
-    if s < 1e-14 {
+    if s < NORM_EPSILON {
         return Some(if c > 0.0 {
             Mat3::IDENTITY
         } else {

@@ -8,6 +8,7 @@
 
 use super::{Geometry, Obstacle, Shape};
 use crate::data::Data;
+use crate::math::tolerance::NORM_EPSILON;
 use crate::math::{Real, Vec3};
 use crate::model::Model;
 use crate::spatial::Pose;
@@ -330,7 +331,11 @@ fn closest_segments(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> (Vec3, Vec3) {
 fn points(ca: Vec3, cb: Vec3, ra: Real, rb: Real, emit: &mut Emitter) {
     let d = ca - cb;
     let s = d.norm();
-    let n = if s > 1e-12 { d.scale(1.0 / s) } else { Vec3::Z };
+    let n = if s > NORM_EPSILON {
+        d.scale(1.0 / s)
+    } else {
+        Vec3::Z
+    };
     emit.emit(ca, cb, n, ra, rb, s);
 }
 

@@ -5,6 +5,7 @@
 use super::rnea::{check_external, joint_motion};
 use super::DynamicsError;
 use crate::data::Data;
+use crate::math::tolerance::SINGULAR_PIVOT;
 use crate::math::{Real, Vec3};
 use crate::model::Model;
 use crate::spatial::{Force, Motion, SpatialMatrix};
@@ -136,7 +137,7 @@ pub fn forward_dynamics<'d>(
 /// enough to trust (a massless body).
 fn invert_spd(m: &mut [Real; 36], n: usize, out: &mut [Real; 36]) -> bool {
     if n == 1 {
-        if !(m[0] > 1e-14 && m[0].is_finite()) {
+        if !(m[0] > SINGULAR_PIVOT && m[0].is_finite()) {
             return false;
         }
         out[0] = 1.0 / m[0];
@@ -144,10 +145,13 @@ fn invert_spd(m: &mut [Real; 36], n: usize, out: &mut [Real; 36]) -> bool {
     }
     let scale = (0..n).map(|k| m[k * n + k].abs()).fold(0.0, Real::max);
     // (NaN scales fail too: no comparison with NaN holds.)
-    if scale.is_nan() || scale <= 1e-14 || !crate::linalg::cholesky_factor(&mut m[..n * n], n) {
+    if scale.is_nan()
+        || scale <= SINGULAR_PIVOT
+        || !crate::linalg::cholesky_factor(&mut m[..n * n], n)
+    {
         return false;
     }
-    if (0..n).any(|k| m[k * n + k] * m[k * n + k] <= 1e-14 * scale) {
+    if (0..n).any(|k| m[k * n + k] * m[k * n + k] <= SINGULAR_PIVOT * scale) {
         return false;
     }
     for col in 0..n {

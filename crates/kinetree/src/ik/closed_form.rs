@@ -4,6 +4,7 @@
 //! softened reach.
 
 use crate::data::Data;
+use crate::math::tolerance::{NORM_EPSILON, ROUNDING_SLACK};
 use crate::math::{Mat3, Quat, Real, Vec3};
 use crate::model::{FrameId, JointId, JointKind, Model};
 
@@ -24,7 +25,8 @@ pub fn two_link_planar(l1: Real, l2: Real, x: Real, y: Real) -> ([TwoLinkSolutio
     let d2 = x * x + y * y;
     let d = d2.sqrt();
     let (outer, inner) = (l1 + l2, (l1 - l2).abs());
-    let reachable = d <= outer + 1e-12 && d >= inner - 1e-12 && l1 > 0.0 && l2 > 0.0;
+    let reachable =
+        d <= outer + ROUNDING_SLACK && d >= inner - ROUNDING_SLACK && l1 > 0.0 && l2 > 0.0;
     let aim = if d > 0.0 { y.atan2(x) } else { 0.0 };
     if !reachable {
         // Stretched (too far) or folded (too near): both solutions coincide.
@@ -251,7 +253,7 @@ pub(crate) fn hinge_for_distance(
     let q = r.dot(n.cross(t_perp));
     let rhs = 0.5 * (t.norm_squared() + r.norm_squared() - d * d) - r.dot(t_par);
     let amp = (p * p + q * q).sqrt();
-    let mut exact = amp > 0.0 && rhs.abs() <= amp * (1.0 + 1e-12);
+    let mut exact = amp > 0.0 && rhs.abs() <= amp * (1.0 + ROUNDING_SLACK);
     let base = q.atan2(p);
     let spread = if amp > 0.0 {
         (rhs / amp).clamp(-1.0, 1.0).acos()
@@ -262,7 +264,7 @@ pub(crate) fn hinge_for_distance(
     for phi in [base + spread, base - spread] {
         let phi = crate::model::wrap_angle(phi);
         let value = current + phi;
-        let inside = value >= lo - 1e-12 && value <= hi + 1e-12;
+        let inside = value >= lo - ROUNDING_SLACK && value <= hi + ROUNDING_SLACK;
         let cost = phi.abs() + if inside { 0.0 } else { 1e3 };
         if best.is_none_or(|(c, _)| cost < c) {
             best = Some((cost, value.clamp(lo, hi)));
@@ -284,7 +286,7 @@ pub fn rotation_between(from: Vec3, to: Vec3) -> Mat3 {
     let axis = f.cross(t);
     let s = axis.norm();
     let c = f.dot(t);
-    if s < 1e-12 {
+    if s < NORM_EPSILON {
         if c > 0.0 {
             return Mat3::IDENTITY;
         }

@@ -1,5 +1,6 @@
 //! The 3×3 matrix (row-major): rotations, inertias, skew products.
 
+use super::tolerance::NORM_EPSILON;
 use std::ops::{Add, Mul, Sub};
 
 use super::{sin_cos, Quat, Real, Vec3};
@@ -171,7 +172,7 @@ impl Mat3 {
     /// The rotation `exp([w]×)`.
     pub fn exp(w: Vec3) -> Mat3 {
         let angle = w.norm();
-        if angle < 1e-12 {
+        if angle < NORM_EPSILON {
             return Mat3::IDENTITY + Mat3::skew(w);
         }
         Mat3::from_axis_angle(w.scale(1.0 / angle), angle)

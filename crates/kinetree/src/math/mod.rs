@@ -8,6 +8,7 @@ mod conversions;
 mod mat3;
 mod mat4;
 mod quat;
+pub mod tolerance;
 mod trig;
 mod vec3;
 

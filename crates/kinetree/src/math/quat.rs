@@ -2,6 +2,7 @@
 
 use std::ops::Mul;
 
+use super::tolerance::{NORM_EPSILON, SERIES_ANGLE, TINY};
 use super::{sin_cos, Mat3, Real, Vec3};
 
 /// A unit quaternion `[x, y, z, w]` (Hamilton), for rotations.
@@ -42,7 +43,7 @@ impl Quat {
     /// The unit quaternion along `self`, or `None` for a zero or non-finite one.
     pub fn normalized(&self) -> Option<Quat> {
         let n = self.norm();
-        if n > 1e-12 && n.is_finite() {
+        if n > NORM_EPSILON && n.is_finite() {
             let [x, y, z, w] = self.0;
             Some(Quat([x / n, y / n, z / n, w / n]))
         } else {
@@ -116,7 +117,7 @@ impl Quat {
         let angle = w.norm();
         let half = 0.5 * angle;
         // sin(half)/angle, with its series near zero.
-        let k = if angle < 1e-8 {
+        let k = if angle < SERIES_ANGLE {
             0.5 - angle * angle / 48.0
         } else {
             half.sin() / angle
@@ -135,8 +136,8 @@ impl Quat {
         let s = (x * x + y * y + z * z).sqrt();
         let angle = 2.0 * s.atan2(w);
         // angle / sin(angle/2), with its series near zero.
-        let k = if s < 1e-8 {
-            2.0 / w.max(1e-300)
+        let k = if s < SERIES_ANGLE {
+            2.0 / w.max(TINY)
         } else {
             angle / s
         };

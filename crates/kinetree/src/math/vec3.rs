@@ -2,6 +2,7 @@
 
 use std::ops::{Add, AddAssign, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 
+use super::tolerance::NORM_EPSILON;
 use super::Real;
 
 /// A 3-vector.
@@ -82,7 +83,7 @@ impl Vec3 {
     /// The unit vector along `self`, or `None` when it has (nearly) no length.
     pub fn normalized(self) -> Option<Vec3> {
         let n = self.norm();
-        if n > 1e-12 && n.is_finite() {
+        if n > NORM_EPSILON && n.is_finite() {
             Some(self.scale(1.0 / n))
         } else {
             None

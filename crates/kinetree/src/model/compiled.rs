@@ -1,6 +1,7 @@
 //! The compiled, immutable model: joints in topological order, frames, inertias.
 
 use super::joint::{JointKind, JointMotion};
+use crate::math::tolerance::ROUNDING_SLACK;
 use crate::math::{DimError, Mat3, Real, Vec3};
 use crate::spatial::{Inertia, Pose, SpatialInertia};
 
@@ -55,7 +56,8 @@ pub(crate) fn signed_permutation(r: &Mat3) -> Option<[(usize, Real); 3]> {
             return None;
         }
         let m = big[0];
-        if (col.0[m].abs() - 1.0).abs() > 1e-12 || (0..3).any(|i| i != m && col.0[i].abs() > 1e-12)
+        if (col.0[m].abs() - 1.0).abs() > ROUNDING_SLACK
+            || (0..3).any(|i| i != m && col.0[i].abs() > ROUNDING_SLACK)
         {
             return None;
         }

@@ -2,6 +2,7 @@
 //! transform as a function of `q`, their motion subspace, and the
 //! configuration-space operations (integrate, difference) on their slice of `q`.
 
+use crate::math::tolerance::SERIES_ANGLE;
 use crate::math::{Mat3, Quat, Real, Vec3};
 use crate::spatial::Pose;
 
@@ -400,7 +401,7 @@ pub fn wrap_angle(a: Real) -> Real {
 
 /// Translation part of the SE(2) exponential of a body twist `(vx, vy, ω)`.
 fn se2_exp_translation(vx: Real, vy: Real, w: Real) -> (Real, Real) {
-    let (a, b) = if w.abs() < 1e-8 {
+    let (a, b) = if w.abs() < SERIES_ANGLE {
         (1.0 - w * w / 6.0, w / 2.0)
     } else {
         (w.sin() / w, (1.0 - w.cos()) / w)
@@ -410,7 +411,7 @@ fn se2_exp_translation(vx: Real, vy: Real, w: Real) -> (Real, Real) {
 
 /// Inverse of [`se2_exp_translation`] for a given `ω`.
 fn se2_log_translation(dx: Real, dy: Real, w: Real) -> (Real, Real) {
-    let (a, b) = if w.abs() < 1e-8 {
+    let (a, b) = if w.abs() < SERIES_ANGLE {
         (1.0 - w * w / 6.0, w / 2.0)
     } else {
         (w.sin() / w, (1.0 - w.cos()) / w)

@@ -1,5 +1,6 @@
 //! `Pose`: a rigid transform `a_from_b`, mapping points of frame `b` into frame `a`.
 
+use crate::math::tolerance::POSE_SERIES_ANGLE;
 use crate::math::{Mat3, Quat, Real, Vec3};
 
 /// A rigid transform: `p_a = rotation · p_b + translation`.
@@ -78,7 +79,7 @@ impl Pose {
         let theta = w.norm();
         let r = Mat3::exp(w);
         // V = I + (1 - cos θ)/θ² [w] + (θ - sin θ)/θ³ [w]²
-        let (a, b) = if theta < 1e-6 {
+        let (a, b) = if theta < POSE_SERIES_ANGLE {
             let t2 = theta * theta;
             (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
         } else {
@@ -99,7 +100,7 @@ impl Pose {
         let theta = w.norm();
         let wx = Mat3::skew(w);
         // V⁻¹ = I - [w]/2 + (1/θ² - (1 + cos θ)/(2 θ sin θ)) [w]²
-        let c: Real = if theta < 1e-6 {
+        let c: Real = if theta < POSE_SERIES_ANGLE {
             1.0 / 12.0 + theta * theta / 720.0
         } else {
             1.0 / (theta * theta) - (1.0 + theta.cos()) / (2.0 * theta * theta.sin())

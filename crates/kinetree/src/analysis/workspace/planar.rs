@@ -1,5 +1,6 @@
 //! Planar chains: the plane of the sampled points and the area they cover.
 
+use crate::math::tolerance::{NORM_EPSILON, TINY};
 use std::collections::HashMap;
 use std::hash::BuildHasherDefault;
 
@@ -50,7 +51,7 @@ pub(super) fn planar_area(
         })
         .count();
     let effective = pixels.len() as Real - 0.5 * rim as Real;
-    let area = effective * map.voxel * map.voxel / normal.0[axis].abs().max(1e-12);
+    let area = effective * map.voxel * map.voxel / normal.0[axis].abs().max(NORM_EPSILON);
     Some(PlanarWorkspace {
         normal,
         area,
@@ -72,7 +73,7 @@ pub(super) fn least_spread_direction(c: &Mat3) -> Option<(Vec3, Real)> {
                 q = j;
             }
         }
-        if big < 1e-300 {
+        if big < TINY {
             break;
         }
         let theta = 0.5 * (2.0 * a[p][q]).atan2(a[q][q] - a[p][p]);

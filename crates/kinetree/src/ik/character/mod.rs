@@ -5,6 +5,7 @@
 pub mod ccd;
 pub mod fabrik;
 
+use crate::math::tolerance::NORM_EPSILON;
 use std::time::Instant;
 
 use crate::data::Data;
@@ -72,7 +73,7 @@ pub(crate) fn aim_joint(
         JointKind::Revolute | JointKind::Continuous => {
             let w = pose.rotation.mul_vec(j.axis);
             let (up, vp) = (u - w.scale(u.dot(w)), v - w.scale(v.dot(w)));
-            if up.norm() < 1e-12 || vp.norm() < 1e-12 {
+            if up.norm() < NORM_EPSILON || vp.norm() < NORM_EPSILON {
                 return;
             }
             let angle = w.dot(up.cross(vp)).atan2(up.dot(vp));

@@ -6,6 +6,7 @@
 use crate::ik::numeric::IkSolver;
 use crate::ik::IkOptions;
 use crate::linalg::jacobi_svd;
+use crate::math::tolerance::TINY;
 use crate::math::Real;
 
 /// Singular values below this share of the largest are left out.
@@ -32,7 +33,7 @@ impl IkSolver<'_> {
         let gamma_max = o.max_step.min(std::f64::consts::FRAC_PI_4);
         for i in 0..n {
             let s = self.sigma[i];
-            if s <= SINGULAR_CUT * smax.max(1e-300) {
+            if s <= SINGULAR_CUT * smax.max(TINY) {
                 continue;
             }
             let wi = &self.svd_w[i * m..(i + 1) * m];
