@@ -6,6 +6,14 @@
 //! normal points from the other body into the collider it pushes, and its
 //! depth is positive when the shapes overlap (negative: the gap, reported
 //! within a margin so that the solver can stop an approach in time).
+//!
+//! # Limitations
+//! Spheres, capsules, boxes and cylinders only (a cylinder collides as its
+//! capsule core swept by its radius, flat ends rounded); no meshes (readers
+//! give a mesh its bounding box or capsules along the link, with a warning)
+//! and no ellipsoids (their bounding sphere). One deepest contact per pair
+//! of shapes, so a box resting on a plane is held at its deepest corner and
+//! its neighbours found over the next steps.
 
 mod detect;
 

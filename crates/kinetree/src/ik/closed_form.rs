@@ -2,6 +2,11 @@
 //! elbow solutions, by the cosine rule) and the 3D two-bone limb
 //! (shoulder–elbow–wrist, hip–knee–ankle) with a pole vector, twist and
 //! softened reach.
+//!
+//! # Limitations
+//! These two structures only; the analytic solvers of 6- and 7-axis arms
+//! (all solutions of a spherical wrist or three parallel axes) are not here
+//! yet, and other chains take the numerical solvers.
 
 use crate::data::Data;
 use crate::math::tolerance::{NORM_EPSILON, ROUNDING_SLACK};

@@ -225,21 +225,24 @@ impl Goal {
 pub struct IkOptions {
     /// The step rule. Default [`Solver::Auto`].
     pub solver: Solver,
-    /// Success: every goal's position error norm (m) and rotation angle (rad) at most this.
+    /// Success: every goal's position error norm (m) and rotation angle (rad)
+    /// at most this. Default 1e-5.
     pub tolerance: Real,
     /// Iterations of one attempt before it restarts (an attempt still
-    /// closing in may run up to eight times this).
+    /// closing in may run up to eight times this). Default 6.
     pub max_iterations: usize,
-    /// The time budget of the whole solve, restarts included.
+    /// The time budget of the whole solve, restarts included. Default 5 ms.
     pub max_time: Duration,
     /// Attempts after the first, from random configurations within limits.
+    /// Default unbounded (the time budget ends the solve).
     pub max_restarts: usize,
     /// Seed of the restarts' random configurations: a solve is reproducible.
+    /// Default 1.
     pub seed: u64,
-    /// Largest change of one joint in one iteration (rad or m).
+    /// Largest change of one joint in one iteration (rad or m). Default 1.
     pub max_step: Real,
     /// A preferred configuration, pulled towards in the goals' null space
-    /// (redundancy resolution); `rest_weight` scales the pull.
+    /// (redundancy resolution); `rest_weight` scales the pull. Default none.
     pub rest_pose: Option<Vec<Real>>,
     /// How strongly the rest pose pulls (default 0.1).
     pub rest_weight: Real,

@@ -17,6 +17,13 @@
 //!
 //! `dt` is the simulation's one time step; `t = steps · dt`, computed so that
 //! rounding does not accumulate.
+//!
+//! # Limitations
+//! Dry friction and position limits act on one-coordinate joints (hinges,
+//! sliders); a ball joint is damped but not limited. Contacts are rigid
+//! (velocity-level impulses with a slow push-out of penetration, no
+//! compliance) between the collision shapes of [`crate::collision`]; there
+//! are no actuator limits beyond what a controller applies.
 
 pub mod contact;
 mod controller;

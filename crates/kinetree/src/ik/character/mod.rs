@@ -18,13 +18,15 @@ use crate::model::{FrameId, JointId, JointKind, Model};
 /// Options of [`ccd`] and [`super::fabrik::fabrik`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CharacterOptions {
-    /// Success: every effector within this distance of its target (m).
+    /// Success: every effector within this distance of its target (m). Default 1e-4.
     pub tolerance: Real,
-    /// Sweeps over the chain at most.
+    /// Sweeps over the chain at most. Default 100.
     pub max_iterations: usize,
     /// The largest swing of a ball joint away from its rest direction (rad).
+    /// Default π (none).
     pub cone_limit: Real,
     /// The frame whose link and everything above stays put (a sub-base).
+    /// Default none.
     pub base: Option<FrameId>,
 }
 
