@@ -8,12 +8,11 @@
 //! within a margin so that the solver can stop an approach in time).
 //!
 //! # Limitations
-//! Spheres, capsules, boxes and cylinders only (a cylinder collides as its
-//! capsule core swept by its radius, flat ends rounded); no meshes (readers
-//! give a mesh its bounding box or capsules along the link, with a warning)
-//! and no ellipsoids (their bounding sphere). One deepest contact per pair
-//! of shapes, so a box resting on a plane is held at its deepest corner and
-//! its neighbours found over the next steps.
+//! Spheres, capsules, boxes and cylinders only: no meshes (readers give a
+//! mesh its bounding box or capsules along the link, with a warning) and no
+//! ellipsoids (their bounding sphere). Cylinders collide as capsules except
+//! against planes, where their rims rest exactly; boxes against boxes are
+//! found vertex against face, so edge–edge crossings are missed.
 
 mod detect;
 
