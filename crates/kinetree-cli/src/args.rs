@@ -64,6 +64,8 @@ pub fn batch_arg(help: &'static str) -> Arg {
 }
 
 pub fn ik_options(cmd: Command) -> Command {
+    // The library's defaults, stated once there.
+    let d = kinetree::ik::IkOptions::default();
     cmd.arg(
         Arg::new("solver")
             .long("solver")
@@ -74,7 +76,7 @@ pub fn ik_options(cmd: Command) -> Command {
         Arg::new("tolerance")
             .long("tolerance")
             .value_name("TOL")
-            .default_value("1e-5")
+            .default_value(format!("{:e}", d.tolerance))
             .value_parser(clap::value_parser!(f64))
             .help("position (m) and rotation (rad) error norms to reach"),
     )
@@ -82,7 +84,7 @@ pub fn ik_options(cmd: Command) -> Command {
         Arg::new("max-time-ms")
             .long("max-time-ms")
             .value_name("MS")
-            .default_value("5")
+            .default_value((d.max_time.as_secs_f64() * 1e3).to_string())
             .value_parser(clap::value_parser!(f64))
             .help("time budget per solve, restarts included"),
     )
@@ -90,7 +92,7 @@ pub fn ik_options(cmd: Command) -> Command {
         Arg::new("max-iterations")
             .long("max-iterations")
             .value_name("N")
-            .default_value("6")
+            .default_value(d.max_iterations.to_string())
             .value_parser(clap::value_parser!(usize))
             .help("iterations of one attempt before a restart (more while it is still closing in)"),
     )
@@ -105,7 +107,7 @@ pub fn ik_options(cmd: Command) -> Command {
         Arg::new("max-step")
             .long("max-step")
             .value_name("RAD")
-            .default_value("1.0")
+            .default_value(d.max_step.to_string())
             .value_parser(clap::value_parser!(f64))
             .help("largest change of one joint in one iteration"),
     )
@@ -113,7 +115,7 @@ pub fn ik_options(cmd: Command) -> Command {
         Arg::new("random-seed")
             .long("random-seed")
             .value_name("N")
-            .default_value("1")
+            .default_value(d.seed.to_string())
             .value_parser(clap::value_parser!(u64))
             .help("seed of the random restarts"),
     )

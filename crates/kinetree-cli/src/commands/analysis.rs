@@ -21,16 +21,19 @@ use crate::source::model_spec;
 
 /// The `workspace` subcommand and its arguments.
 pub fn workspace_command() -> Command {
+    // The library's defaults, stated once there.
+    let d = kinetree::analysis::WorkspaceOptions::default();
+    let v = kinetree::analysis::VolumeOptions::default();
     Command::new("workspace")
         .about("Where a frame can reach: Monte Carlo over the joint limits; volume (or area), bounds, reach")
         .arg(model_arg())
         .arg(Arg::new("frame").long("frame").value_name("LINK").required(true))
         .arg(Arg::new("base").long("base").value_name("LINK").help("express points in this link's frame (its joints held at neutral)"))
-        .arg(Arg::new("samples").long("samples").value_name("N").default_value("100000").value_parser(clap::value_parser!(usize)).help("samples to draw; alone, exactly N; by default the start, doubled until the volume converges"))
-        .arg(Arg::new("precision").long("precision").value_name("FRACTION").value_parser(clap::value_parser!(f64)).help("double the samples until the last doubling changes the volume by at most this fraction [default: 0.01]"))
-        .arg(Arg::new("max-samples").long("max-samples").value_name("N").value_parser(clap::value_parser!(usize)).help("the most samples a converging run draws [default: 64000000]"))
-        .arg(Arg::new("voxel").long("voxel").value_name("M").value_parser(clap::value_parser!(f64)).help("voxel edge (m); default 2.5% of the reach bound"))
-        .arg(Arg::new("seed").long("seed").value_name("S").default_value("1").value_parser(clap::value_parser!(u64)))
+        .arg(Arg::new("samples").long("samples").value_name("N").default_value(d.samples.to_string()).value_parser(clap::value_parser!(usize)).help("samples to draw; alone, exactly N; by default the start, doubled until the volume converges"))
+        .arg(Arg::new("precision").long("precision").value_name("FRACTION").value_parser(clap::value_parser!(f64)).help(format!("double the samples until the last doubling changes the volume by at most this fraction [default: {}]", v.precision)))
+        .arg(Arg::new("max-samples").long("max-samples").value_name("N").value_parser(clap::value_parser!(usize)).help(format!("the most samples a converging run draws [default: {}]", v.max_samples)))
+        .arg(Arg::new("voxel").long("voxel").value_name("M").value_parser(clap::value_parser!(f64)).help(format!("voxel edge (m); default {}% of the reach bound", kinetree::analysis::volume::DEFAULT_VOXEL_FRACTION * 100.0)))
+        .arg(Arg::new("seed").long("seed").value_name("S").default_value(d.seed.to_string()).value_parser(clap::value_parser!(u64)))
         .arg(Arg::new("out").long("out").value_name("points.ply|points.csv").help("write every sampled point"))
         .arg(Arg::new("plot").long("plot").value_name("OUT.png").help("draw the reached voxels: top, front and side views"))
         .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print JSON"))

@@ -36,6 +36,8 @@ fn wants_contacts(m: &ArgMatches) -> bool {
 
 /// The `simulate` subcommand and its arguments.
 pub fn command() -> Command {
+    // The library's defaults, stated once there.
+    let contact_defaults = kinetree::dynamics::simulation::ContactOptions::default();
     Command::new("simulate")
         .about("Forward dynamics over time; writes the trajectory as JSON lines {\"t\", \"q\", \"v\", energies}; with --ground, --self-collision, --box or --push, with contacts (lines add \"contacts\"; OUT.bvh writes the motion)")
         .arg(model_arg())
@@ -61,8 +63,8 @@ pub fn command() -> Command {
         .arg(Arg::new("self-collision").long("self-collision").action(ArgAction::SetTrue).help("contacts: links against each other (not a link and the one above it)"))
         .arg(Arg::new("box").long("box").value_name("CX,CY,CZ,HX,HY,HZ").action(ArgAction::Append).help("contacts: a static box (center, half extents; m)"))
         .arg(Arg::new("push").long("push").value_name("LINK:FX,FY,FZ@T0-T1").action(ArgAction::Append).help("contacts: a force (N, world axes) on a link's origin from T0 to T1 (s)"))
-        .arg(Arg::new("restitution").long("restitution").allow_negative_numbers(true).value_name("E").value_parser(clap::value_parser!(f64)).help("contacts: coefficient of restitution in [0, 1] (default 0)"))
-        .arg(Arg::new("friction").long("friction").allow_negative_numbers(true).value_name("MU").value_parser(clap::value_parser!(f64)).help("contacts: Coulomb friction coefficient (default 0.8)"))
+        .arg(Arg::new("restitution").long("restitution").allow_negative_numbers(true).value_name("E").value_parser(clap::value_parser!(f64)).help(format!("contacts: coefficient of restitution in [0, 1] (default {})", contact_defaults.restitution)))
+        .arg(Arg::new("friction").long("friction").allow_negative_numbers(true).value_name("MU").value_parser(clap::value_parser!(f64)).help(format!("contacts: Coulomb friction coefficient (default {})", contact_defaults.friction)))
         .arg(Arg::new("capsule-radius").long("capsule-radius").allow_negative_numbers(true).value_name("RATIO").value_parser(clap::value_parser!(f64)).help("contacts: radius of the capsules generated along bones, × bone length (default 0.15)"))
         .arg(Arg::new("density").long("density").allow_negative_numbers(true).value_name("KG/M3").value_parser(clap::value_parser!(f64)).help("contacts: density of the shapes of a model without masses (default 1000)"))
         .arg(Arg::new("joint-damping").long("joint-damping").allow_negative_numbers(true).value_name("B").value_parser(clap::value_parser!(f64)).help("contacts: viscous damping of every joint (N·m·s/rad; default the file's, or 0.05 where the file has none)"))
