@@ -17,6 +17,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[Real]) -> Result<
 }
 
 /// [`forward_kinematics`] on inputs already checked.
+#[inline(always)]
 pub(crate) fn place_joints(model: &Model, data: &mut Data, q: &[Real]) {
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         let local = j
@@ -72,7 +73,9 @@ pub fn forward_kinematics_support(
     Ok(())
 }
 
-/// [`forward_kinematics_support`] on inputs already checked.
+/// [`forward_kinematics_support`] on inputs already checked (inlined: it is
+/// the loop of every single-frame call).
+#[inline(always)]
 pub(crate) fn place_support(model: &Model, data: &mut Data, q: &[Real], joint: JointId) {
     for &i in model.support(joint) {
         let j = &model.joints[i];

@@ -93,10 +93,8 @@ pub fn frame_jacobian(
     model.check_q(q)?;
     model.check_data(data)?;
     check_frame(model, frame)?;
-    check_columns(model, jacobian)?;
     super::place_support(model, data, q, model.frames[frame].parent_joint);
-    fill_frame_jacobian(model, data, frame, reference, jacobian);
-    Ok(())
+    frame_jacobian_from_placements(model, data, frame, reference, jacobian)
 }
 
 /// The Jacobian of `frame` from the joint placements already in `data`.
