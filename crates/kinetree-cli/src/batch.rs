@@ -75,7 +75,9 @@ pub fn for_each_input<L: DeserializeOwned>(
                 .and_then(|v| v.get("id").cloned())
                 .unwrap_or(Value::Null);
             let result = input
-                .and_then(|v| kinetree_formats::input::from_value::<L>(&v))
+                .and_then(|v| {
+                    kinetree_formats::input::from_value::<L>(&v).map_err(|e| e.to_string())
+                })
                 .and_then(&mut answer);
             let mut reply = match result {
                 Ok(r) => {
@@ -247,6 +249,6 @@ pub fn v_field(
 ) -> Result<Vec<f64>, String> {
     match value {
         None | Some(Value::Null) => Ok(vec![0.0; model.nv()]),
-        Some(v) => kinetree_formats::json::v_from_json(model, key, v),
+        Some(v) => kinetree_formats::json::v_from_json(model, key, v).map_err(|e| e.to_string()),
     }
 }

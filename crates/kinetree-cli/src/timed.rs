@@ -62,7 +62,8 @@ pub fn read_timed_lines(
             continue;
         }
         let at = |e: String| anyhow!("{path}: line {}: {e}", n + 1);
-        let timed: TimedLine = kinetree_formats::input::from_str(&line).map_err(at)?;
+        let timed: TimedLine =
+            kinetree_formats::input::from_str(&line).map_err(|e| at(e.to_string()))?;
         let unread = timed.unread();
         if !unread.is_empty() && !warned {
             warned = true;

@@ -8,17 +8,15 @@ use kinetree::model::{configuration, JointKind, Model};
 use kinetree::spatial::Pose;
 use serde_json::{json, Map, Value};
 
-use crate::input::PoseInput;
+use crate::input::{InputError, PoseInput, ValueProblem};
 
 /// Reads `q` from an object keyed by joint name. A joint left out takes its
 /// neutral value; a mimic joint left out follows its source, and one given
 /// must agree with it.
-pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, String> {
-    let obj = value.as_object().ok_or_else(|| {
-        format!(
-            "`q` must be an object keyed by joint name, found {}",
-            kind_of(value)
-        )
+pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, InputError> {
+    let obj = value.as_object().ok_or_else(|| InputError::NotAnObject {
+        what: "q".into(),
+        found: kind_of(value),
     })?;
     let mut q = configuration::neutral(model);
     let mut given = vec![false; model.njoints()];
@@ -28,7 +26,11 @@ pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, String> {
             .filter(|&i| i > 0)
             .ok_or_else(|| unknown_joint("q", name, model))?;
         let j = &model.joints()[id];
-        let values = numbers(v, j.nq).map_err(|e| format!("`q.{name}`: {e}"))?;
+        let values = numbers(v, j.nq).map_err(|problem| InputError::Value {
+            what: "q".into(),
+            joint: name.clone(),
+            problem,
+        })?;
         let slot = &mut q[j.idx_q..j.idx_q + j.nq];
         slot.copy_from_slice(&values);
         let quat_at = match j.kind {
@@ -39,10 +41,11 @@ pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, String> {
         if let Some(at) = quat_at {
             let r = Quat([slot[at], slot[at + 1], slot[at + 2], slot[at + 3]]);
             let n = r.norm();
-            if (n - 1.0).abs() > 1e-6 {
-                return Err(format!(
-                    "`q.{name}`: the quaternion [x, y, z, w] has norm {n}, expected 1"
-                ));
+            if (n - 1.0).abs() > UNIT_QUATERNION_TOLERANCE {
+                return Err(InputError::NotUnit {
+                    joint: name.clone(),
+                    norm: n,
+                });
             }
             if let Some(u) = r.normalized() {
                 slot[at..at + 4].copy_from_slice(&u.0);
@@ -54,14 +57,15 @@ pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, String> {
         let Some(m) = j.mimic else { continue };
         let expected = m.multiplier * q[model.joints()[m.source].idx_q] + m.offset;
         let got = q[j.idx_q];
-        if given[id] && (got - expected).abs() > 1e-9 * (1.0 + expected.abs()) {
-            return Err(format!(
-                "`q.{}` = {got} disagrees with its mimic relation: {} × {} + {} = {expected}",
-                j.name,
-                m.multiplier,
-                model.joints()[m.source].name,
-                m.offset
-            ));
+        if given[id] && (got - expected).abs() > MIMIC_TOLERANCE * (1.0 + expected.abs()) {
+            return Err(InputError::Mimic {
+                joint: j.name.clone(),
+                got,
+                multiplier: m.multiplier,
+                source: model.joints()[m.source].name.clone(),
+                offset: m.offset,
+                expected,
+            });
         }
         q[j.idx_q] = expected;
     }
@@ -70,12 +74,10 @@ pub fn q_from_json(model: &Model, value: &Value) -> Result<Vec<Real>, String> {
 
 /// Reads a velocity-sized vector keyed by joint name (a multi-DOF joint as an
 /// array); joints left out are zero.
-pub fn v_from_json(model: &Model, what: &str, value: &Value) -> Result<Vec<Real>, String> {
-    let obj = value.as_object().ok_or_else(|| {
-        format!(
-            "`{what}` must be an object keyed by joint name, found {}",
-            kind_of(value)
-        )
+pub fn v_from_json(model: &Model, what: &str, value: &Value) -> Result<Vec<Real>, InputError> {
+    let obj = value.as_object().ok_or_else(|| InputError::NotAnObject {
+        what: what.into(),
+        found: kind_of(value),
     })?;
     let mut v = vec![0.0; model.nv()];
     for (name, x) in obj {
@@ -84,7 +86,11 @@ pub fn v_from_json(model: &Model, what: &str, value: &Value) -> Result<Vec<Real>
             .filter(|&i| i > 0)
             .ok_or_else(|| unknown_joint(what, name, model))?;
         let j = &model.joints()[id];
-        let values = numbers(x, j.nv).map_err(|e| format!("`{what}.{name}`: {e}"))?;
+        let values = numbers(x, j.nv).map_err(|problem| InputError::Value {
+            what: what.into(),
+            joint: name.clone(),
+            problem,
+        })?;
         v[j.idx_v..j.idx_v + j.nv].copy_from_slice(&values);
     }
     Ok(v)
@@ -153,11 +159,9 @@ pub fn pose_to_json(pose: &Pose) -> Value {
 /// # Errors
 /// A missing `rotation`, an unknown field, or values that are not 3 (or
 /// 3 × 3) numbers.
-pub fn pose_from_json(value: &Value) -> Result<Pose, String> {
+pub fn pose_from_json(value: &Value) -> Result<Pose, InputError> {
     let input: PoseInput = crate::input::from_value(value)?;
-    let rotation = input
-        .rotation
-        .ok_or("missing field `rotation` (3 rows of 3 numbers)")?;
+    let rotation = input.rotation.ok_or(InputError::MissingRotation)?;
     Ok(pose_from_parts(input.translation, rotation))
 }
 
@@ -168,17 +172,13 @@ pub fn pose_from_parts(translation: [Real; 3], rotation: [[Real; 3]; 3]) -> Pose
     pose
 }
 
-/// "`q` names joint `x`, which the model does not have", with the joint
-/// meant when the name is a slip.
-fn unknown_joint(what: &str, name: &str, model: &Model) -> String {
+/// A joint the model lacks, with the joint meant when the name is a slip.
+fn unknown_joint(what: &str, name: &str, model: &Model) -> InputError {
     let names = model.joints()[1..].iter().map(|j| j.name.as_str());
-    match crate::input::did_you_mean(name, names) {
-        Some(close) => format!(
-            "`{what}` names joint `{name}`, which the model does not have; did you mean `{close}`?"
-        ),
-        None => format!(
-            "`{what}` names joint `{name}`, which the model does not have (or which is fixed)"
-        ),
+    InputError::UnknownJoint {
+        what: what.into(),
+        name: name.into(),
+        meant: crate::input::did_you_mean(name, names).map(str::to_string),
     }
 }
 
@@ -188,35 +188,39 @@ pub fn jacobian_to_json(j: &Jacobian) -> Value {
 }
 
 /// `n` finite numbers: a number when `n == 1`, else an array of `n`.
-fn numbers(v: &Value, n: usize) -> Result<Vec<Real>, String> {
-    let finite = |x: &Value| -> Result<Real, String> {
-        let f = x
-            .as_f64()
-            .ok_or_else(|| format!("expected a number, found {}", kind_of(x)))?;
+fn numbers(v: &Value, n: usize) -> Result<Vec<Real>, ValueProblem> {
+    let finite = |x: &Value| -> Result<Real, ValueProblem> {
+        let f = x.as_f64().ok_or(ValueProblem::NotANumber(kind_of(x)))?;
         if f.is_finite() {
             Ok(f)
         } else {
-            Err(format!("{f} is not a finite number"))
+            Err(ValueProblem::NotFinite(f))
         }
     };
     match v {
-        Value::Array(items) if n == 1 => Err(format!(
-            "expected a single number, found an array of {}",
-            items.len()
-        )),
+        Value::Array(items) if n == 1 => Err(ValueProblem::ArrayForOne(items.len())),
         Value::Array(items) => {
             if items.len() != n {
-                return Err(format!("expected {n} values, found {}", items.len()));
+                return Err(ValueProblem::Count {
+                    expected: n,
+                    found: items.len(),
+                });
             }
             items.iter().map(finite).collect()
         }
         _ if n == 1 => Ok(vec![finite(v)?]),
-        _ => Err(format!(
-            "expected an array of {n} numbers, found {}",
-            kind_of(v)
-        )),
+        _ => Err(ValueProblem::NotAnArray {
+            expected: n,
+            found: kind_of(v),
+        }),
     }
 }
+
+/// How far from 1 a quaternion's norm in a configuration may be.
+const UNIT_QUATERNION_TOLERANCE: Real = 1e-6;
+
+/// How far (relative) a mimic joint's given value may be from its relation's.
+const MIMIC_TOLERANCE: Real = 1e-9;
 
 fn kind_of(v: &Value) -> &'static str {
     match v {

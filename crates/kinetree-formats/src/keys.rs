@@ -175,17 +175,15 @@ pub struct ContactInput {
 /// # Errors
 /// Not JSON, an unknown field or value (with the path and the name meant), a
 /// value of the wrong kind, or no keys at all.
-pub fn parse_key_file(text: &str) -> Result<KeyFile, String> {
+pub fn parse_key_file(text: &str) -> Result<KeyFile, crate::input::InputError> {
     let keys: KeyFile = crate::input::from_str(text)?;
     if keys.joints.is_empty() && keys.goals.is_empty() && keys.contacts.is_empty() {
-        return Err("no keys: give \"joints\" and/or \"goals\"".into());
+        return Err(crate::input::InputError::NoKeys);
     }
     for (i, g) in keys.goals.iter().enumerate() {
         for (k, key) in g.keys.iter().enumerate() {
             if key.rotation.is_some() && key.quaternion.is_some() {
-                return Err(format!(
-                    "goals[{i}].keys[{k}]: give `rotation` or `quaternion`, not both"
-                ));
+                return Err(crate::input::InputError::TwoRotations { goal: i, key: k });
             }
         }
     }
@@ -198,7 +196,7 @@ mod tests {
 
     #[test]
     fn misspelt_and_unknown_fields_are_errors_with_the_name_meant() {
-        let e = parse_key_file(r#"{"goal": []}"#).unwrap_err();
+        let e = parse_key_file(r#"{"goal": []}"#).unwrap_err().to_string();
         assert!(
             e.contains("unknown field `goal`") && e.contains("did you mean `goals`?"),
             "{e}"
@@ -206,7 +204,8 @@ mod tests {
         let e = parse_key_file(
             r#"{"goals": [{"frame": "hand", "keys": [{"t": 0, "positon": [0, 0, 1]}]}]}"#,
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with("goals[0].keys[0]: unknown field `positon`"),
             "{e}"
@@ -215,21 +214,27 @@ mod tests {
         let e = parse_key_file(
             r#"{"goals": [{"frame": "hand", "timing": "minimum_jerk", "keys": []}]}"#,
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.contains("unknown variant `minimum_jerk`") && e.contains("`minimum-jerk`"),
             "{e}"
         );
-        let e = parse_key_file(r#"{"interpolation": "linear", "joints": {"a": []}}"#).unwrap_err();
+        let e = parse_key_file(r#"{"interpolation": "linear", "joints": {"a": []}}"#)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("interpolation: unknown variant `linear`"),
             "{e}"
         );
-        assert!(parse_key_file("{}").unwrap_err().contains("no keys"));
+        assert_eq!(
+            parse_key_file("{}").unwrap_err(),
+            crate::input::InputError::NoKeys
+        );
         let e = parse_key_file(
             r#"{"goals": [{"frame": "h", "keys": [{"t": 0, "rotation": [[1,0,0],[0,1,0],[0,0,1]], "quaternion": [0,0,0,1]}]}]}"#,
         )
-        .unwrap_err();
+        .unwrap_err().to_string();
         assert!(e.contains("not both"), "{e}");
     }
 

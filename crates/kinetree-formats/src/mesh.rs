@@ -2,20 +2,74 @@
 //! for collision shapes that stand in for meshes: kinetree does not
 //! collide triangles.
 
+use std::fmt;
+
 use kinetree::math::{Real, Vec3};
 
+/// Why a mesh file gave no bounding box.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeshError {
+    /// Neither `.stl` nor `.obj`.
+    Format {
+        /// The file's name.
+        file: String,
+        /// Its extension.
+        extension: String,
+    },
+    /// No vertex, or one that is not finite.
+    NoFiniteVertices {
+        /// The file's name.
+        file: String,
+    },
+    /// An STL that is neither binary (its size does not match its triangle
+    /// count) nor ASCII.
+    NotStl,
+    /// An OBJ that is not text.
+    ObjNotText,
+    /// A vertex line without three finite coordinates.
+    BadVertex {
+        /// Its line, from 1.
+        line: usize,
+    },
+}
+
+impl fmt::Display for MeshError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MeshError::Format { file, extension } => write!(
+                f,
+                "`{file}`: only STL and OBJ meshes are read (not {extension})"
+            ),
+            MeshError::NoFiniteVertices { file } => write!(f, "`{file}`: no finite vertices"),
+            MeshError::NotStl => {
+                f.write_str("neither a binary STL (size does not match its count) nor ASCII")
+            }
+            MeshError::ObjNotText => f.write_str("an OBJ file must be text"),
+            MeshError::BadVertex { line } => {
+                write!(f, "line {line}: expected three finite coordinates")
+            }
+        }
+    }
+}
+
+impl std::error::Error for MeshError {}
+
 /// Smallest and largest coordinates of the vertices, in the file's units.
-pub fn mesh_bounds(bytes: &[u8], name: &str) -> Result<(Vec3, Vec3), String> {
+pub fn mesh_bounds(bytes: &[u8], name: &str) -> Result<(Vec3, Vec3), MeshError> {
     let lower = name.to_ascii_lowercase();
     let points = if lower.ends_with(".stl") {
         stl_points(bytes)?
     } else if lower.ends_with(".obj") {
         obj_points(bytes)?
     } else {
-        return Err(format!(
-            "`{name}`: only STL and OBJ meshes are read (not {})",
-            lower.rsplit('.').next().unwrap_or("this format")
-        ));
+        return Err(MeshError::Format {
+            file: name.to_string(),
+            extension: lower
+                .rsplit('.')
+                .next()
+                .unwrap_or("this format")
+                .to_string(),
+        });
     };
     let mut lo = Vec3::new(Real::INFINITY, Real::INFINITY, Real::INFINITY);
     let mut hi = -lo;
@@ -26,12 +80,14 @@ pub fn mesh_bounds(bytes: &[u8], name: &str) -> Result<(Vec3, Vec3), String> {
         }
     }
     if points.is_empty() || !(lo.is_finite() && hi.is_finite()) {
-        return Err(format!("`{name}`: no finite vertices"));
+        return Err(MeshError::NoFiniteVertices {
+            file: name.to_string(),
+        });
     }
     Ok((lo, hi))
 }
 
-fn stl_points(bytes: &[u8]) -> Result<Vec<Vec3>, String> {
+fn stl_points(bytes: &[u8]) -> Result<Vec<Vec3>, MeshError> {
     // Binary: 80-byte header, a u32 count, 50 bytes a triangle. An ASCII file
     // starts with "solid" but so do some binary headers: the size decides.
     if bytes.len() >= 84 {
@@ -52,9 +108,7 @@ fn stl_points(bytes: &[u8]) -> Result<Vec<Vec3>, String> {
             return Ok(out);
         }
     }
-    let text = std::str::from_utf8(bytes).map_err(|_| {
-        "neither a binary STL (size does not match its count) nor ASCII".to_string()
-    })?;
+    let text = std::str::from_utf8(bytes).map_err(|_| MeshError::NotStl)?;
     let mut out = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let mut it = line.split_whitespace();
@@ -65,8 +119,8 @@ fn stl_points(bytes: &[u8]) -> Result<Vec<Vec3>, String> {
     Ok(out)
 }
 
-fn obj_points(bytes: &[u8]) -> Result<Vec<Vec3>, String> {
-    let text = std::str::from_utf8(bytes).map_err(|_| "an OBJ file must be text".to_string())?;
+fn obj_points(bytes: &[u8]) -> Result<Vec<Vec3>, MeshError> {
+    let text = std::str::from_utf8(bytes).map_err(|_| MeshError::ObjNotText)?;
     let mut out = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let mut it = line.split_whitespace();
@@ -77,14 +131,14 @@ fn obj_points(bytes: &[u8]) -> Result<Vec<Vec3>, String> {
     Ok(out)
 }
 
-fn three<'a>(mut it: impl Iterator<Item = &'a str>, line: usize) -> Result<Vec3, String> {
+fn three<'a>(mut it: impl Iterator<Item = &'a str>, line: usize) -> Result<Vec3, MeshError> {
     let mut v = Vec3::ZERO;
     for k in 0..3 {
         v.0[k] = it
             .next()
             .and_then(|s| s.parse::<Real>().ok())
             .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("line {line}: expected three finite coordinates"))?;
+            .ok_or(MeshError::BadVertex { line })?;
     }
     Ok(v)
 }
@@ -123,9 +177,10 @@ mod tests {
         );
         assert!(mesh_bounds(b"solid x\nvertex 1 nan 0\n", "d.stl").is_err());
         assert!(mesh_bounds(b"", "e.obj").is_err());
-        assert!(mesh_bounds(b"x", "f.dae")
-            .unwrap_err()
-            .contains("only STL and OBJ"));
+        assert!(matches!(
+            mesh_bounds(b"x", "f.dae"),
+            Err(MeshError::Format { extension, .. }) if extension == "dae"
+        ));
         assert!(mesh_bounds(&[0xFF; 90], "g.stl").is_err());
     }
 }

@@ -33,7 +33,7 @@ struct DynamicsLine {
 /// One answer of `kinetree dynamics`: every quantity the reference files hold.
 fn answer(model: &Model, data: &mut Data, input: &DynamicsLine) -> Result<Value, String> {
     let q = match &input.q {
-        Some(q) => q_from_json(model, q)?,
+        Some(q) => q_from_json(model, q).map_err(|e| e.to_string())?,
         None => configuration::neutral(model),
     };
     let v = crate::batch::v_field(model, input.v.as_ref(), "v")?;
@@ -118,7 +118,7 @@ pub fn run_inverse_dynamics(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let (mut times, mut qs) = (Vec::new(), Vec::new());
     crate::timed::read_timed_lines(path, "motion", "q", |line| {
         let q = line.q.as_ref().ok_or("expected \"q\"")?;
-        qs.push(q_from_json(model, q)?);
+        qs.push(q_from_json(model, q).map_err(|e| e.to_string())?);
         times.push(line.t);
         Ok(())
     })?;

@@ -221,7 +221,7 @@ struct IkLine {
 
 /// A seed is where the solver starts: it must lie within the joint limits.
 fn seed_within_limits(model: &Model, v: &Value) -> Result<Vec<f64>, String> {
-    let q = q_from_json(model, v)?;
+    let q = q_from_json(model, v).map_err(|e| e.to_string())?;
     match kinetree_formats::json::outside_limits(model, &q).first() {
         Some(out) => Err(format!("{out}: a seed must lie within the limits")),
         None => Ok(q),
@@ -434,8 +434,8 @@ fn corpus_cases(meta_path: &str, limit: usize) -> anyhow::Result<Cases> {
         let line = line?;
         let at = |e: String| anyhow!("{targets_path}: line {}: {e}", n + 1);
         let v: Value = serde_json::from_str(&line).map_err(|e| at(e.to_string()))?;
-        let target = pose_from_json(&v["target"]).map_err(at)?;
-        let seed = q_from_json(&model, &v["seed"]).map_err(at)?;
+        let target = pose_from_json(&v["target"]).map_err(|e| at(e.to_string()))?;
+        let seed = q_from_json(&model, &v["seed"]).map_err(|e| at(e.to_string()))?;
         cases.push((target, seed));
     }
     Ok((model, field("base")?, field("tip")?, cases))

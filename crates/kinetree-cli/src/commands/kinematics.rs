@@ -29,7 +29,7 @@ pub fn run_fk(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let model = &src.model;
     let mut data = Data::new(model);
     for_each_input(m, q_flag(m)?, Some("--q"), |input: QLine| {
-        let q = q_from_json(model, input.q())?;
+        let q = q_from_json(model, input.q()).map_err(|e| e.to_string())?;
         frames_forward_kinematics(model, &mut data, &q).map_err(|e| e.to_string())?;
         let mut frames = Map::new();
         for (f, pose) in model.frames().iter().zip(&data.world_from_frame) {
@@ -84,7 +84,7 @@ pub fn run_jacobian(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let mut data = Data::new(model);
     let mut jac = Jacobian::zeros(model.nv());
     for_each_input(m, q_flag(m)?, Some("--q"), |input: QLine| {
-        let q = q_from_json(model, input.q())?;
+        let q = q_from_json(model, input.q()).map_err(|e| e.to_string())?;
         frame_jacobian(model, &mut data, &q, frame, reference, &mut jac)
             .map_err(|e| e.to_string())?;
         let reply = json!({ "jacobian": jacobian_to_json(&jac), "columns": columns });

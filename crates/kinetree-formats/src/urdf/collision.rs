@@ -130,8 +130,9 @@ pub fn read_collision_meshes(
     read: &dyn Fn(&str) -> Result<Vec<u8>, String>,
 ) {
     for m in meshes.iter().rev() {
-        let bounds =
-            read(&m.filename).and_then(|bytes| crate::mesh::mesh_bounds(&bytes, &m.filename));
+        let bounds = read(&m.filename).and_then(|bytes| {
+            crate::mesh::mesh_bounds(&bytes, &m.filename).map_err(|e| e.to_string())
+        });
         let Some(warning) = warnings.get_mut(m.warning) else {
             continue;
         };
