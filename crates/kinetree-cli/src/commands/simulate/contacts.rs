@@ -17,6 +17,14 @@ use serde_json::{json, Value};
 
 use crate::source::{self, Source};
 
+/// Capsules generated along bones have this radius × the bone's length.
+pub const CAPSULE_RADIUS_RATIO: Real = 0.15;
+/// The density (kg/m³) of the shapes of a model without masses: water's,
+/// about a human body's.
+pub const SHAPE_DENSITY: Real = 1000.0;
+/// Joint damping (N·m·s/rad) given to a model whose file states none.
+pub const DEFAULT_JOINT_DAMPING: Real = 0.05;
+
 /// The flags that apply with contacts only.
 pub const CONTACT_FLAGS: &[&str] = &[
     "up",
@@ -188,8 +196,8 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
     }
     let bvh = bvh_in_metres(src, m)?;
     let mut model = src.model.clone();
-    let ratio = number(m, "capsule-radius", 0.0, 10.0)?.unwrap_or(0.15);
-    let density = number(m, "density", 1e-9, 1e9)?.unwrap_or(1000.0);
+    let ratio = number(m, "capsule-radius", 0.0, 10.0)?.unwrap_or(CAPSULE_RADIUS_RATIO);
+    let density = number(m, "density", 1e-9, 1e9)?.unwrap_or(SHAPE_DENSITY);
     let mut geometry = src.geometry.clone();
     if geometry.colliders.is_empty() {
         geometry = bone_capsules(&model, ratio).map_err(|e| anyhow!("{label}: {e}"))?;
@@ -213,9 +221,9 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
     if undamped && joint_damping.is_none() {
         // Light feet and fingers on free ball joints flop and spin without it.
         eprintln!(
-            "warning: {label}: no joint damping; 0.05 N·m·s/rad taken (--joint-damping 0 for none)"
+            "warning: {label}: no joint damping; {DEFAULT_JOINT_DAMPING} N·m·s/rad taken (--joint-damping 0 for none)"
         );
-        joint_damping = Some(0.05);
+        joint_damping = Some(DEFAULT_JOINT_DAMPING);
     }
     if let Some(d) = joint_damping {
         for j in 1..model.njoints() {
