@@ -39,8 +39,8 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         src.print_warnings();
         let mut text = String::new();
         match src.bvh.as_deref() {
-            Some(b) => print_bvh(&b.0, &src, &mut text),
-            None => print_text(&src, &mut text),
+            Some(b) => print_bvh(&b.0, &src, &mut text)?,
+            None => print_text(&src, &mut text)?,
         }
         crate::batch::print_out(text.trim_end())?;
     }
@@ -169,10 +169,10 @@ fn fmt_limit(lo: f64, hi: f64) -> String {
     }
 }
 
-fn print_text(src: &Source, o: &mut String) {
+fn print_text(src: &Source, o: &mut String) -> std::fmt::Result {
     let model = &src.model;
-    let _ = writeln!(o, "model {} ({})", model.name(), src.label);
-    let _ = writeln!(
+    writeln!(o, "model {} ({})", model.name(), src.label)?;
+    writeln!(
         o,
         "nq {}  nv {}  DOF {}  total mass {:.4} kg (plus {:.4} kg welded to the world)",
         model.nq(),
@@ -180,8 +180,8 @@ fn print_text(src: &Source, o: &mut String) {
         model.dof(),
         model.total_mass(),
         model.base_mass()
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         o,
         "joints ({} moving, {} fixed):",
         model.njoints() - 1,
@@ -190,7 +190,7 @@ fn print_text(src: &Source, o: &mut String) {
             .iter()
             .filter(|f| f.kind == FrameKind::FixedJoint)
             .count()
-    );
+    )?;
     for (k, j) in model.joints().iter().enumerate().skip(1) {
         let depth = model.support(k).len();
         let mut line = format!(
@@ -221,7 +221,7 @@ fn print_text(src: &Source, o: &mut String) {
                 mm.offset
             );
         }
-        let _ = writeln!(o, "{line}");
+        writeln!(o, "{line}")?;
     }
     let links: Vec<&str> = model
         .frames()
@@ -229,10 +229,11 @@ fn print_text(src: &Source, o: &mut String) {
         .filter(|f| f.kind == FrameKind::Body)
         .map(|f| f.name.as_str())
         .collect();
-    let _ = writeln!(o, "links ({}): {}", links.len(), links.join(", "));
+    writeln!(o, "links ({}): {}", links.len(), links.join(", "))?;
     if !src.warnings.is_empty() {
-        let _ = writeln!(o, "warnings: {}", src.warnings.len());
+        writeln!(o, "warnings: {}", src.warnings.len())?;
     }
+    Ok(())
 }
 
 fn bvh_json(bvh: &kinetree_formats::bvh::Bvh) -> Value {
@@ -252,9 +253,9 @@ fn bvh_json(bvh: &kinetree_formats::bvh::Bvh) -> Value {
 }
 
 /// A BVH file: its joints with channels, then frames, frame time, duration.
-fn print_bvh(bvh: &kinetree_formats::bvh::Bvh, src: &Source, o: &mut String) {
-    let _ = writeln!(o, "motion capture {}", src.label);
-    let _ = writeln!(
+fn print_bvh(bvh: &kinetree_formats::bvh::Bvh, src: &Source, o: &mut String) -> std::fmt::Result {
+    writeln!(o, "motion capture {}", src.label)?;
+    writeln!(
         o,
         "{} joints, {} channels; {} frames, frame time {} s ({:.2} fps), duration {:.3} s",
         bvh.joints.len(),
@@ -263,7 +264,7 @@ fn print_bvh(bvh: &kinetree_formats::bvh::Bvh, src: &Source, o: &mut String) {
         bvh.frame_time,
         1.0 / bvh.frame_time,
         bvh.duration()
-    );
+    )?;
     let mut depth = vec![0usize; bvh.joints.len()];
     for (i, j) in bvh.joints.iter().enumerate() {
         depth[i] = j.parent.map_or(0, |p| depth[p] + 1);
@@ -273,23 +274,24 @@ fn print_bvh(bvh: &kinetree_formats::bvh::Bvh, src: &Source, o: &mut String) {
         } else {
             ""
         };
-        let _ = writeln!(
+        writeln!(
             o,
             "{:indent$}{} [{}]{end}",
             "",
             j.name,
             channels.join(" "),
             indent = 2 * depth[i] + 2
-        );
+        )?;
     }
-    let _ = writeln!(
+    writeln!(
         o,
         "as a model: nq {}  nv {}  ({} moving joints)",
         src.model.nq(),
         src.model.nv(),
         src.model.njoints() - 1
-    );
+    )?;
     if !src.warnings.is_empty() {
-        let _ = writeln!(o, "warnings: {}", src.warnings.len());
+        writeln!(o, "warnings: {}", src.warnings.len())?;
     }
+    Ok(())
 }

@@ -491,7 +491,7 @@ mod tests {
         let bone = c.get(((rx + tx) / 2.0) as i64, ty as i64).unwrap();
         assert_ne!(bone, WHITE);
         assert_eq!(c.get(5, 5), Some(WHITE));
-        let svg = d.svg();
+        let svg = d.svg().unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("<circle") && svg.contains("<line"));
     }
 

@@ -108,22 +108,28 @@ impl Drawing {
         self.canvas().png()
     }
 
-    pub fn svg(&self) -> String {
-        let hex = |c: &Rgb| format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]);
+    /// The drawing as SVG text.
+    pub fn svg(&self) -> Result<String, std::fmt::Error> {
         let mut s = String::new();
-        let _ = writeln!(
+        self.write_svg(&mut s)?;
+        Ok(s)
+    }
+
+    fn write_svg(&self, s: &mut String) -> std::fmt::Result {
+        let hex = |c: &Rgb| format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]);
+        writeln!(
             s,
             r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#,
             w = self.width,
             h = self.height
-        );
-        let _ = writeln!(
+        )?;
+        writeln!(
             s,
             r#"<rect width="100%" height="100%" fill="{}"/>"#,
             hex(&self.background)
-        );
+        )?;
         for item in &self.items {
-            let _ = match item {
+            match item {
                 Item::Line { a, b, width, color } => writeln!(
                     s,
                     r#"<line x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="{}" stroke-width="{:.1}" stroke-linecap="round"/>"#,
@@ -160,17 +166,17 @@ impl Drawing {
                     hex(color),
                     escape(text)
                 ),
-            };
+            }?;
         }
         s.push_str("</svg>\n");
-        s
+        Ok(())
     }
 
     /// PNG or SVG by the path's extension.
     pub fn write(&self, path: &str) -> anyhow::Result<()> {
         use anyhow::Context;
         let bytes = if path.ends_with(".svg") {
-            self.svg().into_bytes()
+            self.svg()?.into_bytes()
         } else if path.ends_with(".png") {
             self.png()
         } else {
