@@ -492,3 +492,65 @@ fn frame_rows_play_like_tracks() {
         }
     }
 }
+
+/// Skinning is the core's, for any model: a mesh bound to planar2's two
+/// links, posed by FK, moves with its bones (linear and dual-quaternion
+/// agree where a vertex has one bone, and on a vertex both bones move alike).
+#[test]
+fn a_mesh_bound_to_a_models_links_follows_its_pose() {
+    use kinetree::animation::skinning::{
+        bone_matrices, pose_matrix, SkinBinding, SkinMethod, Skinner,
+    };
+    use kinetree::math::Mat4;
+    let model = builtin::planar2();
+    let bones = [
+        model.frame_id("link1").unwrap(),
+        model.frame_id("link2").unwrap(),
+    ];
+    let mut data = Data::new(&model);
+    frames_forward_kinematics(&model, &mut data, &[0.0, 0.0]).unwrap();
+    let inverse_bind: Vec<Mat4> = bones
+        .iter()
+        .map(|&b| pose_matrix(&data.world_from_frame[b].inverse()))
+        .collect();
+    let positions = [[0.5, 0.0, 0.0], [1.25, 0.1, 0.0], [1.0, 0.0, 0.0]];
+    let binding = SkinBinding {
+        positions: &positions,
+        normals: &[],
+        joints: &[[0, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0]],
+        weights: &[
+            [1.0, 0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0, 0.0],
+            [0.5, 0.5, 0.0, 0.0],
+        ],
+    };
+    // The shoulder turned a quarter turn, the elbow straight: every vertex
+    // turns about the origin.
+    let q = [std::f64::consts::FRAC_PI_2, 0.0];
+    frames_forward_kinematics(&model, &mut data, &q).unwrap();
+    let mut joints = Vec::new();
+    bone_matrices(&model, &data, &bones, &inverse_bind, &mut joints).unwrap();
+    let expected = [[0.0, 0.5, 0.0], [-0.1, 1.25, 0.0], [0.0, 1.0, 0.0]];
+    let mut skinner = Skinner::default();
+    for method in [SkinMethod::Linear, SkinMethod::DualQuaternion] {
+        let mut out = [[0.0; 3]; 3];
+        skinner.skin(&binding, &joints, method, &mut out).unwrap();
+        for (got, want) in out.iter().zip(&expected) {
+            let d = Vec3(*got) - Vec3(*want);
+            assert!(d.norm() < 1e-12, "{method:?}: {got:?}, expected {want:?}");
+        }
+    }
+    // A vertex bound past the joint matrices is an error, not a panic.
+    let bad = SkinBinding {
+        joints: &[[0, 0, 0, 0], [7, 0, 0, 0], [0, 1, 0, 0]],
+        ..binding
+    };
+    let mut out = [[0.0; 3]; 3];
+    let e = skinner
+        .skin(&bad, &joints, SkinMethod::Linear, &mut out)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("vertex 1 is bound to joint 7"),
+        "{e}"
+    );
+}
