@@ -73,6 +73,19 @@ pub(crate) fn beyond_reach(
     (g.target.translation - origin).norm() > reach + tol
 }
 
+/// That `q` (a seed, a rest pose) has the model's size and finite entries.
+pub(crate) fn check_configuration(
+    model: &crate::Model,
+    what: &'static str,
+    q: &[Real],
+) -> Result<(), IkInputError> {
+    model.check_q(q)?;
+    match q.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(IkInputError::NotFinite { what, index }),
+        None => Ok(()),
+    }
+}
+
 /// `sqrt(sum_of_squares)` of `v`'s entries, or where the squares overflowed
 /// (a target at 1e300 m), the norm of `v` scaled first: reports stay finite.
 pub(crate) fn finite_norm(sum_of_squares: Real, v: &[Real]) -> Real {

@@ -70,7 +70,7 @@ impl SpatialMatrix {
         let pb = Mat3::skew_mul(p, &b);
         let pap = Mat3::skew_mul(p, &ap);
         let b2 = b - ap;
-        let c2 = ((c + pb) + pb.transpose()) - pap;
+        let c2 = c + pb + pb.transpose() - pap;
         SpatialMatrix { a, b: b2, c: c2 }
     }
 }

@@ -64,7 +64,7 @@ impl Inertia {
         Inertia {
             mass: m,
             com,
-            inertia_com: (shift(self) + shift(o)),
+            inertia_com: shift(self) + shift(o),
         }
     }
 }
@@ -150,7 +150,7 @@ impl SpatialInertia {
         // R I Rᵀ - (p uᵀ + u pᵀ) - m p pᵀ + (2 u·p + m |p|²) 1
         let w = u + p.scale(0.5 * self.mass);
         let diag = 2.0 * u.dot(p) + self.mass * p.dot(p);
-        let mut rot = (self.rot_origin.rotate_symmetric(r) - Mat3::outer(p, w)) - Mat3::outer(w, p);
+        let mut rot = self.rot_origin.rotate_symmetric(r) - Mat3::outer(p, w) - Mat3::outer(w, p);
         rot.0[0][0] += diag;
         rot.0[1][1] += diag;
         rot.0[2][2] += diag;
@@ -203,7 +203,7 @@ impl From<&Inertia> for SpatialInertia {
         SpatialInertia {
             mass: i.mass,
             h: c.scale(i.mass),
-            rot_origin: (i.inertia_com - cx.mul_mat(&cx).scale(i.mass)),
+            rot_origin: i.inertia_com - cx.mul_mat(&cx).scale(i.mass),
         }
     }
 }

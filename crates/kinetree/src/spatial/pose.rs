@@ -90,7 +90,7 @@ impl Pose {
             )
         };
         let wx = Mat3::skew(w);
-        let v_mat = (Mat3::IDENTITY + wx.scale(a)) + wx.mul_mat(&wx).scale(b);
+        let v_mat = Mat3::IDENTITY + wx.scale(a) + wx.mul_mat(&wx).scale(b);
         Pose::new(r, v_mat.mul_vec(v))
     }
 
@@ -105,7 +105,7 @@ impl Pose {
         } else {
             1.0 / (theta * theta) - (1.0 + theta.cos()) / (2.0 * theta * theta.sin())
         };
-        let v_inv = (Mat3::IDENTITY + wx.scale(-0.5)) + wx.mul_mat(&wx).scale(c);
+        let v_inv = Mat3::IDENTITY + wx.scale(-0.5) + wx.mul_mat(&wx).scale(c);
         (v_inv.mul_vec(self.translation), w)
     }
 }

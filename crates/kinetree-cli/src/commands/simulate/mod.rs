@@ -256,7 +256,7 @@ fn write_state(
 ) -> anyhow::Result<()> {
     let model = sim.model();
     let ke = sim.kinetic_energy().map_err(|e| anyhow!("{e}"))?;
-    let pe = sim.energy().map_err(|e| anyhow!("{e}"))? - ke;
+    let pe = sim.potential_energy().map_err(|e| anyhow!("{e}"))?;
     let mut line = json!({
         "t": sim.t(),
         "q": q_to_json(model, sim.q()),

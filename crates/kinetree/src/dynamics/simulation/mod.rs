@@ -402,14 +402,21 @@ impl<'m> Simulation<'m> {
         kinetic_energy(c.model, &mut c.data, &c.q, &c.v)
     }
 
+    /// Potential energy in gravity (J) at the current state.
+    ///
+    /// # Errors
+    /// Never for a simulation's own state (its sizes are the model's).
+    pub fn potential_energy(&mut self) -> Result<Real, DimError> {
+        let c = &mut self.core;
+        potential_energy(c.model, &mut c.data, &c.q)
+    }
+
     /// Total mechanical energy (kinetic + potential, J) at the current state.
     ///
     /// # Errors
     /// Never for a simulation's own state (its sizes are the model's).
     pub fn energy(&mut self) -> Result<Real, DimError> {
-        let ke = self.kinetic_energy()?;
-        let c = &mut self.core;
-        Ok(ke + potential_energy(c.model, &mut c.data, &c.q)?)
+        Ok(self.kinetic_energy()? + self.potential_energy()?)
     }
 
     fn contact_stage(&self) -> Option<&ContactStage> {

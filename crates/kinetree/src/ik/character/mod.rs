@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use crate::data::Data;
 use crate::ik::closed_form::rotation_between;
-use crate::ik::{Goal, GoalList, IkInputError, IkReport, IkStatus};
+use crate::ik::{check_configuration, Goal, GoalList, IkInputError, IkReport, IkStatus};
 use crate::kinematics::{place_joints, update_frame_placements};
 use crate::math::{Quat, Real, Vec3};
 use crate::model::{FrameId, JointId, JointKind, Model};
@@ -211,14 +211,11 @@ pub(crate) fn check(
     start: Instant,
 ) -> Option<IkReport> {
     let bad = |e: IkInputError| Some(IkReport::invalid(model, seed, e, start));
-    if let Err(e) = model.check_q(seed).and_then(|()| model.check_data(data)) {
-        return bad(e.into());
+    if let Err(e) = check_configuration(model, "seed", seed) {
+        return bad(e);
     }
-    if let Some(index) = seed.iter().position(|x| !x.is_finite()) {
-        return bad(IkInputError::NotFinite {
-            what: "seed",
-            index,
-        });
+    if let Err(e) = model.check_data(data) {
+        return bad(e.into());
     }
     if goals.is_empty() {
         return bad(IkInputError::NoGoal);

@@ -2,7 +2,7 @@
 //! that exist, targets that are rotations.
 
 use super::IkSolver;
-use crate::ik::{Goal, GoalList, IkInputError, IkOptions};
+use crate::ik::{check_configuration, Goal, GoalList, IkInputError, IkOptions};
 use crate::math::Real;
 use crate::model::Model;
 
@@ -17,13 +17,7 @@ impl IkSolver<'_> {
         options: &IkOptions,
     ) -> Result<(), IkInputError> {
         let m = self.model;
-        m.check_q(seed)?;
-        if let Some(index) = seed.iter().position(|x| !x.is_finite()) {
-            return Err(IkInputError::NotFinite {
-                what: "seed",
-                index,
-            });
-        }
+        check_configuration(m, "seed", seed)?;
         if goals.is_empty() {
             return Err(IkInputError::NoGoal);
         }
@@ -37,13 +31,7 @@ impl IkSolver<'_> {
         }
         check_goals(m, goals, GoalList::Primary)?;
         if let Some(r) = &options.rest_pose {
-            m.check_q(r)?;
-            if let Some(index) = r.iter().position(|x| !x.is_finite()) {
-                return Err(IkInputError::NotFinite {
-                    what: "rest pose",
-                    index,
-                });
-            }
+            check_configuration(m, "rest pose", r)?;
         }
         Ok(())
     }

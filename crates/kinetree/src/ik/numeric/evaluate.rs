@@ -17,15 +17,7 @@ impl IkSolver<'_> {
             let f = &m.frames[g.frame];
             let row0 = row;
             if with_jacobian {
-                // One call places the support and fills the Jacobian.
-                place_support(m, &mut self.data, q, f.parent_joint);
-                fill_frame_jacobian(
-                    m,
-                    &self.data,
-                    g.frame,
-                    Reference::LocalWorldAligned,
-                    &mut self.jac,
-                );
+                self.place_with_jacobian(q, g);
             } else {
                 place_support(m, &mut self.data, q, f.parent_joint);
             }
@@ -51,6 +43,20 @@ impl IkSolver<'_> {
             position: worst_p,
             rotation: worst_r,
         }
+    }
+
+    /// Places `g`'s frame's support at `q` and fills `self.jac` with its
+    /// frame's local-world-aligned Jacobian.
+    pub(super) fn place_with_jacobian(&mut self, q: &[Real], g: &Goal) {
+        let m = self.model;
+        place_support(m, &mut self.data, q, m.frames[g.frame].parent_joint);
+        fill_frame_jacobian(
+            m,
+            &self.data,
+            g.frame,
+            Reference::LocalWorldAligned,
+            &mut self.jac,
+        );
     }
 
     /// Rows `row0..` of `jm_try` from the rows of `self.jac` that `g` constrains, scaled by its weight.

@@ -5,7 +5,6 @@ use std::time::Instant;
 
 use super::{factor_normal_equations, goal_error, Eval, IkSolver};
 use crate::ik::{finite_norm, Goal, IkOptions, Solver};
-use crate::kinematics::{fill_frame_jacobian, place_support, Reference};
 use crate::linalg::{cholesky_factor, cholesky_substitute};
 use crate::math::Real;
 
@@ -20,14 +19,7 @@ impl IkSolver<'_> {
         let (mut cost, mut worst_p, mut worst_r): (Real, Real, Real) = (0.0, 0.0, 0.0);
         for g in secondary {
             let f = &m.frames[g.frame];
-            place_support(m, &mut self.data, q, f.parent_joint);
-            fill_frame_jacobian(
-                m,
-                &self.data,
-                g.frame,
-                Reference::LocalWorldAligned,
-                &mut self.jac,
-            );
+            self.place_with_jacobian(q, g);
             let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
             let (err, np, nr) = goal_error(g, &pose);
             for (k, &x) in err.iter().enumerate() {
