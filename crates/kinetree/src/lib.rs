@@ -26,6 +26,7 @@
 
 pub mod analysis;
 pub mod animation;
+pub mod batch;
 pub mod collision;
 pub mod data;
 pub mod dynamics;

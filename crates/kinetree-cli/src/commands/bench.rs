@@ -53,6 +53,22 @@ pub fn command() -> Command {
                 .help("calls per timing round (9 rounds)"),
         )
         .arg(
+            Arg::new("batch")
+                .long("batch")
+                .value_name("N")
+                .value_parser(clap::value_parser!(u32).range(1..))
+                .help("also time the batch algorithms on N configurations per call (ns per configuration)"),
+        )
+        .arg(
+            Arg::new("threads")
+                .long("threads")
+                .value_name("T")
+                .requires("batch")
+                .default_value("1")
+                .value_parser(clap::value_parser!(u32).range(1..))
+                .help("threads for the batch algorithms"),
+        )
+        .arg(
             Arg::new("only")
                 .long("only")
                 .value_name("NAME")
@@ -168,7 +184,118 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     });
     show("com", t)?;
     black_box(&data);
+    if let Some(&n) = m.get_one::<u32>("batch") {
+        let threads = *m.get_one::<u32>("threads").unwrap_or(&1) as usize;
+        let batch = BatchInputs::cycled(&qs, &vs, &taus, n as usize);
+        run_batches(model, &batch, ee, iters, threads)?;
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `n` configurations (with velocities and torques) as the batch functions take them: rows.
+struct BatchInputs {
+    n: usize,
+    qs: Vec<f64>,
+    vs: Vec<f64>,
+    taus: Vec<f64>,
+}
+
+impl BatchInputs {
+    fn cycled(qs: &[Vec<f64>], vs: &[Vec<f64>], taus: &[Vec<f64>], n: usize) -> BatchInputs {
+        let rows = |x: &[Vec<f64>]| (0..n).flat_map(|i| x[i % x.len()].clone()).collect();
+        BatchInputs {
+            n,
+            qs: rows(qs),
+            vs: rows(vs),
+            taus: rows(taus),
+        }
+    }
+}
+
+/// The `batch_*` lines: median nanoseconds per configuration, batches of
+/// `batch.n` on `threads` threads, about `iters` configurations a round.
+fn run_batches(
+    model: &kinetree::Model,
+    batch: &BatchInputs,
+    ee: usize,
+    iters: usize,
+    threads: usize,
+) -> anyhow::Result<()> {
+    use kinetree::batch::{self, BatchOptions};
+    let options = BatchOptions {
+        threads,
+        min_per_thread: 1,
+        ..BatchOptions::default()
+    };
+    let (n, nv) = (batch.n, model.nv());
+    let calls = iters.div_ceil(n).max(1);
+    let per_configuration = |f: &mut dyn FnMut()| median_ns(calls, |_| f()) / n as f64;
+    let mut poses = vec![kinetree::spatial::Pose::IDENTITY; n * model.frames().len()];
+    let mut jacobians = vec![0.0; n * 6 * nv];
+    let mut coms = vec![kinetree::math::Vec3::ZERO; n];
+    let mut out = vec![0.0; n * nv];
+    let mut mass = vec![0.0; n * nv * nv];
+    let (qs, vs, taus) = (&batch.qs, &batch.vs, &batch.taus);
+    // Sizes are the model's by construction; a singular ABA is said instead of a time.
+    let lines: [(&str, f64); 6] = [
+        (
+            "batch_fk_frames",
+            per_configuration(&mut || {
+                let _ =
+                    batch::frames_forward_kinematics(model, black_box(qs), &mut poses, &options);
+            }),
+        ),
+        (
+            "batch_frame_jacobian",
+            per_configuration(&mut || {
+                let _ = batch::frame_jacobians(
+                    model,
+                    black_box(qs),
+                    ee,
+                    Reference::LocalWorldAligned,
+                    &mut jacobians,
+                    &options,
+                );
+            }),
+        ),
+        (
+            "batch_com",
+            per_configuration(&mut || {
+                let _ = batch::centers_of_mass(model, black_box(qs), &mut coms, &options);
+            }),
+        ),
+        (
+            "batch_rnea",
+            per_configuration(&mut || {
+                let _ = batch::rnea(model, black_box(qs), vs, taus, &mut out, &options);
+            }),
+        ),
+        ("batch_aba", {
+            if batch::aba(model, qs, vs, taus, &mut out, &options).is_err() {
+                f64::NAN
+            } else {
+                per_configuration(&mut || {
+                    let _ = batch::aba(model, black_box(qs), vs, taus, &mut out, &options);
+                })
+            }
+        }),
+        (
+            "batch_crba",
+            per_configuration(&mut || {
+                let _ = batch::crba(model, black_box(qs), &mut mass, &options);
+            }),
+        ),
+    ];
+    outln!("batch n={n} threads={threads}")?;
+    for (name, ns) in lines {
+        if ns.is_nan() {
+            outln!("{name} singular")?;
+        } else {
+            outln!("{name} {ns:.1}")?;
+        }
+    }
+    black_box((&poses, &jacobians, &coms, &out, &mass));
+    Ok(())
 }
 
 /// `kinetree bench FILE.bvh`: parse throughput (MB/s), and sampling + FK

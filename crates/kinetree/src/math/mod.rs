@@ -9,7 +9,7 @@ mod mat3;
 mod mat4;
 mod quat;
 pub mod tolerance;
-mod trig;
+pub(crate) mod trig;
 mod vec3;
 
 pub use mat3::Mat3;

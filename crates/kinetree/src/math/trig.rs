@@ -9,20 +9,11 @@ use super::Real;
 /// as fast as the library's `sin_cos` on the forward-kinematics hot path.
 #[inline]
 pub fn sin_cos(x: Real) -> (Real, Real) {
-    // Large, infinite or NaN arguments (NaN fails every comparison).
-    if x.is_nan() || x.abs() >= 1048576.0 {
+    if !reduces_fast(x) {
         return x.sin_cos();
     }
-    // x = k·π/2 + r with |r| ≤ π/4; π/2 split in three so that k·P1 and k·P2 are exact.
-    const P1: Real = 1.5707963267341256;
-    const P2: Real = 6.077100506303966e-11;
-    const P3: Real = 2.0222662487959506e-21;
-    const TWO_OVER_PI: Real = std::f64::consts::FRAC_2_PI;
-    // Round to nearest by truncating x·2/π ± ½ (a single instruction, unlike `round`).
-    let t = x * TWO_OVER_PI;
-    let k = (t + 0.5_f64.copysign(t)) as i64 as Real;
-    let r = ((x - k * P1) - k * P2) - k * P3;
-    let (s, c) = sin_cos_polynomials(r, |x| x);
+    let k = quadrant(x);
+    let (s, c) = sin_cos_polynomials(reduce(x, k), |x| x);
     match (k as i64) & 3 {
         0 => (s, c),
         1 => (c, -s),
@@ -31,12 +22,37 @@ pub fn sin_cos(x: Real) -> (Real, Real) {
     }
 }
 
+/// Whether [`sin_cos`] reduces `x` itself: finite and |x| < 2²⁰ (NaN fails
+/// every comparison). Larger or non-finite arguments go to the library.
+#[inline(always)]
+pub(crate) fn reduces_fast(x: Real) -> bool {
+    x.abs() < 1048576.0
+}
+
+/// The nearest multiple `k` of π/2 to `x`, as a float.
+#[inline(always)]
+pub(crate) fn quadrant(x: Real) -> Real {
+    // Round to nearest by truncating x·2/π ± ½ (a single instruction, unlike `round`).
+    let t = x * std::f64::consts::FRAC_2_PI;
+    (t + 0.5_f64.copysign(t)) as i64 as Real
+}
+
+/// `x - k·π/2` with |result| ≤ π/4, π/2 split in three so that `k·P1` and
+/// `k·P2` are exact.
+#[inline(always)]
+pub(crate) fn reduce(x: Real, k: Real) -> Real {
+    const P1: Real = 1.5707963267341256;
+    const P2: Real = 6.077100506303966e-11;
+    const P3: Real = 2.0222662487959506e-21;
+    ((x - k * P1) - k * P2) - k * P3
+}
+
 /// Sine and cosine of `r` (|r| ≤ π/4) by minimax polynomials (the classic
 /// fdlibm coefficients), evaluated in two halves (Estrin) so that the
 /// multiplications overlap. Generic so that [`sin_cos_lanes`] runs the very
 /// same operations on two numbers at once.
 #[inline(always)]
-fn sin_cos_polynomials<T>(r: T, k: impl Fn(Real) -> T) -> (T, T)
+pub(crate) fn sin_cos_polynomials<T>(r: T, k: impl Fn(Real) -> T) -> (T, T)
 where
     T: Copy + std::ops::Add<Output = T> + std::ops::Mul<Output = T>,
 {

@@ -7,7 +7,7 @@ mod compile;
 mod compiled;
 pub mod configuration;
 mod edit;
-mod joint;
+pub(crate) mod joint;
 
 pub use builder::{
     BuildError, BuildProblem, JointLimits, JointSpec, LinkSpec, MimicSpec, ModelBuilder,

@@ -1,0 +1,165 @@
+//! Runs a kernel over a batch: blocks of lanes on the widest path the CPU
+//! has, a scalar tail, and threads over contiguous chunks.
+//!
+//! Determinism: a chunk holds a multiple of [`CHUNK_ALIGN`] configurations,
+//! so the only configurations that fall in a tail are the batch's last
+//! `n mod width`, whatever the thread count; and the tail rounds as the lanes
+//! do (`Lanes<1, FUSED>` of the same path). Every configuration's answer
+//! therefore depends on its own inputs and the path only.
+
+// Index loops, not iterator closures: everything here must inline into the
+// AVX2 context (see driver.rs), and closures are where inlining stops.
+#![allow(clippy::needless_range_loop)]
+
+use super::lanes::{Lane, Lanes};
+use super::{BatchOptions, SimdPath};
+
+/// Chunks given to threads are multiples of this (the widest lane count).
+const CHUNK_ALIGN: usize = 4;
+
+/// A batch that stops at a configuration: which, and the kernel's reason.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Stopped {
+    pub configuration: usize,
+    pub joint: usize,
+}
+
+/// One algorithm on blocks of configurations.
+pub(crate) trait Kernel: Sync {
+    /// What one configuration's answer is made of (poses, numbers).
+    type Out: Copy + Send;
+    /// The lanes' workspace, made once per thread.
+    type Scratch<L: Lane>;
+    /// Outputs per configuration.
+    fn stride(&self) -> usize;
+    /// A workspace for lanes `L`.
+    fn scratch<L: Lane>(&self) -> Self::Scratch<L>;
+    /// Configurations `first .. first + L::WIDTH` into `out` (their rows).
+    fn block<L: Lane>(
+        &self,
+        scratch: &mut Self::Scratch<L>,
+        first: usize,
+        out: &mut [Self::Out],
+    ) -> Result<(), Stopped>;
+}
+
+/// Runs `kernel` on configurations `0..n` into `out` (`n · stride` entries).
+pub(crate) fn run<K: Kernel>(
+    kernel: &K,
+    n: usize,
+    out: &mut [K::Out],
+    options: &BatchOptions,
+) -> Result<(), Stopped> {
+    let stride = kernel.stride();
+    debug_assert_eq!(out.len(), n * stride);
+    let threads = options.threads_for(n);
+    if threads <= 1 || stride == 0 {
+        return run_chunk(kernel, 0, n, out, options.simd);
+    }
+    let per = n.div_ceil(threads).next_multiple_of(CHUNK_ALIGN);
+    let results: Vec<Result<(), Stopped>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = out
+            .chunks_mut(per * stride)
+            .enumerate()
+            .map(|(c, rows)| {
+                let count = rows.len() / stride;
+                scope.spawn(move || run_chunk(kernel, c * per, count, rows, options.simd))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
+    // The first configuration that stopped, as one thread would have found it.
+    results.into_iter().find(Result::is_err).unwrap_or(Ok(()))
+}
+
+/// One thread's contiguous configurations, on the path `simd` allows.
+fn run_chunk<K: Kernel>(
+    kernel: &K,
+    first: usize,
+    count: usize,
+    out: &mut [K::Out],
+    simd: SimdPath,
+) -> Result<(), Stopped> {
+    #[cfg(target_arch = "x86_64")]
+    if simd == SimdPath::Auto {
+        if let Some(avx2) = pulp::x86::V3::try_new() {
+            return avx2.vectorize(Avx2Blocks {
+                kernel,
+                first,
+                count,
+                out,
+            });
+        }
+    }
+    let _ = simd;
+    blocks::<K, Lanes<2, false>, Lanes<1, false>>(kernel, first, count, out)
+}
+
+/// The call `pulp` runs with AVX2 and FMA enabled; everything it calls is
+/// inlined into it, so that the lanes' loops compile to those instructions.
+#[cfg(target_arch = "x86_64")]
+struct Avx2Blocks<'a, K: Kernel> {
+    kernel: &'a K,
+    first: usize,
+    count: usize,
+    out: &'a mut [K::Out],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<K: Kernel> pulp::NullaryFnOnce for Avx2Blocks<'_, K> {
+    type Output = Result<(), Stopped>;
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        blocks::<K, Lanes<4, true>, Lanes<1, true>>(self.kernel, self.first, self.count, self.out)
+    }
+}
+
+/// Full blocks of `W`, then the tail one configuration at a time in `T`.
+#[inline(always)]
+fn blocks<K: Kernel, W: Lane, T: Lane>(
+    kernel: &K,
+    first: usize,
+    count: usize,
+    out: &mut [K::Out],
+) -> Result<(), Stopped> {
+    let stride = kernel.stride();
+    let full = count / W::WIDTH * W::WIDTH;
+    let mut scratch = kernel.scratch::<W>();
+    for (b, rows) in out[..full * stride]
+        .chunks_exact_mut(W::WIDTH * stride)
+        .enumerate()
+    {
+        kernel.block(&mut scratch, first + b * W::WIDTH, rows)?;
+    }
+    if full < count {
+        let mut tail = kernel.scratch::<T>();
+        for (b, row) in out[full * stride..].chunks_exact_mut(stride).enumerate() {
+            kernel.block(&mut tail, first + full + b, row)?;
+        }
+    }
+    Ok(())
+}
+
+/// Rows `first .. first + L::WIDTH` of a row-per-configuration matrix
+/// (`width` entries a row), transposed into lanes: `into[k]` holds entry `k`.
+#[inline(always)]
+pub(crate) fn load_rows<L: Lane>(rows: &[f64], width: usize, first: usize, into: &mut [L]) {
+    for (k, x) in into.iter_mut().enumerate() {
+        for l in 0..L::WIDTH {
+            x.set(l, rows[(first + l) * width + k]);
+        }
+    }
+}
+
+/// Lanes back into rows: `out[l · width + k] = from[k].lane(l)`.
+#[inline(always)]
+pub(crate) fn store_rows<L: Lane>(from: &[L], width: usize, out: &mut [f64]) {
+    for (k, x) in from.iter().enumerate() {
+        for l in 0..L::WIDTH {
+            out[l * width + k] = x.lane(l);
+        }
+    }
+}

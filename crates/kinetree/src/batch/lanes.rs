@@ -1,0 +1,212 @@
+//! Numbers in lanes: `W` configurations side by side, so that one
+//! instruction does the same arithmetic on all of them.
+//!
+//! The kernels are written once, generic over [`Lane`]. `Lanes<4, true>`
+//! runs inside `pulp`'s AVX2+FMA context, where LLVM turns each lane loop
+//! into one 256-bit instruction and `mul_add` into a fused multiply-add;
+//! `Lanes<2, false>` is the SSE2 baseline every x86-64 has (and the 128-bit
+//! registers of other targets); `Lanes<1, _>` is the scalar tail of a batch,
+//! with the same fusing as its path so that every configuration of one path
+//! is rounded alike wherever it falls in the batch.
+
+// Index loops, not iterator closures: everything here must inline into the
+// AVX2 context (see driver.rs), and closures are where inlining stops.
+#![allow(clippy::needless_range_loop)]
+
+use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+use crate::math::Real;
+
+/// A number in `WIDTH` lanes: the arithmetic the kernels need.
+pub(crate) trait Lane:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    /// Configurations side by side.
+    const WIDTH: usize;
+    /// The same number in every lane.
+    fn splat(x: Real) -> Self;
+    /// Sets lane `i`.
+    fn set(&mut self, i: usize, x: Real);
+    /// Lane `i`.
+    fn lane(self, i: usize) -> Real;
+    /// `self · a + b`, fused (one rounding) on the paths with FMA.
+    fn mul_add(self, a: Self, b: Self) -> Self;
+    /// Square root in each lane.
+    fn sqrt(self) -> Self;
+    /// Sine and cosine of each lane, equal to [`crate::math::sin_cos`] bit for bit.
+    fn sin_cos(self) -> (Self, Self);
+}
+
+/// `N` numbers; `FUSED` says whether `mul_add` rounds once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Lanes<const N: usize, const FUSED: bool>(pub [Real; N]);
+
+macro_rules! lanewise {
+    ($op:ident, $f:ident, $assign:ident, $fa:ident, $sym:tt) => {
+        impl<const N: usize, const F: bool> $op for Lanes<N, F> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                let mut out = self.0;
+                for i in 0..N {
+                    out[i] = self.0[i] $sym o.0[i];
+                }
+                Lanes(out)
+            }
+        }
+        impl<const N: usize, const F: bool> $assign for Lanes<N, F> {
+            #[inline(always)]
+            fn $fa(&mut self, o: Self) {
+                *self = *self $sym o;
+            }
+        }
+    };
+}
+lanewise!(Add, add, AddAssign, add_assign, +);
+lanewise!(Sub, sub, SubAssign, sub_assign, -);
+lanewise!(Mul, mul, MulAssign, mul_assign, *);
+lanewise!(Div, div, DivAssign, div_assign, /);
+impl<const N: usize, const F: bool> Neg for Lanes<N, F> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        let mut out = self.0;
+        for x in out.iter_mut() {
+            *x = -*x;
+        }
+        Lanes(out)
+    }
+}
+
+impl<const N: usize, const F: bool> Lane for Lanes<N, F> {
+    const WIDTH: usize = N;
+    #[inline(always)]
+    fn splat(x: Real) -> Self {
+        Lanes([x; N])
+    }
+    #[inline(always)]
+    fn set(&mut self, i: usize, x: Real) {
+        self.0[i] = x;
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> Real {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        let mut out = self.0;
+        for i in 0..N {
+            // Without FMA hardware `mul_add` is a slow library call: never taken there.
+            out[i] = if F {
+                self.0[i].mul_add(a.0[i], b.0[i])
+            } else {
+                self.0[i] * a.0[i] + b.0[i]
+            };
+        }
+        Lanes(out)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        let mut out = self.0;
+        for x in out.iter_mut() {
+            *x = x.sqrt();
+        }
+        Lanes(out)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        use crate::math::trig::{quadrant, reduce, reduces_fast, sin_cos_polynomials};
+        let mut fast = true;
+        for x in self.0 {
+            fast &= reduces_fast(x);
+        }
+        if !fast {
+            return sin_cos_slow(self);
+        }
+        let mut k = self.0;
+        let mut r = self;
+        for i in 0..N {
+            k[i] = quadrant(self.0[i]);
+            r.0[i] = reduce(self.0[i], k[i]);
+        }
+        let (s, c) = sin_cos_polynomials(r, Lanes::splat);
+        // Each quadrant swaps and negates without rounding.
+        let sign = |negative: bool| if negative { -1.0 } else { 1.0 };
+        let (mut sin, mut cos) = (s.0, c.0);
+        for i in 0..N {
+            let k = k[i] as i64;
+            let (si, ci) = if k & 1 == 0 {
+                (s.0[i], c.0[i])
+            } else {
+                (c.0[i], s.0[i])
+            };
+            sin[i] = si * sign(k & 2 != 0);
+            cos[i] = ci * sign((k + 1) & 2 != 0);
+        }
+        (Lanes(sin), Lanes(cos))
+    }
+}
+
+/// The lanes one at a time, where some argument is beyond the fast reduction.
+#[inline(never)]
+fn sin_cos_slow<const N: usize, const F: bool>(x: Lanes<N, F>) -> (Lanes<N, F>, Lanes<N, F>) {
+    let (mut s, mut c) = (x, x);
+    for i in 0..N {
+        (s.0[i], c.0[i]) = crate::math::sin_cos(x.0[i]);
+    }
+    (s, c)
+}
+
+/// `a · b + c` through the lane's fusing.
+#[inline(always)]
+pub(crate) fn fma<L: Lane>(a: L, b: L, c: L) -> L {
+    a.mul_add(b, c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lane_sine_and_cosine_equal_the_scalar_ones_bit_for_bit() {
+        let angles = [
+            0.0,
+            -0.0,
+            0.3,
+            -2.9,
+            3.2,
+            7.5,
+            -12.25,
+            1e7,
+            f64::NAN,
+            1e-300,
+            100.0,
+        ];
+        for pair in angles.windows(4) {
+            let x = Lanes::<4, true>([pair[0], pair[1], pair[2], pair[3]]);
+            let (s, c) = x.sin_cos();
+            for (i, &a) in pair.iter().enumerate() {
+                let (es, ec) = crate::math::sin_cos(a);
+                assert_eq!(s.0[i].to_bits(), es.to_bits(), "sin {a}");
+                assert_eq!(c.0[i].to_bits(), ec.to_bits(), "cos {a}");
+            }
+        }
+    }
+
+    #[test]
+    fn fusing_follows_the_path() {
+        // 1 + 2⁻³⁰ squared: the fused product keeps the 2⁻⁶⁰ the unfused one loses.
+        let x = 1.0 + 2f64.powi(-30);
+        let fused = Lanes::<1, true>([x]).mul_add(Lanes([x]), Lanes([-1.0 - 2f64.powi(-29)]));
+        let plain = Lanes::<1, false>([x]).mul_add(Lanes([x]), Lanes([-1.0 - 2f64.powi(-29)]));
+        assert_eq!(fused.0[0], 2f64.powi(-60));
+        assert_eq!(plain.0[0], 0.0);
+    }
+}
