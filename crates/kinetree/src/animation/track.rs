@@ -343,26 +343,26 @@ fn copy_small(dst: &mut [Real], src: &[Real]) {
 /// equal to two calls of [`slerp`] bit for bit.
 #[inline(always)]
 pub(crate) fn slerp_pair(p: (Quat, Quat, Real), q: (Quat, Quat, Real)) -> (Quat, Quat) {
-    use crate::math::Lanes;
-    let mut d = Lanes([p.0.dot(&p.1), q.0.dot(&q.1)]);
-    let sign = Lanes(d.0.map(|v| if v < 0.0 { -1.0 } else { 1.0 }));
+    use crate::batch::lanes::{Lane, Lanes};
+    let mut d = Lanes::<2, false>([p.0.dot(&p.1), q.0.dot(&q.1)]);
+    let sign = Lanes::<2, false>(d.0.map(|v| if v < 0.0 { -1.0 } else { 1.0 }));
     d = d * sign;
-    let x = Lanes::splat(1.0) - d;
+    let x = Lanes::<2, false>::splat(1.0) - d;
     if !(x.0[0] < 1e-2 && x.0[1] < 1e-2) {
         return (slerp(p.0, p.1, p.2), slerp(q.0, q.1, q.2));
     }
-    let k = Lanes::splat;
+    let k = Lanes::<2, false>::splat;
     let p2 = x * (k(2.0) + x * (k(1.0 / 3.0) + x * k(8.0 / 45.0)));
-    let w = |a: Lanes| {
+    let w = |a: Lanes<2, false>| {
         let b = k(1.0) - a * a;
         a * (k(1.0)
             + b * p2 * k(1.0 / 6.0)
             + b * (k(7.0) - k(3.0) * a * a) * p2 * p2 * k(1.0 / 360.0))
     };
-    let u = Lanes([p.2, q.2]);
+    let u = Lanes::<2, false>([p.2, q.2]);
     let (wa, wb) = (w(k(1.0) - u), w(u) * sign);
-    let c = |i: usize| Lanes([p.0 .0[i], q.0 .0[i]]);
-    let e = |i: usize| Lanes([p.1 .0[i], q.1 .0[i]]);
+    let c = |i: usize| Lanes::<2, false>([p.0 .0[i], q.0 .0[i]]);
+    let e = |i: usize| Lanes::<2, false>([p.1 .0[i], q.1 .0[i]]);
     let r = [0, 1, 2, 3].map(|i| wa * c(i) + wb * e(i));
     let n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
     if !((n2.0[0] - 1.0).abs() < 1e-6 && (n2.0[1] - 1.0).abs() < 1e-6) {

@@ -201,6 +201,17 @@ mod tests {
     }
 
     #[test]
+    fn two_lane_sweep_equals_the_scalar_version() {
+        let mut x: f64 = -50.0;
+        while x < 50.0 {
+            let (s, c) = Lanes::<2, false>([x, -0.7 * x]).sin_cos();
+            assert_eq!((s.0[0], c.0[0]), crate::math::sin_cos(x));
+            assert_eq!((s.0[1], c.0[1]), crate::math::sin_cos(-0.7 * x));
+            x += 0.0173;
+        }
+    }
+
+    #[test]
     fn fusing_follows_the_path() {
         // 1 + 2⁻³⁰ squared: the fused product keeps the 2⁻⁶⁰ the unfused one loses.
         let x = 1.0 + 2f64.powi(-30);

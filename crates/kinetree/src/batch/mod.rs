@@ -29,7 +29,7 @@ mod driver;
 mod dynamics;
 mod joints;
 mod kinematics;
-mod lanes;
+pub(crate) mod lanes;
 
 use crate::kinematics::Reference;
 use crate::math::{Real, Vec3};

@@ -16,7 +16,6 @@ pub use mat3::Mat3;
 pub use mat4::{affine, linear_part, mul4, transform_point4, Mat4, IDENTITY4};
 pub use quat::{slerp, Quat};
 pub use trig::sin_cos;
-pub(crate) use trig::{sin_cos_lanes, Lanes};
 pub use vec3::Vec3;
 
 /// The scalar type used everywhere.
@@ -48,17 +47,6 @@ impl std::error::Error for DimError {}
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn sin_cos_lanes_equal_the_scalar_version() {
-        let mut x: f64 = -50.0;
-        while x < 50.0 {
-            let (s, c) = sin_cos_lanes(Lanes([x, -0.7 * x]));
-            assert_eq!((s.0[0], c.0[0]), sin_cos(x));
-            assert_eq!((s.0[1], c.0[1]), sin_cos(-0.7 * x));
-            x += 0.0173;
-        }
-    }
 
     #[test]
     fn sin_cos_is_within_two_ulp_of_the_library() {

@@ -1,5 +1,5 @@
-//! Sines and cosines: one argument reduction for both, in scalars and in
-//! two-lane pairs.
+//! Sines and cosines: one argument reduction for both. The batch lanes
+//! (`crate::batch`) run the same reduction and polynomials.
 
 use super::Real;
 
@@ -49,8 +49,8 @@ pub(crate) fn reduce(x: Real, k: Real) -> Real {
 
 /// Sine and cosine of `r` (|r| ≤ π/4) by minimax polynomials (the classic
 /// fdlibm coefficients), evaluated in two halves (Estrin) so that the
-/// multiplications overlap. Generic so that [`sin_cos_lanes`] runs the very
-/// same operations on two numbers at once.
+/// multiplications overlap. Generic so that the batch lanes run the very
+/// same operations on several numbers at once.
 #[inline(always)]
 pub(crate) fn sin_cos_polynomials<T>(r: T, k: impl Fn(Real) -> T) -> (T, T)
 where
@@ -73,69 +73,4 @@ where
         + r4 * k(-1.135_964_755_778_819_5e-11);
     let c = k(1.0) + k(-0.5) * r2 + r4 * (c_lo + r6 * c_hi);
     (s, c)
-}
-
-/// Two numbers side by side, so that the same arithmetic on both runs in
-/// one SSE2 instruction (two samples of a chain, two angles).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Lanes(pub [Real; 2]);
-
-impl Lanes {
-    #[inline(always)]
-    pub(crate) fn splat(x: Real) -> Lanes {
-        Lanes([x, x])
-    }
-}
-
-impl std::ops::Add for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn add(self, o: Lanes) -> Lanes {
-        Lanes([self.0[0] + o.0[0], self.0[1] + o.0[1]])
-    }
-}
-impl std::ops::Sub for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn sub(self, o: Lanes) -> Lanes {
-        Lanes([self.0[0] - o.0[0], self.0[1] - o.0[1]])
-    }
-}
-impl std::ops::Mul for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn mul(self, o: Lanes) -> Lanes {
-        Lanes([self.0[0] * o.0[0], self.0[1] * o.0[1]])
-    }
-}
-
-/// [`sin_cos`] of two angles at once, equal to it bit for bit.
-#[inline]
-pub(crate) fn sin_cos_lanes(x: Lanes) -> (Lanes, Lanes) {
-    let [a, b] = x.0;
-    if a.is_nan() || b.is_nan() || a.abs() >= 1048576.0 || b.abs() >= 1048576.0 {
-        let ((sa, ca), (sb, cb)) = (sin_cos(a), sin_cos(b));
-        return (Lanes([sa, sb]), Lanes([ca, cb]));
-    }
-    const P1: Real = 1.5707963267341256;
-    const P2: Real = 6.077100506303966e-11;
-    const P3: Real = 2.0222662487959506e-21;
-    const TWO_OVER_PI: Real = std::f64::consts::FRAC_2_PI;
-    let k = x.0.map(|v| {
-        let t = v * TWO_OVER_PI;
-        (t + 0.5_f64.copysign(t)) as i64 as Real
-    });
-    let r = Lanes([
-        ((a - k[0] * P1) - k[0] * P2) - k[0] * P3,
-        ((b - k[1] * P1) - k[1] * P2) - k[1] * P3,
-    ]);
-    let (s, c) = sin_cos_polynomials(r, Lanes::splat);
-    let quadrant = |i: usize| match (k[i] as i64) & 3 {
-        0 => (s.0[i], c.0[i]),
-        1 => (c.0[i], -s.0[i]),
-        2 => (-s.0[i], -c.0[i]),
-        _ => (-c.0[i], s.0[i]),
-    };
-    let ((sa, ca), (sb, cb)) = (quadrant(0), quadrant(1));
-    (Lanes([sa, sb]), Lanes([ca, cb]))
 }

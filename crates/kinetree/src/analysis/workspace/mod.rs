@@ -1,7 +1,6 @@
 //! Workspace sampling: where a frame can be, by Monte Carlo over the
 //! configuration space within limits, in parallel, reproducible for a seed.
 
-mod chain;
 mod keys;
 mod planar;
 mod record;
@@ -9,7 +8,7 @@ mod record;
 use std::collections::HashMap;
 use std::hash::BuildHasherDefault;
 
-use chain::chain_pair;
+use crate::batch::{self, BatchOptions};
 use keys::{coordinate_bits, radix_sort, unpack_oriented, voxel_runs, FastHasher};
 use planar::planar_area;
 use record::{record_sample, Partial, RecordContext, SORT_LIMIT};
@@ -203,11 +202,11 @@ pub fn sample_workspace(
         };
         let f = &model.frames[frame];
         let support = model.support(f.parent_joint);
-        let lanes = support
-            .iter()
-            .all(|&i| model.joints[i].motion.is_axis_rotation());
-        let mut q = neutral.clone();
-        let mut q2 = neutral.clone();
+        // A block's configurations as rows, and its frame poses: the batch path's lanes.
+        let nq = model.nq;
+        let mut qs: Vec<Real> = neutral.iter().copied().cycle().take(CHUNK * nq).collect();
+        let mut ends = vec![Pose::IDENTITY; CHUNK];
+        let one_thread = BatchOptions::single_thread();
         // A chain of 1-DOF joints without mimics draws only its own joints,
         // each uniform within its limits (as `random_into` draws them).
         let simple: Option<Vec<(usize, Real, Real)>> = support
@@ -243,22 +242,9 @@ pub fn sample_workspace(
                     .copy_from_slice(&neutral[joint.idx_q..joint.idx_q + joint.nq]);
             }
         };
-        // The chain's product only: nothing stored per joint.
-        let chain = |q: &[Real]| {
-            let mut world = Pose::IDENTITY;
-            for &i in support {
-                let j = &model.joints[i];
-                world = j.motion.world_pose(
-                    &world,
-                    &j.placement,
-                    j.placement_columns,
-                    &q[j.idx_q..j.idx_q + j.nq],
-                );
-            }
-            world
-        };
         let ctx = RecordContext {
-            end: f.placement,
+            // The batch places the frame itself.
+            end: Pose::IDENTITY,
             base: o.base.map(|_| base_from_world),
             inv_voxel,
             bins,
@@ -275,20 +261,19 @@ pub fn sample_workspace(
             let mut rng = Rng::new(o.seed ^ block.wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let n = CHUNK.min(o.samples - chunk * CHUNK);
             let mut pts = Vec::new();
-            let mut done = 0;
-            while done < n {
-                draw(&mut rng, &mut q);
-                // Two samples at once where the chain allows it (same draws, same order).
-                if lanes && done + 1 < n {
-                    draw(&mut rng, &mut q2);
-                    let (a, b) = chain_pair(model, support, &q, &q2);
-                    record(&a, &mut part, &mut pts);
-                    record(&b, &mut part, &mut pts);
-                    done += 2;
-                } else {
-                    record(&chain(&q), &mut part, &mut pts);
-                    done += 1;
-                }
+            for row in qs[..n * nq].chunks_exact_mut(nq.max(1)) {
+                draw(&mut rng, row);
+            }
+            // Sizes are the model's and the frame exists: nothing to fail.
+            let _ = batch::frame_placements(
+                model,
+                &qs[..n * nq],
+                &[frame],
+                &mut ends[..n],
+                &one_thread,
+            );
+            for end in &ends[..n] {
+                record(end, &mut part, &mut pts);
             }
             if o.keep_points {
                 part.points.push((chunk, pts));
