@@ -346,7 +346,7 @@ pub(crate) fn slerp_pair(p: (Quat, Quat, Real), q: (Quat, Quat, Real)) -> (Quat,
     use crate::batch::lanes::{Lane, Lanes};
     let mut d = Lanes::<2, false>([p.0.dot(&p.1), q.0.dot(&q.1)]);
     let sign = Lanes::<2, false>(d.0.map(|v| if v < 0.0 { -1.0 } else { 1.0 }));
-    d = d * sign;
+    d *= sign;
     let x = Lanes::<2, false>::splat(1.0) - d;
     if !(x.0[0] < 1e-2 && x.0[1] < 1e-2) {
         return (slerp(p.0, p.1, p.2), slerp(q.0, q.1, q.2));
