@@ -401,6 +401,16 @@ fn inverse_dynamics_along_a_sampled_motion() {
         let (q, v, a) = motion(t);
         let exact = rnea(&model, &mut data, &q, &v, &a, None).unwrap().to_vec();
         assert!(max_diff(&profile.tau[k], &exact) < 2e-2, "t = {t}");
+        // The batch torques are the scalar RNEA's of the differentiated motion (FMA rounding aside).
+        let (vk, ak) = (&profile.v[k], &profile.a[k]);
+        let scalar = rnea(&model, &mut data, &qs[k], vk, ak, None)
+            .unwrap()
+            .to_vec();
+        let scale = 1.0 + scalar.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(
+            max_diff(&profile.tau[k], &scalar) <= 1e-12 * scale,
+            "t = {t}"
+        );
         if k > 0 && k < times.len() - 1 {
             assert!(max_diff(&profile.tau[k], &exact) < 1e-4, "t = {t}");
         }

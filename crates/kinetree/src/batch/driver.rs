@@ -57,19 +57,14 @@ pub(crate) fn run<K: Kernel>(
         return run_chunk(kernel, 0, n, out, options.simd);
     }
     let per = n.div_ceil(threads).next_multiple_of(CHUNK_ALIGN);
-    let results: Vec<Result<(), Stopped>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = out
-            .chunks_mut(per * stride)
-            .enumerate()
-            .map(|(c, rows)| {
-                let count = rows.len() / stride;
-                scope.spawn(move || run_chunk(kernel, c * per, count, rows, options.simd))
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
+    let chunks = n.div_ceil(per);
+    let mut results: Vec<Result<(), Stopped>> = vec![Ok(()); chunks];
+    // rayon's pool, started once: a split costs microseconds, a thread start tens.
+    rayon::scope(|scope| {
+        for ((c, rows), result) in out.chunks_mut(per * stride).enumerate().zip(&mut results) {
+            let count = rows.len() / stride;
+            scope.spawn(move |_| *result = run_chunk(kernel, c * per, count, rows, options.simd));
+        }
     });
     // The first configuration that stopped, as one thread would have found it.
     results.into_iter().find(Result::is_err).unwrap_or(Ok(()))

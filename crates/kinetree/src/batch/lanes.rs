@@ -130,25 +130,38 @@ impl<const N: usize, const F: bool> Lane for Lanes<N, F> {
         if !fast {
             return sin_cos_slow(self);
         }
+        // k in floats: AVX2 has no packed float-to-integer conversion, but
+        // with SSE4.1 (on the fused path) `trunc` is one packed instruction.
+        // Both give the same whole number (+ 0.0 turns trunc's -0 into 0).
         let mut k = self.0;
         let mut r = self;
         for i in 0..N {
-            k[i] = quadrant(self.0[i]);
+            k[i] = if F {
+                let t = self.0[i] * std::f64::consts::FRAC_2_PI;
+                (t + 0.5_f64.copysign(t)).trunc() + 0.0
+            } else {
+                quadrant(self.0[i])
+            };
             r.0[i] = reduce(self.0[i], k[i]);
         }
         let (s, c) = sin_cos_polynomials(r, Lanes::splat);
-        // Each quadrant swaps and negates without rounding.
-        let sign = |negative: bool| if negative { -1.0 } else { 1.0 };
+        // Each quadrant swaps and negates without rounding; k mod 4 is
+        // exact in floats, so the choice compiles to compares and blends.
         let (mut sin, mut cos) = (s.0, c.0);
         for i in 0..N {
-            let k = k[i] as i64;
-            let (si, ci) = if k & 1 == 0 {
-                (s.0[i], c.0[i])
+            let m = if F {
+                k[i] - 4.0 * (k[i] * 0.25).floor()
             } else {
-                (c.0[i], s.0[i])
+                ((k[i] as i64) & 3) as Real
             };
-            sin[i] = si * sign(k & 2 != 0);
-            cos[i] = ci * sign((k + 1) & 2 != 0);
+            let swap = m == 1.0 || m == 3.0;
+            let (si, ci) = if swap {
+                (c.0[i], s.0[i])
+            } else {
+                (s.0[i], c.0[i])
+            };
+            sin[i] = if m >= 2.0 { -si } else { si };
+            cos[i] = if m == 1.0 || m == 2.0 { -ci } else { ci };
         }
         (Lanes(sin), Lanes(cos))
     }
@@ -201,12 +214,17 @@ mod tests {
     }
 
     #[test]
-    fn two_lane_sweep_equals_the_scalar_version() {
+    fn lane_sweeps_equal_the_scalar_version() {
         let mut x: f64 = -50.0;
         while x < 50.0 {
             let (s, c) = Lanes::<2, false>([x, -0.7 * x]).sin_cos();
             assert_eq!((s.0[0], c.0[0]), crate::math::sin_cos(x));
             assert_eq!((s.0[1], c.0[1]), crate::math::sin_cos(-0.7 * x));
+            let four = [x, -0.7 * x, 3.1 * x, -x];
+            let (s, c) = Lanes::<4, true>(four).sin_cos();
+            for (i, &a) in four.iter().enumerate() {
+                assert_eq!((s.0[i], c.0[i]), crate::math::sin_cos(a), "{a}");
+            }
             x += 0.0173;
         }
     }

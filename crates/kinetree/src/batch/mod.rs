@@ -84,7 +84,7 @@ impl BatchOptions {
     /// The threads a batch of `n` runs on.
     pub fn threads_for(&self, n: usize) -> usize {
         let cores = if self.threads == 0 {
-            std::thread::available_parallelism().map_or(1, |c| c.get())
+            rayon::current_num_threads()
         } else {
             self.threads
         };

@@ -2,8 +2,7 @@
 //! velocities and accelerations by finite differences on the configuration
 //! space, and the torques that follow them.
 
-use super::rnea;
-use crate::data::Data;
+use crate::batch::{self, BatchOptions};
 use crate::math::{DimError, Real};
 use crate::model::{configuration, Model};
 
@@ -27,6 +26,8 @@ pub enum MotionError {
     TooFewSamples(usize),
     /// Times must increase strictly; the sample index where they do not.
     TimesNotIncreasing(usize),
+    /// The batch of torques failed (sizes are checked before: not expected).
+    Batch(String),
 }
 
 impl std::fmt::Display for MotionError {
@@ -39,6 +40,7 @@ impl std::fmt::Display for MotionError {
             MotionError::TimesNotIncreasing(k) => {
                 write!(f, "sample {k}: times must increase strictly")
             }
+            MotionError::Batch(e) => f.write_str(e),
         }
     }
 }
@@ -53,7 +55,8 @@ impl From<DimError> for MotionError {
 
 /// Second-order finite differences (central inside, one-sided at the ends,
 /// for uneven steps too), taken with `difference` so that rotations are
-/// differentiated on their manifold; then `rnea` at every sample.
+/// differentiated on their manifold; then the torques of every sample by
+/// the batch RNEA (FMA rounding: within 1e-12 relative of the scalar `rnea`).
 pub fn inverse_dynamics_along(
     model: &Model,
     times: &[Real],
@@ -79,7 +82,6 @@ pub fn inverse_dynamics_along(
         configuration::difference(model, &qs[k], &qs[k + 1], &mut d[k])?;
     }
     let mut out = TorqueProfile::default();
-    let mut data = Data::new(model);
     for k in 0..n {
         // Use the three samples around k (shifted inward at the ends).
         let c = k.clamp(1, n - 2);
@@ -94,10 +96,21 @@ pub fn inverse_dynamics_along(
             v[i] = vc + acc * (times[k] - times[c]);
             a[i] = acc;
         }
-        let tau = rnea(model, &mut data, &qs[k], &v, &a, None)?.to_vec();
         out.v.push(v);
         out.a.push(a);
-        out.tau.push(tau);
     }
+    // Every sample's torques at once, in SIMD lanes on every core.
+    let rows = |x: &[Vec<Real>]| x.concat();
+    let mut tau = vec![0.0; n * nv];
+    batch::rnea(
+        model,
+        &rows(qs),
+        &rows(&out.v),
+        &rows(&out.a),
+        &mut tau,
+        &BatchOptions::default(),
+    )
+    .map_err(|e| MotionError::Batch(e.to_string()))?;
+    out.tau = (0..n).map(|k| tau[k * nv..(k + 1) * nv].to_vec()).collect();
     Ok(out)
 }

@@ -130,6 +130,10 @@ impl std::error::Error for WorkspaceError {}
 /// (seed, chunk), so that the result does not depend on the thread count.
 const CHUNK: usize = 16_384;
 
+/// Samples drawn and placed together within a chunk: rows and poses of
+/// this many stay in the core's cache between the batch and the maps.
+const PLACE_BLOCK: usize = 256;
+
 /// An upper bound of the distance from the base origin to the frame, for the default voxel.
 pub(crate) fn reach_bound(model: &Model, frame: FrameId) -> Real {
     let f = &model.frames[frame];
@@ -204,8 +208,13 @@ pub fn sample_workspace(
         let support = model.support(f.parent_joint);
         // A block's configurations as rows, and its frame poses: the batch path's lanes.
         let nq = model.nq;
-        let mut qs: Vec<Real> = neutral.iter().copied().cycle().take(CHUNK * nq).collect();
-        let mut ends = vec![Pose::IDENTITY; CHUNK];
+        let mut qs: Vec<Real> = neutral
+            .iter()
+            .copied()
+            .cycle()
+            .take(PLACE_BLOCK * nq)
+            .collect();
+        let mut ends = vec![Pose::IDENTITY; PLACE_BLOCK];
         let one_thread = BatchOptions::single_thread();
         // A chain of 1-DOF joints without mimics draws only its own joints,
         // each uniform within its limits (as `random_into` draws them).
@@ -261,19 +270,25 @@ pub fn sample_workspace(
             let mut rng = Rng::new(o.seed ^ block.wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let n = CHUNK.min(o.samples - chunk * CHUNK);
             let mut pts = Vec::new();
-            for row in qs[..n * nq].chunks_exact_mut(nq.max(1)) {
-                draw(&mut rng, row);
-            }
-            // Sizes are the model's and the frame exists: nothing to fail.
-            let _ = batch::frame_placements(
-                model,
-                &qs[..n * nq],
-                &[frame],
-                &mut ends[..n],
-                &one_thread,
-            );
-            for end in &ends[..n] {
-                record(end, &mut part, &mut pts);
+            // Sub-blocks small enough that their rows and poses stay in cache.
+            let mut done = 0;
+            while done < n {
+                let m = PLACE_BLOCK.min(n - done);
+                for row in qs[..m * nq].chunks_exact_mut(nq.max(1)) {
+                    draw(&mut rng, row);
+                }
+                // Sizes are the model's and the frame exists: nothing to fail.
+                let _ = batch::frame_placements(
+                    model,
+                    &qs[..m * nq],
+                    &[frame],
+                    &mut ends[..m],
+                    &one_thread,
+                );
+                for end in &ends[..m] {
+                    record(end, &mut part, &mut pts);
+                }
+                done += m;
             }
             if o.keep_points {
                 part.points.push((chunk, pts));

@@ -6,14 +6,19 @@ use std::time::Instant;
 
 use super::restart_pool::{PoolTarget, POOL_SIZE};
 use super::IkSolver;
+use crate::batch::{self, BatchOptions};
 use crate::ik::{Goal, IkOptions};
 use crate::kinematics::forward_kinematics_support;
 use crate::math::{Quat, Real};
-use crate::model::{configuration, JointKind};
+use crate::model::{configuration, FrameId, JointKind};
 use crate::random::Rng;
+use crate::spatial::Pose;
 
 /// The share of each joint's range kept clear of its limits by random restarts.
 const RESTART_MARGIN: Real = 0.1;
+
+/// Pool entries drawn and placed per batch (the time budget is checked between blocks).
+const POOL_BLOCK: usize = 32;
 
 impl IkSolver<'_> {
     /// Random values within limits for the active joints.
@@ -90,31 +95,49 @@ impl IkSolver<'_> {
             self.pool.reset(self.base, frames(), rng_seed, width);
             // Its own stream, so the restarts after the pool do not repeat its draws.
             let mut rng = Rng::new(rng_seed ^ 0x9e37_79b9_7f4a_7c15);
+            // The base (where there is one) and the goal frames, placed by the
+            // batch path one block of configurations at a time.
+            let base_frame = self.base.filter(|&b| b < m.frames.len());
+            let placed: Vec<FrameId> = base_frame.into_iter().chain(frames()).collect();
+            let (nq, per) = (m.nq, placed.len());
+            let mut rows = vec![0.0; POOL_BLOCK * nq];
+            let mut poses = vec![Pose::IDENTITY; POOL_BLOCK * per];
             let mut q = std::mem::take(&mut self.q);
             let mut active = std::mem::take(&mut self.scratch_n);
             let mut complete = true;
-            for i in 0..POOL_SIZE {
-                if i % 32 == 31 && start.elapsed() >= o.max_time {
+            for _ in 0..POOL_SIZE / POOL_BLOCK {
+                if start.elapsed() >= o.max_time {
                     complete = false;
                     break;
                 }
-                q.copy_from_slice(seed);
-                self.q = q;
-                self.randomize(&mut rng);
-                q = std::mem::take(&mut self.q);
-                active.clear();
-                for &j in &self.joints {
-                    let joint = &m.joints[j];
-                    active.extend_from_slice(&q[joint.idx_q..joint.idx_q + joint.nq]);
+                for row in rows.chunks_exact_mut(nq.max(1)) {
+                    q.copy_from_slice(seed);
+                    self.q = q;
+                    self.randomize(&mut rng);
+                    q = std::mem::take(&mut self.q);
+                    row.copy_from_slice(&q);
                 }
-                let base = self.world_from_base(&q);
-                for g in goals.iter().chain(secondary) {
-                    let f = &m.frames[g.frame];
-                    crate::kinematics::place_support(m, &mut self.data, &q, f.parent_joint);
-                    let pose = self.data.world_from_joint[f.parent_joint].compose(&f.placement);
-                    self.pool.push_pose(base.inverse_compose(&pose));
+                let one = BatchOptions::single_thread();
+                if batch::frame_placements(m, &rows, &placed, &mut poses, &one).is_err() {
+                    // Sizes are the model's: not expected; restarts stay random.
+                    complete = false;
+                    break;
                 }
-                self.pool.push_q(&active);
+                for (row, entry) in rows.chunks_exact(nq.max(1)).zip(poses.chunks_exact(per)) {
+                    let (base, goal_poses) = match base_frame {
+                        Some(_) => (entry[0], &entry[1..]),
+                        None => (Pose::IDENTITY, entry),
+                    };
+                    for pose in goal_poses {
+                        self.pool.push_pose(base.inverse_compose(pose));
+                    }
+                    active.clear();
+                    for &j in &self.joints {
+                        let joint = &m.joints[j];
+                        active.extend_from_slice(&row[joint.idx_q..joint.idx_q + joint.nq]);
+                    }
+                    self.pool.push_q(&active);
+                }
             }
             if complete {
                 self.pool.finish();
