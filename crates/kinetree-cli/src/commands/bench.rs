@@ -294,6 +294,18 @@ fn run_batches(
             outln!("{name} {ns:.1}")?;
         }
     }
+    // The work each configuration takes, for GFLOP/s (flops / ns).
+    if let Ok(c) = batch::flop_counts(model, ee) {
+        outln!(
+            "batch flops per configuration: fk_frames={} frame_jacobian={} com={} rnea={} aba={} crba={}",
+            c.fk_frames,
+            c.frame_jacobian,
+            c.com,
+            c.rnea,
+            c.aba,
+            c.crba
+        )?;
+    }
     black_box((&poses, &jacobians, &coms, &out, &mass));
     Ok(())
 }

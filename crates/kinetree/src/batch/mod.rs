@@ -27,6 +27,7 @@
 mod algebra;
 mod driver;
 mod dynamics;
+mod flops;
 mod joints;
 mod kinematics;
 pub(crate) mod lanes;
@@ -35,6 +36,8 @@ use crate::kinematics::Reference;
 use crate::math::{Real, Vec3};
 use crate::model::{FrameId, Model};
 use crate::spatial::Pose;
+
+pub use flops::{flop_counts, FlopCounts};
 
 use driver::{run, Stopped};
 use dynamics::{Aba, Crba, Rnea, Terms};
