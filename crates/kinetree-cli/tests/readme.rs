@@ -38,6 +38,9 @@ fn as_run_here(line: &str) -> Option<String> {
     if line.starts_with("cargo install") || line.starts_with("cargo test") {
         return None; // the install and test commands: this test runs under them
     }
+    if line.starts_with("python3 -m venv") || line.starts_with(".venv/bin/") {
+        return None; // the Python package's install and tests: CI runs them (.ci/run)
+    }
     Some(line.replace("cargo run --release -- ", "kinetree "))
 }
 

@@ -1,0 +1,374 @@
+"""kinetree: kinematic trees of joints and links, on numpy arrays.
+
+Load a robot or a character, pose it, make it reach, and compute its dynamics::
+
+    import kinetree, numpy as np
+    model = kinetree.load("panda.urdf")
+    q = model.neutral()
+    pose = kinetree.frame_placement(model, q, "panda_link8")    # (4, 4)
+    J = kinetree.frame_jacobian(model, q, "panda_link8")         # (6, nv)
+    tau = kinetree.rnea(model, q, np.zeros(model.nv), np.zeros(model.nv))
+    Q = np.stack([model.random(seed) for seed in range(10000)])
+    poses = kinetree.frame_placements(model, Q, "panda_link8")   # (10000, 4, 4), every core
+
+Conventions (the same as the Rust library and the command line):
+
+- Units: metres, radians, seconds, kilograms, newtons and newton-metres.
+- Frames: every body has its own frame; a pose is the (4, 4) homogeneous
+  matrix ``world_from_frame`` (rotation in the upper-left 3×3, translation in
+  the last column). ``frame_names`` lists links, joints and fixed frames.
+- Configurations: ``q`` has ``model.nq`` entries in joint order
+  (``joint_names``); velocities, accelerations and torques ``model.nv``
+  (named by ``v_labels``). A floating base or spherical joint stores its
+  rotation as a unit quaternion ``[qx, qy, qz, qw]`` (scalar last); a floating
+  base's ``q`` is ``[x, y, z, qx, qy, qz, qw]`` and its velocity
+  ``[vx, vy, vz, wx, wy, wz]`` in the base's own frame, as Pinocchio's.
+- Jacobians have rows ``[vx, vy, vz, wx, wy, wz]``; ``reference`` says in
+  which axes: ``"local_world_aligned"`` (at the frame, world axes; the
+  default), ``"world"`` (at the world origin) or ``"local"`` (frame axes).
+- Batches: every function also takes stacked inputs, (N, nq) and (N, nv), and
+  returns stacked outputs (N, ...). Batches run in SIMD lanes on every core
+  (``threads=`` limits them) without the GIL, and each row equals the
+  one-at-a-time call bit for bit.
+- Errors are :class:`kinetree.KinetreeError`; bad arguments are also
+  ``ValueError``, missing files ``FileNotFoundError`` (see kinetree.errors).
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _kinetree
+from ._kinetree import Clip, Model
+from .errors import (
+    ComputationError,
+    InputError,
+    KinetreeError,
+    ModelFileNotFoundError,
+    NameNotFoundError,
+    ParseError,
+)
+
+__version__ = _kinetree.__version__
+__all__ = [
+    "Model", "Clip", "load", "load_clip", "frame_placement", "frame_placements", "forward_kinematics",
+    "frame_jacobian", "rnea", "aba", "crba", "gravity_torque", "nonlinear_effects",
+    "center_of_mass", "kinetic_energy", "ik", "IkResult", "IkResults",
+    "KinetreeError", "InputError", "ParseError", "ModelFileNotFoundError",
+    "NameNotFoundError", "ComputationError",
+]
+
+Frame = Union[str, int]
+ArrayLike = Union[np.ndarray, Sequence[float], Sequence[Sequence[float]]]
+
+
+def load(path: str, floating_base: bool = False) -> Model:
+    """Reads a model: a ``.urdf``, MJCF ``.xml``, ``.bvh`` or ``.gltf``/``.glb`` file, or ``builtin:NAME``.
+
+    ``floating_base=True`` puts a free joint under the root (URDF and built-ins;
+    BVH and glTF roots already move, MJCF states its own free joints).
+    Raises ``ModelFileNotFoundError`` (a ``FileNotFoundError``) for a missing
+    file and ``ParseError`` (a ``ValueError``) naming line and column for one
+    that does not parse. The model's ``warnings`` list what was skipped.
+    """
+    if not isinstance(path, str):
+        path = str(path)
+    return _kinetree.load_model(path, bool(floating_base))
+
+
+def load_clip(path: str, animation: Union[int, str, None] = None) -> Clip:
+    """Reads the motion of a ``.bvh`` file, or animation ``animation`` (index or name; default 0) of a ``.gltf``/``.glb``.
+
+    ``clip.model`` is the skeleton it plays on (the same model ``load(path)``
+    gives), ``clip.sample(times)`` the (N, nq) configurations at those
+    times, ``clip.duration`` its length (s), ``clip.frame_rate`` the BVH's
+    frames a second, ``clip.bone_names`` / ``clip.bone_frames`` each bone's
+    frame in the model.
+    """
+    return _kinetree.load_clip(str(path), animation)
+
+
+def _threads(threads: Optional[int]) -> int:
+    if threads is None:
+        return 0
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise InputError(f"threads={threads!r}: expected a positive whole number (or None for every core)")
+    return int(threads)
+
+
+def _floats(x: ArrayLike, what: str) -> np.ndarray:
+    """x as a contiguous float64 array; ints, booleans and float32 are converted, other dtypes refused.
+    (Finiteness is checked by the native half, which names the entry.)"""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous:
+        return x
+    a = np.asarray(x)
+    if a.dtype.kind not in "biuf":
+        raise InputError(f"{what}: expected real numbers (float64), got an array of dtype {a.dtype}")
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _rows(x: ArrayLike, size: int, what: str, size_name: str) -> Tuple[np.ndarray, bool]:
+    """x as (N, size) rows, and whether it was one row."""
+    a = _floats(x, what)
+    if a.ndim == 1:
+        if a.shape[0] != size:
+            raise InputError(f"{what} has {a.shape[0]} entries; model.{size_name} is {size}")
+        return a, True
+    if a.ndim == 2:
+        if a.shape[1] != size:
+            raise InputError(
+                f"{what} has shape {a.shape}; expected (N, {size}) (model.{size_name} is {size})")
+        return a.reshape(-1), False
+    raise InputError(f"{what} has shape {a.shape}; expected ({size},) or (N, {size})")
+
+
+def _same_batch(size: int, first: Tuple[np.ndarray, bool], *others: Tuple[str, int, Tuple[np.ndarray, bool]]) -> None:
+    rows, single = first
+    n = rows.shape[0] // max(size, 1)
+    for name, width, (o, one) in others:
+        m = o.shape[0] // max(width, 1)
+        if one != single or m != n:
+            raise InputError(
+                f"{name} has {'one' if one else m} row(s) where q has {'one' if single else n}: stack them alike")
+
+
+def _frame(model: Model, frame: Frame, what: str = "frame") -> int:
+    if isinstance(frame, str):
+        index = model.frame_id(frame)
+        if index is not None:
+            return index
+        near = difflib.get_close_matches(frame, model.frame_names, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise NameNotFoundError(f"{what} {frame!r} is not in the model{hint}")
+    if isinstance(frame, (int, np.integer)) and not isinstance(frame, bool):
+        if 0 <= frame < model.nframes:
+            return int(frame)
+        raise NameNotFoundError(f"{what} {frame}: the model has frames 0..{model.nframes - 1}")
+    raise InputError(f"{what}: expected a frame name or index, got {type(frame).__name__}")
+
+
+def _out(flat: np.ndarray, single: bool, shape: Tuple[int, ...]) -> np.ndarray:
+    return flat.reshape(shape) if single else flat.reshape((-1,) + shape)
+
+
+def frame_placement(model: Model, q: ArrayLike, frame: Frame) -> np.ndarray:
+    """The world pose of ``frame`` at ``q``: a (4, 4) matrix (``world_from_frame``)."""
+    rows, single = _rows(q, model.nq, "q", "nq")
+    if not single:
+        raise InputError(f"q has shape {np.shape(q)}; frame_placement takes one configuration "
+                         "(use frame_placements for (N, nq))")
+    return _kinetree.frame_placements(model, rows, [_frame(model, frame)], 0).reshape(4, 4)
+
+
+def frame_placements(model: Model, Q: ArrayLike, frame: Union[Frame, Sequence[Frame]],
+                     threads: Optional[int] = None) -> np.ndarray:
+    """World poses of ``frame`` for each row of ``Q`` (N, nq): (N, 4, 4).
+
+    With a list of frames: (N, len(frames), 4, 4).
+    """
+    rows, single = _rows(Q, model.nq, "Q", "nq")
+    many = isinstance(frame, (list, tuple))
+    frames = [_frame(model, f) for f in frame] if many else [_frame(model, frame)]
+    flat = _kinetree.frame_placements(model, rows, frames, _threads(threads))
+    shape = (len(frames), 4, 4) if many else (4, 4)
+    return _out(flat, single, shape)
+
+
+def forward_kinematics(model: Model, q: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
+    """Every frame's world pose at ``q``: (nframes, 4, 4), in ``model.frame_names`` order ((N, nframes, 4, 4) for (N, nq))."""
+    rows, single = _rows(q, model.nq, "q", "nq")
+    flat = _kinetree.forward_kinematics(model, rows, _threads(threads))
+    return _out(flat, single, (len(model.frame_names), 4, 4))
+
+
+def frame_jacobian(model: Model, q: ArrayLike, frame: Frame, reference: str = "local_world_aligned",
+                   threads: Optional[int] = None) -> np.ndarray:
+    """The Jacobian of ``frame`` at ``q``: (6, nv), rows ``[vx, vy, vz, wx, wy, wz]``.
+
+    ``reference``: ``"local_world_aligned"`` (velocity of the frame's origin,
+    world axes), ``"world"`` (spatial velocity at the world origin) or
+    ``"local"`` (frame axes). (N, 6, nv) for (N, nq).
+    """
+    rows, single = _rows(q, model.nq, "q", "nq")
+    if not isinstance(reference, str):
+        raise InputError(f"reference: expected a string, got {type(reference).__name__}")
+    flat = _kinetree.frame_jacobians(model, rows, _frame(model, frame),
+                                     reference, _threads(threads))
+    return _out(flat, single, (6, model.nv))
+
+
+def rnea(model: Model, q: ArrayLike, v: ArrayLike, a: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
+    """Inverse dynamics τ = M(q)·a + C(q, v)·v + g(q) (gravity and rotor inertias included): (nv,) or (N, nv)."""
+    qr = _rows(q, model.nq, "q", "nq")
+    vr, ar = _rows(v, model.nv, "v", "nv"), _rows(a, model.nv, "a", "nv")
+    _same_batch(model.nq, qr, ("v", model.nv, vr), ("a", model.nv, ar))
+    flat = _kinetree.rnea(model, qr[0], vr[0], ar[0], _threads(threads))
+    return _out(flat, qr[1], (model.nv,))
+
+
+def gravity_torque(model: Model, q: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
+    """The torques that hold ``q`` still against gravity, g(q): (nv,) or (N, nv)."""
+    qr = _rows(q, model.nq, "q", "nq")
+    flat = _kinetree.gravity_torques(model, qr[0], _threads(threads))
+    return _out(flat, qr[1], (model.nv,))
+
+
+def nonlinear_effects(model: Model, q: ArrayLike, v: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
+    """Coriolis, centrifugal and gravity torques C(q, v)·v + g(q): (nv,) or (N, nv)."""
+    qr, vr = _rows(q, model.nq, "q", "nq"), _rows(v, model.nv, "v", "nv")
+    _same_batch(model.nq, qr, ("v", model.nv, vr))
+    flat = _kinetree.nonlinear_effects(model, qr[0], vr[0], _threads(threads))
+    return _out(flat, qr[1], (model.nv,))
+
+
+def aba(model: Model, q: ArrayLike, v: ArrayLike, tau: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
+    """Forward dynamics: the accelerations ``a`` that ``tau`` produces at (q, v): (nv,) or (N, nv).
+
+    Raises ``ComputationError`` where a joint's articulated inertia is singular (a massless chain).
+    """
+    qr = _rows(q, model.nq, "q", "nq")
+    vr, tr = _rows(v, model.nv, "v", "nv"), _rows(tau, model.nv, "tau", "nv")
+    _same_batch(model.nq, qr, ("v", model.nv, vr), ("tau", model.nv, tr))
+    flat = _kinetree.aba(model, qr[0], vr[0], tr[0], _threads(threads))
+    return _out(flat, qr[1], (model.nv,))
+
+
+def crba(model: Model, q: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
+    """The joint-space mass matrix M(q), both triangles: (nv, nv) or (N, nv, nv)."""
+    qr = _rows(q, model.nq, "q", "nq")
+    flat = _kinetree.crba(model, qr[0], _threads(threads))
+    return _out(flat, qr[1], (model.nv, model.nv))
+
+
+def center_of_mass(model: Model, q: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
+    """The whole model's centre of mass (m, world frame): (3,) or (N, 3)."""
+    qr = _rows(q, model.nq, "q", "nq")
+    flat = _kinetree.centers_of_mass(model, qr[0], _threads(threads))
+    return _out(flat, qr[1], (3,))
+
+
+def kinetic_energy(model: Model, q: ArrayLike, v: ArrayLike) -> Union[float, np.ndarray]:
+    """Kinetic energy ½ vᵀ M(q) v (J): a float, or (N,) for stacked inputs."""
+    qr, vr = _rows(q, model.nq, "q", "nq"), _rows(v, model.nv, "v", "nv")
+    _same_batch(model.nq, qr, ("v", model.nv, vr))
+    flat = _kinetree.kinetic_energies(model, qr[0], vr[0])
+    return float(flat[0]) if qr[1] else flat
+
+
+@dataclass(frozen=True)
+class IkResult:
+    """One IK solve: the configuration found and how well it reaches (errors measured by FK)."""
+
+    q: np.ndarray
+    converged: bool
+    status: str
+    position_error: float
+    rotation_error: float
+    iterations: int
+    restarts: int
+
+
+@dataclass(frozen=True)
+class IkResults:
+    """N IK solves, field by field (row k is target k)."""
+
+    q: np.ndarray
+    converged: np.ndarray
+    status: List[str]
+    position_error: np.ndarray
+    rotation_error: np.ndarray
+    iterations: np.ndarray
+    restarts: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+    def __getitem__(self, k: int) -> IkResult:
+        return IkResult(self.q[k], bool(self.converged[k]), self.status[k], float(self.position_error[k]),
+                        float(self.rotation_error[k]), int(self.iterations[k]), int(self.restarts[k]))
+
+
+def _targets(target: ArrayLike) -> Tuple[np.ndarray, int, bool]:
+    """Targets as flat rows, numbers per target (16 or 3), and whether there was one."""
+    t = _floats(target, "target")
+    if t.shape == (4, 4) or t.shape == (3,):
+        t, single = t[None], True
+    elif t.ndim == 3 and t.shape[1:] == (4, 4) or t.ndim == 2 and t.shape[1] == 3:
+        single = False
+    else:
+        raise InputError(f"target has shape {t.shape}; expected (4, 4) or (3,), or (N, 4, 4) or (N, 3)")
+    if t.shape[1:] == (4, 4):
+        r = t[:, :3, :3]
+        bad = np.abs(np.einsum("nij,nkj->nik", r, r) - np.eye(3)).max(axis=(1, 2)) > 1e-6
+        bad |= np.abs(t[:, 3] - [0.0, 0.0, 0.0, 1.0]).max(axis=1) > 0.0
+        if bad.any():
+            k = int(np.argmax(bad))
+            which = "" if single else f"[{k}]"
+            raise InputError(f"target{which} is not a rigid pose: expected an orthonormal rotation "
+                             "in the upper-left 3×3 and a last row [0, 0, 0, 1]")
+    per = 16 if t.shape[1:] == (4, 4) else 3
+    return t.reshape(-1), per, single
+
+
+def ik(model: Model, frame: Frame, target: ArrayLike, seed: Optional[ArrayLike] = None,
+       base: Optional[Frame] = None, tolerance: float = 1e-5, max_time_ms: float = 5.0,
+       solver: str = "auto", position_only: bool = False, max_restarts: Optional[int] = None,
+       threads: Optional[int] = None) -> Union[IkResult, IkResults]:
+    """Joint values that put ``frame`` at ``target``.
+
+    ``target``: a (4, 4) pose or a (3,) position (position only), in the
+    ``base`` frame's axes (the world when ``base`` is None; the base is placed
+    at the seed). (N, 4, 4) or (N, 3) targets are solved in parallel, with
+    one seed for all or (N, nq) seeds; the answers do not depend on
+    ``threads``. ``seed`` defaults to the middle of the limits and must lie
+    within them. Success: position error ≤ ``tolerance`` (m) and rotation
+    error ≤ ``tolerance`` (rad), within the joint limits; the solve restarts
+    from random configurations until then or until ``max_time_ms``. Returns
+    an :class:`IkResult` (or :class:`IkResults`) whose ``status`` is
+    ``converged``, ``unreachable``, ``time_budget``, ``iteration_cap`` or
+    ``invalid_input: …``.
+    """
+    flat, per, single = _targets(target)
+    n = flat.shape[0] // per
+    if seed is None:
+        seeds = np.tile(model.default_seed(), (n, 1))
+    else:
+        rows, one = _rows(seed, model.nq, "seed", "nq")
+        rows = rows.reshape(-1, model.nq)
+        if one:
+            seeds = np.tile(rows, (n, 1))
+        elif rows.shape[0] != n:
+            raise InputError(f"seed has {rows.shape[0]} rows for {n} targets")
+        else:
+            seeds = rows
+    outside = (seeds < model.lower - 1e-12) | (seeds > model.upper + 1e-12)
+    if outside.any():
+        k, i = (int(x) for x in np.argwhere(outside)[0])
+        joint = _joint_of_q_index(model, i)
+        raise InputError(f"seed{'' if single else f'[{k}]'}: {joint} = {seeds[k, i]} lies outside its limits "
+                         f"[{model.lower[i]}, {model.upper[i]}]; a seed must lie within the limits")
+    for name, x in (("tolerance", tolerance), ("max_time_ms", max_time_ms)):
+        if not isinstance(x, (int, float, np.floating, np.integer)) or not np.isfinite(x) or x <= 0:
+            raise InputError(f"{name}={x!r}: expected a positive finite number")
+    if max_restarts is not None and (not isinstance(max_restarts, (int, np.integer)) or max_restarts < 0):
+        raise InputError(f"max_restarts={max_restarts!r}: expected a whole number ≥ 0")
+    base_index = None if base is None else _frame(model, base, "base")
+    q, converged, status, pos, rot, iters, restarts = _kinetree.solve_ik(
+        model, _frame(model, frame), flat, per, np.ascontiguousarray(seeds).reshape(-1), base_index,
+        float(tolerance), float(max_time_ms), str(solver), bool(position_only),
+        None if max_restarts is None else int(max_restarts), _threads(threads))
+    results = IkResults(q.reshape(n, model.nq), np.array(converged, dtype=bool), status,
+                        np.array(pos), np.array(rot), np.array(iters), np.array(restarts))
+    return results[0] if single else results
+
+
+def _joint_of_q_index(model: Model, i: int) -> str:
+    starts = model.joint_q_index
+    names = model.joint_names
+    k = max(j for j, s in enumerate(starts) if s <= i)
+    return names[k] if starts[k] == i else f"{names[k]}[{i - starts[k]}]"

@@ -1,0 +1,69 @@
+//! numpy arrays at the boundary: the Python layer hands over contiguous
+//! float64 arrays (it converts and checks shapes with messages in the user's
+//! terms); here they are borrowed as slices and answers leave as new arrays.
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+
+use crate::errors::{error, Kind};
+
+/// The array's numbers, which must be contiguous and finite (checked here:
+/// nanoseconds, where a numpy check costs a microsecond a call). `width` is
+/// a row's length, so that an error names the row and column.
+pub fn slice<'a>(
+    a: &'a PyReadonlyArray1<'_, f64>,
+    what: &str,
+    width: usize,
+) -> PyResult<&'a [f64]> {
+    let values = a
+        .as_slice()
+        .map_err(|_| error(Kind::Input, format!("{what}: the array is not contiguous")))?;
+    if let Some(k) = values.iter().position(|x| !x.is_finite()) {
+        let width = width.max(1);
+        let at = if values.len() <= width {
+            format!("{k}")
+        } else {
+            format!("{}, {}", k / width, k % width)
+        };
+        return Err(error(
+            Kind::Input,
+            format!(
+                "{what}[{at}] is {}; expected finite numbers",
+                python_repr(values[k])
+            ),
+        ));
+    }
+    Ok(values)
+}
+
+/// A non-finite number as Python prints it (`nan`, `inf`, `-inf`).
+fn python_repr(x: f64) -> &'static str {
+    if x.is_nan() {
+        "nan"
+    } else if x > 0.0 {
+        "inf"
+    } else {
+        "-inf"
+    }
+}
+
+/// A new array holding `v`.
+pub fn array(py: Python<'_>, v: Vec<f64>) -> Bound<'_, PyArray1<f64>> {
+    PyArray1::from_vec(py, v)
+}
+
+/// The batch options of a call: `threads` 0 means every core.
+pub fn batch_options(threads: usize) -> kinetree::batch::BatchOptions {
+    kinetree::batch::BatchOptions {
+        threads,
+        ..kinetree::batch::BatchOptions::default()
+    }
+}
+
+/// A batch error as the exception a Python user expects.
+pub fn batch_error(e: kinetree::batch::BatchError) -> PyErr {
+    match e {
+        kinetree::batch::BatchError::Singular { .. } => error(Kind::Computation, e.to_string()),
+        _ => error(Kind::Input, e.to_string()),
+    }
+}
