@@ -282,6 +282,60 @@ fn answers_do_not_depend_on_the_thread_count() {
     }
 }
 
+/// Workspaces are kept per thread between calls: a call answers the same
+/// after other kernels, other terms and another model of the same sizes.
+#[test]
+fn kept_workspaces_do_not_carry_state_between_calls() {
+    let one = BatchOptions::single_thread();
+    // Two different trees of the same sizes.
+    let a = random_trees::random_model(3, 9, false);
+    let b = (0..200)
+        .map(|seed| random_trees::random_model(seed, 9, false))
+        .find(|m| {
+            (m.nq(), m.nv(), m.njoints()) == (a.nq(), a.nv(), a.njoints())
+                && m.frames().len() != a.frames().len()
+        })
+        .unwrap_or_else(|| random_trees::random_model(3, 9, false));
+    let (ia, ib) = (inputs(&a, 1), inputs(&b, 2));
+    let gravity = |m: &Model, i: &Inputs| {
+        let mut tau = vec![0.0; N * m.nv()];
+        batch::gravity_torques(m, &i.qs, &mut tau, &one).unwrap();
+        tau
+    };
+    let rnea = |m: &Model, i: &Inputs| {
+        let mut tau = vec![0.0; N * m.nv()];
+        batch::rnea(m, &i.qs, &i.vs, &i.accs, &mut tau, &one).unwrap();
+        tau
+    };
+    let jacobian = |m: &Model, i: &Inputs| {
+        let mut j = vec![0.0; N * 6 * m.nv()];
+        let tip = m.frames().len() - 1;
+        batch::frame_jacobians(m, &i.qs, tip, Reference::World, &mut j, &one).unwrap();
+        j
+    };
+    // First calls of each on a thread that has not kept these workspaces yet.
+    let fresh = std::thread::scope(|s| {
+        s.spawn(|| (gravity(&a, &ia), jacobian(&a, &ia), gravity(&b, &ib)))
+            .join()
+            .unwrap()
+    });
+    // The same after every other kernel and model has left its workspace behind.
+    let _ = (rnea(&a, &ia), rnea(&b, &ib), jacobian(&b, &ib));
+    let mut poses = vec![Pose::IDENTITY; N * b.frames().len()];
+    batch::frames_forward_kinematics(&b, &ib.qs, &mut poses, &one).unwrap();
+    assert_eq!(gravity(&a, &ia), fresh.0, "gravity after a full RNEA");
+    assert_eq!(
+        jacobian(&a, &ia),
+        fresh.1,
+        "a Jacobian after another model's"
+    );
+    assert_eq!(
+        gravity(&b, &ib),
+        fresh.2,
+        "the second model after the first"
+    );
+}
+
 #[test]
 fn sizes_that_do_not_fit_are_errors_that_say_so() {
     let model = random_trees::random_model(1, 5, false);

@@ -1,15 +1,12 @@
-//! numpy arrays at the boundary: the Python layer hands over contiguous
-//! float64 arrays (it converts and checks shapes with messages in the user's
-//! terms); here they are borrowed as slices and answers leave as new arrays.
+//! Helpers at the boundary: borrowed slices checked finite, batch options
+//! and batch errors as exceptions.
 
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 
 use crate::errors::{error, Kind};
 
-/// The array's numbers, which must be contiguous and finite (checked here:
-/// nanoseconds, where a numpy check costs a microsecond a call). `width` is
-/// a row's length, so that an error names the row and column.
+/// The array's numbers, which must be contiguous and finite.
 pub fn slice<'a>(
     a: &'a PyReadonlyArray1<'_, f64>,
     what: &str,
@@ -18,6 +15,14 @@ pub fn slice<'a>(
     let values = a
         .as_slice()
         .map_err(|_| error(Kind::Input, format!("{what}: the array is not contiguous")))?;
+    check_finite(values, what, width)?;
+    Ok(values)
+}
+
+/// Every number finite (checked here: nanoseconds, where a numpy check
+/// costs a microsecond a call); `width` is a row's length, so that an error
+/// names the row and column.
+pub fn check_finite(values: &[f64], what: &str, width: usize) -> PyResult<()> {
     if let Some(k) = values.iter().position(|x| !x.is_finite()) {
         let width = width.max(1);
         let at = if values.len() <= width {
@@ -33,7 +38,7 @@ pub fn slice<'a>(
             ),
         ));
     }
-    Ok(values)
+    Ok(())
 }
 
 /// A non-finite number as Python prints it (`nan`, `inf`, `-inf`).
@@ -45,11 +50,6 @@ fn python_repr(x: f64) -> &'static str {
     } else {
         "-inf"
     }
-}
-
-/// A new array holding `v`.
-pub fn array(py: Python<'_>, v: Vec<f64>) -> Bound<'_, PyArray1<f64>> {
-    PyArray1::from_vec(py, v)
 }
 
 /// The batch options of a call: `threads` 0 means every core.

@@ -1,19 +1,21 @@
-//! Kinematics and dynamics of N configurations (N = 1 for a single call), on
-//! the batch path without the GIL: a single call and the same configuration
-//! in a batch are computed alike, bit for bit.
+//! Kinematics and dynamics of one configuration or a stack of them, on the
+//! batch path (a single call is a batch of one: the same bits as its row in
+//! a stack), without the GIL for stacks. These are the package's functions
+//! as users call them; their docstrings are these comments.
 
 use kinetree::batch;
 use kinetree::kinematics::Reference;
 use kinetree::spatial::Pose;
-use numpy::{PyArray1, PyReadonlyArray1};
+use kinetree::Model;
 use pyo3::prelude::*;
 
-use crate::arrays::{array, batch_error, batch_options, slice};
+use crate::arrays::{batch_error, batch_options};
+use crate::call::{frame, frames, rows, same_batch, shaped, threads, Rows};
 use crate::errors::{error, Kind};
 use crate::model::PyModel;
 
-type Array<'py> = Bound<'py, PyArray1<f64>>;
-type Input<'py> = PyReadonlyArray1<'py, f64>;
+type Answer<'py> = PyResult<Bound<'py, PyAny>>;
+type Arg<'py> = Bound<'py, PyAny>;
 
 /// Poses as row-major 4×4 matrices.
 fn matrices(poses: &[Pose]) -> Vec<f64> {
@@ -28,71 +30,132 @@ fn matrices(poses: &[Pose]) -> Vec<f64> {
     out
 }
 
-fn frame_index(model: &kinetree::Model, frame: usize) -> PyResult<usize> {
-    if frame < model.frames().len() {
-        Ok(frame)
+/// Runs `f` without the GIL for a stack, with it for one row (releasing
+/// costs more than a single configuration's work).
+fn run<T: Send>(py: Python<'_>, single: bool, f: impl FnOnce() -> T + Send) -> T {
+    if single {
+        f()
     } else {
-        Err(error(
-            Kind::Name,
-            format!("no frame {frame}: the model has {}", model.frames().len()),
-        ))
+        py.detach(f)
     }
 }
 
-/// World poses of `frames` in each configuration: N × len(frames) × 16.
+fn q_rows<'py>(model: &Model, q: &Arg<'py>) -> PyResult<Rows<'py>> {
+    rows(q, model.nq(), "q", "nq")
+}
+
+fn v_rows<'py>(model: &Model, v: &Arg<'py>, what: &str) -> PyResult<Rows<'py>> {
+    rows(v, model.nv(), what, "nv")
+}
+
+/// frame_placement(model, q, frame)
+/// --
+///
+/// The world pose of `frame` (name or index) at `q`: a (4, 4) matrix,
+/// `world_from_frame` (rotation upper-left, translation in the last column).
 #[pyfunction]
+pub fn frame_placement<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    q: Arg<'py>,
+    frame: Arg<'py>,
+) -> Answer<'py> {
+    let m = &model.inner;
+    let q = q_rows(m, &q)?;
+    if !q.single {
+        return Err(error(
+            Kind::Input,
+            format!("q has shape ({}, {}); frame_placement takes one configuration (use frame_placements for (N, nq))", q.n, m.nq()),
+        ));
+    }
+    placements(py, m, &q, &frame, 1)
+}
+
+/// The poses of one frame or a list of frames in each row of `q`.
+fn placements<'py>(
+    py: Python<'py>,
+    m: &Model,
+    q: &Rows<'_>,
+    frame: &Arg<'py>,
+    threads: usize,
+) -> Answer<'py> {
+    let (frames, many) = frames(m, frame)?;
+    let options = batch_options(threads);
+    let qs = q.values();
+    let n = q.n;
+    let out = run(py, q.single, || {
+        let mut poses = vec![Pose::IDENTITY; n * frames.len()];
+        batch::frame_placements(m, qs, &frames, &mut poses, &options).map(|()| matrices(&poses))
+    });
+    let tail: &[usize] = if many { &[frames.len(), 4, 4] } else { &[4, 4] };
+    shaped(py, out.map_err(batch_error)?, q, tail)
+}
+
+/// frame_placements(model, Q, frame, threads=None)
+/// --
+///
+/// World poses of `frame` for each row of `Q` (N, nq): (N, 4, 4). With a
+/// list of frames, (N, len(frames), 4, 4). A single `q` gives (4, 4).
+#[pyfunction]
+#[pyo3(signature = (model, q, frame, threads = None))]
 pub fn frame_placements<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    frames: Vec<usize>,
-    threads: usize,
-) -> PyResult<Array<'py>> {
+    q: Arg<'py>,
+    frame: Arg<'py>,
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
     let m = &model.inner;
-    for &f in &frames {
-        frame_index(m, f)?;
-    }
-    let qs = slice(&qs, "q", model.inner.nq())?;
-    let out = py.detach(|| {
-        let n = qs.len() / m.nq().max(1);
-        let mut poses = vec![Pose::IDENTITY; n * frames.len()];
-        batch::frame_placements(m, qs, &frames, &mut poses, &batch_options(threads))
-            .map(|()| matrices(&poses))
-    });
-    Ok(array(py, out.map_err(batch_error)?))
+    let threads = self::threads(threads.as_ref())?;
+    let q = q_rows(m, &q)?;
+    placements(py, m, &q, &frame, threads)
 }
 
-/// Every frame's world pose in each configuration: N × nframes × 16.
+/// forward_kinematics(model, q, threads=None)
+/// --
+///
+/// Every frame's world pose at `q`: (nframes, 4, 4) in `model.frame_names`
+/// order; (N, nframes, 4, 4) for (N, nq).
 #[pyfunction]
+#[pyo3(signature = (model, q, threads = None))]
 pub fn forward_kinematics<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    threads: usize,
-) -> PyResult<Array<'py>> {
+    q: Arg<'py>,
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
     let m = &model.inner;
-    let qs = slice(&qs, "q", model.inner.nq())?;
-    let out = py.detach(|| {
-        let n = qs.len() / m.nq().max(1);
-        let mut poses = vec![Pose::IDENTITY; n * m.frames().len()];
-        batch::frames_forward_kinematics(m, qs, &mut poses, &batch_options(threads))
-            .map(|()| matrices(&poses))
+    let options = batch_options(self::threads(threads.as_ref())?);
+    let q = q_rows(m, &q)?;
+    let qs = q.values();
+    let nf = m.frames().len();
+    let n = q.n;
+    let out = run(py, q.single, || {
+        let mut poses = vec![Pose::IDENTITY; n * nf];
+        batch::frames_forward_kinematics(m, qs, &mut poses, &options).map(|()| matrices(&poses))
     });
-    Ok(array(py, out.map_err(batch_error)?))
+    shaped(py, out.map_err(batch_error)?, &q, &[nf, 4, 4])
 }
 
-/// One frame's Jacobian (6 × nv, rows [v; ω]) in each configuration.
+/// frame_jacobian(model, q, frame, reference="local_world_aligned", threads=None)
+/// --
+///
+/// The Jacobian of `frame` at `q`: (6, nv), rows [vx, vy, vz, wx, wy, wz].
+/// `reference`: "local_world_aligned" (velocity of the frame's origin, world
+/// axes), "world" (spatial velocity at the world origin) or "local" (frame
+/// axes). (N, 6, nv) for (N, nq).
 #[pyfunction]
-pub fn frame_jacobians<'py>(
+#[pyo3(signature = (model, q, frame, reference = "local_world_aligned", threads = None))]
+pub fn frame_jacobian<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    frame: usize,
+    q: Arg<'py>,
+    frame: Arg<'py>,
     reference: &str,
-    threads: usize,
-) -> PyResult<Array<'py>> {
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
     let m = &model.inner;
-    frame_index(m, frame)?;
+    let f = self::frame(m, &frame, "frame")?;
     let reference = match reference {
         "world" => Reference::World,
         "local" => Reference::Local,
@@ -106,36 +169,46 @@ pub fn frame_jacobians<'py>(
             ))
         }
     };
-    let qs = slice(&qs, "q", model.inner.nq())?;
-    let out = py.detach(|| {
-        let n = qs.len() / m.nq().max(1);
-        let mut j = vec![0.0; n * 6 * m.nv()];
-        batch::frame_jacobians(m, qs, frame, reference, &mut j, &batch_options(threads)).map(|()| j)
+    let options = batch_options(self::threads(threads.as_ref())?);
+    let q = q_rows(m, &q)?;
+    let qs = q.values();
+    let nv = m.nv();
+    let n = q.n;
+    let out = run(py, q.single, || {
+        let mut j = vec![0.0; n * 6 * nv];
+        batch::frame_jacobians(m, qs, f, reference, &mut j, &options).map(|()| j)
     });
-    Ok(array(py, out.map_err(batch_error)?))
+    shaped(py, out.map_err(batch_error)?, &q, &[6, nv])
 }
 
-/// The centre of mass (world, m) in each configuration: N × 3.
+/// center_of_mass(model, q, threads=None)
+/// --
+///
+/// The whole model's centre of mass (m, world frame): (3,) or (N, 3).
 #[pyfunction]
-pub fn centers_of_mass<'py>(
+#[pyo3(signature = (model, q, threads = None))]
+pub fn center_of_mass<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    threads: usize,
-) -> PyResult<Array<'py>> {
+    q: Arg<'py>,
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
     let m = &model.inner;
-    let qs = slice(&qs, "q", model.inner.nq())?;
-    let out = py.detach(|| {
-        let n = qs.len() / m.nq().max(1);
+    let options = batch_options(self::threads(threads.as_ref())?);
+    let q = q_rows(m, &q)?;
+    let qs = q.values();
+    let n = q.n;
+    let out = run(py, q.single, || {
         let mut c = vec![kinetree::math::Vec3::ZERO; n];
-        batch::centers_of_mass(m, qs, &mut c, &batch_options(threads))
+        batch::centers_of_mass(m, qs, &mut c, &options)
             .map(|()| c.iter().flat_map(|p| p.0).collect::<Vec<f64>>())
     });
-    Ok(array(py, out.map_err(batch_error)?))
+    shaped(py, out.map_err(batch_error)?, &q, &[3])
 }
 
-/// Which velocity-sized terms an inverse-dynamics call takes.
-enum Torques {
+/// Which inverse-dynamics terms a call asks for.
+#[derive(Clone, Copy)]
+enum Terms {
     Full,
     Gravity,
     Nonlinear,
@@ -144,151 +217,191 @@ enum Torques {
 fn torques<'py>(
     py: Python<'py>,
     model: &PyModel,
-    inputs: [&[f64]; 3],
-    which: Torques,
-    threads: usize,
-) -> PyResult<Array<'py>> {
+    args: [Option<Arg<'py>>; 3],
+    terms: Terms,
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
     let m = &model.inner;
-    let [qs, vs, accs] = inputs;
-    let out = py.detach(|| {
-        let n = qs.len() / m.nq().max(1);
-        let mut tau = vec![0.0; n * m.nv()];
-        let o = batch_options(threads);
-        match which {
-            Torques::Full => batch::rnea(m, qs, vs, accs, &mut tau, &o),
-            Torques::Gravity => batch::gravity_torques(m, qs, &mut tau, &o),
-            Torques::Nonlinear => batch::nonlinear_effects(m, qs, vs, &mut tau, &o),
+    let options = batch_options(self::threads(threads.as_ref())?);
+    let [q, v, a] = args;
+    let q = match &q {
+        Some(q) => q_rows(m, q)?,
+        None => return Err(error(Kind::Input, "q is missing")),
+    };
+    let v = v.map(|v| v_rows(m, &v, "v")).transpose()?;
+    let a = a.map(|a| v_rows(m, &a, "a")).transpose()?;
+    let mut others = Vec::new();
+    if let Some(v) = &v {
+        others.push(("v", v));
+    }
+    if let Some(a) = &a {
+        others.push(("a", a));
+    }
+    same_batch(&q, &others)?;
+    let (qs, vs, accs) = (
+        q.values(),
+        v.as_ref().map_or(&[][..], |v| v.values()),
+        a.as_ref().map_or(&[][..], |a| a.values()),
+    );
+    let nv = m.nv();
+    let n = q.n;
+    let out = run(py, q.single, || {
+        let mut tau = vec![0.0; n * nv];
+        match terms {
+            Terms::Full => batch::rnea(m, qs, vs, accs, &mut tau, &options),
+            Terms::Gravity => batch::gravity_torques(m, qs, &mut tau, &options),
+            Terms::Nonlinear => batch::nonlinear_effects(m, qs, vs, &mut tau, &options),
         }
         .map(|()| tau)
     });
-    Ok(array(py, out.map_err(batch_error)?))
+    shaped(py, out.map_err(batch_error)?, &q, &[nv])
 }
 
-/// τ = ID(q, v, a) in each configuration: N × nv.
+/// rnea(model, q, v, a, threads=None)
+/// --
+///
+/// Inverse dynamics τ = M(q)·a + C(q, v)·v + g(q), gravity and rotor
+/// inertias included: (nv,) or (N, nv).
 #[pyfunction]
+#[pyo3(signature = (model, q, v, a, threads = None))]
 pub fn rnea<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    vs: Input<'py>,
-    accs: Input<'py>,
-    threads: usize,
-) -> PyResult<Array<'py>> {
-    let inputs = [
-        slice(&qs, "q", model.inner.nq())?,
-        slice(&vs, "v", model.inner.nv())?,
-        slice(&accs, "a", model.inner.nv())?,
-    ];
-    torques(py, model, inputs, Torques::Full, threads)
+    q: Arg<'py>,
+    v: Arg<'py>,
+    a: Arg<'py>,
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
+    torques(py, model, [Some(q), Some(v), Some(a)], Terms::Full, threads)
 }
 
-/// The torques that hold each configuration against gravity: N × nv.
+/// gravity_torque(model, q, threads=None)
+/// --
+///
+/// The torques that hold `q` still against gravity, g(q): (nv,) or (N, nv).
 #[pyfunction]
-pub fn gravity_torques<'py>(
+#[pyo3(signature = (model, q, threads = None))]
+pub fn gravity_torque<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    threads: usize,
-) -> PyResult<Array<'py>> {
-    let inputs = [slice(&qs, "q", model.inner.nq())?, &[][..], &[][..]];
-    torques(py, model, inputs, Torques::Gravity, threads)
+    q: Arg<'py>,
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
+    torques(py, model, [Some(q), None, None], Terms::Gravity, threads)
 }
 
-/// Coriolis, centrifugal and gravity torques ID(q, v, 0): N × nv.
+/// nonlinear_effects(model, q, v, threads=None)
+/// --
+///
+/// Coriolis, centrifugal and gravity torques C(q, v)·v + g(q): (nv,) or (N, nv).
 #[pyfunction]
+#[pyo3(signature = (model, q, v, threads = None))]
 pub fn nonlinear_effects<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    vs: Input<'py>,
-    threads: usize,
-) -> PyResult<Array<'py>> {
-    let inputs = [
-        slice(&qs, "q", model.inner.nq())?,
-        slice(&vs, "v", model.inner.nv())?,
-        &[][..],
-    ];
-    torques(py, model, inputs, Torques::Nonlinear, threads)
+    q: Arg<'py>,
+    v: Arg<'py>,
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
+    torques(
+        py,
+        model,
+        [Some(q), Some(v), None],
+        Terms::Nonlinear,
+        threads,
+    )
 }
 
-/// a = FD(q, v, τ) in each configuration: N × nv.
+/// aba(model, q, v, tau, threads=None)
+/// --
+///
+/// Forward dynamics: the accelerations that `tau` produces at (q, v): (nv,)
+/// or (N, nv). Raises ComputationError where a joint's articulated inertia is
+/// singular (a massless chain).
 #[pyfunction]
+#[pyo3(signature = (model, q, v, tau, threads = None))]
 pub fn aba<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    vs: Input<'py>,
-    taus: Input<'py>,
-    threads: usize,
-) -> PyResult<Array<'py>> {
+    q: Arg<'py>,
+    v: Arg<'py>,
+    tau: Arg<'py>,
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
     let m = &model.inner;
-    let (qs, vs, taus) = (
-        slice(&qs, "q", model.inner.nq())?,
-        slice(&vs, "v", model.inner.nv())?,
-        slice(&taus, "tau", model.inner.nv())?,
-    );
-    let out = py.detach(|| {
-        let n = qs.len() / m.nq().max(1);
-        let mut a = vec![0.0; n * m.nv()];
-        batch::aba(m, qs, vs, taus, &mut a, &batch_options(threads)).map(|()| a)
+    let options = batch_options(self::threads(threads.as_ref())?);
+    let q = q_rows(m, &q)?;
+    let (v, tau) = (v_rows(m, &v, "v")?, v_rows(m, &tau, "tau")?);
+    same_batch(&q, &[("v", &v), ("tau", &tau)])?;
+    let (qs, vs, taus) = (q.values(), v.values(), tau.values());
+    let nv = m.nv();
+    let n = q.n;
+    let out = run(py, q.single, || {
+        let mut acc = vec![0.0; n * nv];
+        batch::aba(m, qs, vs, taus, &mut acc, &options).map(|()| acc)
     });
-    Ok(array(py, out.map_err(batch_error)?))
+    shaped(py, out.map_err(batch_error)?, &q, &[nv])
 }
 
-/// The mass matrix M(q) in each configuration: N × nv × nv.
+/// crba(model, q, threads=None)
+/// --
+///
+/// The joint-space mass matrix M(q), both triangles: (nv, nv) or (N, nv, nv).
 #[pyfunction]
+#[pyo3(signature = (model, q, threads = None))]
 pub fn crba<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    threads: usize,
-) -> PyResult<Array<'py>> {
+    q: Arg<'py>,
+    threads: Option<Arg<'py>>,
+) -> Answer<'py> {
     let m = &model.inner;
-    let qs = slice(&qs, "q", model.inner.nq())?;
-    let out = py.detach(|| {
-        let n = qs.len() / m.nq().max(1);
-        let mut mass = vec![0.0; n * m.nv() * m.nv()];
-        batch::crba(m, qs, &mut mass, &batch_options(threads)).map(|()| mass)
+    let options = batch_options(self::threads(threads.as_ref())?);
+    let q = q_rows(m, &q)?;
+    let qs = q.values();
+    let nv = m.nv();
+    let n = q.n;
+    let out = run(py, q.single, || {
+        let mut mass = vec![0.0; n * nv * nv];
+        batch::crba(m, qs, &mut mass, &options).map(|()| mass)
     });
-    Ok(array(py, out.map_err(batch_error)?))
+    shaped(py, out.map_err(batch_error)?, &q, &[nv, nv])
 }
 
-/// Kinetic energy (J) in each configuration: N numbers.
+/// kinetic_energy(model, q, v)
+/// --
+///
+/// Kinetic energy ½ vᵀ M(q) v (J): a float, or (N,) for stacked inputs.
 #[pyfunction]
-pub fn kinetic_energies<'py>(
+pub fn kinetic_energy<'py>(
     py: Python<'py>,
     model: &PyModel,
-    qs: Input<'py>,
-    vs: Input<'py>,
-) -> PyResult<Array<'py>> {
+    q: Arg<'py>,
+    v: Arg<'py>,
+) -> Answer<'py> {
     let m = &model.inner;
-    let (qs, vs) = (
-        slice(&qs, "q", model.inner.nq())?,
-        slice(&vs, "v", model.inner.nv())?,
-    );
+    let q = q_rows(m, &q)?;
+    let v = v_rows(m, &v, "v")?;
+    same_batch(&q, &[("v", &v)])?;
+    let (qs, vs) = (q.values(), v.values());
     let (nq, nv) = (m.nq(), m.nv());
-    let n = qs.len() / nq.max(1);
-    if qs.len() != n * nq || vs.len() != n * nv {
-        return Err(error(
-            Kind::Input,
-            format!(
-                "{} numbers of q and {} of v are not {n} configurations of nq {nq} and nv {nv}",
-                qs.len(),
-                vs.len()
-            ),
-        ));
-    }
-    let out = py.detach(|| {
+    let n = q.n;
+    let out = run(py, q.single, || {
         let mut data = kinetree::Data::new(m);
         (0..n)
             .map(|k| {
-                let (q, v) = (&qs[k * nq..(k + 1) * nq], &vs[k * nv..(k + 1) * nv]);
-                kinetree::dynamics::kinetic_energy(m, &mut data, q, v)
+                kinetree::dynamics::kinetic_energy(
+                    m,
+                    &mut data,
+                    &qs[k * nq..(k + 1) * nq],
+                    &vs[k * nv..(k + 1) * nv],
+                )
             })
             .collect::<Result<Vec<f64>, _>>()
-    });
-    Ok(array(
-        py,
-        out.map_err(|e| error(Kind::Input, e.to_string()))?,
-    ))
+    })
+    .map_err(|e| error(Kind::Input, e.to_string()))?;
+    if q.single {
+        return Ok(pyo3::types::PyFloat::new(py, out[0]).into_any());
+    }
+    shaped(py, out, &q, &[])
 }

@@ -10,7 +10,7 @@ use kinetree::spatial::Pose;
 use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 
-use crate::arrays::{array, slice};
+use crate::arrays::slice;
 use crate::errors::{error, Kind};
 use crate::model::PyModel;
 
@@ -181,7 +181,7 @@ pub fn solve_ik<'py>(
         out.6.push(r.restarts);
     }
     Ok((
-        array(py, out.0).into_any(),
+        numpy::PyArray1::from_vec(py, out.0).into_any(),
         out.1,
         out.2,
         out.3,

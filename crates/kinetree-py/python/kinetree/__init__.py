@@ -44,7 +44,21 @@ from typing import Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _kinetree
-from ._kinetree import Clip, Model
+from ._kinetree import (
+    Clip,
+    Model,
+    aba,
+    center_of_mass,
+    crba,
+    forward_kinematics,
+    frame_jacobian,
+    frame_placement,
+    frame_placements,
+    gravity_torque,
+    kinetic_energy,
+    nonlinear_effects,
+    rnea,
+)
 from .errors import (
     ComputationError,
     InputError,
@@ -112,29 +126,21 @@ def _floats(x: ArrayLike, what: str) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-def _rows(x: ArrayLike, size: int, what: str, size_name: str) -> Tuple[np.ndarray, bool]:
-    """x as (N, size) rows, and whether it was one row."""
+def _rows(x: ArrayLike, size: int, what: str, size_name: str) -> np.ndarray:
+    """x as a contiguous float64 array of shape (size,) or (N, size), or an
+    InputError naming the sizes. (The native functions call this for any
+    argument that is not already such an array.)"""
     a = _floats(x, what)
     if a.ndim == 1:
         if a.shape[0] != size:
             raise InputError(f"{what} has {a.shape[0]} entries; model.{size_name} is {size}")
-        return a, True
+        return a
     if a.ndim == 2:
         if a.shape[1] != size:
             raise InputError(
                 f"{what} has shape {a.shape}; expected (N, {size}) (model.{size_name} is {size})")
-        return a.reshape(-1), False
+        return a
     raise InputError(f"{what} has shape {a.shape}; expected ({size},) or (N, {size})")
-
-
-def _same_batch(size: int, first: Tuple[np.ndarray, bool], *others: Tuple[str, int, Tuple[np.ndarray, bool]]) -> None:
-    rows, single = first
-    n = rows.shape[0] // max(size, 1)
-    for name, width, (o, one) in others:
-        m = o.shape[0] // max(width, 1)
-        if one != single or m != n:
-            raise InputError(
-                f"{name} has {'one' if one else m} row(s) where q has {'one' if single else n}: stack them alike")
 
 
 def _frame(model: Model, frame: Frame, what: str = "frame") -> int:
@@ -150,114 +156,6 @@ def _frame(model: Model, frame: Frame, what: str = "frame") -> int:
             return int(frame)
         raise NameNotFoundError(f"{what} {frame}: the model has frames 0..{model.nframes - 1}")
     raise InputError(f"{what}: expected a frame name or index, got {type(frame).__name__}")
-
-
-def _out(flat: np.ndarray, single: bool, shape: Tuple[int, ...]) -> np.ndarray:
-    return flat.reshape(shape) if single else flat.reshape((-1,) + shape)
-
-
-def frame_placement(model: Model, q: ArrayLike, frame: Frame) -> np.ndarray:
-    """The world pose of ``frame`` at ``q``: a (4, 4) matrix (``world_from_frame``)."""
-    rows, single = _rows(q, model.nq, "q", "nq")
-    if not single:
-        raise InputError(f"q has shape {np.shape(q)}; frame_placement takes one configuration "
-                         "(use frame_placements for (N, nq))")
-    return _kinetree.frame_placements(model, rows, [_frame(model, frame)], 0).reshape(4, 4)
-
-
-def frame_placements(model: Model, Q: ArrayLike, frame: Union[Frame, Sequence[Frame]],
-                     threads: Optional[int] = None) -> np.ndarray:
-    """World poses of ``frame`` for each row of ``Q`` (N, nq): (N, 4, 4).
-
-    With a list of frames: (N, len(frames), 4, 4).
-    """
-    rows, single = _rows(Q, model.nq, "Q", "nq")
-    many = isinstance(frame, (list, tuple))
-    frames = [_frame(model, f) for f in frame] if many else [_frame(model, frame)]
-    flat = _kinetree.frame_placements(model, rows, frames, _threads(threads))
-    shape = (len(frames), 4, 4) if many else (4, 4)
-    return _out(flat, single, shape)
-
-
-def forward_kinematics(model: Model, q: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
-    """Every frame's world pose at ``q``: (nframes, 4, 4), in ``model.frame_names`` order ((N, nframes, 4, 4) for (N, nq))."""
-    rows, single = _rows(q, model.nq, "q", "nq")
-    flat = _kinetree.forward_kinematics(model, rows, _threads(threads))
-    return _out(flat, single, (len(model.frame_names), 4, 4))
-
-
-def frame_jacobian(model: Model, q: ArrayLike, frame: Frame, reference: str = "local_world_aligned",
-                   threads: Optional[int] = None) -> np.ndarray:
-    """The Jacobian of ``frame`` at ``q``: (6, nv), rows ``[vx, vy, vz, wx, wy, wz]``.
-
-    ``reference``: ``"local_world_aligned"`` (velocity of the frame's origin,
-    world axes), ``"world"`` (spatial velocity at the world origin) or
-    ``"local"`` (frame axes). (N, 6, nv) for (N, nq).
-    """
-    rows, single = _rows(q, model.nq, "q", "nq")
-    if not isinstance(reference, str):
-        raise InputError(f"reference: expected a string, got {type(reference).__name__}")
-    flat = _kinetree.frame_jacobians(model, rows, _frame(model, frame),
-                                     reference, _threads(threads))
-    return _out(flat, single, (6, model.nv))
-
-
-def rnea(model: Model, q: ArrayLike, v: ArrayLike, a: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
-    """Inverse dynamics τ = M(q)·a + C(q, v)·v + g(q) (gravity and rotor inertias included): (nv,) or (N, nv)."""
-    qr = _rows(q, model.nq, "q", "nq")
-    vr, ar = _rows(v, model.nv, "v", "nv"), _rows(a, model.nv, "a", "nv")
-    _same_batch(model.nq, qr, ("v", model.nv, vr), ("a", model.nv, ar))
-    flat = _kinetree.rnea(model, qr[0], vr[0], ar[0], _threads(threads))
-    return _out(flat, qr[1], (model.nv,))
-
-
-def gravity_torque(model: Model, q: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
-    """The torques that hold ``q`` still against gravity, g(q): (nv,) or (N, nv)."""
-    qr = _rows(q, model.nq, "q", "nq")
-    flat = _kinetree.gravity_torques(model, qr[0], _threads(threads))
-    return _out(flat, qr[1], (model.nv,))
-
-
-def nonlinear_effects(model: Model, q: ArrayLike, v: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
-    """Coriolis, centrifugal and gravity torques C(q, v)·v + g(q): (nv,) or (N, nv)."""
-    qr, vr = _rows(q, model.nq, "q", "nq"), _rows(v, model.nv, "v", "nv")
-    _same_batch(model.nq, qr, ("v", model.nv, vr))
-    flat = _kinetree.nonlinear_effects(model, qr[0], vr[0], _threads(threads))
-    return _out(flat, qr[1], (model.nv,))
-
-
-def aba(model: Model, q: ArrayLike, v: ArrayLike, tau: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
-    """Forward dynamics: the accelerations ``a`` that ``tau`` produces at (q, v): (nv,) or (N, nv).
-
-    Raises ``ComputationError`` where a joint's articulated inertia is singular (a massless chain).
-    """
-    qr = _rows(q, model.nq, "q", "nq")
-    vr, tr = _rows(v, model.nv, "v", "nv"), _rows(tau, model.nv, "tau", "nv")
-    _same_batch(model.nq, qr, ("v", model.nv, vr), ("tau", model.nv, tr))
-    flat = _kinetree.aba(model, qr[0], vr[0], tr[0], _threads(threads))
-    return _out(flat, qr[1], (model.nv,))
-
-
-def crba(model: Model, q: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
-    """The joint-space mass matrix M(q), both triangles: (nv, nv) or (N, nv, nv)."""
-    qr = _rows(q, model.nq, "q", "nq")
-    flat = _kinetree.crba(model, qr[0], _threads(threads))
-    return _out(flat, qr[1], (model.nv, model.nv))
-
-
-def center_of_mass(model: Model, q: ArrayLike, threads: Optional[int] = None) -> np.ndarray:
-    """The whole model's centre of mass (m, world frame): (3,) or (N, 3)."""
-    qr = _rows(q, model.nq, "q", "nq")
-    flat = _kinetree.centers_of_mass(model, qr[0], _threads(threads))
-    return _out(flat, qr[1], (3,))
-
-
-def kinetic_energy(model: Model, q: ArrayLike, v: ArrayLike) -> Union[float, np.ndarray]:
-    """Kinetic energy ½ vᵀ M(q) v (J): a float, or (N,) for stacked inputs."""
-    qr, vr = _rows(q, model.nq, "q", "nq"), _rows(v, model.nv, "v", "nv")
-    _same_batch(model.nq, qr, ("v", model.nv, vr))
-    flat = _kinetree.kinetic_energies(model, qr[0], vr[0])
-    return float(flat[0]) if qr[1] else flat
 
 
 @dataclass(frozen=True)
@@ -338,8 +236,9 @@ def ik(model: Model, frame: Frame, target: ArrayLike, seed: Optional[ArrayLike] 
     if seed is None:
         seeds = np.tile(model.default_seed(), (n, 1))
     else:
-        rows, one = _rows(seed, model.nq, "seed", "nq")
-        rows = rows.reshape(-1, model.nq)
+        given = _rows(seed, model.nq, "seed", "nq")
+        one = given.ndim == 1
+        rows = given.reshape(-1, model.nq)
         if one:
             seeds = np.tile(rows, (n, 1))
         elif rows.shape[0] != n:

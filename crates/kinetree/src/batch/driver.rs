@@ -11,6 +11,9 @@
 // AVX2 context (see driver.rs), and closures are where inlining stops.
 #![allow(clippy::needless_range_loop)]
 
+use std::any::{Any, TypeId};
+use std::cell::RefCell;
+
 use super::lanes::{Lane, Lanes};
 use super::{BatchOptions, SimdPath};
 
@@ -28,12 +31,15 @@ pub(crate) struct Stopped {
 pub(crate) trait Kernel: Sync {
     /// What one configuration's answer is made of (poses, numbers).
     type Out: Copy + Send;
-    /// The lanes' workspace, made once per thread.
-    type Scratch<L: Lane>;
+    /// The lanes' workspace, made once per thread and kept for the next call.
+    type Scratch<L: Lane>: 'static;
     /// Outputs per configuration.
     fn stride(&self) -> usize;
     /// A workspace for lanes `L`.
     fn scratch<L: Lane>(&self) -> Self::Scratch<L>;
+    /// The sizes [`Kernel::scratch`] depends on: a kept workspace of the same
+    /// sizes is reused (kernels overwrite what they read in every block).
+    fn scratch_sizes(&self) -> [usize; 4];
     /// Configurations `first .. first + L::WIDTH` into `out` (their rows).
     fn block<L: Lane>(
         &self,
@@ -122,21 +128,68 @@ fn blocks<K: Kernel, W: Lane, T: Lane>(
 ) -> Result<(), Stopped> {
     let stride = kernel.stride();
     let full = count / W::WIDTH * W::WIDTH;
-    let mut scratch = kernel.scratch::<W>();
-    for (b, rows) in out[..full * stride]
-        .chunks_exact_mut(W::WIDTH * stride)
-        .enumerate()
-    {
-        kernel.block(&mut scratch, first + b * W::WIDTH, rows)?;
+    if full > 0 {
+        let mut scratch = take_scratch::<K, W>(kernel);
+        for (b, rows) in out[..full * stride]
+            .chunks_exact_mut(W::WIDTH * stride)
+            .enumerate()
+        {
+            kernel.block(&mut scratch, first + b * W::WIDTH, rows)?;
+        }
+        keep_scratch::<K, W>(kernel, scratch);
     }
     if full < count {
-        let mut tail = kernel.scratch::<T>();
+        let mut tail = take_scratch::<K, T>(kernel);
         for (b, row) in out[full * stride..].chunks_exact_mut(stride).enumerate() {
             kernel.block(&mut tail, first + full + b, row)?;
         }
+        keep_scratch::<K, T>(kernel, tail);
     }
     Ok(())
 }
+
+/// A kept workspace: its type, the sizes it was made for, the workspace.
+type Kept = (TypeId, [usize; 4], Box<dyn Any>);
+
+thread_local! {
+    /// Each thread's kept workspaces: by workspace type, with the sizes it
+    /// was made for. A call of one configuration then allocates nothing
+    /// (a Python user's single call was a third workspace allocation).
+    static KEPT: RefCell<Vec<Kept>> = const { RefCell::new(Vec::new()) };
+}
+
+/// This thread's kept workspace for `kernel` and lanes `L`, or a new one.
+/// (Taken out while in use: a kernel that stops early simply drops it.)
+fn take_scratch<K: Kernel, L: Lane>(kernel: &K) -> Box<K::Scratch<L>> {
+    let id = TypeId::of::<K::Scratch<L>>();
+    let sizes = kernel.scratch_sizes();
+    let kept = KEPT.with(|k| {
+        let mut k = k.borrow_mut();
+        let at = k.iter().position(|e| e.0 == id && e.1 == sizes)?;
+        Some(k.remove(at))
+    });
+    match kept.map(|(_, _, b)| b.downcast::<K::Scratch<L>>()) {
+        Some(Ok(scratch)) => scratch,
+        _ => Box::new(kernel.scratch::<L>()),
+    }
+}
+
+/// Keeps `scratch` for this thread's next call of the same kernel and lanes.
+fn keep_scratch<K: Kernel, L: Lane>(kernel: &K, scratch: Box<K::Scratch<L>>) {
+    let id = TypeId::of::<K::Scratch<L>>();
+    let sizes = kernel.scratch_sizes();
+    KEPT.with(|k| {
+        let mut k = k.borrow_mut();
+        // A few models and kernels at a time: the oldest goes first.
+        if k.len() >= KEPT_WORKSPACES {
+            k.remove(0);
+        }
+        k.push((id, sizes, scratch));
+    });
+}
+
+/// Workspaces a thread keeps (a few kilobytes each).
+const KEPT_WORKSPACES: usize = 16;
 
 /// Rows `first .. first + L::WIDTH` of a row-per-configuration matrix
 /// (`width` entries a row), transposed into lanes: `into[k]` holds entry `k`.

@@ -83,6 +83,10 @@ impl Kernel for Rnea<'_> {
     fn scratch<L: Lane>(&self) -> DynamicsScratch<L> {
         scratch(self.model, self.model.nv, false)
     }
+    fn scratch_sizes(&self) -> [usize; 4] {
+        let m = self.model;
+        [m.nq, m.nv, m.njoints(), 2 * (m.nv) + usize::from(false)]
+    }
     #[inline(always)]
     fn block<L: Lane>(
         &self,
@@ -163,6 +167,15 @@ impl Kernel for Crba<'_> {
     }
     fn scratch<L: Lane>(&self) -> DynamicsScratch<L> {
         scratch(self.model, self.model.nv * self.model.nv, false)
+    }
+    fn scratch_sizes(&self) -> [usize; 4] {
+        let m = self.model;
+        [
+            m.nq,
+            m.nv,
+            m.njoints(),
+            2 * (m.nv * m.nv) + usize::from(false),
+        ]
     }
     #[inline(always)]
     fn block<L: Lane>(
@@ -245,6 +258,10 @@ impl Kernel for Aba<'_> {
     }
     fn scratch<L: Lane>(&self) -> DynamicsScratch<L> {
         scratch(self.model, self.model.nv, true)
+    }
+    fn scratch_sizes(&self) -> [usize; 4] {
+        let m = self.model;
+        [m.nq, m.nv, m.njoints(), 2 * (m.nv) + usize::from(true)]
     }
     #[inline(always)]
     fn block<L: Lane>(

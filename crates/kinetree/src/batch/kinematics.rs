@@ -92,6 +92,9 @@ impl Kernel for Placements<'_> {
     fn scratch<L: Lane>(&self) -> PlacementScratch<L> {
         placement_scratch(self.model)
     }
+    fn scratch_sizes(&self) -> [usize; 4] {
+        [self.model.nq, self.model.njoints(), 0, 0]
+    }
     #[inline(always)]
     fn block<L: Lane>(
         &self,
@@ -140,6 +143,9 @@ impl Kernel for FrameJacobians<'_> {
     }
     fn scratch<L: Lane>(&self) -> PlacementScratch<L> {
         placement_scratch(self.model)
+    }
+    fn scratch_sizes(&self) -> [usize; 4] {
+        [self.model.nq, self.model.njoints(), 0, 0]
     }
     #[inline(always)]
     fn block<L: Lane>(
@@ -200,6 +206,9 @@ impl Kernel for CentersOfMass<'_> {
     }
     fn scratch<L: Lane>(&self) -> PlacementScratch<L> {
         placement_scratch(self.model)
+    }
+    fn scratch_sizes(&self) -> [usize; 4] {
+        [self.model.nq, self.model.njoints(), 0, 0]
     }
     #[inline(always)]
     fn block<L: Lane>(

@@ -20,6 +20,7 @@ use crate::math::Real;
 /// A number in `WIDTH` lanes: the arithmetic the kernels need.
 pub(crate) trait Lane:
     Copy
+    + 'static
     + Add<Output = Self>
     + Sub<Output = Self>
     + Mul<Output = Self>

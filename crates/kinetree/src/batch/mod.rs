@@ -21,8 +21,10 @@
 //! per thread are split into contiguous chunks, one per thread; each
 //! configuration's answer is the same for every thread count.
 //!
-//! The batch functions allocate their lanes' workspace once per call and
-//! thread (a few kilobytes), not per configuration.
+//! Each thread keeps its lanes' workspaces (a few kilobytes each, the last
+//! 16 kinds and sizes) between calls: a call on a model of sizes it has seen
+//! allocates nothing but its answer, and a call of one configuration costs
+//! about what the scalar algorithm does.
 
 mod algebra;
 mod driver;
