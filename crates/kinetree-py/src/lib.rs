@@ -3,13 +3,16 @@
 //! contiguous float64 argument is borrowed as it is; others are converted by
 //! the Python half's `_rows`), IK and clips. Stacks run without the GIL.
 
+mod analysis;
 mod arrays;
 mod call;
 mod clip;
 mod compute;
 mod errors;
+mod export;
 mod ik;
 mod model;
+mod simulate;
 
 use pyo3::prelude::*;
 
@@ -31,6 +34,10 @@ fn _kinetree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compute::crba, m)?)?;
     m.add_function(wrap_pyfunction!(compute::kinetic_energy, m)?)?;
     m.add_function(wrap_pyfunction!(ik::solve_ik, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::manipulability, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::workspace, m)?)?;
+    m.add_function(wrap_pyfunction!(export::save_motion, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

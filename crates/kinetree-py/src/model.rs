@@ -24,6 +24,17 @@ pub struct PyModel {
     spec: String,
     floating_base: bool,
     warnings: Vec<String>,
+    /// Collision shapes and obstacles the file states (URDF, MJCF), for `simulate`.
+    pub scene: Scene,
+}
+
+/// What a file states besides the tree: shapes on its links, static
+/// obstacles, and which way is up (BVH and glTF are y-up, the rest z-up).
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    pub geometry: kinetree::collision::Geometry,
+    pub obstacles: Vec<kinetree::collision::Obstacle>,
+    pub y_up: bool,
 }
 
 impl PyModel {
@@ -34,6 +45,10 @@ impl PyModel {
             spec,
             floating_base: false,
             warnings,
+            scene: Scene {
+                y_up: true,
+                ..Scene::default()
+            },
         }
     }
 }
@@ -70,7 +85,7 @@ pub fn parse_error(spec: &str, e: impl std::fmt::Display) -> PyErr {
 }
 
 /// The model a file or built-in name states, and the readers' warnings.
-fn read_model(spec: &str, floating_base: bool) -> PyResult<(kinetree::Model, Vec<String>)> {
+fn read_model(spec: &str, floating_base: bool) -> PyResult<(kinetree::Model, Vec<String>, Scene)> {
     let warnings =
         |w: &[kinetree_formats::Warning]| w.iter().map(|w| format!("{spec}: {w}")).collect();
     if let Some(name) = spec.strip_prefix("builtin:") {
@@ -91,7 +106,7 @@ fn read_model(spec: &str, floating_base: bool) -> PyResult<(kinetree::Model, Vec
             b = b.floating_base();
         }
         let model = b.build().map_err(|e| parse_error(spec, e))?;
-        return Ok((model, Vec::new()));
+        return Ok((model, Vec::new(), Scene::default()));
     }
     let ext = Path::new(spec)
         .extension()
@@ -111,7 +126,7 @@ fn read_model(spec: &str, floating_base: bool) -> PyResult<(kinetree::Model, Vec
             }
             let loaded = parse_bvh(&read_text(spec)?).map_err(|e| parse_error(spec, e))?;
             let skeleton = loaded.bvh.skeleton(1.0).map_err(|e| parse_error(spec, e))?;
-            Ok((skeleton.model, warnings(&loaded.warnings)))
+            Ok((skeleton.model, warnings(&loaded.warnings), Scene { y_up: true, ..Scene::default() }))
         }
         "gltf" | "glb" => {
             if floating_base {
@@ -124,7 +139,7 @@ fn read_model(spec: &str, floating_base: bool) -> PyResult<(kinetree::Model, Vec
             let loaded = parse_gltf(&bytes, &beside).map_err(|e| parse_error(spec, e))?;
             let mut w = loaded.warnings;
             let skeleton = loaded.gltf.skeleton(&mut w).map_err(|e| parse_error(spec, e))?;
-            Ok((skeleton.model, warnings(&w)))
+            Ok((skeleton.model, warnings(&w), Scene { y_up: true, ..Scene::default() }))
         }
         "urdf" | "xml" | "mjcf" => {
             let text = read_text(spec)?;
@@ -139,10 +154,12 @@ fn read_model(spec: &str, floating_base: bool) -> PyResult<(kinetree::Model, Vec
                     std::fs::read_to_string(dir.join(name)).map_err(|e| format!("{}: {e}", dir.join(name).display()))
                 };
                 let loaded = parse_mjcf(&text, &read).map_err(|e| parse_error(spec, e))?;
-                return Ok((loaded.model, warnings(&loaded.warnings)));
+                let w = warnings(&loaded.warnings);
+                return Ok((loaded.model, w, scene_of(loaded.geometry, loaded.obstacles)));
             }
             let loaded = parse_urdf(&text, &UrdfOptions { floating_base }).map_err(|e| parse_error(spec, e))?;
-            Ok((loaded.model, warnings(&loaded.warnings)))
+            let w = warnings(&loaded.warnings);
+            Ok((loaded.model, w, scene_of(loaded.geometry, loaded.obstacles)))
         }
         other => Err(error(
             Kind::Input,
@@ -180,6 +197,18 @@ fn json_of_dict(
     serde_json::from_str(&text).map_err(|e| error(Kind::Input, format!("{what}: {e}")))
 }
 
+/// A robot file's shapes and obstacles (z-up).
+fn scene_of(
+    geometry: kinetree::collision::Geometry,
+    obstacles: Vec<kinetree::collision::Obstacle>,
+) -> Scene {
+    Scene {
+        geometry,
+        obstacles,
+        y_up: false,
+    }
+}
+
 /// Reads a model (see `kinetree.load`).
 #[pyfunction]
 #[pyo3(signature = (path, floating_base = false))]
@@ -190,12 +219,13 @@ pub fn load_model(path: &str, floating_base: bool) -> PyResult<PyModel> {
         // Absolute, so that a pickled model loads in a worker with another folder.
         std::path::absolute(path).map_or_else(|_| path.to_string(), |p| p.display().to_string())
     };
-    let (model, warnings) = read_model(&spec, floating_base)?;
+    let (model, warnings, scene) = read_model(&spec, floating_base)?;
     Ok(PyModel {
         inner: Arc::new(model),
         spec,
         floating_base,
         warnings,
+        scene,
     })
 }
 

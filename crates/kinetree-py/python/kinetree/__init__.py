@@ -56,8 +56,12 @@ from ._kinetree import (
     frame_placements,
     gravity_torque,
     kinetic_energy,
+    manipulability,
     nonlinear_effects,
     rnea,
+    save_motion,
+    simulate,
+    workspace,
 )
 from .errors import (
     ComputationError,
@@ -73,6 +77,7 @@ __all__ = [
     "Model", "Clip", "load", "load_clip", "frame_placement", "frame_placements", "forward_kinematics",
     "frame_jacobian", "rnea", "aba", "crba", "gravity_torque", "nonlinear_effects",
     "center_of_mass", "kinetic_energy", "ik", "IkResult", "IkResults",
+    "manipulability", "workspace", "save_motion", "simulate",
     "KinetreeError", "InputError", "ParseError", "ModelFileNotFoundError",
     "NameNotFoundError", "ComputationError",
 ]
