@@ -13,9 +13,6 @@ use crate::call::{frame, rows};
 use crate::errors::{error, Kind};
 use crate::model::PyModel;
 
-/// manipulability(model, q, frame, rows="all")
-/// --
-///
 /// How well `frame` can move at `q`: a dict of Yoshikawa's `manipulability`
 /// √det(J Jᵀ), the `condition_number`, `min_singular_value`, the
 /// `singular_values` (largest first) and the `weakest_direction` (unit,
@@ -65,9 +62,6 @@ pub fn manipulability<'py>(
     Ok(out)
 }
 
-/// workspace(model, frame, samples=100000, seed=1, voxel=None, base=None, precision=0.01, max_samples=64000000, keep_points=False, threads=None)
-/// --
-///
 /// Where `frame` can be: random configurations within the limits (the
 /// same for a seed, whatever the thread count), the frame's positions
 /// binned in voxels of `voxel` m (default 1 % of the reach bound), in the

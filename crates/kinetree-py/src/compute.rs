@@ -48,9 +48,6 @@ fn v_rows<'py>(model: &Model, v: &Arg<'py>, what: &str) -> PyResult<Rows<'py>> {
     rows(v, model.nv(), what, "nv")
 }
 
-/// frame_placement(model, q, frame)
-/// --
-///
 /// The world pose of `frame` (name or index) at `q`: a (4, 4) matrix,
 /// `world_from_frame` (rotation upper-left, translation in the last column).
 #[pyfunction]
@@ -91,9 +88,6 @@ fn placements<'py>(
     shaped(py, out.map_err(batch_error)?, q, tail)
 }
 
-/// frame_placements(model, Q, frame, threads=None)
-/// --
-///
 /// World poses of `frame` for each row of `Q` (N, nq): (N, 4, 4). With a
 /// list of frames, (N, len(frames), 4, 4). A single `q` gives (4, 4).
 #[pyfunction]
@@ -111,9 +105,6 @@ pub fn frame_placements<'py>(
     placements(py, m, &q, &frame, threads)
 }
 
-/// forward_kinematics(model, q, threads=None)
-/// --
-///
 /// Every frame's world pose at `q`: (nframes, 4, 4) in `model.frame_names`
 /// order; (N, nframes, 4, 4) for (N, nq).
 #[pyfunction]
@@ -137,9 +128,6 @@ pub fn forward_kinematics<'py>(
     shaped(py, out.map_err(batch_error)?, &q, &[nf, 4, 4])
 }
 
-/// frame_jacobian(model, q, frame, reference="local_world_aligned", threads=None)
-/// --
-///
 /// The Jacobian of `frame` at `q`: (6, nv), rows [vx, vy, vz, wx, wy, wz].
 /// `reference`: "local_world_aligned" (velocity of the frame's origin, world
 /// axes), "world" (spatial velocity at the world origin) or "local" (frame
@@ -181,9 +169,6 @@ pub fn frame_jacobian<'py>(
     shaped(py, out.map_err(batch_error)?, &q, &[6, nv])
 }
 
-/// center_of_mass(model, q, threads=None)
-/// --
-///
 /// The whole model's centre of mass (m, world frame): (3,) or (N, 3).
 #[pyfunction]
 #[pyo3(signature = (model, q, threads = None))]
@@ -257,9 +242,6 @@ fn torques<'py>(
     shaped(py, out.map_err(batch_error)?, &q, &[nv])
 }
 
-/// rnea(model, q, v, a, threads=None)
-/// --
-///
 /// Inverse dynamics τ = M(q)·a + C(q, v)·v + g(q), gravity and rotor
 /// inertias included: (nv,) or (N, nv).
 #[pyfunction]
@@ -275,9 +257,6 @@ pub fn rnea<'py>(
     torques(py, model, [Some(q), Some(v), Some(a)], Terms::Full, threads)
 }
 
-/// gravity_torque(model, q, threads=None)
-/// --
-///
 /// The torques that hold `q` still against gravity, g(q): (nv,) or (N, nv).
 #[pyfunction]
 #[pyo3(signature = (model, q, threads = None))]
@@ -290,9 +269,6 @@ pub fn gravity_torque<'py>(
     torques(py, model, [Some(q), None, None], Terms::Gravity, threads)
 }
 
-/// nonlinear_effects(model, q, v, threads=None)
-/// --
-///
 /// Coriolis, centrifugal and gravity torques C(q, v)·v + g(q): (nv,) or (N, nv).
 #[pyfunction]
 #[pyo3(signature = (model, q, v, threads = None))]
@@ -312,9 +288,6 @@ pub fn nonlinear_effects<'py>(
     )
 }
 
-/// aba(model, q, v, tau, threads=None)
-/// --
-///
 /// Forward dynamics: the accelerations that `tau` produces at (q, v): (nv,)
 /// or (N, nv). Raises ComputationError where a joint's articulated inertia is
 /// singular (a massless chain).
@@ -343,9 +316,6 @@ pub fn aba<'py>(
     shaped(py, out.map_err(batch_error)?, &q, &[nv])
 }
 
-/// crba(model, q, threads=None)
-/// --
-///
 /// The joint-space mass matrix M(q), both triangles: (nv, nv) or (N, nv, nv).
 #[pyfunction]
 #[pyo3(signature = (model, q, threads = None))]
@@ -368,9 +338,6 @@ pub fn crba<'py>(
     shaped(py, out.map_err(batch_error)?, &q, &[nv, nv])
 }
 
-/// kinetic_energy(model, q, v)
-/// --
-///
 /// Kinetic energy ½ vᵀ M(q) v (J): a float, or (N,) for stacked inputs.
 #[pyfunction]
 pub fn kinetic_energy<'py>(

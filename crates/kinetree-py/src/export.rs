@@ -10,9 +10,6 @@ use crate::call::rows;
 use crate::errors::{error, Kind};
 use crate::model::PyModel;
 
-/// save_motion(model, q, path, fps=30.0, scale=1.0)
-/// --
-///
 /// Writes the configurations `q` (N, nq), one frame each at `fps`, as a
 /// `.bvh` file (every moving joint a BVH joint; lengths × `scale`, e.g. 100
 /// for centimetres) or a `.glb` (the model's links as animated nodes).

@@ -28,9 +28,6 @@ const DEFAULT_JOINT_DAMPING: f64 = 0.05;
 /// Longest simulation in steps (a guard against a mistyped duration).
 const MAX_STEPS: f64 = 1e8;
 
-/// simulate(model, q0=None, v0=None, duration=1.0, dt=0.001, controller="passive", target=None, omega=10.0, kp=None, kd=None, contacts=False, ground=True, friction=None, restitution=None, every=1)
-/// --
-///
 /// Steps the model from (q0, v0) (default: neutral, at rest) for
 /// `duration` s at `dt`. `controller`: "passive", "gravity_compensation" or
 /// "pd" (τ = kp (target ⊖ q) − kd v + g(q), `target` default q0; gains
@@ -165,12 +162,14 @@ pub fn simulate<'py>(
             };
             &mut pd
         }
-        other => return Err(error(
-            Kind::Input,
-            format!(
+        other => {
+            return Err(error(
+                Kind::Input,
+                format!(
                 "controller {other:?}: expected \"passive\", \"gravity_compensation\" or \"pd\""
             ),
-        )),
+            ))
+        }
     };
     let options = if contacts {
         SimulationOptions::semi_implicit_euler(dt)

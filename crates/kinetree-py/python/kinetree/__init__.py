@@ -32,6 +32,15 @@ Conventions (the same as the Rust library and the command line):
   one-at-a-time call bit for bit.
 - Errors are :class:`kinetree.KinetreeError`; bad arguments are also
   ``ValueError``, missing files ``FileNotFoundError`` (see kinetree.errors).
+
+Functions: ``load``, ``load_clip`` (BVH and glTF motion: ``clip.sample(times)``),
+``frame_placement(s)``, ``forward_kinematics``, ``frame_jacobian``,
+``center_of_mass``, ``rnea``, ``aba``, ``crba``, ``gravity_torque``,
+``nonlinear_effects``, ``kinetic_energy``, ``ik``, ``manipulability``,
+``workspace``, ``simulate``, ``save_motion`` (BVH or glb); ``kinetree.dask``
+maps batches, IK and clip files over a Dask cluster. Pinocchio users find
+the same names (``rnea``, ``aba``, ``crba``, ``nonLinearEffects`` as
+``nonlinear_effects``, ``computeFrameJacobian`` as ``frame_jacobian``).
 """
 
 from __future__ import annotations
