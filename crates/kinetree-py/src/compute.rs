@@ -3,7 +3,7 @@
 //! a stack), without the GIL for stacks. These are the package's functions
 //! as users call them; their docstrings are these comments.
 
-use kinetree::batch;
+use kinetree::batch::{self, BatchError, BatchOptions};
 use kinetree::kinematics::Reference;
 use kinetree::spatial::Pose;
 use kinetree::Model;
@@ -38,6 +38,23 @@ fn run<T: Send>(py: Python<'_>, single: bool, f: impl FnOnce() -> T + Send) -> T
     } else {
         py.detach(f)
     }
+}
+
+/// A function of the configurations alone: `compute(qs, n, options)` on
+/// the rows of `q`, its numbers shaped `tail` per configuration.
+fn of_q<'py>(
+    py: Python<'py>,
+    model: &Model,
+    q: &Arg<'py>,
+    threads: Option<Arg<'py>>,
+    tail: &[usize],
+    compute: impl FnOnce(&[f64], usize, &BatchOptions) -> Result<Vec<f64>, BatchError> + Send,
+) -> Answer<'py> {
+    let options = batch_options(self::threads(threads.as_ref())?);
+    let q = q_rows(model, q)?;
+    let (qs, n) = (q.values(), q.n);
+    let out = run(py, q.single, || compute(qs, n, &options));
+    shaped(py, out.map_err(batch_error)?, &q, tail)
 }
 
 fn q_rows<'py>(model: &Model, q: &Arg<'py>) -> PyResult<Rows<'py>> {
@@ -116,16 +133,11 @@ pub fn forward_kinematics<'py>(
     threads: Option<Arg<'py>>,
 ) -> Answer<'py> {
     let m = &model.inner;
-    let options = batch_options(self::threads(threads.as_ref())?);
-    let q = q_rows(m, &q)?;
-    let qs = q.values();
     let nf = m.frames().len();
-    let n = q.n;
-    let out = run(py, q.single, || {
+    of_q(py, m, &q, threads, &[nf, 4, 4], |qs, n, options| {
         let mut poses = vec![Pose::IDENTITY; n * nf];
-        batch::frames_forward_kinematics(m, qs, &mut poses, &options).map(|()| matrices(&poses))
-    });
-    shaped(py, out.map_err(batch_error)?, &q, &[nf, 4, 4])
+        batch::frames_forward_kinematics(m, qs, &mut poses, options).map(|()| matrices(&poses))
+    })
 }
 
 /// The Jacobian of `frame` at `q`: (6, nv), rows [vx, vy, vz, wx, wy, wz].
@@ -157,16 +169,11 @@ pub fn frame_jacobian<'py>(
             ))
         }
     };
-    let options = batch_options(self::threads(threads.as_ref())?);
-    let q = q_rows(m, &q)?;
-    let qs = q.values();
     let nv = m.nv();
-    let n = q.n;
-    let out = run(py, q.single, || {
+    of_q(py, m, &q, threads, &[6, nv], |qs, n, options| {
         let mut j = vec![0.0; n * 6 * nv];
-        batch::frame_jacobians(m, qs, f, reference, &mut j, &options).map(|()| j)
-    });
-    shaped(py, out.map_err(batch_error)?, &q, &[6, nv])
+        batch::frame_jacobians(m, qs, f, reference, &mut j, options).map(|()| j)
+    })
 }
 
 /// The whole model's centre of mass (m, world frame): (3,) or (N, 3).
@@ -179,16 +186,11 @@ pub fn center_of_mass<'py>(
     threads: Option<Arg<'py>>,
 ) -> Answer<'py> {
     let m = &model.inner;
-    let options = batch_options(self::threads(threads.as_ref())?);
-    let q = q_rows(m, &q)?;
-    let qs = q.values();
-    let n = q.n;
-    let out = run(py, q.single, || {
+    of_q(py, m, &q, threads, &[3], |qs, n, options| {
         let mut c = vec![kinetree::math::Vec3::ZERO; n];
-        batch::centers_of_mass(m, qs, &mut c, &options)
+        batch::centers_of_mass(m, qs, &mut c, options)
             .map(|()| c.iter().flat_map(|p| p.0).collect::<Vec<f64>>())
-    });
-    shaped(py, out.map_err(batch_error)?, &q, &[3])
+    })
 }
 
 /// Which inverse-dynamics terms a call asks for.
@@ -326,16 +328,11 @@ pub fn crba<'py>(
     threads: Option<Arg<'py>>,
 ) -> Answer<'py> {
     let m = &model.inner;
-    let options = batch_options(self::threads(threads.as_ref())?);
-    let q = q_rows(m, &q)?;
-    let qs = q.values();
     let nv = m.nv();
-    let n = q.n;
-    let out = run(py, q.single, || {
+    of_q(py, m, &q, threads, &[nv, nv], |qs, n, options| {
         let mut mass = vec![0.0; n * nv * nv];
-        batch::crba(m, qs, &mut mass, &options).map(|()| mass)
-    });
-    shaped(py, out.map_err(batch_error)?, &q, &[nv, nv])
+        batch::crba(m, qs, &mut mass, options).map(|()| mass)
+    })
 }
 
 /// Kinetic energy ½ vᵀ M(q) v (J): a float, or (N,) for stacked inputs.
