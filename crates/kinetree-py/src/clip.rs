@@ -208,6 +208,7 @@ impl PyClip {
         let model = self.model.get().inner.clone();
         let nq = model.nq();
         let wrap = if looped { Wrap::Loop } else { Wrap::Clamp };
+        let neutral = kinetree::model::configuration::neutral(&model);
         let out = py.detach(|| {
             let mut out = vec![0.0; times.len() * nq];
             for (t, q) in times.iter().zip(out.chunks_exact_mut(nq.max(1))) {
@@ -221,7 +222,7 @@ impl PyClip {
                             Wrap::Loop if self.duration > 0.0 => t.rem_euclid(self.duration),
                             _ => t.clamp(0.0, self.duration),
                         };
-                        q.copy_from_slice(&kinetree::model::configuration::neutral(&model));
+                        q.copy_from_slice(&neutral);
                         gltf.q_at(skel, Some(*animation), t, q);
                     }
                 }

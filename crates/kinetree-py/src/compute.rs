@@ -5,6 +5,7 @@
 
 use kinetree::batch::{self, BatchError, BatchOptions};
 use kinetree::kinematics::Reference;
+use kinetree::math::affine;
 use kinetree::spatial::Pose;
 use kinetree::Model;
 use pyo3::prelude::*;
@@ -19,15 +20,11 @@ type Arg<'py> = Bound<'py, PyAny>;
 
 /// Poses as row-major 4×4 matrices.
 fn matrices(poses: &[Pose]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(16 * poses.len());
-    for p in poses {
-        for r in 0..3 {
-            out.extend_from_slice(&p.rotation.0[r]);
-            out.push(p.translation.0[r]);
-        }
-        out.extend_from_slice(&[0.0, 0.0, 0.0, 1.0]);
-    }
-    out
+    poses
+        .iter()
+        .flat_map(|p| affine(&p.rotation, p.translation))
+        .flatten()
+        .collect()
 }
 
 /// Runs `f` without the GIL for a stack, with it for one row (releasing

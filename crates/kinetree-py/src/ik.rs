@@ -11,6 +11,7 @@ use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 
 use crate::arrays::slice;
+use crate::call;
 use crate::errors::{error, Kind};
 use crate::model::PyModel;
 
@@ -65,33 +66,33 @@ impl Problem<'_> {
 }
 
 /// Solves `frame` onto each target (N × 16 pose rows or N × 3 positions)
-/// from each seed (N × nq), on `threads` threads (0: every core).
+/// from each seed (N × nq), on `threads` threads (None: every core);
+/// `frame` and `base` by name or index.
 #[pyfunction]
 #[pyo3(signature = (model, frame, targets, per_target, seeds, base, tolerance, max_time_ms, solver, position_only, max_restarts, threads))]
 #[allow(clippy::too_many_arguments)]
 pub fn solve_ik<'py>(
     py: Python<'py>,
     model: &PyModel,
-    frame: usize,
+    frame: Bound<'py, PyAny>,
     targets: PyReadonlyArray1<'py, f64>,
     per_target: usize,
     seeds: PyReadonlyArray1<'py, f64>,
-    base: Option<usize>,
+    base: Option<Bound<'py, PyAny>>,
     tolerance: f64,
     max_time_ms: f64,
     solver: &str,
     position_only: bool,
     max_restarts: Option<usize>,
-    threads: usize,
+    threads: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Reports<Bound<'py, PyAny>>> {
     let m = &model.inner;
-    let nframes = m.frames().len();
-    if frame >= nframes || base.is_some_and(|b| b >= nframes) {
-        return Err(error(
-            Kind::Name,
-            format!("no such frame: the model has {nframes}"),
-        ));
-    }
+    let frame = call::frame(m, &frame, "frame")?;
+    let base = base
+        .filter(|b| !b.is_none())
+        .map(|b| call::frame(m, &b, "base"))
+        .transpose()?;
+    let threads = call::threads(threads.as_ref())?;
     let solver = Solver::from_name(solver).ok_or_else(|| {
         error(
             Kind::Input,

@@ -45,10 +45,8 @@ the same names (``rnea``, ``aba``, ``crba``, ``nonLinearEffects`` as
 
 from __future__ import annotations
 
-import difflib
-import json
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence, Tuple, Union
+from typing import List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -121,14 +119,6 @@ def load_clip(path: str, animation: Union[int, str, None] = None) -> Clip:
     return _kinetree.load_clip(str(path), animation)
 
 
-def _threads(threads: Optional[int]) -> int:
-    if threads is None:
-        return 0
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-        raise InputError(f"threads={threads!r}: expected a positive whole number (or None for every core)")
-    return int(threads)
-
-
 def _floats(x: ArrayLike, what: str) -> np.ndarray:
     """x as a contiguous float64 array; ints, booleans and float32 are converted, other dtypes refused.
     (Finiteness is checked by the native half, which names the entry.)"""
@@ -155,21 +145,6 @@ def _rows(x: ArrayLike, size: int, what: str, size_name: str) -> np.ndarray:
                 f"{what} has shape {a.shape}; expected (N, {size}) (model.{size_name} is {size})")
         return a
     raise InputError(f"{what} has shape {a.shape}; expected ({size},) or (N, {size})")
-
-
-def _frame(model: Model, frame: Frame, what: str = "frame") -> int:
-    if isinstance(frame, str):
-        index = model.frame_id(frame)
-        if index is not None:
-            return index
-        near = difflib.get_close_matches(frame, model.frame_names, n=1)
-        hint = f"; did you mean {near[0]!r}?" if near else ""
-        raise NameNotFoundError(f"{what} {frame!r} is not in the model{hint}")
-    if isinstance(frame, (int, np.integer)) and not isinstance(frame, bool):
-        if 0 <= frame < model.nframes:
-            return int(frame)
-        raise NameNotFoundError(f"{what} {frame}: the model has frames 0..{model.nframes - 1}")
-    raise InputError(f"{what}: expected a frame name or index, got {type(frame).__name__}")
 
 
 @dataclass(frozen=True)
@@ -270,11 +245,10 @@ def ik(model: Model, frame: Frame, target: ArrayLike, seed: Optional[ArrayLike] 
             raise InputError(f"{name}={x!r}: expected a positive finite number")
     if max_restarts is not None and (not isinstance(max_restarts, (int, np.integer)) or max_restarts < 0):
         raise InputError(f"max_restarts={max_restarts!r}: expected a whole number ≥ 0")
-    base_index = None if base is None else _frame(model, base, "base")
     q, converged, status, pos, rot, iters, restarts = _kinetree.solve_ik(
-        model, _frame(model, frame), flat, per, np.ascontiguousarray(seeds).reshape(-1), base_index,
+        model, frame, flat, per, np.ascontiguousarray(seeds).reshape(-1), base,
         float(tolerance), float(max_time_ms), str(solver), bool(position_only),
-        None if max_restarts is None else int(max_restarts), _threads(threads))
+        None if max_restarts is None else int(max_restarts), threads)
     results = IkResults(q.reshape(n, model.nq), np.array(converged, dtype=bool), status,
                         np.array(pos), np.array(rot), np.array(iters), np.array(restarts))
     return results[0] if single else results

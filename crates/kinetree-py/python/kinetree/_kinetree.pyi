@@ -60,9 +60,9 @@ def simulate(model: Model, q0: Optional[ArrayLike] = None, v0: Optional[ArrayLik
              kp: Optional[float] = None, kd: Optional[float] = None, contacts: bool = False, ground: bool = True, friction: Optional[float] = None,
              restitution: Optional[float] = None, every: int = 1) -> Dict[str, Any]: ...
 def solve_ik(
-    model: Model, frame: int, targets: F64, per_target: int, seeds: F64, base: Optional[int],
+    model: Model, frame: Frame, targets: F64, per_target: int, seeds: F64, base: Optional[Frame],
     tolerance: float, max_time_ms: float, solver: str, position_only: bool,
-    max_restarts: Optional[int], threads: int,
+    max_restarts: Optional[int], threads: Threads,
 ) -> Tuple[F64, List[bool], List[str], List[float], List[float], List[int], List[int]]: ...
 
 class Clip:
