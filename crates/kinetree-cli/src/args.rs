@@ -70,7 +70,7 @@ pub fn ik_options(cmd: Command) -> Command {
         Arg::new("solver")
             .long("solver")
             .value_name("NAME")
-            .help("auto, transpose, pinv, dls, adaptive-dls, sdls, lm, ccd, fabrik (default auto: lm; ccd and fabrik place positions only)"),
+            .help("auto, closed-form, transpose, pinv, dls, adaptive-dls, sdls, lm, ccd, fabrik (default auto: the closed form where the chain has one, else lm; ccd and fabrik place positions only)"),
     )
     .arg(
         Arg::new("tolerance")

@@ -7,7 +7,6 @@ use crate::math::Real;
 /// Solves `A x = b` for symmetric positive definite `A` (n × n, row-major,
 /// overwritten by its Cholesky factor); `b` becomes `x`. False when `A` is
 /// not positive definite enough to trust.
-#[cfg(test)]
 pub(crate) fn cholesky_solve(a: &mut [Real], n: usize, b: &mut [Real]) -> bool {
     if !cholesky_factor(a, n) {
         return false;

@@ -98,6 +98,42 @@ fn report_json(model: &Model, r: &IkReport) -> Value {
     v
 }
 
+/// The answer of `ik --all-solutions`: the solutions (the joints outside the
+/// chain at the seed's values, or neutral), the family, the singularities.
+fn all_solutions_json(
+    model: &Model,
+    arm: &kinetree::ik::closed_form::ArmChain,
+    out: &kinetree::ik::closed_form::ArmSolutions,
+    seed: Option<&[f64]>,
+    time: Duration,
+) -> Value {
+    let base_q = seed.map_or_else(|| configuration::neutral(model), <[f64]>::to_vec);
+    let solution = |s: &kinetree::ik::closed_form::ArmSolution| {
+        let mut q = base_q.clone();
+        arm.set_q(s, &mut q);
+        configuration::apply_mimic(model, &mut q);
+        json!({
+            "q": q_to_json(model, &q),
+            "position_error": s.position_error,
+            "rotation_error": s.rotation_error,
+        })
+    };
+    let mut v = json!({
+        "solutions": out.solutions.iter().map(solution).collect::<Vec<_>>(),
+        "family": arm.family().name(),
+        "singular": out.singular.any(),
+        "singularities": out.singular.names(),
+        "continuum": out.singular.continuum,
+        "reachable": out.reachable,
+        "outside_limits": out.outside_limits,
+        "time_us": time.as_secs_f64() * 1e6,
+    });
+    if let Some(c) = &out.closest {
+        v["closest"] = solution(c);
+    }
+    v
+}
+
 /// The `ik` subcommand and its arguments.
 pub fn ik_command() -> Command {
     ik_options(
@@ -112,6 +148,9 @@ pub fn ik_command() -> Command {
         .arg(Arg::new("seed").long("seed").value_name("Q").help("starting joint values (default: the middle of the limits)"))
         .arg(Arg::new("secondary").long("secondary").value_name("LINK").help("a second link to place, in the null space of the first goal (numerical solvers)"))
         .arg(Arg::new("secondary-target").long("secondary-target").value_name("POSE").requires("secondary").help("its target, in the same frame as --target (position only without \"rotation\"); batch lines may give \"secondary_target\""))
+        .arg(Arg::new("all-solutions").long("all-solutions").action(ArgAction::SetTrue).help("every solution in closed form (6-axis arms whose axes allow it, 7-axis with one joint swept): {\"solutions\": [{\"q\", \"position_error\", \"rotation_error\"}], \"family\", \"singular\", \"time_us\"}, nearest the seed first when one is given"))
+        .arg(Arg::new("all-turns").long("all-turns").action(ArgAction::SetTrue).requires("all-solutions").help("with --all-solutions: every copy ±2π of joints whose range exceeds a turn, not just the one nearest the seed"))
+        .arg(Arg::new("free-samples").long("free-samples").value_name("N").value_parser(clap::value_parser!(usize)).requires("all-solutions").help("with --all-solutions on a 7-axis arm: values of the free joint swept over its range (default 32)"))
         .arg(batch_arg("one JSON object per line: {\"id\", \"target\", \"seed\", \"secondary_target\"}, each optional beside the flags; - for stdin")),
 )
 }
@@ -165,6 +204,45 @@ pub fn run_ik(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .transpose()?;
     if secondary.is_some() && character.is_some() {
         bail!("--secondary needs a numerical solver (not ccd or fabrik)");
+    }
+    if m.get_flag("all-solutions") {
+        if character.is_some() || kind != GoalKind::Pose || secondary.is_some() {
+            bail!("--all-solutions solves one pose goal in closed form (not with --position-only, --secondary, ccd or fabrik)");
+        }
+        let arm = kinetree::ik::closed_form::ArmChain::new(model, base, frame)
+            .map_err(|e| anyhow!("--all-solutions: {e}"))?;
+        let options = kinetree::ik::closed_form::ArmOptions {
+            all_turns: m.get_flag("all-turns"),
+            free_samples: m
+                .get_one::<usize>("free-samples")
+                .copied()
+                .unwrap_or(32)
+                .max(1),
+            ..Default::default()
+        };
+        let flag_seed = crate::batch::json_flag(m, "seed")?.is_some();
+        let mut out = kinetree::ik::closed_form::ArmSolutions::default();
+        return for_each_input(m, IkLine::default(), None, |input: IkLine| {
+            let target = match &input.target {
+                Some(t) => target_from_json(t, kind)?,
+                None => default_target.ok_or("no \"target\"")?,
+            };
+            if input.secondary_target.is_some() {
+                return Err(
+                    "\"secondary_target\" needs --secondary LINK (not --all-solutions)".into(),
+                );
+            }
+            let seed = match &input.seed {
+                Some(s) if !s.is_null() => {
+                    Some(seed_within_limits(model, s).map_err(|e| format!("seed: {e}"))?)
+                }
+                _ => flag_seed.then(|| default_seed_q.clone()),
+            };
+            let t0 = Instant::now();
+            arm.solve(&target, seed.as_deref(), &options, &mut out);
+            let dt = t0.elapsed();
+            Ok(all_solutions_json(model, &arm, &out, seed.as_deref(), dt))
+        });
     }
     let mut solver = IkSolver::new(model);
     solver.set_base(base);
@@ -300,6 +378,19 @@ pub fn ik_bench_command() -> Command {
                     .help("number of random reachable targets"),
             )
             .arg(
+                Arg::new("all-solutions")
+                    .long("all-solutions")
+                    .action(ArgAction::SetTrue)
+                    .help("every solution in closed form per target: success when one passes the check; also the mean count and how often the target's own q is among them"),
+            )
+            .arg(
+                Arg::new("free-samples")
+                    .long("free-samples")
+                    .value_name("N")
+                    .value_parser(clap::value_parser!(usize))
+                    .help("with --all-solutions on a 7-axis arm: values of the free joint swept (default 32)"),
+            )
+            .arg(
                 Arg::new("limit")
                     .long("limit")
                     .value_name("N")
@@ -325,6 +416,11 @@ pub fn run_ik_bench(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let base = source::frame_named(&model, "ik-bench", &base_name)?;
     let tip = source::frame_named(&model, "ik-bench", &tip_name)?;
     let options = options_from(m)?;
+    if m.get_flag("all-solutions") {
+        return bench_all_solutions(
+            m, &model, base, tip, &base_name, &tip_name, &cases, &options,
+        );
+    }
     let character = character_solver(m);
     let character_options = kinetree::ik::ccd::CharacterOptions {
         tolerance: options.tolerance,
@@ -342,7 +438,7 @@ pub fn run_ik_bench(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     } else {
         GoalKind::Pose
     };
-    for (target, seed) in &cases {
+    for (target, seed, _) in &cases {
         let t0 = Instant::now();
         let world_target = solver.world_from_base(seed).compose(target);
         let goal = Goal::new(tip, world_target, kind);
@@ -399,7 +495,98 @@ pub fn run_ik_bench(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-type Cases = (Model, String, String, Vec<(Pose, Vec<f64>)>);
+/// A target, its seed, and the configuration that made it (where known).
+type Case = (Pose, Vec<f64>, Option<Vec<f64>>);
+type Cases = (Model, String, String, Vec<Case>);
+
+/// `ik-bench --all-solutions`: every solution of each target in closed form,
+/// timed alone; a target succeeds when some solution passes the FK check.
+#[allow(clippy::too_many_arguments)]
+fn bench_all_solutions(
+    m: &ArgMatches,
+    model: &Model,
+    base: usize,
+    tip: usize,
+    base_name: &str,
+    tip_name: &str,
+    cases: &[Case],
+    options: &IkOptions,
+) -> anyhow::Result<ExitCode> {
+    use kinetree::ik::closed_form::{ArmChain, ArmOptions, ArmSolutions};
+    let arm = ArmChain::new(model, Some(base), tip).map_err(|e| anyhow!("--all-solutions: {e}"))?;
+    let arm_options = ArmOptions {
+        free_samples: m
+            .get_one::<usize>("free-samples")
+            .copied()
+            .unwrap_or(32)
+            .max(1),
+        ..Default::default()
+    };
+    let mut out = ArmSolutions::default();
+    let mut data = kinetree::Data::new(model);
+    let (mut ok, mut with_true, mut known, mut count) = (0usize, 0usize, 0usize, 0usize);
+    let mut times = Vec::with_capacity(cases.len());
+    let mut q = vec![0.0; model.nq()];
+    for (target, seed, q_true) in cases {
+        let t0 = Instant::now();
+        arm.solve(target, None, &arm_options, &mut out);
+        times.push(t0.elapsed().as_secs_f64() * 1e6);
+        count += out.solutions.len();
+        let mut success = false;
+        let mut found_true = false;
+        for s in &out.solutions {
+            q.copy_from_slice(seed);
+            arm.set_q(s, &mut q);
+            kinetree::kinematics::frames_forward_kinematics(model, &mut data, &q)
+                .map_err(|e| anyhow!("{e}"))?;
+            let got = data.world_from_frame[base].inverse_compose(&data.world_from_frame[tip]);
+            let ep = (got.translation - target.translation).norm();
+            let er = target
+                .rotation
+                .mul_mat(&got.rotation.transpose())
+                .log()
+                .norm();
+            success |= ep <= options.tolerance
+                && er <= options.tolerance
+                && configuration::within_limits(model, &q, 0.0);
+            if let Some(t) = q_true {
+                found_true |= arm.joints().iter().all(|&j| {
+                    let i = model.joints()[j].idx_q;
+                    let d = (q[i] - t[i]).rem_euclid(std::f64::consts::TAU);
+                    d.min(std::f64::consts::TAU - d) < 1e-6
+                });
+            }
+        }
+        ok += success as usize;
+        if q_true.is_some() {
+            known += 1;
+            with_true += found_true as usize;
+        }
+    }
+    let total = times.len();
+    if total == 0 {
+        bail!("ik-bench: no targets");
+    }
+    let mean = times.iter().sum::<f64>() / total as f64;
+    let max = times.iter().copied().fold(0.0, f64::max);
+    times.sort_by(f64::total_cmp);
+    let mut v = json!({
+        "chain": format!("{base_name} → {tip_name}"),
+        "solver": "closed-form (all solutions)",
+        "family": arm.family().name(),
+        "targets": total,
+        "success_rate": ok as f64 / total as f64,
+        "mean_us": mean,
+        "median_us": times[total / 2],
+        "max_us": max,
+        "mean_solutions": count as f64 / total as f64,
+    });
+    if known > 0 {
+        v["own_q_found_rate"] = json!(with_true as f64 / known as f64);
+    }
+    writeln!(std::io::stdout().lock(), "{v}")?;
+    Ok(ExitCode::SUCCESS)
+}
 
 fn corpus_cases(meta_path: &str, limit: usize) -> anyhow::Result<Cases> {
     let meta: Value = serde_json::from_str(
@@ -436,7 +623,11 @@ fn corpus_cases(meta_path: &str, limit: usize) -> anyhow::Result<Cases> {
         let v: Value = serde_json::from_str(&line).map_err(|e| at(e.to_string()))?;
         let target = pose_from_json(&v["target"]).map_err(|e| at(e.to_string()))?;
         let seed = q_from_json(&model, &v["seed"]).map_err(|e| at(e.to_string()))?;
-        cases.push((target, seed));
+        let q_true = match v.get("q_true") {
+            Some(t) => Some(q_from_json(&model, t).map_err(|e| at(e.to_string()))?),
+            None => None,
+        };
+        cases.push((target, seed, q_true));
     }
     Ok((model, field("base")?, field("tip")?, cases))
 }
@@ -471,6 +662,7 @@ fn random_cases(m: &ArgMatches) -> anyhow::Result<Cases> {
         cases.push((
             data.world_from_frame[b].inverse_compose(&data.world_from_frame[t]),
             seed.clone(),
+            Some(q),
         ));
     }
     Ok((model, base, tip, cases))

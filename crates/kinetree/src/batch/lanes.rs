@@ -168,6 +168,42 @@ impl<const N: usize, const F: bool> Lane for Lanes<N, F> {
     }
 }
 
+impl<const N: usize, const F: bool> Lanes<N, F> {
+    /// `atan2(self, x)` in each lane (finite arguments, within 2 ulp).
+    #[inline(always)]
+    pub(crate) fn atan2(self, x: Self) -> Self {
+        use crate::math::trig::atan_polynomial;
+        use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, SQRT_2};
+        // The steps of `trig::atan2_branchless`, each across the lanes and
+        // written as selects of values computed in every lane, so that each
+        // compiles to packed instructions.
+        let y = self.0;
+        let x = x.0;
+        let (mut a, mut t, mut offset) = ([0.0; N], Lanes([0.0; N]), Lanes([0.0; N]));
+        for i in 0..N {
+            let (ax, ay) = (x[i].abs(), y[i].abs());
+            let (hi, lo) = (ax.max(ay), ax.min(ay));
+            let q = lo / hi;
+            a[i] = if hi > 0.0 { q } else { 0.0 };
+        }
+        for i in 0..N {
+            let folded = (a[i] - 1.0) / (a[i] + 1.0);
+            let big = a[i] > SQRT_2 - 1.0;
+            t.0[i] = if big { folded } else { a[i] };
+            offset.0[i] = if big { FRAC_PI_4 } else { 0.0 };
+        }
+        let r = atan_polynomial(t, Lanes::splat) + offset;
+        let mut out = r;
+        for i in 0..N {
+            let steep = y[i].abs() > x[i].abs();
+            let r1 = if steep { FRAC_PI_2 - r.0[i] } else { r.0[i] };
+            let r2 = if x[i] < 0.0 { PI - r1 } else { r1 };
+            out.0[i] = r2.copysign(y[i]);
+        }
+        out
+    }
+}
+
 /// The lanes one at a time, where some argument is beyond the fast reduction.
 #[inline(never)]
 fn sin_cos_slow<const N: usize, const F: bool>(x: Lanes<N, F>) -> (Lanes<N, F>, Lanes<N, F>) {

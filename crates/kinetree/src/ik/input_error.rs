@@ -59,6 +59,11 @@ pub enum IkInputError {
     },
     /// No joint between the base and the goal frames moves them.
     NothingMoves,
+    /// The closed-form solver was asked for, and the chain has none (why).
+    NotClosedForm(String),
+    /// The closed-form solver was asked for with goals it does not solve:
+    /// it takes one full pose goal and no secondary goals.
+    ClosedFormGoals,
 }
 
 impl fmt::Display for GoalList {
@@ -96,6 +101,12 @@ impl fmt::Display for IkInputError {
             IkInputError::NothingMoves => {
                 f.write_str("no joint between the base and the goal frames moves them")
             }
+            IkInputError::NotClosedForm(why) => {
+                write!(f, "the chain is not closed-form: {why}")
+            }
+            IkInputError::ClosedFormGoals => f.write_str(
+                "the closed-form solver takes one pose goal (position and rotation) and no secondary goals",
+            ),
         }
     }
 }

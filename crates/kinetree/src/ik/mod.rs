@@ -5,7 +5,9 @@
 //!   least squares, Levenberg–Marquardt) on any set of goals, with joint
 //!   limits, step caps, random restarts within a time budget, a preferred
 //!   pose, and a report for every solve.
-//! - [`closed_form`]: the planar two-link arm and the 3D two-bone limb.
+//! - [`closed_form`]: the planar two-link arm, the 3D two-bone limb, and
+//!   every solution of 6-axis arms (7 with one joint held) whose axes allow
+//!   it; [`Solver::Auto`] takes it for such chains.
 //! - [`ccd`] and [`fabrik`]: the character solvers, on chains and trees.
 //!
 //! Every solve returns an [`IkReport`] whose errors are measured by forward
@@ -118,11 +120,17 @@ pub fn default_seed(model: &crate::Model) -> Vec<Real> {
     q
 }
 
-/// Which numerical method steps the joints.
+/// Which method solves: closed form or a numerical step rule.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Solver {
-    /// Chosen per problem: Levenberg–Marquardt for Jacobian problems.
+    /// Chosen per problem: for one pose goal on a chain with a closed form
+    /// (and no rest pose), the closed-form solution nearest the seed;
+    /// otherwise (or when no closed-form solution lies within limits)
+    /// Levenberg–Marquardt.
     Auto,
+    /// The closed form only ([`closed_form::ArmChain`]): the solution
+    /// nearest the seed; an input error when the chain has none.
+    ClosedForm,
     /// `Δq = α Jᵀ e` with the step length that minimises the linearised error.
     JacobianTranspose,
     /// `Δq = J⁺ e` by SVD, singular values below a threshold dropped.
@@ -144,8 +152,9 @@ pub enum Solver {
 
 impl Solver {
     /// The names `from_name` accepts, as the CLI lists them.
-    pub const NAMES: [&'static str; 7] = [
+    pub const NAMES: [&'static str; 8] = [
         "auto",
+        "closed-form",
         "transpose",
         "pinv",
         "dls",
@@ -154,10 +163,11 @@ impl Solver {
         "lm",
     ];
 
-    /// The solver named as the CLI names it (`auto`, `transpose`, `pinv`, `dls`, `adaptive-dls`, `sdls`, `lm`).
+    /// The solver named as the CLI names it (`auto`, `closed-form`, `transpose`, `pinv`, `dls`, `adaptive-dls`, `sdls`, `lm`).
     pub fn from_name(s: &str) -> Option<Solver> {
         Some(match s {
             "auto" => Solver::Auto,
+            "closed-form" | "analytic" => Solver::ClosedForm,
             "transpose" | "jacobian-transpose" => Solver::JacobianTranspose,
             "pinv" | "pseudo-inverse" => Solver::PseudoInverse,
             "dls" | "damped-least-squares" => Solver::DampedLeastSquares { damping: 0.05 },
@@ -172,6 +182,7 @@ impl Solver {
     pub fn name(self) -> &'static str {
         match self {
             Solver::Auto => "auto",
+            Solver::ClosedForm => "closed-form",
             Solver::JacobianTranspose => "transpose",
             Solver::PseudoInverse => "pinv",
             Solver::DampedLeastSquares { .. } => "dls",

@@ -1,5 +1,6 @@
 //! Sines and cosines: one argument reduction for both. The batch lanes
-//! (`crate::batch`) run the same reduction and polynomials.
+//! (`crate::batch`) run the same reduction and polynomials. And an
+//! arctangent written without branches, for lanes.
 
 use super::Real;
 
@@ -73,4 +74,111 @@ where
         + r4 * k(-1.135_964_755_778_819_5e-11);
     let c = k(1.0) + k(-0.5) * r2 + r4 * (c_lo + r6 * c_hi);
     (s, c)
+}
+
+/// `atan(t)/t` on `t² ∈ [0, (√2 − 1)²]`, highest power first: a Chebyshev
+/// fit (degree 12 in t², mpmath, 40 digits) whose error is 5e-20; evaluated
+/// in doubles it is within 1 ulp of `atan`.
+const ATAN_OVER_T: [Real; 13] = [
+    0.015113765096600925,
+    -0.03338782450121195,
+    0.04499500728984032,
+    -0.05217312574061591,
+    0.05876834004614161,
+    -0.06666205259976526,
+    0.07692281099937744,
+    -0.09090908059031191,
+    0.11111111085322109,
+    -0.1428571428532971,
+    0.19999999999997015,
+    -0.33333333333333326,
+    1.0,
+];
+
+/// `atan2(y, x)` for finite arguments, within 2 ulp of the library's, with
+/// no branches (selects only), in three steps the batch lanes run on
+/// several numbers at once: [`atan2_reduce`], [`atan_polynomial`],
+/// [`atan2_finish`].
+#[cfg(test)]
+#[inline(always)]
+pub(crate) fn atan2_branchless(y: Real, x: Real) -> Real {
+    let (t, offset) = atan2_reduce(y, x);
+    atan2_finish(y, x, atan_polynomial(t, |c| c) + offset)
+}
+
+/// `|y|/|x|` or its inverse, in `[0, 1]`, reduced by
+/// `atan a = π/4 + atan((a − 1)/(a + 1))` to `|t| ≤ √2 − 1`: returns `t`
+/// and the offset (0 or π/4) to add to its arctangent.
+#[cfg(test)]
+#[inline(always)]
+pub(crate) fn atan2_reduce(y: Real, x: Real) -> (Real, Real) {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (hi, lo) = (ax.max(ay), ax.min(ay));
+    let a = if hi > 0.0 { lo / hi } else { 0.0 };
+    let folded = (a - 1.0) / (a + 1.0);
+    if a > std::f64::consts::SQRT_2 - 1.0 {
+        (folded, std::f64::consts::FRAC_PI_4)
+    } else {
+        (a, 0.0)
+    }
+}
+
+/// `atan t` for `|t| ≤ √2 − 1`: `t · P(t²)` by Horner.
+#[inline(always)]
+pub(crate) fn atan_polynomial<T>(t: T, k: impl Fn(Real) -> T) -> T
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Mul<Output = T>,
+{
+    let z = t * t;
+    let mut p = k(ATAN_OVER_T[0]);
+    for c in &ATAN_OVER_T[1..] {
+        p = p * z + k(*c);
+    }
+    t * p
+}
+
+/// The angle in `[0, π/4]`-folded form `r` put back in the quadrant of `(x, y)`.
+#[cfg(test)]
+#[inline(always)]
+pub(crate) fn atan2_finish(y: Real, x: Real, r: Real) -> Real {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let r = if y.abs() > x.abs() { FRAC_PI_2 - r } else { r };
+    let r = if x < 0.0 { PI - r } else { r };
+    r.copysign(y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn branchless_arctangent_is_within_two_ulp_of_the_library() {
+        let mut rng = crate::random::Rng::new(3);
+        let mut worst: Real = 0.0;
+        for i in 0..200_000 {
+            let scale = [1e-8, 1.0, 1e8][i % 3];
+            let (y, x) = (rng.uniform(-1.0, 1.0) * scale, rng.uniform(-1.0, 1.0));
+            let (got, want) = (atan2_branchless(y, x), y.atan2(x));
+            let ulp = want.abs().max(Real::MIN_POSITIVE) * Real::EPSILON;
+            worst = worst.max((got - want).abs() / ulp);
+        }
+        assert!(worst <= 2.0, "{worst} ulp");
+        let edges: [(Real, Real); 9] = [
+            (0.0, 1.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (-1.0, -1.0),
+            (3.0, -3.0),
+        ];
+        for (y, x) in edges {
+            assert!(
+                (atan2_branchless(y, x) - y.atan2(x)).abs() <= 4e-16,
+                "{y} {x}"
+            );
+        }
+    }
 }

@@ -9,6 +9,7 @@ use std::time::Instant;
 
 mod attempt;
 mod checks;
+mod closed_form;
 mod evaluate;
 mod redundancy;
 mod restart_pool;
@@ -91,6 +92,9 @@ pub struct IkSolver<'m> {
     sec_p: Vec<Real>,
     sec_r: Vec<Real>,
     sec_g: Vec<Real>,
+    /// The closed form of the last chain asked for, and its answer's buffer.
+    kept_arm: Option<closed_form::KeptArm>,
+    arm_out: crate::ik::closed_form::ArmSolutions,
 }
 
 /// Errors of one configuration.
@@ -142,6 +146,8 @@ impl<'m> IkSolver<'m> {
             sec_p: Vec::new(),
             sec_r: Vec::new(),
             sec_g: Vec::new(),
+            kept_arm: None,
+            arm_out: Default::default(),
         }
     }
 
@@ -198,6 +204,9 @@ impl<'m> IkSolver<'m> {
         self.setup(goals, secondary);
         if self.dofs.is_empty() {
             return IkReport::invalid(self.model, seed, IkInputError::NothingMoves, start);
+        }
+        if let Some(report) = self.try_closed_form(goals, secondary, seed, options, start) {
+            return report;
         }
         let solver = match options.solver {
             Solver::Auto => Solver::LevenbergMarquardt,

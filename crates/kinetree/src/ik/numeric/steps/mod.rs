@@ -38,7 +38,7 @@ impl IkSolver<'_> {
         }
         let mut predicted = 0.0;
         match solver {
-            Solver::Auto | Solver::LevenbergMarquardt => {
+            Solver::Auto | Solver::ClosedForm | Solver::LevenbergMarquardt => {
                 self.damped_step(lambda)?;
                 predicted = 0.5
                     * (0..n)

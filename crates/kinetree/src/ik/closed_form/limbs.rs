@@ -1,12 +1,6 @@
-//! Closed-form IK where the geometry allows: the planar two-link arm (both
-//! elbow solutions, by the cosine rule) and the 3D two-bone limb
-//! (shoulder–elbow–wrist, hip–knee–ankle) with a pole vector, twist and
-//! softened reach.
-//!
-//! # Limitations
-//! These two structures only; the analytic solvers of 6- and 7-axis arms
-//! (all solutions of a spherical wrist or three parallel axes) are not here
-//! yet, and other chains take the numerical solvers.
+//! The limbs: the planar two-link arm (both elbow solutions, by the cosine
+//! rule) and the 3D two-bone limb (shoulder–elbow–wrist, hip–knee–ankle)
+//! with a pole vector, twist and softened reach.
 
 use crate::data::Data;
 use crate::math::tolerance::{NORM_EPSILON, ROUNDING_SLACK};

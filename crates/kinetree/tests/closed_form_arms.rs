@@ -1,0 +1,398 @@
+//! Closed-form IK of whole arms built in code from published geometry (PUMA
+//! 560, a KUKA KR-type offset shoulder, a UR5e) and random members of each
+//! family: every solution reproduces the pose, the configuration that made
+//! the pose is among them, no two are the same, and the count is the
+//! family's. Chains that are not closed-form are refused with the reason.
+
+#![allow(clippy::unwrap_used)]
+
+use kinetree::ik::closed_form::{
+    analyse_chain, ArmChain, ArmOptions, ArmSolutions, Family, Positioning, StructureTolerance,
+};
+use kinetree::kinematics::frames_forward_kinematics;
+use kinetree::math::{Mat3, Real, Vec3};
+use kinetree::model::{JointKind, JointSpec, ModelBuilder};
+use kinetree::random::Rng;
+use kinetree::spatial::Pose;
+use kinetree::{Data, Model};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// Standard Denavit–Hartenberg rows: (d, a, alpha) per joint; joint i turns
+/// about z of frame i−1, then Tz(d) Tx(a) Rx(alpha) lead to frame i.
+fn dh_arm(name: &str, rows: &[(Real, Real, Real)], limit: Real) -> Model {
+    let mut b = ModelBuilder::new(name).link("base");
+    let mut parent = "base".to_string();
+    let mut origin = Pose::IDENTITY;
+    for (i, &(d, a, alpha)) in rows.iter().enumerate() {
+        let link = format!("link{}", i + 1);
+        b = b.link(&link).joint_spec(
+            JointSpec::new(
+                &format!("joint{}", i + 1),
+                JointKind::Revolute,
+                &parent,
+                &link,
+                origin,
+                Vec3::Z,
+            )
+            .with_limits(-limit, limit),
+        );
+        origin = Pose::new(Mat3::from_axis_angle(Vec3::X, alpha), Vec3::new(a, 0.0, d));
+        // Tz(d) Tx(a): along the joint's z, then the new x (the joint's x at zero).
+        parent = link;
+    }
+    b = b.link("tool").joint(
+        "tool_joint",
+        JointKind::Fixed,
+        &parent,
+        "tool",
+        origin,
+        Vec3::Z,
+    );
+    b.build().unwrap()
+}
+
+fn puma560() -> Model {
+    dh_arm(
+        "puma560",
+        &[
+            (0.0, 0.0, FRAC_PI_2),
+            (0.0, 0.4318, 0.0),
+            (0.15005, 0.0203, -FRAC_PI_2),
+            (0.4318, 0.0, FRAC_PI_2),
+            (0.0, 0.0, -FRAC_PI_2),
+            (0.0, 0.0, 0.0),
+        ],
+        PI,
+    )
+}
+
+/// A KUKA KR-type arm: the second axis offset from the first (a1).
+fn kuka_offset_shoulder() -> Model {
+    dh_arm(
+        "kr_offset",
+        &[
+            (0.675, 0.26, -FRAC_PI_2),
+            (0.0, 0.68, 0.0),
+            (0.0, 0.035, -FRAC_PI_2),
+            (0.67, 0.0, FRAC_PI_2),
+            (0.0, 0.0, -FRAC_PI_2),
+            (0.158, 0.0, 0.0),
+        ],
+        PI,
+    )
+}
+
+/// UR5e's published DH, with its ±2π ranges (the elbow ±π).
+fn ur5e() -> Model {
+    let m = dh_arm(
+        "ur5e",
+        &[
+            (0.1625, 0.0, FRAC_PI_2),
+            (0.0, -0.425, 0.0),
+            (0.0, -0.3922, 0.0),
+            (0.1333, 0.0, FRAC_PI_2),
+            (0.0997, 0.0, -FRAC_PI_2),
+            (0.0996, 0.0, 0.0),
+        ],
+        TAU,
+    );
+    let mut m = m;
+    let elbow = m.joint_id("joint3").unwrap();
+    m.set_position_limits(elbow, &[-PI], &[PI]).unwrap();
+    m
+}
+
+fn tip_pose(model: &Model, data: &mut Data, q: &[Real]) -> Pose {
+    frames_forward_kinematics(model, data, q).unwrap();
+    let base = model.frame_id("base").unwrap();
+    let tip = model.frame_id("tool").unwrap();
+    data.world_from_frame[base].inverse_compose(&data.world_from_frame[tip])
+}
+
+fn angle_gap(a: Real, b: Real) -> Real {
+    let d = (a - b).rem_euclid(TAU);
+    d.min(TAU - d)
+}
+
+/// The checks of one arm over `draws` random configurations within limits:
+/// returns (draws where the drawn q was found, singular draws, counts seen).
+fn check_arm(model: &Model, draws: usize, seed: u64, counts_allowed: &[usize]) -> (usize, usize) {
+    let chain = ArmChain::new(
+        model,
+        model.frame_id("base"),
+        model.frame_id("tool").unwrap(),
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", model.name()));
+    let mut data = Data::new(model);
+    let mut rng = Rng::new(seed);
+    let mut out = ArmSolutions::default();
+    let (mut found, mut singular) = (0, 0);
+    for draw in 0..draws {
+        let q = kinetree::model::configuration::random(model, &mut rng);
+        let target = tip_pose(model, &mut data, &q);
+        chain.solve(&target, None, &ArmOptions::default(), &mut out);
+        assert!(out.reachable, "{} draw {draw}: unreachable", model.name());
+        let mut qs = Vec::new();
+        for s in &out.solutions {
+            let mut qq = q.clone();
+            chain.set_q(s, &mut qq);
+            let got = tip_pose(model, &mut data, &qq);
+            let ep = (got.translation - target.translation).norm();
+            let er = target
+                .rotation
+                .mul_mat(&got.rotation.transpose())
+                .log()
+                .norm();
+            assert!(
+                ep < 1e-10 && er < 1e-10,
+                "{} draw {draw}: {ep} {er} at {q:?}",
+                model.name()
+            );
+            assert!(kinetree::model::configuration::within_limits(
+                model, &qq, 0.0
+            ));
+            qs.push(s.angles().to_vec());
+        }
+        for (i, a) in qs.iter().enumerate() {
+            for b in &qs[i + 1..] {
+                let same = a.iter().zip(b).all(|(x, y)| angle_gap(*x, *y) < 1e-7);
+                assert!(!same, "{} draw {draw}: a duplicate {a:?}", model.name());
+            }
+        }
+        if out.singular.any() {
+            singular += 1;
+            continue;
+        }
+        assert!(
+            counts_allowed.contains(&qs.len()),
+            "{} draw {draw}: {} solutions",
+            model.name(),
+            qs.len()
+        );
+        let made = qs
+            .iter()
+            .any(|s| s.iter().zip(&q).all(|(x, y)| angle_gap(*x, *y) < 1e-6));
+        found += made as usize;
+    }
+    (found, singular)
+}
+
+#[test]
+fn published_arms_are_found_and_every_solution_holds() {
+    for (model, family, counts) in [
+        (
+            puma560(),
+            Family::SphericalWrist(Positioning::NearPairParallel),
+            &[4usize, 8][..],
+        ),
+        (
+            kuka_offset_shoulder(),
+            Family::SphericalWrist(Positioning::NearPairParallel),
+            &[4, 8],
+        ),
+        (
+            ur5e(),
+            Family::ThreeParallel { reversed: false },
+            &[2, 4, 6, 8],
+        ),
+    ] {
+        let chain = ArmChain::new(
+            &model,
+            model.frame_id("base"),
+            model.frame_id("tool").unwrap(),
+        )
+        .unwrap();
+        assert_eq!(chain.family(), &family, "{}", model.name());
+        let draws = 2000;
+        let (found, singular) = check_arm(&model, draws, 11, counts);
+        let regular = draws - singular;
+        assert!(
+            found as f64 >= 0.999 * regular as f64,
+            "{}: the drawn q found in {found} of {regular}",
+            model.name()
+        );
+    }
+}
+
+/// A random member of a family, from DH rows with random lengths.
+fn random_member(rng: &mut Rng, family: usize) -> Model {
+    let mut len = || rng.uniform(0.05, 0.6);
+    let mut l = [0.0; 12];
+    for x in l.iter_mut() {
+        *x = len();
+    }
+    let sign = |x: Real| if x > 0.3 { 1.0 } else { -1.0 };
+    let twist = |x: Real| sign(x) * (0.4 + x * 2.0).min(2.7);
+    let rows: Vec<(Real, Real, Real)> = match family {
+        // Spherical wrist, axes 2 and 3 parallel, shoulder offsets.
+        0 => vec![
+            (l[0], l[1], twist(l[2])),
+            (l[3], l[4], 0.0),
+            (l[5], l[6], twist(l[7])),
+            (l[8], 0.0, twist(l[9])),
+            (0.0, 0.0, twist(l[10])),
+            (l[11], 0.0, 0.0),
+        ],
+        // Spherical wrist, axes 1 and 2 meeting, 2 and 3 skew.
+        1 => vec![
+            (l[0], 0.0, twist(l[2])),
+            (l[3], l[4], twist(l[1])),
+            (l[5], l[6], twist(l[7])),
+            (l[8], 0.0, twist(l[9])),
+            (0.0, 0.0, twist(l[10])),
+            (l[11], 0.0, 0.0),
+        ],
+        // UR type: axes 2, 3, 4 parallel, 5 and 6 meeting.
+        2 => vec![
+            (l[0], l[1], twist(l[2])),
+            (l[3], l[4], 0.0),
+            (l[5], l[6], 0.0),
+            (l[8], l[7], twist(l[9])),
+            (l[10], 0.0, twist(l[2] + 0.1)),
+            (l[11], 0.0, 0.0),
+        ],
+        // Spherical shoulder: axes 1, 2, 3 meet; axes 5 and 6 meet.
+        _ => vec![
+            (l[0], 0.0, twist(l[1])),
+            (0.0, 0.0, twist(l[2])),
+            (l[3], l[4], twist(l[5])),
+            (l[6], l[7], twist(l[8])),
+            (l[9], 0.0, twist(l[10])),
+            (l[11], 0.0, 0.0),
+        ],
+    };
+    dh_arm(&format!("random_family_{family}"), &rows, PI)
+}
+
+#[test]
+fn random_members_of_each_family_solve_every_pose() {
+    let mut rng = Rng::new(5);
+    for family in 0..4 {
+        for member in 0..6 {
+            let model = random_member(&mut rng, family);
+            let chain = ArmChain::new(
+                &model,
+                model.frame_id("base"),
+                model.frame_id("tool").unwrap(),
+            )
+            .unwrap_or_else(|e| panic!("family {family} member {member}: {e}"));
+            let expected = match family {
+                0 | 1 => "spherical_wrist",
+                2 => "three_parallel",
+                _ => "spherical_shoulder",
+            };
+            assert_eq!(
+                chain.family().name(),
+                expected,
+                "family {family} member {member}"
+            );
+            // Non-orthogonal wrists do not reach every orientation, so a
+            // pose has 2, 4, 6 or 8 solutions in every family here.
+            let counts: &[usize] = &[2, 4, 6, 8];
+            let draws = 300;
+            let (found, singular) = check_arm(&model, draws, 100 + member as u64, counts);
+            let regular = draws - singular;
+            assert!(
+                found as f64 >= 0.999 * regular as f64,
+                "family {family} member {member}: found {found} of {regular}"
+            );
+        }
+    }
+}
+
+#[test]
+fn chains_without_a_closed_form_are_refused_with_the_reason() {
+    // A wrist whose last axes are offset: axes 4, 5, 6 do not meet.
+    let offset_wrist = dh_arm(
+        "offset_wrist",
+        &[
+            (0.4, 0.0, FRAC_PI_2),
+            (0.0, 0.4, 0.0),
+            (0.0, 0.05, FRAC_PI_2),
+            (0.4, 0.08, 60f64.to_radians()),
+            (0.1, 0.07, 60f64.to_radians()),
+            (0.1, 0.0, 0.0),
+        ],
+        PI,
+    );
+    let err = ArmChain::new(
+        &offset_wrist,
+        offset_wrist.frame_id("base"),
+        offset_wrist.frame_id("tool").unwrap(),
+    )
+    .unwrap_err();
+    assert!(err.0.contains("no three consecutive axes meet"), "{err}");
+    let report = analyse_chain(
+        &offset_wrist,
+        offset_wrist.frame_id("base"),
+        offset_wrist.frame_id("tool").unwrap(),
+        &StructureTolerance::default(),
+    )
+    .unwrap();
+    assert_eq!(report.joints.len(), 6);
+    assert!(report.family.is_err());
+    // A prismatic joint is named.
+    let slider = ModelBuilder::new("slider")
+        .link("base")
+        .link("tool")
+        .joint(
+            "slide",
+            JointKind::Prismatic,
+            "base",
+            "tool",
+            Pose::IDENTITY,
+            Vec3::X,
+        )
+        .build()
+        .unwrap();
+    let err = ArmChain::new(
+        &slider,
+        slider.frame_id("base"),
+        slider.frame_id("tool").unwrap(),
+    )
+    .unwrap_err();
+    assert!(err.0.contains("`slide` is prismatic"), "{err}");
+}
+
+#[test]
+fn singular_poses_answer_finite_and_flagged() {
+    let mut data;
+    for (model, cases) in [
+        // PUMA: wrist axes aligned (θ5 = 0); elbow stretched (θ3 at the
+        // straight angle); wrist centre on the first axis.
+        (puma560(), vec![([0.3, -0.4, 0.5, 0.2, 0.0, 0.7], "wrist")]),
+        // UR5e: θ5 = 0 aligns axis 6 with the parallel axes; θ3 = 0 stretches the elbow.
+        (
+            ur5e(),
+            vec![
+                ([0.3, -1.0, 0.8, 0.2, 0.0, 0.7], "wrist"),
+                ([0.3, -1.0, 0.0, 0.2, 1.0, 0.7], "elbow"),
+            ],
+        ),
+    ] {
+        data = Data::new(&model);
+        let chain = ArmChain::new(
+            &model,
+            model.frame_id("base"),
+            model.frame_id("tool").unwrap(),
+        )
+        .unwrap();
+        for (q, kind) in cases {
+            let target = tip_pose(&model, &mut data, &q);
+            let mut out = ArmSolutions::default();
+            chain.solve(&target, Some(&q), &ArmOptions::default(), &mut out);
+            assert!(out.reachable, "{} {kind}", model.name());
+            assert!(
+                out.singular.names().contains(&kind),
+                "{} {kind}: {:?}",
+                model.name(),
+                out.singular
+            );
+            assert!(!out.solutions.is_empty());
+            for s in &out.solutions {
+                assert!(s.angles().iter().all(|a| a.is_finite()));
+                assert!(s.position_error < 1e-10 && s.rotation_error < 1e-10);
+            }
+        }
+    }
+}
