@@ -525,16 +525,31 @@ fn bench_all_solutions(
     let mut out = ArmSolutions::default();
     let mut data = kinetree::Data::new(model);
     let (mut ok, mut with_true, mut known, mut count) = (0usize, 0usize, 0usize, 0usize);
+    // A 7-axis arm: the target's own q is looked for among the solutions at
+    // its own value of the free joint (untimed).
+    let free = match arm.family() {
+        kinetree::ik::closed_form::Family::OneFreeJoint { joint, .. } => Some(*joint),
+        _ => None,
+    };
+    let mut at_own_value = ArmSolutions::default();
     let mut times = Vec::with_capacity(cases.len());
     let mut q = vec![0.0; model.nq()];
     for (target, seed, q_true) in cases {
         let t0 = Instant::now();
         arm.solve(target, None, &arm_options, &mut out);
         times.push(t0.elapsed().as_secs_f64() * 1e6);
+        if let (Some(j), Some(t)) = (free, q_true) {
+            let own = ArmOptions {
+                free_value: Some(t[model.joints()[arm.joints()[j]].idx_q]),
+                ..arm_options.clone()
+            };
+            arm.solve(target, None, &own, &mut at_own_value);
+        }
         count += out.solutions.len();
         let mut success = false;
         let mut found_true = false;
-        for s in &out.solutions {
+        let searched = if free.is_some() { &at_own_value } else { &out };
+        for s in &searched.solutions {
             q.copy_from_slice(seed);
             arm.set_q(s, &mut q);
             kinetree::kinematics::frames_forward_kinematics(model, &mut data, &q)
@@ -546,9 +561,14 @@ fn bench_all_solutions(
                 .mul_mat(&got.rotation.transpose())
                 .log()
                 .norm();
-            success |= ep <= options.tolerance
+            let good = ep <= options.tolerance
                 && er <= options.tolerance
                 && configuration::within_limits(model, &q, 0.0);
+            if free.is_none() {
+                success |= good;
+            } else if !good {
+                bail!("a solution at the target's own free value fails the check");
+            }
             if let Some(t) = q_true {
                 found_true |= arm.joints().iter().all(|&j| {
                     let i = model.joints()[j].idx_q;
@@ -556,6 +576,24 @@ fn bench_all_solutions(
                     d.min(std::f64::consts::TAU - d) < 1e-6
                 });
             }
+        }
+        if free.is_some() {
+            success = out.solutions.iter().any(|s| {
+                q.copy_from_slice(seed);
+                arm.set_q(s, &mut q);
+                let placed =
+                    kinetree::kinematics::frames_forward_kinematics(model, &mut data, &q).is_ok();
+                let got = data.world_from_frame[base].inverse_compose(&data.world_from_frame[tip]);
+                placed
+                    && (got.translation - target.translation).norm() <= options.tolerance
+                    && target
+                        .rotation
+                        .mul_mat(&got.rotation.transpose())
+                        .log()
+                        .norm()
+                        <= options.tolerance
+                    && configuration::within_limits(model, &q, 0.0)
+            });
         }
         ok += success as usize;
         if q_true.is_some() {

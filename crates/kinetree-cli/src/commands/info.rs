@@ -23,10 +23,35 @@ pub fn command() -> Command {
                 .action(ArgAction::SetTrue)
                 .help("print JSON"),
         )
+        .arg(
+            Arg::new("chain")
+                .long("chain")
+                .value_name("BASE:TIP")
+                .help("the chain's structure instead: its joint axes, which meet or are parallel, and its closed-form IK family (or why it has none)"),
+        )
+        .arg(
+            Arg::new("length-tolerance")
+                .long("length-tolerance")
+                .value_name("M")
+                .value_parser(clap::value_parser!(f64))
+                .requires("chain")
+                .help("with --chain: how near axes must pass to meet (default 1e-6 m)"),
+        )
+        .arg(
+            Arg::new("angle-tolerance")
+                .long("angle-tolerance")
+                .value_name("RAD")
+                .value_parser(clap::value_parser!(f64))
+                .requires("chain")
+                .help("with --chain: how near parallel axes must be (default 1e-6 rad)"),
+        )
 }
 
 pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     let src = source::load(model_spec(m), m.get_flag("floating-base"))?;
+    if let Some(spec) = m.get_one::<String>("chain") {
+        return chain(m, &src, spec);
+    }
     if m.get_flag("json") {
         let mut v = info_json(&src);
         if let (Some(b), Some(obj)) = (src.bvh.as_deref(), v.as_object_mut()) {
@@ -44,6 +69,108 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         }
         crate::batch::print_out(text.trim_end())?;
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `info --chain BASE:TIP`: the axes, their relations and the family.
+fn chain(m: &ArgMatches, src: &Source, spec: &str) -> anyhow::Result<ExitCode> {
+    use kinetree::ik::closed_form::{analyse_chain, RelationKind, StructureTolerance};
+    let model = &src.model;
+    let (base, tip) = spec.split_once(':').ok_or_else(|| {
+        anyhow::anyhow!("--chain: expected BASE:TIP (two link names), got `{spec}`")
+    })?;
+    let base_id = source::frame_named(model, &src.label, base)?;
+    let tip_id = source::frame_named(model, &src.label, tip)?;
+    let defaults = StructureTolerance::default();
+    let tolerance = StructureTolerance {
+        length: m
+            .get_one::<f64>("length-tolerance")
+            .copied()
+            .unwrap_or(defaults.length),
+        angle: m
+            .get_one::<f64>("angle-tolerance")
+            .copied()
+            .unwrap_or(defaults.angle),
+    };
+    if !(tolerance.length.is_finite() && tolerance.length >= 0.0)
+        || !(tolerance.angle.is_finite() && tolerance.angle >= 0.0)
+    {
+        anyhow::bail!("--length-tolerance and --angle-tolerance must be finite and not negative");
+    }
+    let report = analyse_chain(model, Some(base_id), tip_id, &tolerance)
+        .map_err(|e| anyhow::anyhow!("--chain {spec}: {e}"))?;
+    let name = |i: usize| model.joints()[report.joints[i]].name.as_str();
+    let relations: Vec<Value> = report
+        .relations
+        .iter()
+        .map(|r| {
+            json!({
+                "joints": r.joints.iter().map(|&i| name(i)).collect::<Vec<_>>(),
+                "relation": match r.kind { RelationKind::Meet => "meet", RelationKind::Parallel => "parallel" },
+                "miss": r.miss,
+            })
+        })
+        .collect();
+    let axes: Vec<Value> = report
+        .axes
+        .iter()
+        .enumerate()
+        .map(|(i, (h, p))| json!({ "joint": name(i), "axis": h.0, "point": p.0 }))
+        .collect();
+    let (closed, family, description) = match &report.family {
+        Ok(f) => (true, json!(f.name()), f.describe()),
+        Err(why) => (false, Value::Null, format!("not closed-form: {why}")),
+    };
+    if m.get_flag("json") {
+        let v = json!({
+            "chain": spec,
+            "joints": (0..report.joints.len()).map(name).collect::<Vec<_>>(),
+            "axes": axes,
+            "relations": relations,
+            "closed_form": closed,
+            "family": family,
+            "description": description,
+            "tolerance": { "length_m": tolerance.length, "angle_rad": tolerance.angle },
+        });
+        let mut text = String::new();
+        crate::batch::write_readable(&v, 0, &mut text);
+        crate::batch::print_out(&text)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut text = String::new();
+    writeln!(
+        text,
+        "chain {base} → {tip}: {} moving joints (axes in the base frame, all angles zero)",
+        report.joints.len()
+    )?;
+    for (i, (h, p)) in report.axes.iter().enumerate() {
+        writeln!(
+            text,
+            "  {}. {:<24} axis [{:+.4}, {:+.4}, {:+.4}] through [{:+.4}, {:+.4}, {:+.4}] m",
+            i + 1,
+            name(i),
+            h[0],
+            h[1],
+            h[2],
+            p[0],
+            p[1],
+            p[2]
+        )?;
+    }
+    for r in &report.relations {
+        let numbers: Vec<String> = r.joints.iter().map(|i| (i + 1).to_string()).collect();
+        let (what, miss) = match r.kind {
+            RelationKind::Meet => ("meet", format!("within {:.1e} m", r.miss)),
+            RelationKind::Parallel => ("are parallel", format!("within {:.1e} rad", r.miss)),
+        };
+        writeln!(text, "  axes {} {what} ({miss})", numbers.join(", "))?;
+    }
+    writeln!(
+        text,
+        "{description} (tolerance {} m, {} rad)",
+        tolerance.length, tolerance.angle
+    )?;
+    crate::batch::print_out(text.trim_end())?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -123,10 +123,11 @@ pub fn default_seed(model: &crate::Model) -> Vec<Real> {
 /// Which method solves: closed form or a numerical step rule.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Solver {
-    /// Chosen per problem: for one pose goal on a chain with a closed form
-    /// (and no rest pose), the closed-form solution nearest the seed;
-    /// otherwise (or when no closed-form solution lies within limits)
-    /// Levenberg–Marquardt.
+    /// Chosen per problem: for one pose goal on a 6-axis (or planar) chain
+    /// with a closed form (and no rest pose), the closed-form solution
+    /// nearest the seed; otherwise (7-axis arms included, where the numerical
+    /// solver is faster than searching the free joint, or when no
+    /// closed-form solution lies within limits) Levenberg–Marquardt.
     Auto,
     /// The closed form only ([`closed_form::ArmChain`]): the solution
     /// nearest the seed; an input error when the chain has none.

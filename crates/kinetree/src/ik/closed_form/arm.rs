@@ -24,7 +24,7 @@ use std::f64::consts::{PI, TAU};
 const DUPLICATE: Real = 1e-7;
 
 /// A branch whose FK errors exceed this (m, rad) is polished...
-const POLISH_ABOVE: Real = 1e-13;
+const POLISH_ABOVE: Real = 1e-12;
 
 /// ...when they are below this: what a structure tolerance of 1e-6 or a
 /// near-singular subproblem can leave.
@@ -33,6 +33,10 @@ const POLISH_WITHIN: Real = 1e-4;
 /// The angles at which a free joint is tried when deciding that holding it
 /// leaves a closed-form family (any angle must).
 const FREE_PROBES: [Real; 3] = [0.0, 1.1, -2.3];
+
+/// A nearest-solution search of a free joint that finds nothing on its grid
+/// tries again on a grid this many times finer.
+const REFINE: usize = 4;
 
 /// Which joint of a 7-axis chain is tried as the free one first: the last
 /// (panda's flange joint), then the first, then the others.
@@ -295,6 +299,22 @@ impl ArmChain {
         options: &ArmOptions,
         out: &mut ArmSolutions,
     ) {
+        self.solve_unsorted(target, seed, options, out);
+        if let Some(q) = seed {
+            let chain_seed = self.chain_seed(Some(q));
+            let d = |s: &ArmSolution| distance(s.angles(), &chain_seed[..self.axes.n]);
+            out.solutions.sort_by(|a, b| d(a).total_cmp(&d(b)));
+        }
+    }
+
+    /// [`ArmChain::solve`] without the final sort.
+    fn solve_unsorted(
+        &self,
+        target: &Pose,
+        seed: Option<&[Real]>,
+        options: &ArmOptions,
+        out: &mut ArmSolutions,
+    ) {
         out.clear();
         if !target.is_finite() {
             return;
@@ -318,10 +338,6 @@ impl ArmChain {
             }
             _ => {}
         }
-        if seed.is_some() {
-            let d = |s: &ArmSolution| distance(s.angles(), &chain_seed[..self.axes.n]);
-            out.solutions.sort_by(|a, b| d(a).total_cmp(&d(b)));
-        }
     }
 
     /// The solution nearest `seed` (a model configuration), or none within
@@ -340,23 +356,35 @@ impl ArmChain {
             let j = *joint;
             let (lo, hi) = self.free_range(j);
             let start = chain_seed[j].clamp(lo, hi);
-            let samples = options.free_samples.max(1);
-            let step = (hi - lo) / samples as Real;
-            // The seed's value, then one step either side, two steps, …
-            for k in 0..=2 * samples {
-                let m = k.div_ceil(2) as Real;
-                let t = if k % 2 == 1 {
-                    start + m * step
-                } else {
-                    start - m * step
-                };
-                if t < lo || t > hi {
-                    continue;
+            // The seed's value, then one step either side, two steps, …;
+            // where a whole pass finds nothing (the self-motion within
+            // limits can be narrower than a step), again with steps
+            // REFINE times finer, between the values already tried.
+            let mut samples = options.free_samples.max(1);
+            let mut stride = 1;
+            'passes: for _ in 0..2 {
+                let step = (hi - lo) / samples as Real;
+                for k in 0..=2 * samples {
+                    let m = k.div_ceil(2);
+                    if stride > 1 && m % stride == 0 {
+                        continue;
+                    }
+                    let offset = m as Real * step;
+                    let t = if k % 2 == 1 {
+                        start + offset
+                    } else {
+                        start - offset
+                    };
+                    if t < lo || t > hi {
+                        continue;
+                    }
+                    self.solve_held(j, t, target, &chain_seed, true, options, out);
+                    if !out.solutions.is_empty() {
+                        break 'passes;
+                    }
                 }
-                self.solve_held(j, t, target, &chain_seed, true, options, out);
-                if !out.solutions.is_empty() {
-                    break;
-                }
+                samples *= REFINE;
+                stride = REFINE;
             }
             let d = |s: &ArmSolution| distance(s.angles(), &chain_seed[..self.axes.n]);
             return out
@@ -365,8 +393,13 @@ impl ArmChain {
                 .copied()
                 .min_by(|a, b| d(a).total_cmp(&d(b)));
         }
-        self.solve(target, Some(seed), options, out);
-        out.solutions.first().copied()
+        self.solve_unsorted(target, Some(seed), options, out);
+        let chain_seed = self.chain_seed(Some(seed));
+        let d = |s: &ArmSolution| distance(s.angles(), &chain_seed[..self.axes.n]);
+        out.solutions
+            .iter()
+            .copied()
+            .min_by(|a, b| d(a).total_cmp(&d(b)))
     }
 
     /// The free joint's range for a sweep: its limits, or one turn.
