@@ -92,9 +92,8 @@ fn chain(m: &ArgMatches, src: &Source, spec: &str) -> anyhow::Result<ExitCode> {
             .copied()
             .unwrap_or(defaults.angle),
     };
-    if !(tolerance.length.is_finite() && tolerance.length >= 0.0)
-        || !(tolerance.angle.is_finite() && tolerance.angle >= 0.0)
-    {
+    let usable = |x: f64| x.is_finite() && x >= 0.0;
+    if !usable(tolerance.length) || !usable(tolerance.angle) {
         anyhow::bail!("--length-tolerance and --angle-tolerance must be finite and not negative");
     }
     let report = analyse_chain(model, Some(base_id), tip_id, &tolerance)
