@@ -276,3 +276,174 @@ fn ik_bench_solves_the_corpus_arms() {
         assert!(iterations < most_iterations, "{arm}: {iterations}");
     }
 }
+
+#[test]
+fn all_solutions_in_closed_form() {
+    let q = r#"{"shoulder_pan_joint": 0.4, "shoulder_lift_joint": -1.0, "elbow_joint": 1.2, "wrist_1_joint": -0.5, "wrist_2_joint": 0.8, "wrist_3_joint": 0.3}"#;
+    let target = fk_pose("builtin:arm6", "tool0", q).to_string();
+    let args = [
+        "ik",
+        "builtin:arm6",
+        "--frame",
+        "tool0",
+        "--base",
+        "base_link",
+        "--target",
+        &target,
+        "--all-solutions",
+        "--seed",
+        q,
+    ];
+    let o = kinetree(&args, None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["family"], "three_parallel");
+    assert_eq!(r["singular"], false);
+    assert!(r["time_us"].as_f64().unwrap() > 0.0);
+    let solutions = r["solutions"].as_array().unwrap();
+    assert!(
+        solutions.len() >= 2 && solutions.len() <= 8,
+        "{}",
+        solutions.len()
+    );
+    // Nearest the seed first: the seed made the pose.
+    let first = &solutions[0]["q"];
+    let seed: Value = serde_json::from_str(q).unwrap();
+    for (name, v) in seed.as_object().unwrap() {
+        assert!(
+            (first[name].as_f64().unwrap() - v.as_f64().unwrap()).abs() < 1e-9,
+            "{name}"
+        );
+    }
+    // Each one checks out by FK.
+    for s in solutions {
+        assert!(s["position_error"].as_f64().unwrap() < 1e-10);
+        let back = fk_pose("builtin:arm6", "tool0", &s["q"].to_string());
+        for k in 0..3 {
+            let d = back["translation"][k].as_f64().unwrap()
+                - serde_json::from_str::<Value>(&target).unwrap()["translation"][k]
+                    .as_f64()
+                    .unwrap();
+            assert!(d.abs() < 1e-9);
+        }
+    }
+    // Every turn of joints whose range is two turns: 2⁶ copies of each.
+    let mut all = args.to_vec();
+    all.push("--all-turns");
+    let o = kinetree(&all, None);
+    let r: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(
+        r["solutions"].as_array().unwrap().len(),
+        64 * solutions.len()
+    );
+    // Batch lines keep their ids; one beyond reach says so.
+    let far = r#"{"translation": [5, 0, 0], "rotation": [[1,0,0],[0,1,0],[0,0,1]]}"#;
+    let lines =
+        format!("{{\"id\": 7, \"target\": {target}}}\n{{\"id\": \"far\", \"target\": {far}}}\n");
+    let o = kinetree(
+        &[
+            "ik",
+            "builtin:arm6",
+            "--frame",
+            "tool0",
+            "--all-solutions",
+            "--batch",
+            "-",
+        ],
+        Some(&lines),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let answers: Vec<Value> = stdout(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(answers[0]["id"], 7);
+    assert_eq!(
+        answers[0]["solutions"].as_array().unwrap().len(),
+        solutions.len()
+    );
+    assert_eq!(answers[1]["id"], "far");
+    assert_eq!(answers[1]["reachable"], false);
+    assert!(answers[1]["solutions"].as_array().unwrap().is_empty());
+    assert!(answers[1]["closest"]["position_error"].as_f64().unwrap() > 1.0);
+}
+
+#[test]
+fn closed_form_is_refused_where_the_chain_has_none() {
+    // Ten joints: no closed form, said with the reason.
+    fails_with(
+        &[
+            "ik",
+            "builtin:chain10",
+            "--frame",
+            "tip",
+            "--target",
+            r#"{"translation": [0.5, 0, 0.5], "rotation": [[1,0,0],[0,1,0],[0,0,1]]}"#,
+            "--all-solutions",
+        ],
+        None,
+        &["not closed-form", "10 joints"],
+    );
+    let o = kinetree(
+        &[
+            "ik",
+            "builtin:chain10",
+            "--frame",
+            "tip",
+            "--target",
+            r#"{"translation": [0.5, 0, 0.5], "rotation": [[1,0,0],[0,1,0],[0,0,1]]}"#,
+            "--solver",
+            "closed-form",
+        ],
+        None,
+    );
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("not closed-form"), "{}", stderr(&o));
+    // --all-solutions takes pose goals only.
+    fails_with(
+        &[
+            "ik",
+            "builtin:arm6",
+            "--frame",
+            "tool0",
+            "--target",
+            r#"{"translation": [0.3, 0.1, 0.4]}"#,
+            "--position-only",
+            "--all-solutions",
+        ],
+        None,
+        &["--all-solutions"],
+    );
+}
+
+#[test]
+fn info_reports_the_chain_structure() {
+    let o = kinetree(
+        &[
+            "info",
+            "builtin:arm6",
+            "--chain",
+            "base_link:tool0",
+            "--json",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["closed_form"], true);
+    assert_eq!(r["family"], "three_parallel");
+    assert_eq!(r["joints"].as_array().unwrap().len(), 6);
+    let o = kinetree(&["info", "builtin:chain10", "--chain", "l0:tip"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("not closed-form"), "{}", stdout(&o));
+    fails_with(
+        &["info", "builtin:arm6", "--chain", "base_link"],
+        None,
+        &["BASE:TIP"],
+    );
+    fails_with(
+        &["info", "builtin:arm6", "--chain", "base_link:nope"],
+        None,
+        &["nope"],
+    );
+}

@@ -6,7 +6,7 @@
 //! exceeds a turn takes the copy ±2π nearest the seed, or every copy), and
 //! sorts by distance to the seed.
 
-use super::axes::{chain_axes, Axes, MAX_JOINTS};
+use super::axes::{chain_axes, chain_joints, Axes, MAX_JOINTS};
 use super::branches::{Branches, Singularities};
 use super::check::Checker;
 use super::structure::{
@@ -155,17 +155,32 @@ pub struct ChainReport {
     pub tolerance: StructureTolerance,
 }
 
-/// The structure of the chain `base → tip` (`base` none: the world).
+/// The structure of the chain `base → tip` (`base` none: the world). A
+/// chain that closed form cannot take (a prismatic joint, ten joints) is
+/// reported with the reason as its family; the axes are then left empty.
 ///
 /// # Errors
-/// The frames do not form a chain of revolute joints (the message says why).
+/// The frames do not form a chain (the tip is not below the base, or a
+/// frame is not in the model).
 pub fn analyse_chain(
     model: &Model,
     base: Option<FrameId>,
     tip: FrameId,
     tolerance: &StructureTolerance,
 ) -> Result<ChainReport, String> {
-    let (axes, joints) = chain_axes(model, base, tip)?;
+    let joints = chain_joints(model, base, tip)?;
+    let axes = match chain_axes(model, base, tip, &joints) {
+        Ok(axes) => axes,
+        Err(why) => {
+            return Ok(ChainReport {
+                joints,
+                axes: Vec::new(),
+                relations: Vec::new(),
+                family: Err(why),
+                tolerance: *tolerance,
+            })
+        }
+    };
     Ok(ChainReport {
         axes: (0..axes.n).map(|i| (axes.h[i], axes.p[i])).collect(),
         relations: relations(&axes, tolerance),
@@ -237,7 +252,8 @@ impl ArmChain {
         tip: FrameId,
         tolerance: &StructureTolerance,
     ) -> Result<ArmChain, NotClosedForm> {
-        let (axes, joints) = chain_axes(model, base, tip).map_err(NotClosedForm)?;
+        let joints = chain_joints(model, base, tip).map_err(NotClosedForm)?;
+        let axes = chain_axes(model, base, tip, &joints).map_err(NotClosedForm)?;
         let (family, prepared) = family_of(&axes, tolerance).map_err(NotClosedForm)?;
         let mut lower = [Real::NEG_INFINITY; MAX_JOINTS];
         let mut upper = [Real::INFINITY; MAX_JOINTS];

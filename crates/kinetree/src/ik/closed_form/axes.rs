@@ -30,25 +30,25 @@ pub(super) struct Axes {
     pub tip: Pose,
 }
 
-/// The chain between two frames of a model: its axes, its joints (chain
-/// order) and their entries of `q`, or why it is not a revolute chain.
-pub(super) fn chain_axes(
+/// The moving joints between two frames of a model, base to tip, or why the
+/// frames do not form a chain.
+pub(super) fn chain_joints(
     model: &Model,
     base: Option<FrameId>,
     tip: FrameId,
-) -> Result<(Axes, Vec<JointId>), String> {
+) -> Result<Vec<JointId>, String> {
     let frames = model.frames();
     let tip_frame = frames
         .get(tip)
         .ok_or_else(|| format!("the model has no frame {tip}"))?;
-    let (base_joint, base_from_base_joint) = match base {
+    let base_joint = match base {
         Some(b) => {
-            let f = frames
+            frames
                 .get(b)
-                .ok_or_else(|| format!("the model has no frame {b}"))?;
-            (f.parent_joint, f.placement.inverse())
+                .ok_or_else(|| format!("the model has no frame {b}"))?
+                .parent_joint
         }
-        None => (0, Pose::IDENTITY),
+        None => 0,
     };
     let path = model.support(tip_frame.parent_joint);
     let start = if base_joint == 0 {
@@ -58,27 +58,30 @@ pub(super) fn chain_axes(
             Some(i) => i + 1,
             None => {
                 return Err(format!(
-                    "frame `{}` is not between the base and the world: the chain must run from the base down to the tip",
+                    "frame `{}` is not below the base: the chain must run from the base down to the tip",
                     tip_frame.name
                 ))
             }
         }
     };
-    let joints: Vec<JointId> = path[start..].to_vec();
-    if joints.len() > MAX_JOINTS {
-        return Err(format!(
-            "{} joints move the tip: closed form covers 6, 7 with one held, and planar 2–3",
-            joints.len()
-        ));
-    }
-    let mut axes = Axes {
-        n: joints.len(),
-        h: [Vec3::ZERO; MAX_JOINTS],
-        p: [Vec3::ZERO; MAX_JOINTS],
-        tip: Pose::IDENTITY,
+    Ok(path[start..].to_vec())
+}
+
+/// The axes of the chain `joints` (from [`chain_joints`]) in the base frame,
+/// or why it is not a chain of revolute joints closed form can take.
+pub(super) fn chain_axes(
+    model: &Model,
+    base: Option<FrameId>,
+    tip: FrameId,
+    joints: &[JointId],
+) -> Result<Axes, String> {
+    let frames = model.frames();
+    let tip_frame = &frames[tip];
+    let (base_joint, base_from_base_joint) = match base {
+        Some(b) => (frames[b].parent_joint, frames[b].placement.inverse()),
+        None => (0, Pose::IDENTITY),
     };
-    let mut placed: Vec<(JointId, Pose)> = vec![(base_joint, base_from_base_joint)];
-    for (i, &j) in joints.iter().enumerate() {
+    for &j in joints {
         let joint = &model.joints()[j];
         match joint.kind {
             JointKind::Revolute | JointKind::Continuous => {}
@@ -96,12 +99,29 @@ pub(super) fn chain_axes(
                 joint.name
             ));
         }
-        let parent = placed
+    }
+    if joints.len() > MAX_JOINTS {
+        return Err(format!(
+            "{} joints move the tip: closed form covers 6, 7 with one held, and planar 2–3",
+            joints.len()
+        ));
+    }
+    let mut axes = Axes {
+        n: joints.len(),
+        h: [Vec3::ZERO; MAX_JOINTS],
+        p: [Vec3::ZERO; MAX_JOINTS],
+        tip: Pose::IDENTITY,
+    };
+    let mut placed: Vec<(JointId, Pose)> = vec![(base_joint, base_from_base_joint)];
+    let pose_of = |placed: &[(JointId, Pose)], j: JointId| {
+        placed
             .iter()
-            .find(|(k, _)| *k == joint.parent)
-            .map(|(_, pose)| *pose)
-            .unwrap_or(Pose::IDENTITY);
-        let pose = parent.compose(&joint.placement);
+            .find(|(k, _)| *k == j)
+            .map_or(Pose::IDENTITY, |(_, pose)| *pose)
+    };
+    for (i, &j) in joints.iter().enumerate() {
+        let joint = &model.joints()[j];
+        let pose = pose_of(&placed, joint.parent).compose(&joint.placement);
         axes.h[i] = pose
             .rotation
             .mul_vec(joint.axis)
@@ -110,13 +130,8 @@ pub(super) fn chain_axes(
         axes.p[i] = pose.translation;
         placed.push((j, pose));
     }
-    let last = placed
-        .iter()
-        .find(|(k, _)| *k == tip_frame.parent_joint)
-        .map(|(_, pose)| *pose)
-        .unwrap_or(Pose::IDENTITY);
-    axes.tip = last.compose(&tip_frame.placement);
-    Ok((axes, joints))
+    axes.tip = pose_of(&placed, tip_frame.parent_joint).compose(&tip_frame.placement);
+    Ok(axes)
 }
 
 impl Axes {
