@@ -28,7 +28,7 @@ type Reports<Q> = (
 );
 
 /// One target: a row-major 4×4 pose, or a position (3 numbers).
-fn target(values: &[f64]) -> Pose {
+pub(crate) fn target(values: &[f64]) -> Pose {
     if values.len() == 3 {
         return Pose::from_translation(Vec3::new(values[0], values[1], values[2]));
     }
@@ -97,7 +97,8 @@ pub fn solve_ik<'py>(
         error(
             Kind::Input,
             format!(
-                "solver {solver:?}: expected auto, lm, dls, adaptive-dls, sdls, pinv or transpose"
+                "solver {solver:?}: expected one of {}",
+                Solver::NAMES.join(", ")
             ),
         )
     })?;

@@ -7,6 +7,7 @@ mod analysis;
 mod arrays;
 mod call;
 mod clip;
+mod closed_form;
 mod compute;
 mod errors;
 mod export;
@@ -34,6 +35,8 @@ fn _kinetree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compute::crba, m)?)?;
     m.add_function(wrap_pyfunction!(compute::kinetic_energy, m)?)?;
     m.add_function(wrap_pyfunction!(ik::solve_ik, m)?)?;
+    m.add_function(wrap_pyfunction!(closed_form::ik_all_solutions, m)?)?;
+    m.add_function(wrap_pyfunction!(closed_form::chain_structure, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::manipulability, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::workspace, m)?)?;
     m.add_function(wrap_pyfunction!(export::save_motion, m)?)?;

@@ -36,7 +36,8 @@ Conventions (the same as the Rust library and the command line):
 Functions: ``load``, ``load_clip`` (BVH and glTF motion: ``clip.sample(times)``),
 ``frame_placement(s)``, ``forward_kinematics``, ``frame_jacobian``,
 ``center_of_mass``, ``rnea``, ``aba``, ``crba``, ``gravity_torque``,
-``nonlinear_effects``, ``kinetic_energy``, ``ik``, ``manipulability``,
+``nonlinear_effects``, ``kinetic_energy``, ``ik``, ``ik_all_solutions`` and
+``chain_structure`` (closed-form IK of 6-axis arms), ``manipulability``,
 ``workspace``, ``simulate``, ``save_motion`` (BVH or glb); ``kinetree.dask``
 maps batches, IK and clip files over a Dask cluster. Pinocchio users find
 the same names (``rnea``, ``aba``, ``crba``, ``nonLinearEffects`` as
@@ -84,6 +85,7 @@ __all__ = [
     "Model", "Clip", "load", "load_clip", "frame_placement", "frame_placements", "forward_kinematics",
     "frame_jacobian", "rnea", "aba", "crba", "gravity_torque", "nonlinear_effects",
     "center_of_mass", "kinetic_energy", "ik", "IkResult", "IkResults",
+    "ik_all_solutions", "chain_structure",
     "manipulability", "workspace", "save_motion", "simulate",
     "KinetreeError", "InputError", "ParseError", "ModelFileNotFoundError",
     "NameNotFoundError", "ComputationError",
@@ -259,3 +261,47 @@ def _joint_of_q_index(model: Model, i: int) -> str:
     names = model.joint_names
     k = max(j for j, s in enumerate(starts) if s <= i)
     return names[k] if starts[k] == i else f"{names[k]}[{i - starts[k]}]"
+
+
+def ik_all_solutions(model: Model, frame: Frame, target: ArrayLike, base: Optional[Frame] = None,
+                     seed: Optional[ArrayLike] = None, all_turns: bool = False,
+                     free_samples: int = 32) -> dict:
+    """Every joint solution that puts ``frame`` at ``target``, in closed form.
+
+    For chains ``base → frame`` of six revolute joints whose axes allow it (a
+    spherical wrist or shoulder, three parallel axes as on UR arms, planar
+    arms), found from the model's own axes (see :func:`chain_structure`);
+    for seven joints, one joint is swept over ``free_samples`` values of its
+    range. ``target`` is a (4, 4) pose in the ``base`` frame's axes (the
+    world when ``base`` is None). Each solution lies within the limits (a
+    joint whose range exceeds a turn takes the copy ±2π nearest the seed, or
+    every copy with ``all_turns``) and is checked by FK. Returns a dict:
+    ``q`` (k, nq) nearest ``seed`` first (other joints at the seed's values,
+    or neutral), ``position_error`` and ``rotation_error`` (k,), ``family``,
+    ``singular`` and ``singularities`` (``shoulder``, ``elbow``, ``wrist``),
+    ``continuum`` (an angle was free; a representative is given),
+    ``reachable``, ``outside_limits`` (solutions the limits excluded),
+    ``time_us``. Raises ``InputError`` where the chain has no closed form,
+    saying why.
+    """
+    flat, per, single = _targets(target)
+    if per != 16 or not single:
+        raise InputError("target: expected one (4, 4) pose")
+    seed_row = None
+    if seed is not None:
+        seed_row = np.ascontiguousarray(_rows(seed, model.nq, "seed", "nq"), dtype=np.float64).reshape(-1)
+        if seed_row.shape[0] != model.nq:
+            raise InputError(f"seed has {seed_row.shape[0] // max(model.nq, 1)} rows; expected one")
+    if not isinstance(free_samples, (int, np.integer)) or free_samples < 1:
+        raise InputError(f"free_samples={free_samples!r}: expected a whole number ≥ 1")
+    return _kinetree.ik_all_solutions(model, frame, flat, base, seed_row, bool(all_turns), int(free_samples))
+
+
+def chain_structure(model: Model, base: Optional[Frame], tip: Frame, length_tolerance: float = 1e-6,
+                    angle_tolerance: float = 1e-6) -> dict:
+    """The chain ``base → tip``: its joints, their axes and points (base frame, zero angles),
+    the consecutive axes that meet or are parallel (within ``length_tolerance`` m and
+    ``angle_tolerance`` rad), whether it has a closed form, its ``family`` and a
+    ``description`` (or why there is none).
+    """
+    return _kinetree.chain_structure(model, base, tip, float(length_tolerance), float(angle_tolerance))

@@ -65,6 +65,11 @@ def solve_ik(
     max_restarts: Optional[int], threads: Threads,
 ) -> Tuple[F64, List[bool], List[str], List[float], List[float], List[int], List[int]]: ...
 
+def ik_all_solutions(model: Model, frame: Frame, target: F64, base: Optional[Frame], seed: Optional[F64],
+                     all_turns: bool, free_samples: int) -> Dict[str, Any]: ...
+def chain_structure(model: Model, base: Optional[Frame], tip: Frame, length_tolerance: float,
+                    angle_tolerance: float) -> Dict[str, Any]: ...
+
 class Clip:
     name: str
     duration: float
