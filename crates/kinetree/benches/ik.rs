@@ -37,7 +37,11 @@ fn ik(c: &mut Criterion) {
     let tool = arm.frame_id("tool0").expect("arm6 has tool0");
     let poses = targets(&arm, tool);
     let seed = default_seed(&arm);
-    let options = IkOptions::default();
+    // (LM named: auto takes arm6's closed form; see benches/closed_form.rs.)
+    let options = IkOptions {
+        solver: kinetree::ik::Solver::LevenbergMarquardt,
+        ..Default::default()
+    };
     let mut solver = IkSolver::new(&arm);
     let mut i = 0;
     group.bench_function("arm6_pose_lm", |b| {

@@ -10,45 +10,22 @@ use kinetree::ik::closed_form::{
     analyse_chain, ArmChain, ArmOptions, ArmSolutions, Family, Positioning, StructureTolerance,
 };
 use kinetree::kinematics::frames_forward_kinematics;
-use kinetree::math::{Mat3, Real, Vec3};
-use kinetree::model::{JointKind, JointSpec, ModelBuilder};
+use kinetree::math::{Real, Vec3};
+use kinetree::model::dh::DhRow;
+use kinetree::model::{JointKind, ModelBuilder};
 use kinetree::random::Rng;
 use kinetree::spatial::Pose;
 use kinetree::{Data, Model};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
-/// Standard Denavit–Hartenberg rows: (d, a, alpha) per joint; joint i turns
-/// about z of frame i−1, then Tz(d) Tx(a) Rx(alpha) lead to frame i.
+/// An arm from standard Denavit–Hartenberg rows (d, a, alpha), each joint
+/// limited to ±`limit`.
 fn dh_arm(name: &str, rows: &[(Real, Real, Real)], limit: Real) -> Model {
-    let mut b = ModelBuilder::new(name).link("base");
-    let mut parent = "base".to_string();
-    let mut origin = Pose::IDENTITY;
-    for (i, &(d, a, alpha)) in rows.iter().enumerate() {
-        let link = format!("link{}", i + 1);
-        b = b.link(&link).joint_spec(
-            JointSpec::new(
-                &format!("joint{}", i + 1),
-                JointKind::Revolute,
-                &parent,
-                &link,
-                origin,
-                Vec3::Z,
-            )
-            .with_limits(-limit, limit),
-        );
-        origin = Pose::new(Mat3::from_axis_angle(Vec3::X, alpha), Vec3::new(a, 0.0, d));
-        // Tz(d) Tx(a): along the joint's z, then the new x (the joint's x at zero).
-        parent = link;
-    }
-    b = b.link("tool").joint(
-        "tool_joint",
-        JointKind::Fixed,
-        &parent,
-        "tool",
-        origin,
-        Vec3::Z,
-    );
-    b.build().unwrap()
+    let rows: Vec<DhRow> = rows
+        .iter()
+        .map(|&(d, a, alpha)| DhRow::new(d, a, alpha, limit))
+        .collect();
+    kinetree::model::dh::dh_arm(name, &rows).unwrap()
 }
 
 fn puma560() -> Model {

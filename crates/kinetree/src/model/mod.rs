@@ -6,6 +6,7 @@ pub mod builtin;
 mod compile;
 mod compiled;
 pub mod configuration;
+pub mod dh;
 mod edit;
 pub(crate) mod joint;
 
