@@ -6,78 +6,19 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::arms::{arm, kr_offset, puma560, random_member, ur5e};
 use kinetree::ik::closed_form::{
     analyse_chain, ArmChain, ArmOptions, ArmSolutions, Family, Positioning, StructureTolerance,
 };
 use kinetree::kinematics::frames_forward_kinematics;
 use kinetree::math::{Real, Vec3};
-use kinetree::model::dh::DhRow;
 use kinetree::model::{JointKind, ModelBuilder};
 use kinetree::random::Rng;
 use kinetree::spatial::Pose;
 use kinetree::{Data, Model};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
-
-/// An arm from standard Denavit–Hartenberg rows (d, a, alpha), each joint
-/// limited to ±`limit`.
-fn dh_arm(name: &str, rows: &[(Real, Real, Real)], limit: Real) -> Model {
-    let rows: Vec<DhRow> = rows
-        .iter()
-        .map(|&(d, a, alpha)| DhRow::new(d, a, alpha, limit))
-        .collect();
-    kinetree::model::dh::dh_arm(name, &rows).unwrap()
-}
-
-fn puma560() -> Model {
-    dh_arm(
-        "puma560",
-        &[
-            (0.0, 0.0, FRAC_PI_2),
-            (0.0, 0.4318, 0.0),
-            (0.15005, 0.0203, -FRAC_PI_2),
-            (0.4318, 0.0, FRAC_PI_2),
-            (0.0, 0.0, -FRAC_PI_2),
-            (0.0, 0.0, 0.0),
-        ],
-        PI,
-    )
-}
-
-/// A KUKA KR-type arm: the second axis offset from the first (a1).
-fn kuka_offset_shoulder() -> Model {
-    dh_arm(
-        "kr_offset",
-        &[
-            (0.675, 0.26, -FRAC_PI_2),
-            (0.0, 0.68, 0.0),
-            (0.0, 0.035, -FRAC_PI_2),
-            (0.67, 0.0, FRAC_PI_2),
-            (0.0, 0.0, -FRAC_PI_2),
-            (0.158, 0.0, 0.0),
-        ],
-        PI,
-    )
-}
-
-/// UR5e's published DH, with its ±2π ranges (the elbow ±π).
-fn ur5e() -> Model {
-    let m = dh_arm(
-        "ur5e",
-        &[
-            (0.1625, 0.0, FRAC_PI_2),
-            (0.0, -0.425, 0.0),
-            (0.0, -0.3922, 0.0),
-            (0.1333, 0.0, FRAC_PI_2),
-            (0.0997, 0.0, -FRAC_PI_2),
-            (0.0996, 0.0, 0.0),
-        ],
-        TAU,
-    );
-    let mut m = m;
-    let elbow = m.joint_id("joint3").unwrap();
-    m.set_position_limits(elbow, &[-PI], &[PI]).unwrap();
-    m
-}
 
 fn tip_pose(model: &Model, data: &mut Data, q: &[Real]) -> Pose {
     frames_forward_kinematics(model, data, q).unwrap();
@@ -163,7 +104,7 @@ fn published_arms_are_found_and_every_solution_holds() {
             &[4usize, 8][..],
         ),
         (
-            kuka_offset_shoulder(),
+            kr_offset(),
             Family::SphericalWrist(Positioning::NearPairParallel),
             &[4, 8],
         ),
@@ -189,56 +130,6 @@ fn published_arms_are_found_and_every_solution_holds() {
             model.name()
         );
     }
-}
-
-/// A random member of a family, from DH rows with random lengths.
-fn random_member(rng: &mut Rng, family: usize) -> Model {
-    let mut len = || rng.uniform(0.05, 0.6);
-    let mut l = [0.0; 12];
-    for x in l.iter_mut() {
-        *x = len();
-    }
-    let sign = |x: Real| if x > 0.3 { 1.0 } else { -1.0 };
-    let twist = |x: Real| sign(x) * (0.4 + x * 2.0).min(2.7);
-    let rows: Vec<(Real, Real, Real)> = match family {
-        // Spherical wrist, axes 2 and 3 parallel, shoulder offsets.
-        0 => vec![
-            (l[0], l[1], twist(l[2])),
-            (l[3], l[4], 0.0),
-            (l[5], l[6], twist(l[7])),
-            (l[8], 0.0, twist(l[9])),
-            (0.0, 0.0, twist(l[10])),
-            (l[11], 0.0, 0.0),
-        ],
-        // Spherical wrist, axes 1 and 2 meeting, 2 and 3 skew.
-        1 => vec![
-            (l[0], 0.0, twist(l[2])),
-            (l[3], l[4], twist(l[1])),
-            (l[5], l[6], twist(l[7])),
-            (l[8], 0.0, twist(l[9])),
-            (0.0, 0.0, twist(l[10])),
-            (l[11], 0.0, 0.0),
-        ],
-        // UR type: axes 2, 3, 4 parallel, 5 and 6 meeting.
-        2 => vec![
-            (l[0], l[1], twist(l[2])),
-            (l[3], l[4], 0.0),
-            (l[5], l[6], 0.0),
-            (l[8], l[7], twist(l[9])),
-            (l[10], 0.0, twist(l[2] + 0.1)),
-            (l[11], 0.0, 0.0),
-        ],
-        // Spherical shoulder: axes 1, 2, 3 meet; axes 5 and 6 meet.
-        _ => vec![
-            (l[0], 0.0, twist(l[1])),
-            (0.0, 0.0, twist(l[2])),
-            (l[3], l[4], twist(l[5])),
-            (l[6], l[7], twist(l[8])),
-            (l[9], 0.0, twist(l[10])),
-            (l[11], 0.0, 0.0),
-        ],
-    };
-    dh_arm(&format!("random_family_{family}"), &rows, PI)
 }
 
 #[test]
@@ -280,7 +171,7 @@ fn random_members_of_each_family_solve_every_pose() {
 #[test]
 fn chains_without_a_closed_form_are_refused_with_the_reason() {
     // A wrist whose last axes are offset: axes 4, 5, 6 do not meet.
-    let offset_wrist = dh_arm(
+    let offset_wrist = arm(
         "offset_wrist",
         &[
             (0.4, 0.0, FRAC_PI_2),

@@ -453,15 +453,7 @@ pub fn run_ik_bench(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         };
         let dt = t0.elapsed();
         // Check independently by FK, in the base frame.
-        kinetree::kinematics::frames_forward_kinematics(&model, &mut data, &report.q)
-            .map_err(|e| anyhow!("{e}"))?;
-        let got = data.world_from_frame[base].inverse_compose(&data.world_from_frame[tip]);
-        let ep = (got.translation - target.translation).norm();
-        let er = target
-            .rotation
-            .mul_mat(&got.rotation.transpose())
-            .log()
-            .norm();
+        let (ep, er) = base_frame_errors(&model, &mut data, &report.q, base, tip, target)?;
         let tol = options.tolerance;
         let success = ep <= tol
             && (kind == GoalKind::Position || er <= tol)
@@ -493,6 +485,27 @@ pub fn run_ik_bench(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         })
     )?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The position and rotation errors of `q` for `target`, `tip` seen from
+/// `base`, by the model's FK.
+fn base_frame_errors(
+    model: &Model,
+    data: &mut kinetree::Data,
+    q: &[f64],
+    base: usize,
+    tip: usize,
+    target: &Pose,
+) -> anyhow::Result<(f64, f64)> {
+    kinetree::kinematics::frames_forward_kinematics(model, data, q).map_err(|e| anyhow!("{e}"))?;
+    let got = data.world_from_frame[base].inverse_compose(&data.world_from_frame[tip]);
+    let ep = (got.translation - target.translation).norm();
+    let er = target
+        .rotation
+        .mul_mat(&got.rotation.transpose())
+        .log()
+        .norm();
+    Ok((ep, er))
 }
 
 /// A target, its seed, and the configuration that made it (where known).
@@ -549,51 +562,38 @@ fn bench_all_solutions(
         let mut success = false;
         let mut found_true = false;
         let searched = if free.is_some() { &at_own_value } else { &out };
-        for s in &searched.solutions {
+        let mut passes = |s: &kinetree::ik::closed_form::ArmSolution| -> anyhow::Result<bool> {
             q.copy_from_slice(seed);
             arm.set_q(s, &mut q);
-            kinetree::kinematics::frames_forward_kinematics(model, &mut data, &q)
-                .map_err(|e| anyhow!("{e}"))?;
-            let got = data.world_from_frame[base].inverse_compose(&data.world_from_frame[tip]);
-            let ep = (got.translation - target.translation).norm();
-            let er = target
-                .rotation
-                .mul_mat(&got.rotation.transpose())
-                .log()
-                .norm();
-            let good = ep <= options.tolerance
+            let (ep, er) = base_frame_errors(model, &mut data, &q, base, tip, target)?;
+            Ok(ep <= options.tolerance
                 && er <= options.tolerance
-                && configuration::within_limits(model, &q, 0.0);
+                && configuration::within_limits(model, &q, 0.0))
+        };
+        for s in &searched.solutions {
+            let good = passes(s)?;
             if free.is_none() {
                 success |= good;
             } else if !good {
                 bail!("a solution at the target's own free value fails the check");
             }
             if let Some(t) = q_true {
+                let mut qs = seed.clone();
+                arm.set_q(s, &mut qs);
                 found_true |= arm.joints().iter().all(|&j| {
                     let i = model.joints()[j].idx_q;
-                    let d = (q[i] - t[i]).rem_euclid(std::f64::consts::TAU);
+                    let d = (qs[i] - t[i]).rem_euclid(std::f64::consts::TAU);
                     d.min(std::f64::consts::TAU - d) < 1e-6
                 });
             }
         }
         if free.is_some() {
-            success = out.solutions.iter().any(|s| {
-                q.copy_from_slice(seed);
-                arm.set_q(s, &mut q);
-                let placed =
-                    kinetree::kinematics::frames_forward_kinematics(model, &mut data, &q).is_ok();
-                let got = data.world_from_frame[base].inverse_compose(&data.world_from_frame[tip]);
-                placed
-                    && (got.translation - target.translation).norm() <= options.tolerance
-                    && target
-                        .rotation
-                        .mul_mat(&got.rotation.transpose())
-                        .log()
-                        .norm()
-                        <= options.tolerance
-                    && configuration::within_limits(model, &q, 0.0)
-            });
+            for s in &out.solutions {
+                if passes(s)? {
+                    success = true;
+                    break;
+                }
+            }
         }
         ok += success as usize;
         if q_true.is_some() {

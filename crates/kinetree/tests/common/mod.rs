@@ -1,5 +1,7 @@
-//! Random models for the property tests.
+//! Random models for the property tests; arms for the closed-form ones.
 #![allow(dead_code, clippy::unwrap_used)]
+
+pub mod arms;
 
 use kinetree::math::{Mat3, Vec3};
 use kinetree::model::{JointKind, JointSpec, MimicSpec, Model, ModelBuilder};
