@@ -123,18 +123,32 @@ pub(crate) fn atan2_reduce(y: Real, x: Real) -> (Real, Real) {
     }
 }
 
-/// `atan t` for `|t| ≤ √2 − 1`: `t · P(t²)` by Horner.
+/// `atan t` for `|t| ≤ √2 − 1`: `t · P(t²)`, the polynomial in pairs
+/// (Estrin) so that its multiplications overlap instead of waiting on each
+/// other as Horner's do.
 #[inline(always)]
 pub(crate) fn atan_polynomial<T>(t: T, k: impl Fn(Real) -> T) -> T
 where
     T: Copy + std::ops::Add<Output = T> + std::ops::Mul<Output = T>,
 {
+    let c = |i: usize| k(ATAN_OVER_T[12 - i]);
     let z = t * t;
-    let mut p = k(ATAN_OVER_T[0]);
-    for c in &ATAN_OVER_T[1..] {
-        p = p * z + k(*c);
-    }
-    t * p
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    // Coefficient i multiplies zⁱ.
+    let p01 = c(0) + c(1) * z;
+    let p23 = c(2) + c(3) * z;
+    let p45 = c(4) + c(5) * z;
+    let p67 = c(6) + c(7) * z;
+    let p89 = c(8) + c(9) * z;
+    let p1011 = c(10) + c(11) * z;
+    let p0_3 = p01 + p23 * z2;
+    let p4_7 = p45 + p67 * z2;
+    let p8_11 = p89 + p1011 * z2;
+    let p8_12 = p8_11 + c(12) * z4;
+    let p0_7 = p0_3 + p4_7 * z4;
+    t * (p0_7 + p8_12 * z8)
 }
 
 /// The angle in `[0, π/4]`-folded form `r` put back in the quadrant of `(x, y)`.

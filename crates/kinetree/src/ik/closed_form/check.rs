@@ -143,6 +143,8 @@ fn block<const N: usize, const F: bool>(
     r[4] = one;
     r[8] = one;
     let mut t = [zero; 3];
+    // Every joint's angle first: the arctangents do not wait on each other.
+    let mut angles = [zero; MAX_JOINTS];
     for i in 0..c.n {
         let (mut sin, mut cos) = (zero, zero);
         for l in 0..N {
@@ -150,12 +152,14 @@ fn block<const N: usize, const F: bool>(
             sin.set(l, b.turns[k][i].sin);
             cos.set(l, b.turns[k][i].cos);
         }
-        let angle = sin.atan2(cos);
+        angles[i] = sin.atan2(cos);
         for l in 0..N {
             if first + l < count {
-                b.theta[first + l][i] = angle.lane(l);
+                b.theta[first + l][i] = angles[i].lane(l);
             }
         }
+    }
+    for (i, &angle) in angles.iter().enumerate().take(c.n) {
         // The check starts again from the angle returned.
         let (s, co) = angle.sin_cos();
         let v = one - co;

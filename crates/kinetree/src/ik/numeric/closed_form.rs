@@ -75,29 +75,36 @@ impl IkSolver<'_> {
         };
         let found = arm.solve_nearest(&target, seed, &arm_options, &mut self.arm_out);
         let mut q = seed.to_vec();
-        let status = match found {
-            Some(solution) => {
-                arm.set_q(&solution, &mut q);
-                configuration::apply_mimic(self.model, &mut q);
-                IkStatus::Converged
-            }
-            None if !forced => return None,
-            None if self.arm_out.reachable => IkStatus::IterationCap,
-            None => IkStatus::Unreachable,
-        };
-        let measured = self.evaluate(goals, &q, false);
-        let converged = status == IkStatus::Converged
-            && measured.position <= options.tolerance
-            && measured.rotation <= options.tolerance;
-        if !converged && !forced {
+        if let Some(solution) = found {
+            // Its errors were measured by FK of the chain (base to frame),
+            // which is all of the model that moves the frame from the base.
+            arm.set_q(&solution, &mut q);
+            configuration::apply_mimic(self.model, &mut q);
+            return Some(IkReport {
+                status: IkStatus::Converged,
+                converged: true,
+                q,
+                position_error: solution.position_error,
+                rotation_error: solution.rotation_error,
+                iterations: 0,
+                restarts: 0,
+                time: start.elapsed(),
+                secondary_errors: None,
+            });
+        }
+        if !forced {
             return None;
         }
+        let status = if self.arm_out.reachable {
+            IkStatus::IterationCap
+        } else {
+            IkStatus::Unreachable
+        };
+        self.setup(goals, secondary);
+        let measured = self.evaluate(goals, &q, false);
+        let converged = false;
         Some(IkReport {
-            status: if converged {
-                IkStatus::Converged
-            } else {
-                status
-            },
+            status,
             converged,
             q,
             position_error: measured.position,

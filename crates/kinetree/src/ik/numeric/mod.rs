@@ -201,12 +201,12 @@ impl<'m> IkSolver<'m> {
         if let Err(e) = checked {
             return IkReport::invalid(self.model, seed, e, start);
         }
+        if let Some(report) = self.try_closed_form(goals, secondary, seed, options, start) {
+            return report;
+        }
         self.setup(goals, secondary);
         if self.dofs.is_empty() {
             return IkReport::invalid(self.model, seed, IkInputError::NothingMoves, start);
-        }
-        if let Some(report) = self.try_closed_form(goals, secondary, seed, options, start) {
-            return report;
         }
         let solver = match options.solver {
             Solver::Auto => Solver::LevenbergMarquardt,
