@@ -264,3 +264,55 @@ fn singular_poses_answer_finite_and_flagged() {
         }
     }
 }
+
+#[test]
+fn a_wrist_centre_on_the_first_axis_is_a_shoulder_singularity() {
+    // PUMA without its shoulder offset: the wrist centre can reach axis 1.
+    let model = arm(
+        "puma_no_offset",
+        &[
+            (0.0, 0.0, FRAC_PI_2),
+            (0.0, 0.4318, 0.0),
+            (0.0, 0.0, -FRAC_PI_2),
+            (0.4318, 0.0, FRAC_PI_2),
+            (0.0, 0.0, -FRAC_PI_2),
+            (0.0, 0.0, 0.0),
+        ],
+        PI,
+    );
+    let mut data = Data::new(&model);
+    let wrist = model.frame_id("link5").unwrap();
+    // The elbow angle that puts the wrist centre (link 5's origin) on z0,
+    // by bisection on its x (θ1 = 0, so y is 0).
+    let centre_x = |data: &mut Data, t3: Real| {
+        let q = [0.0, 0.3, t3, 0.4, 0.7, -0.2];
+        frames_forward_kinematics(&model, data, &q).unwrap();
+        data.world_from_frame[wrist].translation[0]
+    };
+    // A bracket from a scan of the elbow's range.
+    let grid: Vec<Real> = (0..64).map(|k| -PI + 0.05 + k as Real * (2.0 * PI - 0.1) / 63.0).collect();
+    let k = (0..63)
+        .find(|&k| centre_x(&mut data, grid[k]).signum() != centre_x(&mut data, grid[k + 1]).signum())
+        .expect("the wrist centre crosses axis 1");
+    let (mut lo, mut hi) = (grid[k], grid[k + 1]);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if centre_x(&mut data, mid).signum() == centre_x(&mut data, lo).signum() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let q = [0.0, 0.3, 0.5 * (lo + hi), 0.4, 0.7, -0.2];
+    let target = tip_pose(&model, &mut data, &q);
+    let chain = ArmChain::new(&model, model.frame_id("base"), model.frame_id("tool").unwrap())
+        .unwrap();
+    let mut out = ArmSolutions::default();
+    chain.solve(&target, Some(&q), &ArmOptions::default(), &mut out);
+    assert!(out.singular.shoulder, "{:?}", out.singular);
+    assert!(out.reachable && !out.solutions.is_empty());
+    for s in &out.solutions {
+        assert!(s.angles().iter().all(|a| a.is_finite()));
+        assert!(s.position_error < 1e-9 && s.rotation_error < 1e-9);
+    }
+}
