@@ -290,9 +290,13 @@ fn a_wrist_centre_on_the_first_axis_is_a_shoulder_singularity() {
         data.world_from_frame[wrist].translation[0]
     };
     // A bracket from a scan of the elbow's range.
-    let grid: Vec<Real> = (0..64).map(|k| -PI + 0.05 + k as Real * (2.0 * PI - 0.1) / 63.0).collect();
+    let grid: Vec<Real> = (0..64)
+        .map(|k| -PI + 0.05 + k as Real * (2.0 * PI - 0.1) / 63.0)
+        .collect();
     let k = (0..63)
-        .find(|&k| centre_x(&mut data, grid[k]).signum() != centre_x(&mut data, grid[k + 1]).signum())
+        .find(|&k| {
+            centre_x(&mut data, grid[k]).signum() != centre_x(&mut data, grid[k + 1]).signum()
+        })
         .expect("the wrist centre crosses axis 1");
     let (mut lo, mut hi) = (grid[k], grid[k + 1]);
     for _ in 0..200 {
@@ -305,8 +309,12 @@ fn a_wrist_centre_on_the_first_axis_is_a_shoulder_singularity() {
     }
     let q = [0.0, 0.3, 0.5 * (lo + hi), 0.4, 0.7, -0.2];
     let target = tip_pose(&model, &mut data, &q);
-    let chain = ArmChain::new(&model, model.frame_id("base"), model.frame_id("tool").unwrap())
-        .unwrap();
+    let chain = ArmChain::new(
+        &model,
+        model.frame_id("base"),
+        model.frame_id("tool").unwrap(),
+    )
+    .unwrap();
     let mut out = ArmSolutions::default();
     chain.solve(&target, Some(&q), &ArmOptions::default(), &mut out);
     assert!(out.singular.shoulder, "{:?}", out.singular);
