@@ -324,3 +324,27 @@ fn a_wrist_centre_on_the_first_axis_is_a_shoulder_singularity() {
         assert!(s.position_error < 1e-9 && s.rotation_error < 1e-9);
     }
 }
+
+#[test]
+fn poses_out_of_all_reach_answer_unreachable_without_nan() {
+    let model = ur5e();
+    let chain = ArmChain::new(
+        &model,
+        model.frame_id("base"),
+        model.frame_id("tool").unwrap(),
+    )
+    .unwrap();
+    let mut out = ArmSolutions::default();
+    for far in [5.0, 1e150, 1e300] {
+        let target = Pose::from_translation(Vec3::new(far, 0.0, 0.0));
+        chain.solve(&target, None, &ArmOptions::default(), &mut out);
+        assert!(!out.reachable && out.solutions.is_empty(), "{far}");
+        if let Some(c) = out.closest {
+            assert!(c.angles().iter().all(|a| a.is_finite()));
+            assert!(c.position_error.is_finite() && c.position_error > 1.0);
+        }
+    }
+    let nan = Pose::from_translation(Vec3::new(Real::NAN, 0.0, 0.0));
+    chain.solve(&nan, None, &ArmOptions::default(), &mut out);
+    assert!(!out.reachable && out.solutions.is_empty() && out.closest.is_none());
+}

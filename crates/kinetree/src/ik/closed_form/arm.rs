@@ -61,7 +61,8 @@ pub struct ArmOptions {
     /// (m and rad). Default 1e-9.
     pub tolerance: Real,
     /// List every copy ±2π of joints whose range exceeds a turn, not just
-    /// the one nearest the seed. Default false.
+    /// the one nearest the seed (joints without limits keep that one).
+    /// Default false.
     pub all_turns: bool,
     /// A 7-axis arm: how many values of the free joint a full sweep tries,
     /// spread over its range. Default 32.
@@ -507,7 +508,9 @@ impl ArmChain {
                 let closer = out
                     .closest
                     .is_none_or(|c| ep + er < c.position_error + c.rotation_error);
-                if !out.reachable && closer {
+                // (A pose so far away that its numbers overflow has no closest.)
+                let finite = (ep + er).is_finite() && theta[..n].iter().all(|a| a.is_finite());
+                if !out.reachable && closer && finite {
                     out.closest = Some(candidate);
                 }
                 continue;
@@ -571,10 +574,18 @@ impl ArmChain {
             });
             return true;
         }
-        // Per joint: its copies within limits (at most three turns apart).
+        // Per joint: its copies within limits (at most three turns apart);
+        // a joint without finite limits (continuous) has every copy, so it
+        // keeps the one nearest the seed (or its principal value).
         let mut copies = [[0.0; 3]; MAX_JOINTS];
         let mut counts = [0usize; MAX_JOINTS];
         for i in 0..n {
+            if !(self.lower[i].is_finite() && self.upper[i].is_finite()) {
+                let aim = seed.map_or(0.0, |s| s[i]);
+                copies[i][0] = theta[i] + TAU * whole_turns(aim - theta[i]);
+                counts[i] = 1;
+                continue;
+            }
             let slack =
                 ROUNDING_SLACK * (1.0 + self.lower[i].abs().max(self.upper[i].abs()).min(1e6));
             for turns in [-1.0, 0.0, 1.0, -2.0, 2.0] {
