@@ -132,6 +132,9 @@ pub struct ArmChain {
     q_index: Vec<usize>,
     lower: [Real; MAX_JOINTS],
     upper: [Real; MAX_JOINTS],
+    /// The limits widened by the rounding slack an exact answer can miss by.
+    lower_slack: [Real; MAX_JOINTS],
+    upper_slack: [Real; MAX_JOINTS],
     axes: Axes,
     checker: Checker,
     family: Family,
@@ -263,11 +266,19 @@ impl ArmChain {
             lower[i] = model.lower()[qi];
             upper[i] = model.upper()[qi];
         }
+        let (mut lower_slack, mut upper_slack) = (lower, upper);
+        for i in 0..MAX_JOINTS {
+            let slack = ROUNDING_SLACK * (1.0 + lower[i].abs().max(upper[i].abs()).min(1e6));
+            lower_slack[i] -= slack;
+            upper_slack[i] += slack;
+        }
         Ok(ArmChain {
             joints,
             q_index,
             lower,
             upper,
+            lower_slack,
+            upper_slack,
             checker: Checker::new(&axes),
             axes,
             family,
@@ -554,17 +565,16 @@ impl ArmChain {
             for i in 0..n {
                 let aim = seed.map_or(0.0, |s| s[i]);
                 let mut v = theta[i] + TAU * whole_turns(aim - theta[i]);
-                let (lo, hi) = (self.lower[i], self.upper[i]);
-                let slack = ROUNDING_SLACK * (1.0 + lo.abs().max(hi.abs()).min(1e6));
-                if v > hi + slack {
+                let (lo, hi) = (self.lower_slack[i], self.upper_slack[i]);
+                if v > hi {
                     v -= TAU;
-                } else if v < lo - slack {
+                } else if v < lo {
                     v += TAU;
                 }
-                if !(v >= lo - slack && v <= hi + slack) {
+                if !(v >= lo && v <= hi) {
                     return false;
                 }
-                angles[i] = v.clamp(lo, hi);
+                angles[i] = v.clamp(self.lower[i], self.upper[i]);
             }
             out.solutions.push(ArmSolution {
                 angles,
@@ -586,11 +596,9 @@ impl ArmChain {
                 counts[i] = 1;
                 continue;
             }
-            let slack =
-                ROUNDING_SLACK * (1.0 + self.lower[i].abs().max(self.upper[i].abs()).min(1e6));
             for turns in [-1.0, 0.0, 1.0, -2.0, 2.0] {
                 let v = theta[i] + TAU * turns;
-                if v >= self.lower[i] - slack && v <= self.upper[i] + slack && counts[i] < 3 {
+                if v >= self.lower_slack[i] && v <= self.upper_slack[i] && counts[i] < 3 {
                     copies[i][counts[i]] = v.clamp(self.lower[i], self.upper[i]);
                     counts[i] += 1;
                 }
@@ -684,7 +692,11 @@ fn wrap(a: Real) -> Real {
 /// and `floor` are library calls on the baseline x86-64 target).
 #[inline]
 fn whole_turns(a: Real) -> Real {
-    let turns = a / TAU;
+    // Most angles are within half a turn: no conversion then.
+    if a.abs() <= PI {
+        return 0.0;
+    }
+    let turns = a * (1.0 / TAU);
     (turns + if turns >= 0.0 { 0.5 } else { -0.5 }) as i64 as Real
 }
 
