@@ -17,20 +17,22 @@ mod arm;
 mod axes;
 mod branches;
 mod check;
+mod free_joint;
 mod limbs;
+mod limits;
 mod planar;
+mod report;
 mod spherical_wrist;
 mod structure;
 mod subproblems;
 mod three_parallel;
 
-pub use arm::{
-    analyse_chain, ArmChain, ArmOptions, ArmSolution, ArmSolutions, ChainReport, NotClosedForm,
-};
+pub use arm::{ArmChain, ArmOptions, ArmSolution, ArmSolutions, NotClosedForm};
 pub use branches::Singularities;
 pub(crate) use limbs::hinge_for_distance;
 pub use limbs::{
     rotation_between, two_bone, two_link_planar, TwoBone, TwoBoneError, TwoBoneOptions,
     TwoBoneReport, TwoLinkSolution,
 };
+pub use report::{analyse_chain, ChainReport};
 pub use structure::{Family, Positioning, Relation, RelationKind, StructureTolerance};
