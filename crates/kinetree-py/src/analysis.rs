@@ -90,10 +90,7 @@ pub fn workspace<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &model.inner;
     let f = self::frame(m, &frame, "frame")?;
-    let base = base
-        .filter(|b| !b.is_none())
-        .map(|b| self::frame(m, &b, "base"))
-        .transpose()?;
+    let base = crate::call::optional_frame(m, base, "base")?;
     let threads = crate::call::threads(threads.as_ref())?;
     if !(precision.is_finite() && precision > 0.0) {
         return Err(error(

@@ -144,6 +144,18 @@ pub fn frame(model: &Model, frame: &Bound<'_, PyAny>, what: &str) -> PyResult<us
     ))
 }
 
+/// An optional frame argument (`None` or missing: no frame), by name or index.
+pub fn optional_frame(
+    model: &Model,
+    frame: Option<Bound<'_, PyAny>>,
+    what: &str,
+) -> PyResult<Option<usize>> {
+    frame
+        .filter(|f| !f.is_none())
+        .map(|f| self::frame(model, &f, what))
+        .transpose()
+}
+
 /// One frame or a list of them, and whether a list was given.
 pub fn frames(model: &Model, given: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, bool)> {
     if given.is_instance_of::<PyList>() || given.is_instance_of::<PyTuple>() {

@@ -33,10 +33,7 @@ pub fn ik_all_solutions<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &model.inner;
     let frame = call::frame(m, &frame, "frame")?;
-    let base = base
-        .filter(|b| !b.is_none())
-        .map(|b| call::frame(m, &b, "base"))
-        .transpose()?;
+    let base = call::optional_frame(m, base, "base")?;
     let values = slice(&target, "target", 16)?;
     let pose = crate::ik::target(values);
     let seed = seed
@@ -106,10 +103,7 @@ pub fn chain_structure<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &model.inner;
     let tip = call::frame(m, &tip, "tip")?;
-    let base = base
-        .filter(|b| !b.is_none())
-        .map(|b| call::frame(m, &b, "base"))
-        .transpose()?;
+    let base = call::optional_frame(m, base, "base")?;
     let usable = |x: f64| x.is_finite() && x >= 0.0;
     if !usable(length_tolerance) || !usable(angle_tolerance) {
         return Err(error(

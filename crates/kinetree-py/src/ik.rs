@@ -88,10 +88,7 @@ pub fn solve_ik<'py>(
 ) -> PyResult<Reports<Bound<'py, PyAny>>> {
     let m = &model.inner;
     let frame = call::frame(m, &frame, "frame")?;
-    let base = base
-        .filter(|b| !b.is_none())
-        .map(|b| call::frame(m, &b, "base"))
-        .transpose()?;
+    let base = call::optional_frame(m, base, "base")?;
     let threads = call::threads(threads.as_ref())?;
     let solver = Solver::from_name(solver).ok_or_else(|| {
         error(

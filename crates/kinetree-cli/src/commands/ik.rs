@@ -582,8 +582,7 @@ fn bench_all_solutions(
                 arm.set_q(s, &mut qs);
                 found_true |= arm.joints().iter().all(|&j| {
                     let i = model.joints()[j].idx_q;
-                    let d = (qs[i] - t[i]).rem_euclid(std::f64::consts::TAU);
-                    d.min(std::f64::consts::TAU - d) < 1e-6
+                    kinetree::model::wrap_angle(qs[i] - t[i]).abs() < 1e-6
                 });
             }
         }

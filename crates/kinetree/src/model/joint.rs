@@ -388,9 +388,13 @@ pub(crate) fn put_quat(q: &mut [Real], at: usize, r: &Quat) {
     q[at..at + 4].copy_from_slice(&r.0);
 }
 
-/// An angle mapped to (-π, π].
+/// An angle mapped to (-π, π] (one already there is returned as it is,
+/// without the remainder, a library call on the baseline x86-64 target).
 pub fn wrap_angle(a: Real) -> Real {
     use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        return a;
+    }
     let r = (a + PI).rem_euclid(TAU) - PI;
     if r <= -PI {
         r + TAU

@@ -10,7 +10,7 @@ use super::axes::{chain_axes, chain_joints, Axes, MAX_JOINTS};
 use super::branches::{Branches, Singularities};
 use super::check::Checker;
 use super::free_joint::family_of;
-use super::limits::{distance, same_angles, wrap};
+use super::limits::{distance, same_angles};
 use super::structure::{Family, Prepared, SolverKind, StructureTolerance};
 use super::{planar, spherical_wrist, three_parallel};
 use crate::math::tolerance::ROUNDING_SLACK;
@@ -248,13 +248,16 @@ impl ArmChain {
                 self.collect(&mut b, target, seed.map(|_| &chain_seed), options, out);
             }
             (None, Family::OneFreeJoint { joint, .. }) => {
-                let values: Vec<Real> = match options.free_value {
-                    Some(v) => vec![v],
-                    None => self
-                        .free_values(*joint, options.free_samples.max(1))
-                        .collect(),
-                };
-                for t in values {
+                let samples = options.free_samples.max(1);
+                let sweep = options
+                    .free_value
+                    .is_none()
+                    .then(|| self.free_values(*joint, samples));
+                for t in options
+                    .free_value
+                    .into_iter()
+                    .chain(sweep.into_iter().flatten())
+                {
                     self.solve_held(*joint, t, target, &chain_seed, seed.is_some(), options, out);
                 }
             }
@@ -328,7 +331,7 @@ impl ArmChain {
             out.reachable = true;
             out.closest = None;
             for a in theta[..n].iter_mut() {
-                *a = wrap(*a);
+                *a = crate::model::wrap_angle(*a);
             }
             if kept[..nkept]
                 .iter()

@@ -4,6 +4,7 @@
 use super::arm::{ArmChain, ArmSolution, ArmSolutions};
 use super::axes::MAX_JOINTS;
 use crate::math::Real;
+use crate::model::wrap_angle;
 use std::f64::consts::{PI, TAU};
 
 /// Two solutions whose angles all agree within this (rad, mod 2π) are one.
@@ -101,22 +102,6 @@ impl ArmChain {
     }
 }
 
-/// `a` in (−π, π] (by floor, not the slow remainder: most angles already are).
-#[inline]
-pub(super) fn wrap(a: Real) -> Real {
-    if a > -PI && a <= PI {
-        return a;
-    }
-    let w = a - TAU * whole_turns(a);
-    if w <= -PI {
-        w + TAU
-    } else if w > PI {
-        w - TAU
-    } else {
-        w
-    }
-}
-
 /// The nearest whole number of turns in angle `a` (by truncation: `round`
 /// and `floor` are library calls on the baseline x86-64 target).
 #[inline]
@@ -131,7 +116,9 @@ fn whole_turns(a: Real) -> Real {
 
 /// Whether two angle lists agree mod 2π within [`DUPLICATE`].
 pub(super) fn same_angles(a: &[Real], b: &[Real]) -> bool {
-    a.iter().zip(b).all(|(x, y)| wrap(x - y).abs() <= DUPLICATE)
+    a.iter()
+        .zip(b)
+        .all(|(x, y)| wrap_angle(x - y).abs() <= DUPLICATE)
 }
 
 /// Euclidean distance between two angle lists.
