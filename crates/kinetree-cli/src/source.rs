@@ -26,6 +26,8 @@ pub struct Source {
     pub clip: Option<kinetree::animation::Clip>,
     /// The configuration the file starts from, where it states one (MJCF).
     pub initial_q: Option<Vec<f64>>,
+    /// Whether the file is MuJoCo's MJCF.
+    pub mjcf: bool,
 }
 
 /// Reads a file as UTF-8 text, naming the file in errors.
@@ -154,10 +156,18 @@ fn load_mjcf(spec: &str, text: &str, floating_base: bool) -> anyhow::Result<Sour
     if floating_base {
         bail!("{spec}: --floating-base does not apply to MJCF (give the body a free joint)");
     }
-    Ok(Source::of_loaded(loaded, spec))
+    Ok(Source {
+        mjcf: true,
+        ..Source::of_loaded(loaded, spec)
+    })
 }
 
 impl Source {
+    /// Whether the file is MuJoCo's MJCF.
+    pub fn is_mjcf(&self) -> bool {
+        self.mjcf
+    }
+
     /// A model with nothing else the file states (built-ins, BVH, glTF).
     fn of_model(model: Model, warnings: Vec<Warning>, spec: &str) -> Source {
         Source {
@@ -171,6 +181,7 @@ impl Source {
             meshes: Vec::new(),
             clip: None,
             initial_q: None,
+            mjcf: false,
         }
     }
 

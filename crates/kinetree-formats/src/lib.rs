@@ -16,6 +16,7 @@ pub mod json;
 pub mod keys;
 pub mod mesh;
 pub mod mjcf;
+pub mod retarget_map;
 pub mod urdf;
 
 pub use diagnostics::{ParseError, Position, Warning};

@@ -38,6 +38,7 @@ pub mod mesh;
 pub mod model;
 pub mod prelude;
 pub mod random;
+pub mod retarget;
 pub mod spatial;
 
 pub use data::Data;

@@ -14,6 +14,7 @@ pub mod ik;
 pub mod info;
 pub mod kinematics;
 pub mod render;
+pub mod retarget;
 pub mod simulate;
 pub mod view;
 
@@ -45,5 +46,6 @@ pub const ALL: &[Subcommand] = &[
     (gltf::skin_command, gltf::run_skin),
     (animation::convert_command, animation::run_convert),
     (animation::animate_command, animation::run_animate),
+    (retarget::command, retarget::run),
     (bench::command, bench::run),
 ];

@@ -1,0 +1,275 @@
+//! The retargeting map file of `kinetree retarget --map`, typed; unknown
+//! fields are errors naming their path, and a bone or link the model lacks
+//! is named with the closest name it has.
+//!
+//! ```json
+//! {"source_up": "y", "scale": "auto",
+//!  "root": {"source": "Hips", "target": "pelvis"},
+//!  "bodies": [
+//!    {"source": "LeftUpLeg", "target": "left_hip_roll_link", "position_weight": 1, "orientation_weight": 0},
+//!    {"source": "LeftFoot", "target": "left_ankle_roll_link", "position_weight": 10, "orientation_weight": 1,
+//!     "contact": true, "rotation_offset": [0, 0, 0, 1], "position_offset": [0, 0, 0]}
+//!  ]}
+//! ```
+//!
+//! The map completes the automatic one: a body it names replaces the
+//! automatic pair of the same source or target; `"auto": false` keeps only
+//! the map's bodies.
+
+use serde::Deserialize;
+
+use kinetree::math::{Quat, Real, Vec3};
+use kinetree::model::{FrameId, FrameKind, Model};
+use kinetree::retarget::{BodyPair, Mapping, Scale, BODY_POSITION_WEIGHT};
+
+use crate::input::{did_you_mean, InputError};
+
+/// The whole map file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapFile {
+    /// The source's up axis, `y` or `z` (default: the format's: y for BVH and glTF).
+    pub source_up: Option<Up>,
+    /// The target's up axis (default: the format's: z for robots).
+    pub target_up: Option<Up>,
+    /// `auto` or a number.
+    pub scale: Option<ScaleInput>,
+    /// Whether the automatic map completes this one (default true).
+    #[serde(default = "yes")]
+    pub auto: bool,
+    /// The root pair (the pelvis), from which every position is chained.
+    pub root: Option<Names>,
+    /// Key bodies.
+    #[serde(default)]
+    pub bodies: Vec<BodyInput>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// An up axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Up {
+    /// Y up (BVH, glTF, most animation tools).
+    Y,
+    /// Z up (robots, Blender, MuJoCo).
+    Z,
+}
+
+impl Up {
+    /// As a world axis.
+    pub fn axis(self) -> Vec3 {
+        match self {
+            Up::Y => Vec3::Y,
+            Up::Z => Vec3::Z,
+        }
+    }
+}
+
+/// `"auto"` or a positive number.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(untagged, expecting = "\"auto\" or a positive number")]
+pub enum ScaleInput {
+    /// A factor.
+    Number(f64),
+    /// `"auto"`.
+    Word(String),
+}
+
+impl ScaleInput {
+    /// The scale it says.
+    pub fn scale(&self) -> Result<Scale, InputError> {
+        match self {
+            ScaleInput::Number(s) if s.is_finite() && *s > 0.0 => Ok(Scale::Uniform(*s)),
+            ScaleInput::Word(w) if w == "auto" => Ok(Scale::Auto),
+            other => Err(InputError::Field {
+                path: "scale".into(),
+                message: format!("expected \"auto\" or a positive number, not {other:?}"),
+            }),
+        }
+    }
+}
+
+/// A source bone and a target body.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Names {
+    /// The source's bone (BVH joint, glTF node, link).
+    pub source: String,
+    /// The target's link or bone.
+    pub target: String,
+}
+
+/// One key body of the map.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyInput {
+    /// The source's bone.
+    pub source: String,
+    /// The target's link or bone.
+    pub target: String,
+    /// Default 1 (10 for a contact body).
+    pub position_weight: Option<f64>,
+    /// Default 0 (1 for a contact body).
+    pub orientation_weight: Option<f64>,
+    /// Whether its contacts are detected and held (default false).
+    #[serde(default)]
+    pub contact: bool,
+    /// `[qx, qy, qz, qw]`: target frame = aligned source frame · offset (default: from the rest poses).
+    pub rotation_offset: Option<[f64; 4]>,
+    /// Added to the target position, in the target body's axes (m).
+    pub position_offset: Option<[f64; 3]>,
+}
+
+/// The body frame named `name` (a link, bone or body; a joint's name finds its child link).
+fn frame_named(model: &Model, name: &str, path: &str, which: &str) -> Result<FrameId, InputError> {
+    if let Some(f) = model.frame_id(name) {
+        let f = match model.frames()[f].kind {
+            FrameKind::Joint => {
+                // A joint name: the body it moves.
+                let j = model.frames()[f].parent_joint;
+                model
+                    .frames()
+                    .iter()
+                    .position(|fr| fr.kind == FrameKind::Body && fr.parent_joint == j)
+                    .unwrap_or(f)
+            }
+            _ => f,
+        };
+        return Ok(f);
+    }
+    let names = model.frames().iter().map(|f| f.name.as_str());
+    let meant = did_you_mean(name, names);
+    Err(InputError::Field {
+        path: path.into(),
+        message: match meant {
+            Some(m) => format!("the {which} has no bone or link `{name}`; did you mean `{m}`?"),
+            None => format!("the {which} has no bone or link `{name}`"),
+        },
+    })
+}
+
+fn finite(values: &[f64], path: String) -> Result<(), InputError> {
+    if values.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(InputError::Field {
+            path,
+            message: "expected finite numbers".into(),
+        })
+    }
+}
+
+impl MapFile {
+    /// The mapping this file says, completing `automatic` unless `auto` is false.
+    pub fn resolve(
+        &self,
+        source: &Model,
+        target: &Model,
+        automatic: &Mapping,
+    ) -> Result<Mapping, InputError> {
+        let mut given: Vec<BodyPair> = Vec::new();
+        if let Some(r) = &self.root {
+            let s = frame_named(source, &r.source, "root.source", "source")?;
+            let t = frame_named(target, &r.target, "root.target", "target")?;
+            let auto_root = automatic.bodies.first();
+            given.push(BodyPair {
+                name: "root".into(),
+                source: s,
+                target: t,
+                position_weight: auto_root.map_or(BODY_POSITION_WEIGHT, |b| b.position_weight),
+                orientation_weight: auto_root.map_or(1.0, |b| b.orientation_weight),
+                contact: false,
+                rotation_offset: None,
+                position_offset: Vec3::ZERO,
+            });
+        }
+        for (i, b) in self.bodies.iter().enumerate() {
+            let path = |f: &str| format!("bodies[{i}].{f}");
+            let s = frame_named(source, &b.source, &path("source"), "source")?;
+            let t = frame_named(target, &b.target, &path("target"), "target")?;
+            let pw = b.position_weight.unwrap_or(if b.contact {
+                10.0
+            } else {
+                BODY_POSITION_WEIGHT
+            });
+            let ow = b
+                .orientation_weight
+                .unwrap_or(if b.contact { 1.0 } else { 0.0 });
+            for (name, w) in [("position_weight", pw), ("orientation_weight", ow)] {
+                if !(w.is_finite() && w >= 0.0) {
+                    return Err(InputError::Field {
+                        path: path(name),
+                        message: format!("expected a finite weight at least 0, not {w}"),
+                    });
+                }
+            }
+            let rotation_offset = match b.rotation_offset {
+                Some(r) => {
+                    finite(&r, path("rotation_offset"))?;
+                    let q = Quat(r);
+                    if (q.norm() - 1.0).abs() > 1e-6 {
+                        return Err(InputError::Field {
+                            path: path("rotation_offset"),
+                            message: format!(
+                                "expected a unit quaternion [qx, qy, qz, qw], norm {}",
+                                q.norm()
+                            ),
+                        });
+                    }
+                    Some(q)
+                }
+                None => None,
+            };
+            let position_offset = match b.position_offset {
+                Some(p) => {
+                    finite(&p, path("position_offset"))?;
+                    Vec3(p)
+                }
+                None => Vec3::ZERO,
+            };
+            given.push(BodyPair {
+                name: b.source.clone(),
+                source: s,
+                target: t,
+                position_weight: pw as Real,
+                orientation_weight: ow as Real,
+                contact: b.contact,
+                rotation_offset,
+                position_offset,
+            });
+        }
+        let mut bodies = Vec::new();
+        // The root first: the map's, else the automatic one.
+        if self.root.is_none() {
+            if let Some(r) = automatic.bodies.first().filter(|_| self.auto) {
+                if !given
+                    .iter()
+                    .any(|g| g.source == r.source || g.target == r.target)
+                {
+                    bodies.push(r.clone());
+                }
+            }
+        }
+        bodies.extend(given.iter().cloned());
+        if self.auto {
+            for a in automatic.bodies.iter().skip(1) {
+                if !bodies
+                    .iter()
+                    .any(|b| b.source == a.source || b.target == a.target)
+                {
+                    bodies.push(a.clone());
+                }
+            }
+        }
+        if bodies.is_empty() {
+            return Err(InputError::Field {
+                path: "bodies".into(),
+                message: "no bodies are mapped".into(),
+            });
+        }
+        Ok(bodies.into_iter().collect::<Vec<_>>()).map(|bodies| Mapping { bodies })
+    }
+}

@@ -1,0 +1,188 @@
+//! Character mode: every mapped bone takes its target world rotation (the
+//! source bone's, through the rest poses), unmapped bones keep their rest
+//! rotation relative to their parent, the root goes where the scaled
+//! source's does, and each leg is bent and swung (two bones, in world
+//! rotations) so that its foot lands on its target.
+
+use super::parts::{Part, Side};
+use super::plan::{Keys, Plan};
+use super::solve::Outcome;
+use super::Body;
+use crate::kinematics::place_joints;
+use crate::math::tolerance::NORM_EPSILON;
+use crate::math::{Mat3, Quat, Real, Vec3};
+use crate::model::{JointId, JointKind, Model};
+use crate::spatial::Pose;
+use crate::Data;
+
+/// A leg reaches its target when its foot ends within this share of the skeleton's size.
+const REACHED: Real = 1e-6;
+
+struct Leg {
+    hip: JointId,
+    knee: JointId,
+    foot: JointId,
+    foot_pair: usize,
+}
+
+fn legs(plan: &Plan, model: &Model) -> Vec<Leg> {
+    let find = |part: Part| plan.pairs.iter().position(|p| p.part == Some(part));
+    let joint = |k: usize| model.frames()[plan.pairs[k].pair.target].parent_joint;
+    let mut out = Vec::new();
+    for s in [Side::Left, Side::Right] {
+        let (Some(h), Some(k), Some(f)) =
+            (find(Part::Hip(s)), find(Part::Knee(s)), find(Part::Foot(s)))
+        else {
+            continue;
+        };
+        let (hip, knee, foot) = (joint(h), joint(k), joint(f));
+        if hip != knee
+            && knee != foot
+            && model.support(knee).contains(&hip)
+            && model.support(foot).contains(&knee)
+        {
+            out.push(Leg {
+                hip,
+                knee,
+                foot,
+                foot_pair: f,
+            });
+        }
+    }
+    out
+}
+
+/// Sets `q` so that mapped joints have world rotation `wanted[j]`, the
+/// others their rest motion; the root joint's translation puts the root
+/// pair's frame at `root_at`.
+fn place(model: &Model, data: &mut Data, rest: &[Real], wanted: &[Option<Mat3>], q: &mut [Real]) {
+    for (i, j) in model.joints().iter().enumerate().skip(1) {
+        let base = data.world_from_joint[j.parent].compose(&j.placement);
+        let slot = j.idx_q..j.idx_q + j.nq;
+        let local = match (wanted[i], j.kind) {
+            (Some(w), JointKind::Spherical) => {
+                let r = base.rotation.transpose().mul_mat(&w);
+                q[slot.clone()].copy_from_slice(&Quat::from_rotation(&r).0);
+                Pose::new(r, Vec3::ZERO)
+            }
+            (Some(w), JointKind::Floating) => {
+                let r = base.rotation.transpose().mul_mat(&w);
+                q[j.idx_q + 3..j.idx_q + 7].copy_from_slice(&Quat::from_rotation(&r).0);
+                Pose::new(r, Vec3::new(q[j.idx_q], q[j.idx_q + 1], q[j.idx_q + 2]))
+            }
+            _ => {
+                q[slot.clone()].copy_from_slice(&rest[slot]);
+                let p = j
+                    .motion
+                    .local_pose(&j.placement, &q[j.idx_q..j.idx_q + j.nq]);
+                data.world_from_joint[i] = data.world_from_joint[j.parent].compose(&p);
+                continue;
+            }
+        };
+        data.world_from_joint[i] = base.compose(&local);
+    }
+}
+
+pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> Outcome {
+    let model = target.model;
+    let nq = model.nq();
+    let mut data = Data::new(model);
+    let legs = legs(plan, model);
+    let root_joint = model
+        .joints()
+        .iter()
+        .enumerate()
+        .skip(1)
+        .find(|(_, j)| j.kind == JointKind::Floating)
+        .map(|(i, _)| i);
+    let mut wanted: Vec<Option<Mat3>> = vec![None; model.njoints()];
+    let mut q = target.rest.to_vec();
+    let mut outcome = Outcome::default();
+    let root = &model.frames()[plan.pairs[0].pair.target];
+    for f in 0..keys.frames {
+        wanted.iter_mut().for_each(|w| *w = None);
+        for (k, p) in plan.pairs.iter().enumerate() {
+            let fr = &model.frames()[p.pair.target];
+            let r = keys.rotation[keys.at(f, k)].mul_mat(&fr.placement.rotation.transpose());
+            wanted[fr.parent_joint] = Some(r);
+        }
+        place(model, &mut data, target.rest, &wanted, &mut q);
+        // Move the root so that the root pair's frame lands on its target.
+        if let Some(r) = root_joint {
+            let at = data.world_from_joint[root.parent_joint]
+                .compose(&root.placement)
+                .translation;
+            let shift = keys.position[keys.at(f, 0)] - at;
+            let j = &model.joints()[r];
+            let parent = data.world_from_joint[j.parent].compose(&j.placement);
+            let local = parent.rotation.tr_mul_vec(shift);
+            for a in 0..3 {
+                q[j.idx_q + a] += local.0[a];
+            }
+        }
+        place_joints(model, &mut data, &q);
+        let mut reached = true;
+        for leg in &legs {
+            let fr = &model.frames()[plan.pairs[leg.foot_pair].pair.target];
+            let i = keys.at(f, leg.foot_pair);
+            let goal = keys.position[i]
+                - keys.rotation[i]
+                    .mul_vec(fr.placement.rotation.tr_mul_vec(fr.placement.translation));
+            reached &= bend(&mut data, &mut wanted, leg, goal, plan);
+        }
+        if !legs.is_empty() {
+            // Places the changed legs; the root's translation is kept.
+            place(model, &mut data, target.rest, &wanted, &mut q);
+            for leg in &legs {
+                let fr = &model.frames()[plan.pairs[leg.foot_pair].pair.target];
+                let at = data.world_from_joint[leg.foot]
+                    .compose(&fr.placement)
+                    .translation;
+                let goal = keys.position[keys.at(f, leg.foot_pair)];
+                reached &= (at - goal).norm() <= REACHED * plan.target_size;
+            }
+        }
+        outcome.converged.push(reached);
+        outcome.at_limit.push(false);
+        out[f * nq..(f + 1) * nq].copy_from_slice(&q);
+    }
+    outcome
+}
+
+/// Two-bone IK on world rotations: bends the knee to the hip–goal
+/// distance about the leg's own bend axis, then swings the hip onto the
+/// goal. The foot keeps its world rotation. Returns whether it reached.
+fn bend(data: &mut Data, wanted: &mut [Option<Mat3>], leg: &Leg, goal: Vec3, plan: &Plan) -> bool {
+    let (Some(rh), Some(rk)) = (wanted[leg.hip], wanted[leg.knee]) else {
+        return false;
+    };
+    let a = data.world_from_joint[leg.hip].translation;
+    let b = data.world_from_joint[leg.knee].translation;
+    let c = data.world_from_joint[leg.foot].translation;
+    let (l1, l2) = ((b - a).norm(), (c - b).norm());
+    if l1 < NORM_EPSILON || l2 < NORM_EPSILON {
+        return false;
+    }
+    let want = (goal - a).norm();
+    let d = want.clamp((l1 - l2).abs(), l1 + l2);
+    let (u, v) = (a - b, c - b);
+    let n = u.cross(v).normalized().unwrap_or_else(|| {
+        // A straight leg bends about the body's left axis.
+        rh.mul_vec(plan.align.mul_vec(Vec3::X))
+            .cross(u)
+            .normalized()
+            .unwrap_or(Vec3::X)
+    });
+    let phi = n.dot(u.cross(v)).atan2(u.dot(v));
+    let cos_beta = ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
+    let beta = cos_beta.acos();
+    let turn = Mat3::from_axis_angle(n, beta.copysign(phi) - phi);
+    let c2 = b + turn.mul_vec(v);
+    let swing = match ((c2 - a).normalized(), (goal - a).normalized()) {
+        (Some(x), Some(y)) => super::plan::swing(x, y),
+        _ => Mat3::IDENTITY,
+    };
+    wanted[leg.hip] = Some(swing.mul_mat(&rh));
+    wanted[leg.knee] = Some(swing.mul_mat(&turn).mul_mat(&rk));
+    (want - d).abs() <= REACHED * plan.target_size
+}
