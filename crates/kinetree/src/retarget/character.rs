@@ -17,6 +17,9 @@ use crate::Data;
 
 /// A leg reaches its target when its foot ends within this share of the skeleton's size.
 const REACHED: Real = 1e-6;
+/// A leg reaches this share of its length: a foot farther away lowers the
+/// root (all of it, so that a motion onto its own skeleton is unchanged).
+const REACH_SLACK: Real = 1.0;
 
 struct Leg {
     hip: JointId,
@@ -121,13 +124,37 @@ pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> 
             }
         }
         place_joints(model, &mut data, &q);
+        // Feet beyond their legs' reach pull the root down until they are not.
+        if let Some(r) = root_joint {
+            let mut drop: Real = 0.0;
+            for leg in &legs {
+                let goal = foot_goal(plan, keys, f, leg, model);
+                let a = data.world_from_joint[leg.hip].translation;
+                let b = data.world_from_joint[leg.knee].translation;
+                let c = data.world_from_joint[leg.foot].translation;
+                let reach = ((b - a).norm() + (c - b).norm()) * REACH_SLACK;
+                let d = goal - a;
+                let along = d.dot(plan.up_t);
+                let across = (d - plan.up_t * along).norm();
+                if d.norm() > reach && across < reach {
+                    // The hip lowered by h puts the goal at `reach`.
+                    let h = -along - (reach * reach - across * across).sqrt();
+                    drop = drop.max(h);
+                }
+            }
+            if drop > 0.0 {
+                let j = &model.joints()[r];
+                let parent = data.world_from_joint[j.parent].compose(&j.placement);
+                let local = parent.rotation.tr_mul_vec(plan.up_t * -drop);
+                for a in 0..3 {
+                    q[j.idx_q + a] += local.0[a];
+                }
+                place_joints(model, &mut data, &q);
+            }
+        }
         let mut reached = true;
         for leg in &legs {
-            let fr = &model.frames()[plan.pairs[leg.foot_pair].pair.target];
-            let i = keys.at(f, leg.foot_pair);
-            let goal = keys.position[i]
-                - keys.rotation[i]
-                    .mul_vec(fr.placement.rotation.tr_mul_vec(fr.placement.translation));
+            let goal = foot_goal(plan, keys, f, leg, model);
             reached &= bend(&mut data, &mut wanted, leg, goal, plan);
         }
         if !legs.is_empty() {
@@ -147,6 +174,14 @@ pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> 
         out[f * nq..(f + 1) * nq].copy_from_slice(&q);
     }
     outcome
+}
+
+/// Where the foot's joint must be for its frame to sit on its target.
+fn foot_goal(plan: &Plan, keys: &Keys, f: usize, leg: &Leg, model: &Model) -> Vec3 {
+    let fr = &model.frames()[plan.pairs[leg.foot_pair].pair.target];
+    let i = keys.at(f, leg.foot_pair);
+    let joint_from_frame = fr.placement.rotation.tr_mul_vec(fr.placement.translation);
+    keys.position[i] - keys.rotation[i].mul_vec(joint_from_frame)
 }
 
 /// Two-bone IK on world rotations: bends the knee to the hip–goal

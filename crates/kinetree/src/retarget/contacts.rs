@@ -52,7 +52,9 @@ pub(crate) fn detect(plan: &Plan, keys: &Keys, dt: Real, options: &RetargetOptio
         let sp = |f: usize| keys.source_position[keys.at(f, k)];
         let touching: Vec<bool> = (0..n)
             .map(|f| {
-                let h = sp(f).dot(plan.up_s) - keys.floor - p.source_sole;
+                let rotation = &keys.source_rotation[keys.at(f, k)];
+                let sole = lowest(&p.source_sole_points, rotation, plan.up_s);
+                let h = sp(f).dot(plan.up_s) + sole - keys.floor;
                 let (a, b) = (f.saturating_sub(1), (f + 1).min(n - 1));
                 let v = if b > a {
                     (sp(b) - sp(a)).norm() / ((b - a) as Real * dt)

@@ -146,8 +146,8 @@ pub(crate) struct PairPlan {
     pub scale: Real,
     /// `target_rotation = align · source_rotation · offset`.
     pub offset: Mat3,
-    /// Height of the source frame over the lowest point below it at rest.
-    pub source_sole: Real,
+    /// Points of the source body below the frame (frame axes, at rest).
+    pub source_sole_points: Vec<Vec3>,
     /// Points of the target body below the frame (frame axes), which must stay above ground.
     pub sole_points: Vec<Vec3>,
     /// The source frame's world rotation at rest.
@@ -574,7 +574,7 @@ impl Plan {
                     .to_rotation(),
                 None => align.mul_mat(&rs0).transpose().mul_mat(&rt0),
             };
-            let source_sole = sole_height(ms, &rs, b.source, up_s);
+            let source_sole_points = sole_points(ms, &rs, source, b.source, up_s);
             let sole_points = sole_points(mt, &rt, target, b.target, up_t);
             let part = rs
                 .parts
@@ -592,7 +592,7 @@ impl Plan {
                 key_parent,
                 scale,
                 offset,
-                source_sole,
+                source_sole_points,
                 sole_points,
                 source_rest_rotation: rs0,
                 source_up_local: rs0.tr_mul_vec(up_s),
@@ -642,7 +642,9 @@ impl Plan {
         let mut floor = Real::INFINITY;
         for f in 0..n {
             for &k in &contact {
-                floor = floor.min(sp[f * np + k].dot(self.up_s) - self.pairs[k].source_sole);
+                let i = f * np + k;
+                let sole = lowest(&self.pairs[k].source_sole_points, &sr[i], self.up_s);
+                floor = floor.min(sp[i].dot(self.up_s) + sole);
             }
         }
         if !floor.is_finite() {
@@ -787,20 +789,6 @@ fn check_options(o: &RetargetOptions) -> Result<(), RetargetError> {
 /// Joints in the subtree of `j` (itself included).
 fn in_subtree(model: &Model, j: JointId, k: JointId) -> bool {
     model.support(k).contains(&j)
-}
-
-/// Height of frame `f` over the lowest frame below it, at rest.
-fn sole_height(model: &Model, rest: &Rest, f: FrameId, up: Vec3) -> Real {
-    let j = joint_of(model, f);
-    let h = rest.frames[f].translation.dot(up);
-    let low = model
-        .frames()
-        .iter()
-        .enumerate()
-        .filter(|(_, fr)| fr.parent_joint != 0 && in_subtree(model, j, fr.parent_joint))
-        .map(|(i, _)| rest.frames[i].translation.dot(up))
-        .fold(h, Real::min);
-    h - low
 }
 
 /// Points below frame `f` at rest, in the frame's axes: the frames of its
