@@ -1,0 +1,385 @@
+//! `kinetree retarget`: the project's walk onto itself, a robot and the
+//! built-in humanoid; the corpus's CMU capture onto a Mixamo skeleton and
+//! onto humanoid robots, with the report's figures asserted; bad maps and
+//! motions refused with what is wrong.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use common::{corpus, fails_with, kinetree, scratch, stderr};
+use serde_json::Value;
+
+const WALK: &str = "../../tests/data/bvh/walk.bvh";
+
+fn run(args: &[&str]) -> Value {
+    let o = kinetree(args, None);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    let report = args
+        .iter()
+        .position(|a| *a == "--report")
+        .map(|i| args[i + 1])
+        .unwrap();
+    serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap()
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap()
+}
+
+#[test]
+fn the_walk_onto_itself_bvh_and_glb_and_onto_the_humanoid() {
+    let dir = scratch("retarget-walk");
+    let (bvh, glb, rep) = (dir.join("w.bvh"), dir.join("w.glb"), dir.join("r.json"));
+    let (bvh, glb, rep) = (
+        bvh.to_str().unwrap(),
+        glb.to_str().unwrap(),
+        rep.to_str().unwrap(),
+    );
+    let r = run(&[
+        "retarget", WALK, "--to", WALK, "--out", bvh, "--report", rep,
+    ]);
+    assert_eq!(r["mode"], "character");
+    assert_eq!(r["frames"], 61);
+    assert!(r["contact_phases"].as_array().unwrap().len() >= 4);
+    for p in r["contact_phases"].as_array().unwrap() {
+        assert!(num(&p["slip"]) < 1e-6, "{p}");
+    }
+    // The BVH written reads back with the walk's joints and frame count.
+    let o = kinetree(&["info", bvh, "--json"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info["bvh"]["frames"], 61);
+    let o = kinetree(&["retarget", WALK, "--to", WALK, "--out", glb], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = kinetree(&["info", glb], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Onto the built-in humanoid (hinged knees: robot mode), JSON lines by joint name.
+    let lines = dir.join("h.jsonl");
+    let lines = lines.to_str().unwrap();
+    let r = run(&[
+        "retarget",
+        WALK,
+        "--to",
+        "builtin:humanoid",
+        "--out",
+        lines,
+        "--report",
+        rep,
+    ]);
+    assert_eq!(r["mode"], "robot");
+    assert_eq!(r["limit_violations"], 0);
+    assert!(num(&r["mean_segment_direction_error_deg"]) < 10.0, "{r}");
+    assert!(num(&r["max_slip"]) < 0.005, "{r}");
+    let text = std::fs::read_to_string(lines).unwrap();
+    let first: Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    assert_eq!(first["t"], 0.0);
+    assert_eq!(first["q"]["root_joint"].as_array().unwrap().len(), 7);
+    assert!(first["q"]["left_knee"].is_number());
+    assert_eq!(text.lines().count(), 61);
+    // CSV: a header of q's columns.
+    let csv = dir.join("h.csv");
+    let o = kinetree(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--frames",
+            "10:20",
+            "--out",
+            csv.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(csv).unwrap();
+    assert!(csv.starts_with("t,root_joint.x,root_joint.y"), "{csv}");
+    assert_eq!(csv.lines().count(), 11);
+}
+
+#[test]
+fn maps_and_motions_that_cannot_work_are_refused() {
+    let dir = scratch("retarget-bad");
+    let out = dir.join("o.jsonl");
+    let out = out.to_str().unwrap();
+    let map = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let m = map(
+        "typo.json",
+        r#"{"bodies": [{"source": "LeftFot", "target": "left_foot"}]}"#,
+    );
+    fails_with(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--map",
+            &m,
+            "--out",
+            out,
+        ],
+        None,
+        &["bodies[0].source", "LeftFot", "did you mean `LeftFoot`"],
+    );
+    let m = map(
+        "link.json",
+        r#"{"bodies": [{"source": "LeftFoot", "target": "left_fot"}]}"#,
+    );
+    fails_with(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--map",
+            &m,
+            "--out",
+            out,
+        ],
+        None,
+        &["bodies[0].target", "left_fot"],
+    );
+    let m = map("field.json", r#"{"bodis": []}"#);
+    fails_with(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--map",
+            &m,
+            "--out",
+            out,
+        ],
+        None,
+        &["unknown field `bodis`", "did you mean `bodies`"],
+    );
+    let m = map(
+        "weight.json",
+        r#"{"bodies": [{"source": "LeftFoot", "target": "left_foot", "position_weight": -1}]}"#,
+    );
+    fails_with(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--map",
+            &m,
+            "--out",
+            out,
+        ],
+        None,
+        &["position_weight"],
+    );
+    // An arm has no legs.
+    fails_with(
+        &["retarget", WALK, "--to", "builtin:arm6", "--out", out],
+        None,
+        &["no left_foot found on the target"],
+    );
+    // A source without frames, or with a value that is not a number.
+    let text = std::fs::read_to_string(WALK).unwrap();
+    let head = &text[..text.find("MOTION").unwrap()];
+    let empty = map(
+        "empty.bvh",
+        &format!("{head}MOTION\nFrames: 0\nFrame Time: 0.033\n"),
+    );
+    fails_with(
+        &["retarget", &empty, "--to", "builtin:humanoid", "--out", out],
+        None,
+        &["no frames"],
+    );
+    fails_with(
+        &["retarget", "builtin:humanoid", "--to", WALK, "--out", out],
+        None,
+        &["the source must be a motion"],
+    );
+    fails_with(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--out",
+            "o.txt",
+        ],
+        None,
+        &["expected .jsonl, .csv, .bvh, .glb or .qpos.jsonl"],
+    );
+    fails_with(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--out",
+            out,
+            "--scale=-2",
+        ],
+        None,
+        &["--scale"],
+    );
+    fails_with(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--out",
+            out,
+            "--frames",
+            "70:80",
+        ],
+        None,
+        &["--frames"],
+    );
+    fails_with(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--out",
+            "x.qpos.jsonl",
+        ],
+        None,
+        &["MJCF target"],
+    );
+    fails_with(
+        &[
+            "retarget",
+            WALK,
+            "--to",
+            "builtin:humanoid",
+            "--mode",
+            "character",
+            "--out",
+            out,
+        ],
+        None,
+        &["turns about one axis"],
+    );
+}
+
+/// The corpus's CMU capture (2752 frames at 120 fps) onto robots: limits
+/// hold, feet stay put in contact, nothing goes below the ground.
+#[test]
+fn cmu_onto_humanoid_robots() {
+    let Some(c) = corpus() else { return };
+    let dir = scratch("retarget-robots");
+    let source = c.join("bvh/01_01.bvh");
+    let rep = dir.join("r.json");
+    let rep = rep.to_str().unwrap();
+    // Robot, largest slip (m), mean limb direction error (deg), share of
+    // phases held within 5 mm (%), deepest penetration (m): Talos's legs
+    // reach less of the capture.
+    for (robot, slip, segment, share, depth) in [
+        ("mjcf-menagerie/unitree_h1/h1.xml", 0.005, 10.0, 100, 0.02),
+        ("mjcf-menagerie/booster_t1/t1.xml", 0.05, 30.0, 80, 0.02),
+        ("urdf/talos_reduced.urdf", 0.1, 30.0, 55, 0.06),
+        ("urdf/human.urdf", 0.15, 10.0, 80, 0.15),
+    ] {
+        let target = c.join(robot);
+        let out = dir.join("o.jsonl");
+        let r = run(&[
+            "retarget",
+            source.to_str().unwrap(),
+            "--to",
+            target.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--report",
+            rep,
+        ]);
+        assert_eq!(r["mode"], "robot", "{robot}");
+        assert_eq!(r["frames"], 2752, "{robot}");
+        assert_eq!(r["limit_violations"], 0, "{robot}");
+        let phases = r["contact_phases"].as_array().unwrap();
+        assert!(phases.len() >= 20, "{robot}: {} phases", phases.len());
+        // Most phases hold within 5 mm; the worst within the robot's bound.
+        let held = phases.iter().filter(|p| num(&p["slip"]) <= 0.005).count();
+        assert!(
+            held * 100 >= phases.len() * share,
+            "{robot}: {held} of {} phases held",
+            phases.len()
+        );
+        assert!(num(&r["max_slip"]) <= slip, "{robot}: {}", r["max_slip"]);
+        assert!(
+            num(&r["max_penetration"]) < depth,
+            "{robot}: {}",
+            r["max_penetration"]
+        );
+        assert!(
+            num(&r["mean_segment_direction_error_deg"]) < segment,
+            "{robot}: {}",
+            r["mean_segment_direction_error_deg"]
+        );
+        // No joint moves faster than the speed bound (20 rad/s at 120 fps).
+        assert!(
+            num(&r["max_joint_jump"]["value"]) <= 20.0 / 120.0 + 1e-6,
+            "{robot}"
+        );
+    }
+    // MuJoCo's qpos order for the MJCF robot: 7 + 19 numbers, w first.
+    let out = dir.join("h1.qpos.jsonl");
+    let target = c.join("mjcf-menagerie/unitree_h1/h1.xml");
+    let o = kinetree(
+        &[
+            "retarget",
+            source.to_str().unwrap(),
+            "--to",
+            target.to_str().unwrap(),
+            "--frames",
+            "100:110",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out).unwrap();
+    let row: Vec<f64> = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    assert_eq!(row.len(), 26);
+    let norm = (row[3] * row[3] + row[4] * row[4] + row[5] * row[5] + row[6] * row[6]).sqrt();
+    assert!((norm - 1.0).abs() < 1e-9);
+    assert_eq!(text.lines().count(), 10);
+}
+
+/// CMU's skeleton onto the Mixamo-named one: bones point as the source's,
+/// feet stay put in contact, and the BVH written keeps Mixamo's hierarchy.
+#[test]
+fn cmu_onto_a_mixamo_skeleton() {
+    let Some(c) = corpus() else { return };
+    let dir = scratch("retarget-mixamo");
+    let (out, rep) = (dir.join("m.bvh"), dir.join("r.json"));
+    let r = run(&[
+        "retarget",
+        c.join("bvh/01_01.bvh").to_str().unwrap(),
+        "--to",
+        c.join("bvh/test_freebvh.bvh").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+    ]);
+    assert_eq!(r["mode"], "character");
+    // Legs bent to hold contacts point off the source's by a few degrees.
+    assert!(
+        num(&r["mean_segment_direction_error_deg"]) < 6.0,
+        "{}",
+        r["mean_segment_direction_error_deg"]
+    );
+    let phases = r["contact_phases"].as_array().unwrap();
+    assert!(phases.len() >= 20);
+    for p in phases {
+        assert!(num(&p["slip"]) <= 0.005 * 100.0 / 2.54, "{p}");
+    }
+    let text = std::fs::read_to_string(out).unwrap();
+    assert!(text.contains("ROOT mixamorig:Hips") && text.contains("Frames: 2752"));
+}

@@ -1,0 +1,403 @@
+//! Retargeting: a motion onto its own skeleton comes back, onto a scaled
+//! copy comes back scaled, onto a robot stays within limits and speeds;
+//! contacts found on a standing foot are held; bad inputs are refused.
+
+use kinetree::kinematics::{forward_kinematics, update_frame_placements};
+use kinetree::math::{Quat, Real, Vec3};
+use kinetree::model::configuration::{neutral, within_limits};
+use kinetree::model::{builtin, JointKind, Model, ModelBuilder};
+use kinetree::random::Rng;
+use kinetree::retarget::{
+    auto_mapping, find_parts, retarget, Body, Mode, Part, RetargetError, RetargetOptions, Side,
+};
+use kinetree::spatial::Pose;
+use kinetree::Data;
+
+/// A y-up skeleton named as CMU's files name theirs, lengths times `s` (cm).
+fn skeleton(s: Real) -> Model {
+    let bones: &[(&str, &str, [Real; 3])] = &[
+        ("Spine", "Hips", [0.0, 12.0, 0.0]),
+        ("Spine1", "Spine", [0.0, 20.0, 0.0]),
+        ("Neck", "Spine1", [0.0, 20.0, 0.0]),
+        ("Head", "Neck", [0.0, 10.0, 2.0]),
+        ("LeftShoulder", "Spine1", [6.0, 16.0, 0.0]),
+        ("LeftArm", "LeftShoulder", [12.0, 0.0, 0.0]),
+        ("LeftForeArm", "LeftArm", [28.0, 0.0, 0.0]),
+        ("LeftHand", "LeftForeArm", [25.0, 0.0, 0.0]),
+        ("RightShoulder", "Spine1", [-6.0, 16.0, 0.0]),
+        ("RightArm", "RightShoulder", [-12.0, 0.0, 0.0]),
+        ("RightForeArm", "RightArm", [-28.0, 0.0, 0.0]),
+        ("RightHand", "RightForeArm", [-25.0, 0.0, 0.0]),
+        ("LeftUpLeg", "Hips", [9.0, -5.0, 0.0]),
+        ("LeftLeg", "LeftUpLeg", [0.0, -43.0, 0.0]),
+        ("LeftFoot", "LeftLeg", [0.0, -42.0, 0.0]),
+        ("LeftToeBase", "LeftFoot", [0.0, -6.0, 12.0]),
+        ("RightUpLeg", "Hips", [-9.0, -5.0, 0.0]),
+        ("RightLeg", "RightUpLeg", [0.0, -43.0, 0.0]),
+        ("RightFoot", "RightLeg", [0.0, -42.0, 0.0]),
+        ("RightToeBase", "RightFoot", [0.0, -6.0, 12.0]),
+    ];
+    let mut b = ModelBuilder::new("cmu").link("world").link("Hips").joint(
+        "Hips",
+        JointKind::Floating,
+        "world",
+        "Hips",
+        Pose::from_translation(Vec3::new(0.0, 96.0 * s, 0.0)),
+        Vec3::Z,
+    );
+    for (name, parent, at) in bones {
+        let at = Vec3(*at) * s;
+        b = b.link(name).joint(
+            name,
+            JointKind::Spherical,
+            parent,
+            name,
+            Pose::from_translation(at),
+            Vec3::Z,
+        );
+    }
+    b.build().unwrap()
+}
+
+/// `n` frames of smooth random motion: every ball joint swinging, the root
+/// walking forward (+z) and bobbing.
+fn motion(model: &Model, n: usize, dt: Real, seed: u64, s: Real) -> Vec<Real> {
+    let mut rng = Rng::new(seed);
+    let nq = model.nq();
+    let joints: Vec<([Real; 3], [Real; 3])> = model
+        .joints()
+        .iter()
+        .map(|_| {
+            let a = [
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(-0.5, 0.5),
+            ];
+            let p = [
+                rng.uniform(0.0, 6.0),
+                rng.uniform(0.0, 6.0),
+                rng.uniform(0.0, 6.0),
+            ];
+            (a, p)
+        })
+        .collect();
+    let mut out = vec![0.0; n * nq];
+    for f in 0..n {
+        let t = f as Real * dt;
+        let q = &mut out[f * nq..(f + 1) * nq];
+        for (i, j) in model.joints().iter().enumerate().skip(1) {
+            let (a, p) = joints[i];
+            let w = Vec3::new(
+                a[0] * (3.0 * t + p[0]).sin(),
+                a[1] * (2.0 * t + p[1]).sin(),
+                a[2] * (2.5 * t + p[2]).sin(),
+            );
+            let r = Quat::exp(w * 0.5);
+            match j.kind {
+                JointKind::Floating => {
+                    q[j.idx_q..j.idx_q + 3].copy_from_slice(&[
+                        0.0,
+                        3.0 * s * (4.0 * t).sin(),
+                        100.0 * s * t,
+                    ]);
+                    q[j.idx_q + 3..j.idx_q + 7].copy_from_slice(&Quat::exp(w * 0.2).0);
+                }
+                _ => q[j.idx_q..j.idx_q + 4].copy_from_slice(&r.0),
+            }
+        }
+    }
+    out
+}
+
+/// World positions of every joint, frame after frame.
+fn joint_positions(model: &Model, frames: &[Real]) -> Vec<Vec3> {
+    let mut data = Data::new(model);
+    let mut out = Vec::new();
+    for q in frames.chunks_exact(model.nq()) {
+        forward_kinematics(model, &mut data, q).unwrap();
+        out.extend(data.world_from_joint[1..].iter().map(|p| p.translation));
+    }
+    out
+}
+
+fn body<'a>(model: &'a Model, rest: &'a [Real], up: Vec3) -> Body<'a> {
+    Body {
+        model,
+        rest,
+        up,
+        geometry: None,
+    }
+}
+
+#[test]
+fn names_and_the_tree_find_the_key_bodies() {
+    let m = skeleton(1.0);
+    let rest = vec![Vec3::ZERO; m.njoints()];
+    let parts = find_parts(&m, &rest);
+    let name = |p: Part| parts.get(p).map(|f| m.frames()[f].name.clone());
+    assert_eq!(name(Part::Pelvis).as_deref(), Some("Hips"));
+    assert_eq!(name(Part::Torso).as_deref(), Some("Spine1"));
+    assert_eq!(name(Part::Hip(Side::Left)).as_deref(), Some("LeftUpLeg"));
+    assert_eq!(name(Part::Knee(Side::Right)).as_deref(), Some("RightLeg"));
+    assert_eq!(
+        name(Part::Clavicle(Side::Left)).as_deref(),
+        Some("LeftShoulder")
+    );
+    assert_eq!(name(Part::Shoulder(Side::Left)).as_deref(), Some("LeftArm"));
+    assert_eq!(
+        name(Part::Toe(Side::Right)).as_deref(),
+        Some("RightToeBase")
+    );
+    let h = builtin::humanoid();
+    let mut data = Data::new(&h);
+    forward_kinematics(&h, &mut data, &neutral(&h)).unwrap();
+    let rest: Vec<Vec3> = data
+        .world_from_joint
+        .iter()
+        .map(|p| p.translation)
+        .collect();
+    let parts = find_parts(&h, &rest);
+    let name = |p: Part| parts.get(p).map(|f| h.frames()[f].name.clone());
+    assert_eq!(name(Part::Hip(Side::Left)).as_deref(), Some("left_thigh"));
+    assert_eq!(name(Part::Knee(Side::Left)).as_deref(), Some("left_shin"));
+    assert_eq!(
+        name(Part::Elbow(Side::Right)).as_deref(),
+        Some("right_forearm")
+    );
+    assert_eq!(name(Part::Torso).as_deref(), Some("chest"));
+    for (name, words) in [
+        ("mixamorig:LeftUpLeg", vec!["left", "up", "leg"]),
+        ("LHipJoint", vec!["l", "hip", "joint"]),
+        ("thigh_l", vec!["thigh", "l"]),
+        ("left_hip_roll_link", vec!["left", "hip", "roll", "link"]),
+        ("AL1", vec!["al", "1"]),
+    ] {
+        assert_eq!(kinetree::retarget::parts::words(name), words, "{name}");
+    }
+}
+
+#[test]
+fn a_motion_onto_its_own_skeleton_comes_back() {
+    let m = skeleton(1.0);
+    let rest = neutral(&m);
+    let frames = motion(&m, 90, 1.0 / 30.0, 3, 1.0);
+    let (s, t) = (body(&m, &rest, Vec3::Y), body(&m, &rest, Vec3::Y));
+    let map = auto_mapping(&s, &t, Mode::Auto).unwrap();
+    assert_eq!(map.bodies.len(), m.njoints() - 1, "every bone is paired");
+    let options = RetargetOptions {
+        contacts: false,
+        ..RetargetOptions::default()
+    };
+    let out = retarget(&s, &t, &map, &frames, 1.0 / 30.0, &options).unwrap();
+    assert_eq!(out.report.mode, "character");
+    let (a, b) = (
+        joint_positions(&m, &frames),
+        joint_positions(&m, &out.frames),
+    );
+    let size = 190.0;
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (*x - *y).norm())
+        .fold(0.0, Real::max);
+    assert!(worst < 1e-6 * size, "joints moved by {worst}");
+    assert!(out.report.mean_segment_direction_error < 1e-4);
+}
+
+#[test]
+fn onto_a_scaled_copy_positions_come_back_scaled() {
+    let (m, big) = (skeleton(1.0), skeleton(2.0));
+    let (rest, rest_big) = (neutral(&m), neutral(&big));
+    let frames = motion(&m, 60, 1.0 / 30.0, 5, 1.0);
+    let (s, t) = (body(&m, &rest, Vec3::Y), body(&big, &rest_big, Vec3::Y));
+    let map = auto_mapping(&s, &t, Mode::Auto).unwrap();
+    let options = RetargetOptions {
+        contacts: false,
+        ..RetargetOptions::default()
+    };
+    let out = retarget(&s, &t, &map, &frames, 1.0 / 30.0, &options).unwrap();
+    assert!((out.report.root_scale - 2.0).abs() < 1e-12);
+    let (a, b) = (
+        joint_positions(&m, &frames),
+        joint_positions(&big, &out.frames),
+    );
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (*x * 2.0 - *y).norm())
+        .fold(0.0, Real::max);
+    assert!(worst < 1e-6 * 380.0, "joints off by {worst}");
+}
+
+/// Stands still for a second, then lifts the left leg: the right foot is
+/// in contact throughout, the left until it lifts.
+fn stand_then_lift(model: &Model, dt: Real) -> Vec<Real> {
+    let nq = model.nq();
+    let n = 60;
+    let mut out = Vec::new();
+    let hip = model.joint_id("LeftUpLeg").unwrap();
+    let knee = model.joint_id("LeftLeg").unwrap();
+    for f in 0..n {
+        let mut q = neutral(model);
+        let lift = ((f as Real * 2.0 * dt - 1.0) / 0.5).clamp(0.0, 1.0);
+        let j = &model.joints()[hip];
+        q[j.idx_q..j.idx_q + 4].copy_from_slice(&Quat::exp(Vec3::new(-1.0 * lift, 0.0, 0.0)).0);
+        let j = &model.joints()[knee];
+        q[j.idx_q..j.idx_q + 4].copy_from_slice(&Quat::exp(Vec3::new(1.2 * lift, 0.0, 0.0)).0);
+        out.extend_from_slice(&q);
+        assert_eq!(q.len(), nq);
+    }
+    // Two seconds at 30 frames a second.
+    let mut slow = Vec::new();
+    for f in 0..2 * n {
+        slow.extend_from_slice(&out[(f / 2) * nq..(f / 2 + 1) * nq]);
+    }
+    slow
+}
+
+#[test]
+fn a_standing_foot_is_found_and_held_and_a_lifted_one_let_go() {
+    let m = skeleton(1.0);
+    let rest = neutral(&m);
+    let dt = 1.0 / 60.0;
+    let frames = stand_then_lift(&m, dt);
+    let h = builtin::humanoid();
+    let h_rest = neutral(&h);
+    let (s, t) = (body(&m, &rest, Vec3::Y), body(&h, &h_rest, Vec3::Z));
+    let map = auto_mapping(&s, &t, Mode::Auto).unwrap();
+    let out = retarget(&s, &t, &map, &frames, dt, &RetargetOptions::default()).unwrap();
+    let r = &out.report;
+    assert_eq!(r.mode, "robot", "the humanoid's knees are hinges");
+    let right: Vec<_> = r.phases.iter().filter(|p| p.body == "right_foot").collect();
+    let left: Vec<_> = r.phases.iter().filter(|p| p.body == "left_foot").collect();
+    assert_eq!(right.len(), 1);
+    assert_eq!((right[0].start, right[0].end), (0, 119));
+    assert_eq!(left.len(), 1);
+    assert_eq!(left[0].start, 0);
+    assert!(
+        (55..75).contains(&left[0].end),
+        "left foot lifts at 1 s: {}",
+        left[0].end
+    );
+    for p in &r.phases {
+        assert!(p.flat);
+        assert!(p.slip < 1e-3, "{} slid {} m", p.body, p.slip);
+    }
+    assert_eq!(r.limit_violations, 0);
+    assert!(r.max_penetration < 1e-3, "{}", r.max_penetration);
+    for q in out.frames.chunks_exact(h.nq()) {
+        assert!(within_limits(&h, q, 1e-9));
+    }
+}
+
+#[test]
+fn a_robot_keeps_its_limits_and_joint_speeds() {
+    let m = skeleton(0.01);
+    let rest = neutral(&m);
+    let dt = 1.0 / 30.0;
+    let frames = motion(&m, 90, dt, 11, 0.01);
+    let h = builtin::humanoid();
+    let h_rest = neutral(&h);
+    let (s, t) = (body(&m, &rest, Vec3::Y), body(&h, &h_rest, Vec3::Z));
+    let map = auto_mapping(&s, &t, Mode::Robot).unwrap();
+    let options = RetargetOptions {
+        mode: Mode::Robot,
+        max_joint_speed: 6.0,
+        ..RetargetOptions::default()
+    };
+    let out = retarget(&s, &t, &map, &frames, dt, &options).unwrap();
+    let nq = h.nq();
+    for (f, q) in out.frames.chunks_exact(nq).enumerate() {
+        assert!(q.iter().all(|x| x.is_finite()));
+        assert!(within_limits(&h, q, 1e-9), "frame {f}");
+    }
+    assert!(
+        out.report.max_joint_jump <= 6.0 * dt + 1e-9,
+        "{}",
+        out.report.max_joint_jump
+    );
+    assert!(
+        out.report.mean_segment_direction_error < 20.0,
+        "{}",
+        out.report.mean_segment_direction_error
+    );
+    // Every foot follows the source's within a centimetre on average.
+    for b in out
+        .report
+        .bodies
+        .iter()
+        .filter(|b| b.name.ends_with("_foot"))
+    {
+        assert!(
+            b.mean_position_error < 0.02,
+            "{}: {}",
+            b.name,
+            b.mean_position_error
+        );
+    }
+}
+
+#[test]
+fn bad_inputs_are_refused_with_what_is_wrong() {
+    let m = skeleton(1.0);
+    let rest = neutral(&m);
+    let s = body(&m, &rest, Vec3::Y);
+    let map = auto_mapping(&s, &s, Mode::Auto).unwrap();
+    let o = RetargetOptions::default();
+    assert_eq!(
+        retarget(&s, &s, &map, &[], 0.1, &o).unwrap_err(),
+        RetargetError::NoFrames
+    );
+    let mut frames = motion(&m, 3, 0.1, 1, 1.0);
+    assert!(matches!(
+        retarget(&s, &s, &map, &frames[1..], 0.1, &o),
+        Err(RetargetError::FrameSize { .. })
+    ));
+    assert_eq!(
+        retarget(&s, &s, &map, &frames, 0.0, &o).unwrap_err(),
+        RetargetError::BadFrameTime(0.0)
+    );
+    frames[m.nq() + 5] = Real::NAN;
+    assert_eq!(
+        retarget(&s, &s, &map, &frames, 0.1, &o).unwrap_err(),
+        RetargetError::NonFinite { frame: 1, index: 5 }
+    );
+    // An arm has no legs to walk with.
+    let arm = builtin::arm6();
+    let arm_rest = neutral(&arm);
+    let err = auto_mapping(&s, &body(&arm, &arm_rest, Vec3::Z), Mode::Auto).unwrap_err();
+    assert!(err.to_string().contains("on the target"), "{err}");
+    // Hinged knees cannot take rotations.
+    let h = builtin::humanoid();
+    let h_rest = neutral(&h);
+    let t = body(&h, &h_rest, Vec3::Z);
+    let hmap = auto_mapping(&s, &t, Mode::Robot).unwrap();
+    let character = RetargetOptions {
+        mode: Mode::Character,
+        ..o.clone()
+    };
+    let frames = motion(&m, 3, 0.1, 1, 1.0);
+    assert!(matches!(
+        retarget(&s, &t, &hmap, &frames, 0.1, &character),
+        Err(RetargetError::NotCharacter { .. })
+    ));
+    let mut empty = hmap.clone();
+    empty.bodies.clear();
+    assert!(matches!(
+        retarget(&s, &t, &empty, &frames, 0.1, &o),
+        Err(RetargetError::BadMapping(_))
+    ));
+    let bad_rest = vec![Real::NAN; m.nq()];
+    assert!(matches!(
+        retarget(&body(&m, &bad_rest, Vec3::Y), &t, &hmap, &frames, 0.1, &o),
+        Err(RetargetError::BadRest { which: "source" })
+    ));
+    let bad = RetargetOptions {
+        contact_height: -1.0,
+        ..o
+    };
+    assert!(matches!(
+        retarget(&s, &t, &hmap, &frames, 0.1, &bad),
+        Err(RetargetError::BadOption { .. })
+    ));
+}
