@@ -2,7 +2,9 @@
 //! copy comes back scaled, onto a robot stays within limits and speeds;
 //! contacts found on a standing foot are held; bad inputs are refused.
 
-use kinetree::kinematics::{forward_kinematics, update_frame_placements};
+#![allow(clippy::unwrap_used)]
+
+use kinetree::kinematics::forward_kinematics;
 use kinetree::math::{Quat, Real, Vec3};
 use kinetree::model::configuration::{neutral, within_limits};
 use kinetree::model::{builtin, JointKind, Model, ModelBuilder};
@@ -241,7 +243,7 @@ fn stand_then_lift(model: &Model, dt: Real) -> Vec<Real> {
         let mut q = neutral(model);
         let lift = ((f as Real * 2.0 * dt - 1.0) / 0.5).clamp(0.0, 1.0);
         let j = &model.joints()[hip];
-        q[j.idx_q..j.idx_q + 4].copy_from_slice(&Quat::exp(Vec3::new(-1.0 * lift, 0.0, 0.0)).0);
+        q[j.idx_q..j.idx_q + 4].copy_from_slice(&Quat::exp(Vec3::new(-lift, 0.0, 0.0)).0);
         let j = &model.joints()[knee];
         q[j.idx_q..j.idx_q + 4].copy_from_slice(&Quat::exp(Vec3::new(1.2 * lift, 0.0, 0.0)).0);
         out.extend_from_slice(&q);
