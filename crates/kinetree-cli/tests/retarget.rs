@@ -45,6 +45,25 @@ fn the_walk_onto_itself_bvh_and_glb_and_onto_the_humanoid() {
     for p in r["contact_phases"].as_array().unwrap() {
         assert!(num(&p["slip"]) < 1e-6, "{p}");
     }
+    // Both rest poses taken from a frame of the walk: still the walk.
+    let r = run(&[
+        "retarget",
+        WALK,
+        "--to",
+        WALK,
+        "--source-rest",
+        "5",
+        "--target-rest",
+        &format!("{WALK}:5"),
+        "--no-contacts",
+        "--out",
+        bvh,
+        "--report",
+        rep,
+    ]);
+    for b in r["bodies"].as_array().unwrap() {
+        assert!(num(&b["max_position_error"]) < 1e-6, "{b}");
+    }
     // The BVH written reads back with the walk's joints and frame count.
     let o = kinetree(&["info", bvh, "--json"], None);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -20,7 +20,10 @@ use serde::Deserialize;
 
 use kinetree::math::{Quat, Real, Vec3};
 use kinetree::model::{FrameId, FrameKind, Model};
-use kinetree::retarget::{BodyPair, Mapping, Scale, BODY_POSITION_WEIGHT};
+use kinetree::retarget::{
+    auto_mapping, Body, BodyPair, Mapping, Mode, RetargetReport, Scale, BODY_POSITION_WEIGHT,
+};
+use serde_json::{json, Value};
 
 use crate::input::{did_you_mean, InputError};
 
@@ -121,6 +124,35 @@ pub struct BodyInput {
     pub rotation_offset: Option<[f64; 4]>,
     /// Added to the target position, in the target body's axes (m).
     pub position_offset: Option<[f64; 3]>,
+}
+
+/// The mapping to use: the automatic one, completed or replaced by `map`.
+/// The automatic one may fail (a target without named feet) where the map
+/// gives the root itself or turns `auto` off.
+pub fn mapping(
+    map: Option<&MapFile>,
+    source: &Body,
+    target: &Body,
+    mode: Mode,
+) -> Result<Mapping, String> {
+    let automatic = auto_mapping(source, target, mode);
+    match (map, automatic) {
+        (Some(f), auto) => {
+            let auto = match auto {
+                Ok(a) => a,
+                Err(_) if !f.auto || f.root.is_some() => Mapping::default(),
+                Err(e) => {
+                    return Err(format!(
+                        "the automatic map failed ({e}); give a \"root\" and the bodies, or \"auto\": false"
+                    ))
+                }
+            };
+            f.resolve(source.model, target.model, &auto)
+                .map_err(|e| e.to_string())
+        }
+        (None, Ok(a)) => Ok(a),
+        (None, Err(e)) => Err(e.to_string()),
+    }
 }
 
 /// The body frame named `name` (a link, bone or body; a joint's name finds its child link).
@@ -272,4 +304,50 @@ impl MapFile {
         }
         Ok(bodies.into_iter().collect::<Vec<_>>()).map(|bodies| Mapping { bodies })
     }
+}
+
+fn mapping_json(s: &Model, t: &Model, mapping: &Mapping) -> Value {
+    Value::Array(
+        mapping
+            .bodies
+            .iter()
+            .map(|b| json!({"name": b.name, "source": s.frames()[b.source].name, "target": t.frames()[b.target].name,
+                "position_weight": b.position_weight, "orientation_weight": b.orientation_weight, "contact": b.contact}))
+            .collect(),
+    )
+}
+
+/// The report as JSON (what `kinetree retarget --report` writes and
+/// `kinetree.retarget` returns), with the map used.
+pub fn report_json(r: &RetargetReport, source: &Model, target: &Model, mapping: &Mapping) -> Value {
+    let map = &mapping_json(source, target, mapping);
+    json!({
+        "mode": r.mode,
+        "frames": r.frames,
+        "seconds": r.seconds,
+        "frames_per_second": r.frames_per_second,
+        "root_scale": r.root_scale,
+        "contact_thresholds": {"height": r.contact_height, "speed": r.contact_speed, "units": "the source's (height over its floor; per second)"},
+        "source_floor": r.source_floor,
+        "target_ground": r.target_ground,
+        "map": map,
+        "bodies": r.bodies.iter().map(|b| json!({
+            "name": b.name, "source": b.source, "target": b.target,
+            "mean_position_error": b.mean_position_error, "max_position_error": b.max_position_error,
+            "mean_orientation_error": b.mean_orientation_error, "max_orientation_error": b.max_orientation_error,
+            "mean_segment_direction_error_deg": b.mean_segment_direction_error,
+        })).collect::<Vec<_>>(),
+        "mean_segment_direction_error_deg": r.mean_segment_direction_error,
+        "max_segment_direction_error_deg": r.max_segment_direction_error,
+        "contact_phases": r.phases.iter().map(|p| json!({
+            "body": p.body, "start": p.start, "end": p.end, "flat": p.flat,
+            "slip": p.slip, "height_variation": p.height_variation,
+        })).collect::<Vec<_>>(),
+        "max_slip": r.max_slip,
+        "frames_at_limits": r.frames_at_limits.len(),
+        "limit_violations": r.limit_violations,
+        "unconverged_frames": r.unconverged_frames,
+        "max_joint_jump": {"value": r.max_joint_jump, "joint": r.max_jump_joint, "frame": r.max_jump_frame},
+        "max_penetration": r.max_penetration,
+    })
 }

@@ -13,6 +13,7 @@ mod errors;
 mod export;
 mod ik;
 mod model;
+mod retarget;
 mod simulate;
 
 use pyo3::prelude::*;
@@ -41,6 +42,7 @@ fn _kinetree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analysis::workspace, m)?)?;
     m.add_function(wrap_pyfunction!(export::save_motion, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(retarget::retarget, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

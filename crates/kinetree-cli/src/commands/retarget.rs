@@ -9,12 +9,10 @@ use clap::{Arg, ArgAction, ArgMatches, Command};
 use kinetree::animation::{Clip, Interpolation, Wrap};
 use kinetree::math::{Real, Vec3};
 use kinetree::model::{JointKind, Model};
-use kinetree::retarget::{
-    auto_mapping, retarget, Body, Mode, RetargetOptions, RetargetReport, Scale,
-};
+use kinetree::retarget::{retarget, Body, Mode, RetargetOptions, Scale};
 use kinetree_formats::bvh::{write_bvh, Bvh, BvhFromModelOptions};
 use kinetree_formats::json::q_to_json;
-use kinetree_formats::retarget_map::{MapFile, ScaleInput, Up};
+use kinetree_formats::retarget_map::{report_json, MapFile, ScaleInput, Up};
 use serde_json::{json, Value};
 
 use crate::args::{given, MODEL_HELP};
@@ -31,6 +29,8 @@ pub fn command() -> Command {
         .arg(Arg::new("scale").long("scale").value_name("auto|S").help("lengths: measured on the two rest poses (auto, the default) or times S"))
         .arg(Arg::new("frames").long("frames").value_name("A:B").help("only frames A to B-1 of the source (at the output rate)"))
         .arg(Arg::new("mode").long("mode").value_name("MODE").value_parser(["auto", "character", "robot"]).default_value("auto").help("character: rotations copied (free bones); robot: whole-body IK within limits; auto: by the target's joints"))
+        .arg(Arg::new("source-rest").long("source-rest").value_name("FRAME|FILE[:FRAME]").help("the source's rest pose: a frame of SOURCE (CMU's frame 0 is its T pose), or of another file of the same skeleton (default: the skeleton as its file states it)"))
+        .arg(Arg::new("target-rest").long("target-rest").value_name("FRAME|FILE[:FRAME]|Q").help("the target's rest pose: a frame of the target's motion or of a file of the same skeleton, or q as JSON by joint name (default: neutral, or the file's own start)"))
         .arg(Arg::new("no-contacts").long("no-contacts").action(ArgAction::SetTrue).help("do not detect and hold foot contacts"))
         .arg(Arg::new("out").long("out").value_name("OUT").required(true).help("the motion: .jsonl ({\"t\", \"q\"} per frame), .csv, .bvh, .glb, or .qpos.jsonl (MuJoCo's qpos per frame, MJCF targets)"))
         .arg(Arg::new("report").long("report").value_name("REPORT.json").help("write the report: errors per key body, contact phases and slip, limits, joint jumps, frames per second"))
@@ -112,6 +112,62 @@ fn source_motion(m: &ArgMatches, spec: &str) -> anyhow::Result<Motion> {
     })
 }
 
+/// A rest pose from `FRAME` (of `own`'s motion), `FILE[:FRAME]` (a file of
+/// the same skeleton) or a JSON q.
+fn rest_pose(value: &str, own: &str, model: &Model, flag: &str) -> anyhow::Result<Vec<Real>> {
+    if value.trim_start().starts_with('{') {
+        let v: Value = serde_json::from_str(value).map_err(|e| anyhow!("{flag}: {e}"))?;
+        return kinetree_formats::json::q_from_json(model, &v).map_err(|e| anyhow!("{flag}: {e}"));
+    }
+    let (file, frame) = match value.rsplit_once(':') {
+        Some((f, k)) if k.parse::<usize>().is_ok() => (f, k),
+        _ if value.parse::<usize>().is_ok() => ("", value),
+        _ => (value, "0"),
+    };
+    let file = if file.is_empty() { own } else { file };
+    let frame: usize = frame
+        .parse()
+        .map_err(|_| anyhow!("{flag}: `{frame}` is not a frame number"))?;
+    let src = source::load(file, false)?;
+    let same = src.model.nq() == model.nq()
+        && src
+            .model
+            .joints()
+            .iter()
+            .zip(model.joints())
+            .all(|(a, b)| a.name == b.name && a.kind == b.kind);
+    if !same {
+        bail!("{flag}: {file} is not the same skeleton (its joints differ from the model's)");
+    }
+    let clip = match src.bvh.as_deref() {
+        Some((bvh, skel)) => Some((
+            bvh.clip(skel).map_err(|e| anyhow!("{file}: {e}"))?,
+            bvh.frame_time,
+            bvh.frame_count,
+        )),
+        None => src.clip.clone().map(|c| {
+            let n = (c.duration() * 60.0).round() as usize + 1;
+            (c, 1.0 / 60.0, n)
+        }),
+    };
+    let Some((clip, dt, count)) = clip else {
+        bail!("{flag}: {file} has no motion to take frame {frame} from");
+    };
+    if frame >= count {
+        bail!("{flag}: {file} has frames 0 to {}", count.saturating_sub(1));
+    }
+    let mut q = vec![0.0; model.nq()];
+    clip.sample(
+        model,
+        clip.start() + frame as Real * dt,
+        Interpolation::Linear,
+        Wrap::Clamp,
+        &mut q,
+    )
+    .map_err(|e| anyhow!("{file}: {e}"))?;
+    Ok(q)
+}
+
 /// The target: a robot gets a floating base when its file has none.
 fn load_target(spec: &str) -> anyhow::Result<Source> {
     let lower = spec.to_ascii_lowercase();
@@ -152,8 +208,14 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
-    let source_rest = kinetree::model::configuration::neutral(&motion.src.model);
-    let target_rest = target.start_q(None);
+    let source_rest = match m.get_one::<String>("source-rest") {
+        Some(r) => rest_pose(r, spec, &motion.src.model, "--source-rest")?,
+        None => kinetree::model::configuration::neutral(&motion.src.model),
+    };
+    let target_rest = match m.get_one::<String>("target-rest") {
+        Some(r) => rest_pose(r, target_spec, &target.model, "--target-rest")?,
+        None => target.start_q(None),
+    };
     let source_body = Body {
         model: &motion.src.model,
         rest: &source_rest,
@@ -192,21 +254,13 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             .map_err(|e| anyhow!("{}: {e}", m.get_one::<String>("map").map_or("", |s| s)))?,
         (None, None) => Scale::Auto,
     };
-    let automatic = auto_mapping(&source_body, &target_body, mode);
-    let mapping = match (&map, automatic) {
-        (Some(f), auto) => {
-            let path = m.get_one::<String>("map").map_or("", |s| s);
-            let auto = match auto {
-                Ok(a) => a,
-                Err(_) if !f.auto || f.root.is_some() => Default::default(),
-                Err(e) => bail!("{path}: the automatic map failed ({e}); give a \"root\" and the bodies, or \"auto\": false"),
-            };
-            f.resolve(&motion.src.model, &target.model, &auto)
-                .map_err(|e| anyhow!("{path}: {e}"))?
-        }
-        (None, Ok(a)) => a,
-        (None, Err(e)) => bail!("{spec} onto {target_spec}: {e}"),
-    };
+    let map_path = m.get_one::<String>("map").map_or("", |s| s);
+    let mapping =
+        kinetree_formats::retarget_map::mapping(map.as_ref(), &source_body, &target_body, mode)
+            .map_err(|e| match &map {
+                Some(_) => anyhow!("{map_path}: {e}"),
+                None => anyhow!("{spec} onto {target_spec}: {e}"),
+            })?;
     let done = retarget(
         &source_body,
         &target_body,
@@ -224,10 +278,7 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         kind,
         out,
     )?;
-    let report = report_json(
-        &done.report,
-        &mapping_names(&motion.src.model, &target.model, &mapping),
-    );
+    let report = report_json(&done.report, &motion.src.model, &target.model, &mapping);
     if let Some(path) = m.get_one::<String>("report") {
         std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n")
             .with_context(|| format!("{path}: cannot write"))?;
@@ -248,49 +299,6 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn mapping_names(s: &Model, t: &Model, mapping: &kinetree::retarget::Mapping) -> Value {
-    Value::Array(
-        mapping
-            .bodies
-            .iter()
-            .map(|b| json!({"name": b.name, "source": s.frames()[b.source].name, "target": t.frames()[b.target].name,
-                "position_weight": b.position_weight, "orientation_weight": b.orientation_weight, "contact": b.contact}))
-            .collect(),
-    )
-}
-
-fn report_json(r: &RetargetReport, map: &Value) -> Value {
-    json!({
-        "mode": r.mode,
-        "frames": r.frames,
-        "seconds": r.seconds,
-        "frames_per_second": r.frames_per_second,
-        "root_scale": r.root_scale,
-        "contact_thresholds": {"height": r.contact_height, "speed": r.contact_speed, "units": "the source's (height over its floor; per second)"},
-        "source_floor": r.source_floor,
-        "target_ground": r.target_ground,
-        "map": map,
-        "bodies": r.bodies.iter().map(|b| json!({
-            "name": b.name, "source": b.source, "target": b.target,
-            "mean_position_error": b.mean_position_error, "max_position_error": b.max_position_error,
-            "mean_orientation_error": b.mean_orientation_error, "max_orientation_error": b.max_orientation_error,
-            "mean_segment_direction_error_deg": b.mean_segment_direction_error,
-        })).collect::<Vec<_>>(),
-        "mean_segment_direction_error_deg": r.mean_segment_direction_error,
-        "max_segment_direction_error_deg": r.max_segment_direction_error,
-        "contact_phases": r.phases.iter().map(|p| json!({
-            "body": p.body, "start": p.start, "end": p.end, "flat": p.flat,
-            "slip": p.slip, "height_variation": p.height_variation,
-        })).collect::<Vec<_>>(),
-        "max_slip": r.max_slip,
-        "frames_at_limits": r.frames_at_limits.len(),
-        "limit_violations": r.limit_violations,
-        "unconverged_frames": r.unconverged_frames,
-        "max_joint_jump": {"value": r.max_joint_jump, "joint": r.max_jump_joint, "frame": r.max_jump_frame},
-        "max_penetration": r.max_penetration,
-    })
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -38,7 +38,8 @@ Functions: ``load``, ``load_clip`` (BVH and glTF motion: ``clip.sample(times)``)
 ``center_of_mass``, ``rnea``, ``aba``, ``crba``, ``gravity_torque``,
 ``nonlinear_effects``, ``kinetic_energy``, ``ik``, ``ik_all_solutions`` and
 ``chain_structure`` (closed-form IK of 6-axis arms), ``manipulability``,
-``workspace``, ``simulate``, ``save_motion`` (BVH or glb); ``kinetree.dask``
+``workspace``, ``simulate``, ``save_motion`` (BVH or glb), ``retarget`` (a
+clip onto another skeleton or a robot: arrays and a report); ``kinetree.dask``
 maps batches, IK and clip files over a Dask cluster. Pinocchio users find
 the same names (``rnea``, ``aba``, ``crba``, ``nonLinearEffects`` as
 ``nonlinear_effects``, ``computeFrameJacobian`` as ``frame_jacobian``).
@@ -86,7 +87,7 @@ __all__ = [
     "frame_jacobian", "rnea", "aba", "crba", "gravity_torque", "nonlinear_effects",
     "center_of_mass", "kinetic_energy", "ik", "IkResult", "IkResults",
     "ik_all_solutions", "chain_structure",
-    "manipulability", "workspace", "save_motion", "simulate",
+    "manipulability", "workspace", "save_motion", "simulate", "retarget",
     "KinetreeError", "InputError", "ParseError", "ModelFileNotFoundError",
     "NameNotFoundError", "ComputationError",
 ]
@@ -305,3 +306,47 @@ def chain_structure(model: Model, base: Optional[Frame], tip: Frame, length_tole
     ``description`` (or why there is none).
     """
     return _kinetree.chain_structure(model, base, tip, float(length_tolerance), float(angle_tolerance))
+
+
+def retarget(clip: Clip, target: Model, map: Union[dict, str, None] = None, fps: Optional[float] = None,
+             scale: Union[str, float] = "auto", mode: str = "auto", contacts: bool = True,
+             frames: Optional[Tuple[int, int]] = None) -> dict:
+    """Puts ``clip``'s motion onto ``target``, as ``kinetree retarget`` does.
+
+    ``clip`` comes from ``load_clip`` (BVH or glTF); ``target`` from ``load``
+    (a URDF robot wants ``floating_base=True`` to travel). ``map`` is the
+    retarget map (a dict in the README's format, or the path of its JSON
+    file); it completes the automatic one. ``fps`` is the output rate
+    (default: the BVH's, 60 for glTF), ``frames=(a, b)`` keeps frames a to
+    b-1 at that rate. ``mode``: ``"character"`` copies rotations through the
+    rest poses (ball-jointed skeletons), ``"robot"`` solves whole-body IK
+    within limits, ``"auto"`` decides by the target's joints. Feet found in
+    contact on the source are held unless ``contacts=False``.
+
+    Returns ``{"t": (N,), "q": (N, target.nq), "report": dict}``; the report
+    has per key body errors, contact phases with their slip, limits, joint
+    jumps, penetration and frames per second.
+    """
+    import json
+    if fps is None:
+        fps = clip.frame_rate if clip.frame_rate else 60.0
+    fps = float(fps)
+    if not (np.isfinite(fps) and fps > 0):
+        raise InputError(f"fps: expected a positive frame rate, got {fps}")
+    dt = 1.0 / fps
+    count = int(np.floor(clip.duration / dt + 1e-9)) + 1
+    a, b = (0, count) if frames is None else (int(frames[0]), min(int(frames[1]), count))
+    if not (0 <= a < b):
+        raise InputError(f"frames {frames}: the motion has frames 0 to {count - 1}")
+    times = np.arange(a, b) * dt
+    q = np.ascontiguousarray(clip.sample(times), dtype=np.float64).reshape(len(times), -1)
+    if isinstance(map, str):
+        with open(map, encoding="utf-8") as f:
+            map_json = f.read()
+    elif map is None:
+        map_json = None
+    else:
+        map_json = json.dumps(map)
+    scale = scale if isinstance(scale, str) else repr(float(scale))
+    flat, report = _kinetree.retarget(clip.model, q.ravel(), dt, target, map_json, scale, mode, bool(contacts))
+    return {"t": times, "q": flat.reshape(len(times), target.nq), "report": json.loads(report)}
