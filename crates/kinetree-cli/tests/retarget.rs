@@ -388,9 +388,8 @@ fn cmu_onto_a_mixamo_skeleton() {
         rep.to_str().unwrap(),
     ]);
     assert_eq!(r["mode"], "character");
-    // Legs bent to hold contacts point off the source's by a few degrees.
     assert!(
-        num(&r["mean_segment_direction_error_deg"]) < 6.0,
+        num(&r["mean_segment_direction_error_deg"]) < 5.0,
         "{}",
         r["mean_segment_direction_error_deg"]
     );
@@ -401,4 +400,21 @@ fn cmu_onto_a_mixamo_skeleton() {
     }
     let text = std::fs::read_to_string(out).unwrap();
     assert!(text.contains("ROOT mixamorig:Hips") && text.contains("Frames: 2752"));
+    // And back: the Mixamo take (69 frames) onto CMU's skeleton. Its feet
+    // slide on the source, so holding them bends the legs more.
+    let back = dir.join("c.bvh");
+    let r = run(&[
+        "retarget",
+        c.join("bvh/test_freebvh.bvh").to_str().unwrap(),
+        "--to",
+        c.join("bvh/01_01.bvh").to_str().unwrap(),
+        "--out",
+        back.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(num(&r["mean_segment_direction_error_deg"]) < 7.0, "{r}");
+    assert!(num(&r["max_slip"]) < 1e-6);
+    let text = std::fs::read_to_string(back).unwrap();
+    assert!(text.contains("ROOT Hips") && text.contains("Frames: 69"));
 }

@@ -33,6 +33,7 @@ pub fn command() -> Command {
         .arg(Arg::new("target-rest").long("target-rest").value_name("FRAME|FILE[:FRAME]|Q").help("the target's rest pose: a frame of the target's motion or of a file of the same skeleton, or q as JSON by joint name (default: neutral, or the file's own start)"))
         .arg(Arg::new("no-contacts").long("no-contacts").action(ArgAction::SetTrue).help("do not detect and hold foot contacts"))
         .arg(Arg::new("out").long("out").value_name("OUT").required(true).help("the motion: .jsonl ({\"t\", \"q\"} per frame), .csv, .bvh, .glb, or .qpos.jsonl (MuJoCo's qpos per frame, MJCF targets)"))
+        .arg(Arg::new("targets").long("targets").value_name("TARGETS.jsonl").help("write each frame's key-body targets (world poses of the target's frames, contacts held): what the solve was asked for, for other solvers to be compared on"))
         .arg(Arg::new("report").long("report").value_name("REPORT.json").help("write the report: errors per key body, contact phases and slip, limits, joint jumps, frames per second"))
 }
 
@@ -279,6 +280,9 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         out,
     )?;
     let report = report_json(&done.report, &motion.src.model, &target.model, &mapping);
+    if let Some(path) = m.get_one::<String>("targets") {
+        write_targets(&target.model, &done, motion.start, path)?;
+    }
     if let Some(path) = m.get_one::<String>("report") {
         std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n")
             .with_context(|| format!("{path}: cannot write"))?;
@@ -327,6 +331,34 @@ impl OutKind {
             bail!("--out {out}: expected .jsonl, .csv, .bvh, .glb or .qpos.jsonl")
         })
     }
+}
+
+/// Per frame: `{"t", "bodies": {frame: {"position", "quaternion", "position_weight", "orientation_weight"}}}`.
+fn write_targets(
+    model: &Model,
+    done: &kinetree::retarget::Retargeted,
+    start: Real,
+    path: &str,
+) -> anyhow::Result<()> {
+    let np = done.pairs.len();
+    let mut s = Vec::new();
+    for (f, poses) in done.targets.chunks_exact(np.max(1)).enumerate() {
+        let mut bodies = serde_json::Map::new();
+        for (pair, pose) in done.pairs.iter().zip(poses) {
+            let q = kinetree::math::Quat::from_rotation(&pose.rotation);
+            bodies.insert(
+                model.frames()[pair.target].name.clone(),
+                json!({"position": pose.translation.0, "quaternion": q.0,
+                       "position_weight": pair.position_weight, "orientation_weight": pair.orientation_weight}),
+            );
+        }
+        writeln!(
+            s,
+            "{}",
+            json!({"t": start + f as Real * done.frame_time, "bodies": bodies})
+        )?;
+    }
+    std::fs::write(path, s).with_context(|| format!("{path}: cannot write"))
 }
 
 /// The floating root's name in outputs: `root_joint`, whatever the file called it.

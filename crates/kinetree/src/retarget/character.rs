@@ -86,52 +86,105 @@ fn place(model: &Model, data: &mut Data, rest: &[Real], wanted: &[Option<Mat3>],
     }
 }
 
-pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> Outcome {
-    let model = target.model;
-    let nq = model.nq();
-    let mut data = Data::new(model);
-    let legs = legs(plan, model);
-    let root_joint = model
-        .joints()
-        .iter()
-        .enumerate()
-        .skip(1)
-        .find(|(_, j)| j.kind == JointKind::Floating)
-        .map(|(i, _)| i);
-    let mut wanted: Vec<Option<Mat3>> = vec![None; model.njoints()];
-    let mut q = target.rest.to_vec();
-    let mut outcome = Outcome::default();
-    let root = &model.frames()[plan.pairs[0].pair.target];
-    for f in 0..keys.frames {
-        wanted.iter_mut().for_each(|w| *w = None);
+/// The rotations of one frame copied onto the target: `wanted` world
+/// rotations set, the root moved onto the root pair's target, every joint placed.
+struct Copy<'a> {
+    model: &'a Model,
+    rest: &'a [Real],
+    data: Data,
+    wanted: Vec<Option<Mat3>>,
+    q: Vec<Real>,
+    root_joint: Option<JointId>,
+}
+
+impl<'a> Copy<'a> {
+    fn new(target: &'a Body) -> Copy<'a> {
+        let model = target.model;
+        let root_joint = model
+            .joints()
+            .iter()
+            .enumerate()
+            .skip(1)
+            .find(|(_, j)| j.kind == JointKind::Floating)
+            .map(|(i, _)| i);
+        Copy {
+            model,
+            rest: target.rest,
+            data: Data::new(model),
+            wanted: vec![None; model.njoints()],
+            q: target.rest.to_vec(),
+            root_joint,
+        }
+    }
+
+    fn frame(&mut self, plan: &Plan, keys: &Keys, f: usize) {
+        let model = self.model;
+        self.wanted.iter_mut().for_each(|w| *w = None);
         for (k, p) in plan.pairs.iter().enumerate() {
             let fr = &model.frames()[p.pair.target];
             let r = keys.rotation[keys.at(f, k)].mul_mat(&fr.placement.rotation.transpose());
-            wanted[fr.parent_joint] = Some(r);
+            self.wanted[fr.parent_joint] = Some(r);
         }
-        place(model, &mut data, target.rest, &wanted, &mut q);
+        place(model, &mut self.data, self.rest, &self.wanted, &mut self.q);
         // Move the root so that the root pair's frame lands on its target.
-        if let Some(r) = root_joint {
-            let at = data.world_from_joint[root.parent_joint]
+        if let Some(r) = self.root_joint {
+            let root = &model.frames()[plan.pairs[0].pair.target];
+            let at = self.data.world_from_joint[root.parent_joint]
                 .compose(&root.placement)
                 .translation;
             let shift = keys.position[keys.at(f, 0)] - at;
-            let j = &model.joints()[r];
-            let parent = data.world_from_joint[j.parent].compose(&j.placement);
-            let local = parent.rotation.tr_mul_vec(shift);
-            for a in 0..3 {
-                q[j.idx_q + a] += local.0[a];
-            }
+            self.lift_root(r, shift);
         }
-        place_joints(model, &mut data, &q);
+        place_joints(model, &mut self.data, &self.q);
+    }
+
+    /// Moves the root joint by `shift` (world axes); placements are left stale.
+    fn lift_root(&mut self, r: JointId, shift: Vec3) {
+        let j = &self.model.joints()[r];
+        let parent = self.data.world_from_joint[j.parent].compose(&j.placement);
+        let local = parent.rotation.tr_mul_vec(shift);
+        for a in 0..3 {
+            self.q[j.idx_q + a] += local.0[a];
+        }
+    }
+}
+
+/// Before contacts are found and held: each foot's target is where the
+/// copied rotations put it (the leg's own proportions), so that holds and
+/// the ground bend legs only as much as they must.
+pub(crate) fn place_feet(plan: &Plan, target: &Body, keys: &mut Keys) {
+    let model = target.model;
+    let legs = legs(plan, model);
+    let mut copy = Copy::new(target);
+    for f in 0..keys.frames {
+        copy.frame(plan, keys, f);
+        for leg in &legs {
+            let fr = &model.frames()[plan.pairs[leg.foot_pair].pair.target];
+            let at = copy.data.world_from_joint[leg.foot]
+                .compose(&fr.placement)
+                .translation;
+            let i = keys.at(f, leg.foot_pair);
+            keys.position[i] = at;
+        }
+    }
+}
+
+pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> Outcome {
+    let model = target.model;
+    let nq = model.nq();
+    let legs = legs(plan, model);
+    let mut copy = Copy::new(target);
+    let mut outcome = Outcome::default();
+    for f in 0..keys.frames {
+        copy.frame(plan, keys, f);
         // Feet beyond their legs' reach pull the root down until they are not.
-        if let Some(r) = root_joint {
+        if let Some(r) = copy.root_joint {
             let mut drop: Real = 0.0;
             for leg in &legs {
                 let goal = foot_goal(plan, keys, f, leg, model);
-                let a = data.world_from_joint[leg.hip].translation;
-                let b = data.world_from_joint[leg.knee].translation;
-                let c = data.world_from_joint[leg.foot].translation;
+                let a = copy.data.world_from_joint[leg.hip].translation;
+                let b = copy.data.world_from_joint[leg.knee].translation;
+                let c = copy.data.world_from_joint[leg.foot].translation;
                 let reach = ((b - a).norm() + (c - b).norm()) * REACH_SLACK;
                 let d = goal - a;
                 let along = d.dot(plan.up_t);
@@ -143,26 +196,27 @@ pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> 
                 }
             }
             if drop > 0.0 {
-                let j = &model.joints()[r];
-                let parent = data.world_from_joint[j.parent].compose(&j.placement);
-                let local = parent.rotation.tr_mul_vec(plan.up_t * -drop);
-                for a in 0..3 {
-                    q[j.idx_q + a] += local.0[a];
-                }
-                place_joints(model, &mut data, &q);
+                copy.lift_root(r, plan.up_t * -drop);
+                place_joints(model, &mut copy.data, &copy.q);
             }
         }
         let mut reached = true;
         for leg in &legs {
             let goal = foot_goal(plan, keys, f, leg, model);
-            reached &= bend(&mut data, &mut wanted, leg, goal, plan);
+            reached &= bend(&mut copy.data, &mut copy.wanted, leg, goal, plan);
         }
         if !legs.is_empty() {
             // Places the changed legs; the root's translation is kept.
-            place(model, &mut data, target.rest, &wanted, &mut q);
+            place(
+                model,
+                &mut copy.data,
+                target.rest,
+                &copy.wanted,
+                &mut copy.q,
+            );
             for leg in &legs {
                 let fr = &model.frames()[plan.pairs[leg.foot_pair].pair.target];
-                let at = data.world_from_joint[leg.foot]
+                let at = copy.data.world_from_joint[leg.foot]
                     .compose(&fr.placement)
                     .translation;
                 let goal = keys.position[keys.at(f, leg.foot_pair)];
@@ -171,7 +225,7 @@ pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> 
         }
         outcome.converged.push(reached);
         outcome.at_limit.push(false);
-        out[f * nq..(f + 1) * nq].copy_from_slice(&q);
+        out[f * nq..(f + 1) * nq].copy_from_slice(&copy.q);
     }
     outcome
 }

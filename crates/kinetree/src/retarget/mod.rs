@@ -31,6 +31,7 @@ pub use report::{BodyError, ContactPhase, RetargetReport};
 use crate::collision::Geometry;
 use crate::math::{Quat, Real, Vec3};
 use crate::model::{FrameId, Model};
+use crate::spatial::Pose;
 
 /// Position weight of the pelvis, hips, knees, shoulders, elbows and hands.
 pub const BODY_POSITION_WEIGHT: Real = 1.0;
@@ -244,6 +245,12 @@ pub struct Retargeted {
     pub frame_time: Real,
     /// What was measured.
     pub report: RetargetReport,
+    /// `frames × pairs`: each key body's target (world pose of its target
+    /// frame) after contacts were held: what the solve was asked for.
+    pub targets: Vec<Pose>,
+    /// The pairs in the order of `targets` (the mapping's, root first,
+    /// then by depth in the source).
+    pub pairs: Vec<BodyPair>,
 }
 
 /// The key bodies two models share, found by name and structure (see
@@ -270,6 +277,9 @@ pub fn retarget(
     plan::check_frames(source.model, frames, frame_time)?;
     let n = frames.len() / source.model.nq().max(1);
     let mut keys = plan.key_targets(source, frames);
+    if plan.mode == Mode::Character {
+        character::place_feet(&plan, target, &mut keys);
+    }
     let phases = if options.contacts {
         contacts::detect(&plan, &keys, frame_time, options)
     } else {
@@ -284,9 +294,17 @@ pub fn retarget(
     let report = report::measure(
         &plan, target, &keys, &phases, &out, frame_time, &outcome, options, start,
     );
+    let targets = keys
+        .position
+        .iter()
+        .zip(&keys.rotation)
+        .map(|(p, r)| Pose::new(*r, *p))
+        .collect();
     Ok(Retargeted {
         frames: out,
         frame_time,
         report,
+        targets,
+        pairs: plan.pairs.iter().map(|p| p.pair.clone()).collect(),
     })
 }
