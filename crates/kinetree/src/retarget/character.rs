@@ -117,14 +117,19 @@ impl<'a> Copy<'a> {
         }
     }
 
-    fn frame(&mut self, plan: &Plan, keys: &Keys, f: usize) {
-        let model = self.model;
+    /// The world rotation each mapped joint is to have at frame `f`.
+    fn want(&mut self, plan: &Plan, keys: &Keys, f: usize) {
         self.wanted.iter_mut().for_each(|w| *w = None);
         for (k, p) in plan.pairs.iter().enumerate() {
-            let fr = &model.frames()[p.pair.target];
+            let fr = &self.model.frames()[p.pair.target];
             let r = keys.rotation[keys.at(f, k)].mul_mat(&fr.placement.rotation.transpose());
             self.wanted[fr.parent_joint] = Some(r);
         }
+    }
+
+    fn frame(&mut self, plan: &Plan, keys: &Keys, f: usize) {
+        let model = self.model;
+        self.want(plan, keys, f);
         place(model, &mut self.data, self.rest, &self.wanted, &mut self.q);
         // Move the root so that the root pair's frame lands on its target.
         if let Some(r) = self.root_joint {
@@ -152,12 +157,15 @@ impl<'a> Copy<'a> {
 /// Before contacts are found and held: each foot's target is where the
 /// copied rotations put it (the leg's own proportions), so that holds and
 /// the ground bend legs only as much as they must.
-pub(crate) fn place_feet(plan: &Plan, target: &Body, keys: &mut Keys) {
+/// The copied configurations go to `out`, where [`run`] starts from them.
+pub(crate) fn place_feet(plan: &Plan, target: &Body, keys: &mut Keys, out: &mut [Real]) {
     let model = target.model;
+    let nq = model.nq();
     let legs = legs(plan, model);
     let mut copy = Copy::new(target);
     for f in 0..keys.frames {
         copy.frame(plan, keys, f);
+        out[f * nq..(f + 1) * nq].copy_from_slice(&copy.q);
         for leg in &legs {
             let fr = &model.frames()[plan.pairs[leg.foot_pair].pair.target];
             let at = copy.data.world_from_joint[leg.foot]
@@ -176,7 +184,10 @@ pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> 
     let mut copy = Copy::new(target);
     let mut outcome = Outcome::default();
     for f in 0..keys.frames {
-        copy.frame(plan, keys, f);
+        // The copy `place_feet` made: its rotations and configuration.
+        copy.want(plan, keys, f);
+        copy.q.copy_from_slice(&out[f * nq..(f + 1) * nq]);
+        place_joints(model, &mut copy.data, &copy.q);
         // Feet beyond their legs' reach pull the root down until they are not.
         if let Some(r) = copy.root_joint {
             let mut drop: Real = 0.0;

@@ -277,8 +277,9 @@ pub fn retarget(
     plan::check_frames(source.model, frames, frame_time)?;
     let n = frames.len() / source.model.nq().max(1);
     let mut keys = plan.key_targets(source, frames);
+    let mut out = vec![0.0; n * target.model.nq()];
     if plan.mode == Mode::Character {
-        character::place_feet(&plan, target, &mut keys);
+        character::place_feet(&plan, target, &mut keys, &mut out);
     }
     let phases = if options.contacts {
         contacts::detect(&plan, &keys, frame_time, options)
@@ -286,7 +287,6 @@ pub fn retarget(
         Vec::new()
     };
     contacts::hold(&plan, &mut keys, &phases, frame_time, options);
-    let mut out = vec![0.0; n * target.model.nq()];
     let outcome = match plan.mode {
         Mode::Character => character::run(&plan, target, &keys, &mut out),
         _ => solve::run(&plan, target, &keys, frame_time, options, &mut out),

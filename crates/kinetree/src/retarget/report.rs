@@ -99,6 +99,17 @@ pub struct RetargetReport {
     pub frames_per_second: Real,
 }
 
+/// The angle of `a bᵀ` (rad), from its trace.
+fn angle_between(a: &crate::math::Mat3, b: &crate::math::Mat3) -> Real {
+    let mut trace = 0.0;
+    for r in 0..3 {
+        for c in 0..3 {
+            trace += a.0[r][c] * b.0[r][c];
+        }
+    }
+    (0.5 * (trace - 1.0)).clamp(-1.0, 1.0).acos()
+}
+
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn measure(
     plan: &Plan,
@@ -131,10 +142,7 @@ pub(crate) fn measure(
             let i = keys.at(f, k);
             pos[i] = pose.translation;
             let e = (pose.translation - keys.position[i]).norm();
-            let r = keys.rotation[i]
-                .mul_mat(&pose.rotation.transpose())
-                .log()
-                .norm();
+            let r = angle_between(&keys.rotation[i], &pose.rotation);
             let s = &mut sums[k];
             s.0 += e;
             s.1 = Real::max(s.1, e);
