@@ -96,6 +96,21 @@ fn the_walk_onto_itself_bvh_and_glb_and_onto_the_humanoid() {
     assert_eq!(first["q"]["root_joint"].as_array().unwrap().len(), 7);
     assert!(first["q"]["left_knee"].is_number());
     assert_eq!(text.lines().count(), 61);
+    // A glTF source: the walk written as glb, played back at 60 frames a second.
+    let r = run(&[
+        "retarget",
+        glb,
+        "--to",
+        "builtin:humanoid",
+        "--out",
+        lines,
+        "--report",
+        rep,
+    ]);
+    assert_eq!(r["mode"], "robot");
+    assert_eq!(r["frames"], 121);
+    assert!(r["contact_phases"].as_array().unwrap().len() >= 4, "{r}");
+    assert!(num(&r["max_slip"]) < 0.005, "{r}");
     // CSV: a header of q's columns.
     let csv = dir.join("h.csv");
     let o = kinetree(

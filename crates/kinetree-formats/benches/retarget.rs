@@ -84,6 +84,11 @@ fn bench(c: &mut Criterion) {
         up: Vec3::Y,
         geometry: None,
     };
+    let own = auto_mapping(&s, &s, Mode::Auto).expect("map");
+    g.bench_function(
+        "CMU 01_01 (2752 frames) onto its own skeleton (31 joints)",
+        |b| b.iter(|| retarget(&s, &s, &own, &frames, dt, &options).expect("runs")),
+    );
     let (mixamo, _, _) = motion(&corpus.join("bvh/test_freebvh.bvh"));
     let mixamo_rest = neutral(&mixamo);
     let t = Body {

@@ -342,13 +342,17 @@ fn write_targets(
 ) -> anyhow::Result<()> {
     let np = done.pairs.len();
     let mut s = Vec::new();
-    for (f, poses) in done.targets.chunks_exact(np.max(1)).enumerate() {
+    for f in 0..done.target_positions.len() / np.max(1) {
         let mut bodies = serde_json::Map::new();
-        for (pair, pose) in done.pairs.iter().zip(poses) {
-            let q = kinetree::math::Quat::from_rotation(&pose.rotation);
+        for (k, pair) in done.pairs.iter().enumerate() {
+            let (p, r) = (
+                done.target_positions[f * np + k],
+                done.target_rotations[f * np + k],
+            );
+            let q = kinetree::math::Quat::from_rotation(&r);
             bodies.insert(
                 model.frames()[pair.target].name.clone(),
-                json!({"position": pose.translation.0, "quaternion": q.0,
+                json!({"position": p.0, "quaternion": q.0,
                        "position_weight": pair.position_weight, "orientation_weight": pair.orientation_weight}),
             );
         }

@@ -22,6 +22,8 @@ const REACHED: Real = 1e-6;
 const REACH_SLACK: Real = 1.0;
 
 struct Leg {
+    /// One past the last joint of the hip's subtree (`hip..end`: joints are numbered depth first).
+    end: JointId,
     hip: JointId,
     knee: JointId,
     foot: JointId,
@@ -44,7 +46,12 @@ fn legs(plan: &Plan, model: &Model) -> Vec<Leg> {
             && model.support(knee).contains(&hip)
             && model.support(foot).contains(&knee)
         {
+            let end = (hip..model.njoints())
+                .take_while(|&j| model.support(j).contains(&hip))
+                .count()
+                + hip;
             out.push(Leg {
+                end,
                 hip,
                 knee,
                 foot,
@@ -59,7 +66,20 @@ fn legs(plan: &Plan, model: &Model) -> Vec<Leg> {
 /// others their rest motion; the root joint's translation puts the root
 /// pair's frame at `root_at`.
 fn place(model: &Model, data: &mut Data, rest: &[Real], wanted: &[Option<Mat3>], q: &mut [Real]) {
-    for (i, j) in model.joints().iter().enumerate().skip(1) {
+    place_range(model, data, rest, wanted, q, 1..model.njoints());
+}
+
+/// [`place`] for the joints in `range` (a subtree, or all).
+fn place_range(
+    model: &Model,
+    data: &mut Data,
+    rest: &[Real],
+    wanted: &[Option<Mat3>],
+    q: &mut [Real],
+    range: std::ops::Range<JointId>,
+) {
+    for i in range {
+        let j = &model.joints()[i];
         let base = data.world_from_joint[j.parent].compose(&j.placement);
         let slot = j.idx_q..j.idx_q + j.nq;
         let local = match (wanted[i], j.kind) {
@@ -217,14 +237,18 @@ pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> 
             reached &= bend(&mut copy.data, &mut copy.wanted, leg, goal, plan);
         }
         if !legs.is_empty() {
-            // Places the changed legs; the root's translation is kept.
-            place(
-                model,
-                &mut copy.data,
-                target.rest,
-                &copy.wanted,
-                &mut copy.q,
-            );
+            // Places the changed legs (each hip's subtree) again.
+            for leg in &legs {
+                let range = leg.hip..leg.end;
+                place_range(
+                    model,
+                    &mut copy.data,
+                    target.rest,
+                    &copy.wanted,
+                    &mut copy.q,
+                    range,
+                );
+            }
             for leg in &legs {
                 let fr = &model.frames()[plan.pairs[leg.foot_pair].pair.target];
                 let at = copy.data.world_from_joint[leg.foot]

@@ -31,7 +31,6 @@ pub use report::{BodyError, ContactPhase, RetargetReport};
 use crate::collision::Geometry;
 use crate::math::{Quat, Real, Vec3};
 use crate::model::{FrameId, Model};
-use crate::spatial::Pose;
 
 /// Position weight of the pelvis, hips, knees, shoulders, elbows and hands.
 pub const BODY_POSITION_WEIGHT: Real = 1.0;
@@ -245,10 +244,13 @@ pub struct Retargeted {
     pub frame_time: Real,
     /// What was measured.
     pub report: RetargetReport,
-    /// `frames × pairs`: each key body's target (world pose of its target
-    /// frame) after contacts were held: what the solve was asked for.
-    pub targets: Vec<Pose>,
-    /// The pairs in the order of `targets` (the mapping's, root first,
+    /// `frames × pairs`: each key body's target (world position and
+    /// rotation of its target frame) after contacts were held: what the
+    /// solve was asked for.
+    pub target_positions: Vec<Vec3>,
+    /// See `target_positions`.
+    pub target_rotations: Vec<crate::math::Mat3>,
+    /// The pairs in the order of the targets (the mapping's, root first,
     /// then by depth in the source).
     pub pairs: Vec<BodyPair>,
 }
@@ -294,17 +296,12 @@ pub fn retarget(
     let report = report::measure(
         &plan, target, &keys, &phases, &out, frame_time, &outcome, options, start,
     );
-    let targets = keys
-        .position
-        .iter()
-        .zip(&keys.rotation)
-        .map(|(p, r)| Pose::new(*r, *p))
-        .collect();
     Ok(Retargeted {
         frames: out,
         frame_time,
         report,
-        targets,
+        target_positions: keys.position,
+        target_rotations: keys.rotation,
         pairs: plan.pairs.iter().map(|p| p.pair.clone()).collect(),
     })
 }
