@@ -315,7 +315,7 @@ fn cmu_onto_humanoid_robots() {
     // reach less of the capture.
     for (robot, slip, segment, share, depth) in [
         ("mjcf-menagerie/unitree_h1/h1.xml", 0.005, 10.0, 100, 0.02),
-        ("mjcf-menagerie/booster_t1/t1.xml", 0.05, 30.0, 80, 0.02),
+        ("mjcf-menagerie/booster_t1/t1.xml", 0.005, 30.0, 100, 0.01),
         ("urdf/talos_reduced.urdf", 0.1, 30.0, 55, 0.06),
         ("urdf/human.urdf", 0.15, 10.0, 80, 0.15),
     ] {
@@ -354,9 +354,9 @@ fn cmu_onto_humanoid_robots() {
             "{robot}: {}",
             r["mean_segment_direction_error_deg"]
         );
-        // No joint moves faster than the speed bound (20 rad/s at 120 fps).
+        // No joint moves faster than the speed bound (40 rad/s at 120 fps).
         assert!(
-            num(&r["max_joint_jump"]["value"]) <= 20.0 / 120.0 + 1e-6,
+            num(&r["max_joint_jump"]["value"]) <= 40.0 / 120.0 + 1e-6,
             "{robot}"
         );
     }

@@ -31,6 +31,7 @@ pub fn command() -> Command {
         .arg(Arg::new("mode").long("mode").value_name("MODE").value_parser(["auto", "character", "robot"]).default_value("auto").help("character: rotations copied (free bones); robot: whole-body IK within limits; auto: by the target's joints"))
         .arg(Arg::new("source-rest").long("source-rest").value_name("FRAME|FILE[:FRAME]").help("the source's rest pose: a frame of SOURCE (CMU's frame 0 is its T pose), or of another file of the same skeleton (default: the skeleton as its file states it)"))
         .arg(Arg::new("target-rest").long("target-rest").value_name("FRAME|FILE[:FRAME]|Q").help("the target's rest pose: a frame of the target's motion or of a file of the same skeleton, or q as JSON by joint name (default: neutral, or the file's own start)"))
+        .arg(Arg::new("max-joint-speed").long("max-joint-speed").value_name("RAD_PER_S").value_parser(clap::value_parser!(f64)).help("robot mode: the joint speed bound between frames where the file states none (default 40)"))
         .arg(Arg::new("no-contacts").long("no-contacts").action(ArgAction::SetTrue).help("do not detect and hold foot contacts"))
         .arg(Arg::new("out").long("out").value_name("OUT").required(true).help("the motion: .jsonl ({\"t\", \"q\"} per frame), .csv, .bvh, .glb, or .qpos.jsonl (MuJoCo's qpos per frame, MJCF targets)"))
         .arg(Arg::new("targets").long("targets").value_name("TARGETS.jsonl").help("write each frame's key-body targets (world poses of the target's frames, contacts held): what the solve was asked for, for other solvers to be compared on"))
@@ -239,6 +240,12 @@ pub fn run(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         contacts: !m.get_flag("no-contacts"),
         ..RetargetOptions::default()
     };
+    if let Some(&v) = m.get_one::<f64>("max-joint-speed") {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("--max-joint-speed: expected a positive speed, got {v}");
+        }
+        options.max_joint_speed = v;
+    }
     let scale_flag = m.get_one::<String>("scale");
     options.scale = match (scale_flag, map.as_ref().and_then(|f| f.scale.clone())) {
         (Some(s), _) => {

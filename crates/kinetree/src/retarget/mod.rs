@@ -130,7 +130,8 @@ pub struct RetargetOptions {
     pub first_iterations: usize,
     /// Pull towards the target's rest pose, per joint (m per rad). Default 0.05.
     pub rest_weight: Real,
-    /// Largest joint speed (rad/s or m/s) where the model states none. Default 20.
+    /// Largest joint speed (rad/s or m/s) where the model states none. Default
+    /// 40 (20 held Booster T1 back in a crouch its feet then slid through).
     pub max_joint_speed: Real,
 }
 
@@ -147,7 +148,7 @@ impl Default for RetargetOptions {
             iterations: 4,
             first_iterations: 60,
             rest_weight: 0.05,
-            max_joint_speed: 20.0,
+            max_joint_speed: 40.0,
         }
     }
 }
