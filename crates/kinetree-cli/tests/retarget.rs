@@ -299,6 +299,34 @@ fn maps_and_motions_that_cannot_work_are_refused() {
         None,
         &["turns about one axis"],
     );
+    let human = |extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> = ["retarget", WALK, "--to", "builtin:humanoid", "--out", out]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let quirks = "../../tests/data/bvh/quirks.bvh";
+    for (extra, needles) in [
+        (vec!["--max-joint-speed=0"], vec!["--max-joint-speed"]),
+        (
+            vec!["--source-rest", quirks],
+            vec!["--source-rest", "not the same skeleton"],
+        ),
+        (
+            vec!["--source-rest", "500"],
+            vec!["--source-rest", "has frames 0 to 60"],
+        ),
+        (
+            vec!["--target-rest", "{\"left_kne\": 0.1}"],
+            vec!["--target-rest", "left_kne"],
+        ),
+    ] {
+        let args = human(&extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails_with(&args, None, &needles);
+    }
 }
 
 /// The corpus's CMU capture (2752 frames at 120 fps) onto robots: limits
