@@ -142,12 +142,31 @@ fn maps_and_motions_that_cannot_work_are_refused() {
         std::fs::write(&p, text).unwrap();
         p.to_str().unwrap().to_string()
     };
-    let m = map(
-        "typo.json",
-        r#"{"bodies": [{"source": "LeftFot", "target": "left_foot"}]}"#,
-    );
-    fails_with(
-        &[
+    // Each map file refused, with what its error must name.
+    for (name, text, needles) in [
+        (
+            "typo.json",
+            r#"{"bodies": [{"source": "LeftFot", "target": "left_foot"}]}"#,
+            &["bodies[0].source", "LeftFot", "did you mean `LeftFoot`"][..],
+        ),
+        (
+            "link.json",
+            r#"{"bodies": [{"source": "LeftFoot", "target": "left_fot"}]}"#,
+            &["bodies[0].target", "left_fot"][..],
+        ),
+        (
+            "field.json",
+            r#"{"bodis": []}"#,
+            &["unknown field `bodis`", "did you mean `bodies`"][..],
+        ),
+        (
+            "weight.json",
+            r#"{"bodies": [{"source": "LeftFoot", "target": "left_foot", "position_weight": -1}]}"#,
+            &["position_weight"][..],
+        ),
+    ] {
+        let m = map(name, text);
+        let args = [
             "retarget",
             WALK,
             "--to",
@@ -156,61 +175,9 @@ fn maps_and_motions_that_cannot_work_are_refused() {
             &m,
             "--out",
             out,
-        ],
-        None,
-        &["bodies[0].source", "LeftFot", "did you mean `LeftFoot`"],
-    );
-    let m = map(
-        "link.json",
-        r#"{"bodies": [{"source": "LeftFoot", "target": "left_fot"}]}"#,
-    );
-    fails_with(
-        &[
-            "retarget",
-            WALK,
-            "--to",
-            "builtin:humanoid",
-            "--map",
-            &m,
-            "--out",
-            out,
-        ],
-        None,
-        &["bodies[0].target", "left_fot"],
-    );
-    let m = map("field.json", r#"{"bodis": []}"#);
-    fails_with(
-        &[
-            "retarget",
-            WALK,
-            "--to",
-            "builtin:humanoid",
-            "--map",
-            &m,
-            "--out",
-            out,
-        ],
-        None,
-        &["unknown field `bodis`", "did you mean `bodies`"],
-    );
-    let m = map(
-        "weight.json",
-        r#"{"bodies": [{"source": "LeftFoot", "target": "left_foot", "position_weight": -1}]}"#,
-    );
-    fails_with(
-        &[
-            "retarget",
-            WALK,
-            "--to",
-            "builtin:humanoid",
-            "--map",
-            &m,
-            "--out",
-            out,
-        ],
-        None,
-        &["position_weight"],
-    );
+        ];
+        fails_with(&args, None, needles);
+    }
     // An arm has no legs.
     fails_with(
         &["retarget", WALK, "--to", "builtin:arm6", "--out", out],
