@@ -302,7 +302,7 @@ impl MapFile {
                 message: "no bodies are mapped".into(),
             });
         }
-        Ok(bodies.into_iter().collect::<Vec<_>>()).map(|bodies| Mapping { bodies })
+        Ok(Mapping { bodies })
     }
 }
 

@@ -295,7 +295,7 @@ pub fn retarget(
         _ => solve::run(&plan, target, &keys, frame_time, options, &mut out),
     };
     let report = report::measure(
-        &plan, target, &keys, &phases, &out, frame_time, &outcome, options, start,
+        &plan, target, &keys, &phases, &out, &outcome, options, start,
     );
     Ok(Retargeted {
         frames: out,

@@ -112,11 +112,6 @@ impl Part {
     }
 }
 
-/// Every part, in [`Part::ALL`]'s order.
-pub fn parts() -> &'static [Part] {
-    &Part::ALL
-}
-
 /// Lower-case words of a name: split at separators, at lower-to-upper
 /// changes (`LeftUpLeg`), before the last capital of a run that starts a
 /// word (`LHipJoint`: `l hip joint`) and between letters and digits.
@@ -312,7 +307,7 @@ pub(crate) fn moving_bodies(model: &Model) -> Vec<(FrameId, JointId)> {
 }
 
 /// Whether joint `a` is `b` or above it.
-fn is_ancestor(model: &Model, a: JointId, b: JointId) -> bool {
+pub(crate) fn is_ancestor(model: &Model, a: JointId, b: JointId) -> bool {
     model.support(b).contains(&a)
 }
 
@@ -351,7 +346,7 @@ pub fn find_parts(model: &Model, rest: &[Vec3]) -> PartMap {
     // Limb parts: several bodies may say the same (hip yaw, roll, pitch
     // links): the deepest stands for the joint's centre, except the
     // shoulder's, where the chain's first sits at the joint.
-    for part in parts() {
+    for part in &Part::ALL {
         let cands: Vec<FrameId> = said
             .iter()
             .filter(|(_, _, s)| *s == Said::Key(*part))
@@ -400,7 +395,7 @@ pub fn find_parts(model: &Model, rest: &[Vec3]) -> PartMap {
     let mut map = PartMap { bodies: found };
     fill_by_structure(model, rest, &bodies, &said, &mut map);
     map.bodies
-        .sort_by_key(|(p, _)| parts().iter().position(|q| q == p));
+        .sort_by_key(|(p, _)| Part::ALL.iter().position(|q| q == p));
     map
 }
 

@@ -2,7 +2,7 @@
 //! the target's, lengths, rotation offsets, soles; and each frame's key-body
 //! targets from the source's motion.
 
-use super::parts::{find_parts, Part, PartMap, Side};
+use super::parts::{find_parts, is_ancestor, Part, PartMap, Side};
 use super::{
     Body, BodyPair, Mapping, Mode, RetargetError, RetargetOptions, Scale, BODY_POSITION_WEIGHT,
     FOOT_POSITION_WEIGHT, TRUNK_ORIENTATION_WEIGHT,
@@ -433,7 +433,7 @@ fn add_character_bones(
 }
 
 /// The lowest point of a shape at `world_from_shape` along `-up`.
-fn lowest_point(shape: &Shape, world_from_shape: &Pose, up: Vec3, dir: Vec3) -> Vec3 {
+fn lowest_point(shape: &Shape, world_from_shape: &Pose, dir: Vec3) -> Vec3 {
     let d = world_from_shape.rotation.tr_mul_vec(dir);
     let local = match shape {
         Shape::Sphere { radius } => d * *radius,
@@ -457,7 +457,6 @@ fn lowest_point(shape: &Shape, world_from_shape: &Pose, up: Vec3, dir: Vec3) -> 
         }
         Shape::Hull(h) => h.support(d),
     };
-    let _ = up;
     world_from_shape.transform_point(local)
 }
 
@@ -574,8 +573,8 @@ impl Plan {
                     .to_rotation(),
                 None => align.mul_mat(&rs0).transpose().mul_mat(&rt0),
             };
-            let source_sole_points = sole_points(ms, &rs, source, b.source, up_s);
-            let sole_points = sole_points(mt, &rt, target, b.target, up_t);
+            let source_sole_points = sole_points(ms, &rs, source, b.source);
+            let sole_points = sole_points(mt, &rt, target, b.target);
             let part = rs
                 .parts
                 .bodies
@@ -786,20 +785,16 @@ fn check_options(o: &RetargetOptions) -> Result<(), RetargetError> {
     Ok(())
 }
 
-/// Joints in the subtree of `j` (itself included).
-fn in_subtree(model: &Model, j: JointId, k: JointId) -> bool {
-    model.support(k).contains(&j)
-}
-
 /// Points below frame `f` at rest, in the frame's axes: the frames of its
 /// subtree and the lowest points of its shapes, straight down and tilted
 /// four ways (heel, toe, both edges).
-fn sole_points(model: &Model, rest: &Rest, body: &Body, f: FrameId, up: Vec3) -> Vec<Vec3> {
+fn sole_points(model: &Model, rest: &Rest, body: &Body, f: FrameId) -> Vec<Vec3> {
+    let up = rest.up;
     let j = joint_of(model, f);
     let frame = rest.frames[f];
     let mut world = Vec::new();
     for (i, fr) in model.frames().iter().enumerate() {
-        if fr.parent_joint != 0 && in_subtree(model, j, fr.parent_joint) {
+        if fr.parent_joint != 0 && is_ancestor(model, j, fr.parent_joint) {
             world.push(rest.frames[i].translation);
         }
     }
@@ -814,11 +809,11 @@ fn sole_points(model: &Model, rest: &Rest, body: &Body, f: FrameId, up: Vec3) ->
             down - left * 0.7,
         ];
         for c in &g.colliders {
-            if c.joint < rest.joints.len() && in_subtree(model, j, c.joint) {
+            if c.joint < rest.joints.len() && is_ancestor(model, j, c.joint) {
                 let pose = rest.joints[c.joint].compose(&c.placement);
                 for d in dirs {
                     if let Some(d) = d.normalized() {
-                        world.push(lowest_point(&c.shape, &pose, up, d));
+                        world.push(lowest_point(&c.shape, &pose, d));
                     }
                 }
             }

@@ -117,7 +117,6 @@ pub(crate) fn measure(
     keys: &Keys,
     phases: &[Phase],
     out: &[Real],
-    frame_time: Real,
     outcome: &Outcome,
     options: &super::RetargetOptions,
     start: std::time::Instant,
@@ -252,7 +251,6 @@ pub(crate) fn measure(
         .filter(|&f| !outcome.converged.get(f).copied().unwrap_or(true))
         .collect();
     let seconds = start.elapsed().as_secs_f64();
-    let _ = frame_time;
     RetargetReport {
         mode: if plan.mode == Mode::Character {
             "character"
