@@ -257,7 +257,7 @@ pub struct Retargeted {
 }
 
 /// The key bodies two models share, found by name and structure (see
-/// [`parts`]), with the default weights: feet carry contacts and weigh
+/// [`find_parts`]), with the default weights: feet carry contacts and weigh
 /// most; the trunk and feet follow in orientation too. In character mode
 /// every other bone the two skeletons name alike is paired as well, and
 /// spine and neck bones between key bodies by their place along the chain.
