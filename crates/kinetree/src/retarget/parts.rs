@@ -266,7 +266,7 @@ struct Style {
 /// The key bodies of one model: a body frame per part found.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PartMap {
-    /// `(part, body frame)`, in [`parts`]' order.
+    /// `(part, body frame)`, in [`Part::ALL`]'s order.
     pub bodies: Vec<(Part, FrameId)>,
 }
 
