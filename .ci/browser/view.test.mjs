@@ -2,7 +2,7 @@
 // driven by playwright-core. usage: node view.test.mjs KINETREE_BIN OUT_DIR [BVH]
 // Screenshots go to OUT_DIR; the clip checks run where a BVH file is given.
 import { chromium } from "playwright-core";
-import { spawn } from "node:child_process";
+import { spawn, execFileSync } from "node:child_process";
 import { mkdirSync } from "node:fs";
 
 const [bin, outDir = "target/browser", bvh] = process.argv.slice(2);
@@ -19,7 +19,7 @@ function serve(args) {
     let text = "";
     child.stdout.on("data", (d) => {
       text += d;
-      const m = text.match(/http:\/\/127\.0\.0\.1:(\d+)\//);
+      const m = text.match(/http:\/\/127\.0\.0\.1:(\d+)\/\S*/);
       if (m) resolve({ child, url: m[0] });
     });
     child.on("exit", (code) => reject(new Error(`kinetree view exited with ${code}`)));
@@ -72,6 +72,19 @@ const settle = (page) => page.waitForFunction(() => !window.kinetree.state.busy 
   const after = await page.evaluate((i) => window.kinetree.screenPoint(i), ankle);
   const moved = Math.hypot(after[0] - before[0], after[1] - before[1]);
   check(moved > 5, `moving the knee slider moves the drawn shin (${moved.toFixed(1)} px)`);
+  // The IK handle sits on the selected link's origin: FK from the command
+  // line, projected with the page's camera.
+  await page.selectOption("#frame", "right_hand");
+  await settle(page);
+  const q = await page.evaluate(() => window.kinetree.state.q.slice());
+  const joints = await page.evaluate(() => window.kinetree.state.model.joints.map((j) => [j.name, j.idx_q, j.nq]));
+  const named = Object.fromEntries(joints.filter(([, , nq]) => nq === 1).map(([n, i]) => [n, q[i]]));
+  const fk = JSON.parse(execFileSync(bin, ["fk", "builtin:humanoid", "--q", JSON.stringify(named)]).toString());
+  const hand = fk.frames.right_hand.translation;
+  const [hx, hy] = await page.evaluate((p) => window.kinetree.project(p), hand);
+  const [gx, gy] = await page.evaluate(() => window.kinetree.targetScreen());
+  const off = Math.hypot(hx - gx, hy - gy);
+  check(off < 1, `the IK handle sits on right_hand (${off.toFixed(2)} px from its FK origin)`);
   // Drag the target: the pose and the reported error change.
   await page.selectOption("#frame", "right_fingertip");
   await settle(page);
@@ -96,6 +109,15 @@ const settle = (page) => page.waitForFunction(() => !window.kinetree.state.busy 
   check(true, "the workspace point cloud is shown");
   await page.screenshot({ path: `${outDir}/humanoid-reach.png` });
   check(errors.length === 0, `no console errors (${errors.join("; ")})`);
+  // A second tab switching models leaves the first one's model alone.
+  const other = await open(url);
+  await other.page.selectOption("#model", "builtin:arm6");
+  await other.page.waitForFunction(() => window.kinetree.state.model.nq === 6);
+  await page.selectOption("#frame", "left_hand");
+  await settle(page);
+  const nq = await page.evaluate(() => window.kinetree.api("GET", "/api/model").then((m) => m.nq));
+  check(nq === q.length, `a second tab's switch leaves this tab's model (nq ${nq})`);
+  await other.context.close();
   await context.close();
   child.kill();
 }

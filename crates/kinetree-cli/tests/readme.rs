@@ -60,16 +60,27 @@ fn check_view(line: &str, dir: &Path) {
     let mut out = BufReader::new(child.stdout.take().unwrap());
     let mut first = String::new();
     out.read_line(&mut first).unwrap();
-    let port: u16 = first
-        .split("127.0.0.1:")
+    let rest = first
+        .split("http://127.0.0.1:")
         .nth(1)
-        .and_then(|r| r.split('/').next())
-        .and_then(|p| p.parse().ok())
         .unwrap_or_else(|| panic!("`{line}` printed no address: {first}"));
+    let port: u16 = rest
+        .split('/')
+        .next()
+        .and_then(|p| p.parse().ok())
+        .unwrap_or_else(|| panic!("`{line}` printed no port: {first}"));
+    let token = rest
+        .split_whitespace()
+        .next()
+        .and_then(|u| u.split_once("?token="))
+        .map_or("", |(_, t)| t);
     use std::io::{Read, Write};
     let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
-    s.write_all(b"GET /api/model HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
-        .unwrap();
+    write!(
+        s,
+        "GET /api/model HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nX-Kinetree-Token: {token}\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
     let mut answer = String::new();
     s.read_to_string(&mut answer).unwrap();
     assert!(answer.starts_with("HTTP/1.1 200"), "{line}: {answer}");

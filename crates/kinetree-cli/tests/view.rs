@@ -1,81 +1,214 @@
-//! `kinetree view`: the HTTP server answers bad requests and keeps serving.
+//! `kinetree view`: the HTTP server answers bad requests and keeps serving,
+//! and enforces every rule of its guard (hosts, origins, token, media type,
+//! sizes, deadlines, connection cap), each checked on raw sockets.
 
 #![allow(clippy::unwrap_used)]
 
 mod common;
 
-use std::io::Write;
-use std::process::{Command, Stdio};
+use std::io::{BufRead, Read, Write};
+use std::net::TcpStream;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-/// Starts `kinetree view` on a free port; returns the child and the port.
-fn start_view(args: &[&str]) -> (std::process::Child, u16) {
-    use std::io::BufRead;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_kinetree"))
-        .arg("view")
-        .args(args)
-        .args(["--port", "0"])
+/// A running `kinetree view` and what its printed URL says.
+struct View {
+    child: Child,
+    port: u16,
+    token: Option<String>,
+}
+
+impl Drop for View {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Starts `kinetree view ARGS --port 0` (under `sh -c PREFIX` when given,
+/// to set a limit first); stderr goes to `stderr` when given.
+fn start_with(args: &[&str], prefix: Option<&str>, stderr: Option<std::fs::File>) -> View {
+    let mut command = match prefix {
+        Some(p) => {
+            let mut c = Command::new("sh");
+            let quoted: Vec<String> = args.iter().map(|a| format!("'{a}'")).collect();
+            c.arg("-c").arg(format!(
+                "{p} && exec '{}' view {} --port 0",
+                env!("CARGO_BIN_EXE_kinetree"),
+                quoted.join(" ")
+            ));
+            c
+        }
+        None => {
+            let mut c = Command::new(env!("CARGO_BIN_EXE_kinetree"));
+            c.arg("view").args(args).args(["--port", "0"]);
+            c
+        }
+    };
+    let mut child = command
         .stdout(Stdio::piped())
-        .stderr(Stdio::null())
+        .stderr(stderr.map_or_else(Stdio::null, Stdio::from))
         .spawn()
         .unwrap();
     let mut line = String::new();
     std::io::BufReader::new(child.stdout.take().unwrap())
         .read_line(&mut line)
         .unwrap();
-    let port = line
-        .split("127.0.0.1:")
-        .nth(1)
-        .and_then(|r| r.split('/').next())
-        .and_then(|p| p.parse().ok())
-        .unwrap_or_else(|| panic!("no address in {line:?}"));
-    (child, port)
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://127.0.0.1:"))
+        .unwrap_or_else(|| panic!("no address in {line:?}"))
+        .to_string();
+    let rest = url.trim_start_matches("http://127.0.0.1:");
+    let port = rest.split('/').next().unwrap().parse().unwrap();
+    let token = rest.split_once("?token=").map(|(_, t)| t.to_string());
+    View { child, port, token }
 }
 
-/// One raw HTTP exchange: the status code and the body.
-fn http(port: u16, request: &str) -> (u16, String) {
-    use std::io::Read;
-    let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
-    s.write_all(request.as_bytes()).unwrap();
-    let mut out = String::new();
-    s.read_to_string(&mut out).unwrap();
-    let status = out
+fn start(args: &[&str]) -> View {
+    start_with(args, None, None)
+}
+
+/// An answer: status, head and body.
+struct Answer {
+    status: u16,
+    head: String,
+    body: String,
+}
+
+impl Answer {
+    fn json(&self) -> Value {
+        serde_json::from_str(&self.body).unwrap_or_else(|e| panic!("{e}: {}", self.body))
+    }
+    fn error(&self) -> String {
+        self.json()["error"].as_str().unwrap().to_string()
+    }
+}
+
+fn parse(out: &[u8]) -> Answer {
+    let out = String::from_utf8_lossy(out);
+    let (head, body) = out.split_once("\r\n\r\n").unwrap_or((&out, ""));
+    let status = head
         .split_whitespace()
         .nth(1)
         .and_then(|c| c.parse().ok())
         .unwrap_or(0);
-    let body = out.split("\r\n\r\n").nth(1).unwrap_or("").to_string();
-    (status, body)
+    Answer {
+        status,
+        head: head.to_string(),
+        body: body.to_string(),
+    }
 }
 
-fn post(port: u16, path: &str, body: &str) -> (u16, String) {
-    http(
-        port,
-        &format!(
-            "POST {path} HTTP/1.1\r\nHost: x\r\nContent-Length: {}\r\n\r\n{body}",
-            body.len()
-        ),
-    )
+/// One raw exchange on a fresh connection: one answer, read by its
+/// `Content-Length` (the connection may stay open) or to its close.
+fn raw(port: u16, request: &[u8]) -> Answer {
+    let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    // The server may answer and close before it has read everything.
+    let _ = s.write_all(request);
+    let mut out = Vec::new();
+    let mut chunk = [0u8; 4096];
+    loop {
+        if let Some(end) = out.windows(4).position(|w| w == b"\r\n\r\n") {
+            let head = String::from_utf8_lossy(&out[..end]).to_string();
+            let length = head
+                .lines()
+                .find_map(|l| l.strip_prefix("Content-Length: "))
+                .and_then(|n| n.trim().parse::<usize>().ok());
+            if length.is_some_and(|n| out.len() >= end + 4 + n) {
+                break;
+            }
+        }
+        match s.read(&mut chunk) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => out.extend_from_slice(&chunk[..n]),
+        }
+    }
+    parse(&out)
+}
+
+impl View {
+    fn host(&self) -> String {
+        format!("127.0.0.1:{}", self.port)
+    }
+
+    fn auth(&self) -> String {
+        self.token
+            .as_ref()
+            .map_or(String::new(), |t| format!("X-Kinetree-Token: {t}\r\n"))
+    }
+
+    fn get(&self, path: &str) -> Answer {
+        let r = format!(
+            "GET {path} HTTP/1.1\r\nHost: {}\r\n{}Connection: close\r\n\r\n",
+            self.host(),
+            self.auth()
+        );
+        raw(self.port, r.as_bytes())
+    }
+
+    fn post_as(&self, session: &str, path: &str, body: &str) -> Answer {
+        raw(
+            self.port,
+            self.post_request(session, path, body, false).as_bytes(),
+        )
+    }
+
+    fn post(&self, path: &str, body: &str) -> Answer {
+        self.post_as("t1", path, body)
+    }
+
+    fn post_request(&self, session: &str, path: &str, body: &str, keep: bool) -> String {
+        format!(
+            "POST {path} HTTP/1.1\r\nHost: {}\r\n{}X-Kinetree-Session: {session}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: {}\r\n\r\n{body}",
+            self.host(),
+            self.auth(),
+            body.len(),
+            if keep { "keep-alive" } else { "close" },
+        )
+    }
+}
+
+/// Reads one answer with a `Content-Length` from a kept-alive connection.
+fn read_answer(s: &mut TcpStream) -> Answer {
+    let mut buf = Vec::new();
+    let mut byte = [0u8; 1];
+    while !buf.ends_with(b"\r\n\r\n") {
+        assert_eq!(s.read(&mut byte).unwrap(), 1, "the server closed");
+        buf.push(byte[0]);
+    }
+    let head = String::from_utf8_lossy(&buf).to_string();
+    let length: usize = head
+        .lines()
+        .find_map(|l| l.strip_prefix("Content-Length: "))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    let mut body = vec![0; length];
+    s.read_exact(&mut body).unwrap();
+    buf.extend_from_slice(&body);
+    parse(&buf)
 }
 
 #[test]
 fn the_view_server_answers_bad_requests_and_keeps_serving() {
-    let (mut child, port) = start_view(&["builtin:planar2"]);
-    let (status, page) = http(port, "GET / HTTP/1.1\r\nHost: x\r\n\r\n");
-    assert_eq!(status, 200);
-    assert!(page.contains("<canvas"), "{page}");
-    let (status, model) = http(port, "GET /api/model HTTP/1.1\r\n\r\n");
-    assert_eq!(status, 200);
-    let model: Value = serde_json::from_str(&model).unwrap();
-    assert_eq!(model["nq"], 2);
+    let v = start(&["builtin:planar2"]);
+    let page = v.get("/");
+    assert_eq!(page.status, 200);
+    assert!(page.body.contains("<canvas"), "{}", page.body);
+    let model = v.get("/api/model");
+    assert_eq!(model.status, 200, "{}", model.body);
+    assert_eq!(model.json()["nq"], 2);
     // Malformed and unknown requests: 4xx with a message, then service goes on.
-    for (req, code, needle) in [
-        (post(port, "/api/fk", "{not json"), 400, "invalid JSON"),
-        (post(port, "/api/fk", r#"{"q": [0]}"#), 400, "needs 2"),
+    for (answer, code, needle) in [
+        (v.post("/api/fk", "{not json"), 400, "invalid JSON"),
+        (v.post("/api/fk", r#"{"q": [0]}"#), 400, "needs 2"),
         (
-            post(
-                port,
+            v.post(
                 "/api/ik",
                 r#"{"q": [0, 0], "frame": "tip", "target": [1, "NaN", 0]}"#,
             ),
@@ -83,66 +216,396 @@ fn the_view_server_answers_bad_requests_and_keeps_serving() {
             "target[1]: invalid type",
         ),
         (
-            post(
-                port,
+            v.post(
                 "/api/ik",
                 r#"{"q": [0, 0], "frame": "tip", "target": [1, 0, 0], "solvr": "lm"}"#,
             ),
             400,
             "unknown field `solvr`, expected one of `q`, `frame`, `target`, `solver`, `hold_base`; did you mean `solver`?",
         ),
-        (post(port, "/api/load", r#"{"modle": "builtin:arm6"}"#), 400, "did you mean `model`?"),
+        (v.post("/api/load", r#"{"modle": "builtin:arm6"}"#), 400, "did you mean `model`?"),
         (
-            post(
-                port,
-                "/api/ik",
-                r#"{"q": [0, 0], "frame": "nose", "target": [1, 0, 0]}"#,
-            ),
+            v.post("/api/ik", r#"{"q": [0, 0], "frame": "nose", "target": [1, 0, 0]}"#),
             404,
             "nose",
         ),
+        (v.post("/api/load", r#"{"model": "builtin:nope"}"#), 404, "unknown model"),
+        (v.get("/api/clip?t=0"), 404, "no clip"),
         (
-            post(port, "/api/load", r#"{"model": "builtin:nope"}"#),
-            404,
-            "unknown model",
-        ),
-        (
-            http(port, "GET /api/clip?t=0 HTTP/1.1\r\n\r\n"),
-            404,
-            "no clip",
-        ),
-        (
-            http(port, "DELETE /api/model HTTP/1.1\r\n\r\n"),
+            raw(
+                v.port,
+                format!("DELETE /api/model HTTP/1.1\r\nHost: {}\r\n{}\r\n", v.host(), v.auth())
+                    .as_bytes(),
+            ),
             405,
             "not allowed",
         ),
-        (
-            http(port, "GET /secret HTTP/1.1\r\n\r\n"),
-            404,
-            "no such page",
-        ),
-        (http(port, "garbage\r\n\r\n"), 400, "malformed"),
+        (v.get("/secret"), 404, "no such page"),
+        (raw(v.port, b"garbage\r\n\r\n"), 400, "malformed"),
     ] {
-        let (status, body) = req;
-        assert_eq!(status, code, "{body}");
-        let v: Value = serde_json::from_str(&body).unwrap();
-        assert!(v["error"].as_str().unwrap().contains(needle), "{body}");
+        assert_eq!(answer.status, code, "{}", answer.body);
+        assert!(answer.error().contains(needle), "{}", answer.body);
     }
     // Still serving: FK and IK answer.
-    let (status, fk) = post(port, "/api/fk", r#"{"q": [0, 0]}"#);
-    assert_eq!(status, 200, "{fk}");
-    let fk: Value = serde_json::from_str(&fk).unwrap();
+    let fk = v.post("/api/fk", r#"{"q": [0, 0]}"#);
+    assert_eq!(fk.status, 200, "{}", fk.body);
+    let fk = fk.json();
     let tip = fk["points"].as_array().unwrap().last().unwrap().clone();
     assert!((tip[0].as_f64().unwrap() - 2.0).abs() < 1e-12, "{fk}");
-    let (status, ik) = post(
-        port,
+    let ik = v.post(
         "/api/ik",
         r#"{"q": [0.1, 0.2], "frame": "tip", "target": [1, 1, 0], "solver": "dls"}"#,
     );
-    assert_eq!(status, 200, "{ik}");
-    let ik: Value = serde_json::from_str(&ik).unwrap();
+    assert_eq!(ik.status, 200, "{}", ik.body);
+    let ik = ik.json();
     assert_eq!(ik["converged"], true, "{ik}");
     assert!(ik["position_error"].as_f64().unwrap() < 1e-5);
-    child.kill().unwrap();
-    let _ = child.wait();
+}
+
+#[test]
+fn only_loopback_hosts_and_our_origin_are_served() {
+    let v = start(&["builtin:planar2"]);
+    let p = v.port;
+    for host in [
+        format!("evil.example:{p}"),
+        format!("127.0.0.1:{}", p.wrapping_add(1)),
+        "127.0.0.1".to_string(),
+        format!("127.0.0.1.nip.io:{p}"),
+    ] {
+        // A DNS-rebinding page reaches us under its own name.
+        let a = raw(
+            p,
+            format!(
+                "GET /api/model HTTP/1.1\r\nHost: {host}\r\n{}\r\n",
+                v.auth()
+            )
+            .as_bytes(),
+        );
+        assert_eq!(a.status, 421, "{host}: {}", a.body);
+        assert!(!a.body.contains("\"nq\""));
+    }
+    let no_host = raw(p, b"GET / HTTP/1.1\r\n\r\n");
+    assert_eq!(no_host.status, 421);
+    for host in [
+        format!("localhost:{p}"),
+        format!("LOCALHOST:{p}"),
+        format!("[::1]:{p}"),
+    ] {
+        let a = raw(
+            p,
+            format!(
+                "GET /api/model HTTP/1.1\r\nHost: {host}\r\n{}Connection: close\r\n\r\n",
+                v.auth()
+            )
+            .as_bytes(),
+        );
+        assert_eq!(a.status, 200, "{host}");
+    }
+    // A cross-site POST, even with the token, is refused by its Origin.
+    let body = r#"{"model": "builtin:arm6"}"#;
+    let a = raw(
+        p,
+        format!(
+            "POST /api/load HTTP/1.1\r\nHost: {}\r\nOrigin: http://evil.example\r\n{}Content-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+            v.host(), v.auth(), body.len()
+        )
+        .as_bytes(),
+    );
+    assert_eq!(a.status, 403, "{}", a.body);
+    let same = raw(
+        p,
+        format!(
+            "POST /api/load HTTP/1.1\r\nHost: {h}\r\nOrigin: http://{h}\r\n{}Content-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+            v.auth(), body.len(), h = v.host()
+        )
+        .as_bytes(),
+    );
+    assert_eq!(same.status, 200, "{}", same.body);
+}
+
+#[test]
+fn the_api_needs_the_token_and_json_bodies() {
+    let v = start(&["builtin:planar2"]);
+    let token = v.token.clone().expect("the printed URL carries a token");
+    assert_eq!(token.len(), 32);
+    let host = v.host();
+    // The page itself loads without it; the API does not answer without it.
+    let page = raw(
+        v.port,
+        format!("GET / HTTP/1.1\r\nHost: {host}\r\n\r\n").as_bytes(),
+    );
+    assert_eq!(page.status, 200);
+    assert!(
+        !page.body.contains(&token),
+        "the page must not embed the token"
+    );
+    for auth in [String::new(), "X-Kinetree-Token: 0123\r\n".to_string()] {
+        let a = raw(
+            v.port,
+            format!("GET /api/model HTTP/1.1\r\nHost: {host}\r\n{auth}\r\n").as_bytes(),
+        );
+        assert_eq!(a.status, 403, "{}", a.body);
+        assert!(a.error().contains("token"));
+    }
+    let by_query = raw(
+        v.port,
+        format!("GET /api/model?token={token} HTTP/1.1\r\nHost: {host}\r\n\r\n").as_bytes(),
+    );
+    assert_eq!(by_query.status, 200);
+    // A text/plain POST (what a cross-site fetch may send without a preflight): 415.
+    let body = r#"{"model": "builtin:arm6"}"#;
+    for kind in ["text/plain", "application/x-www-form-urlencoded", ""] {
+        let a = raw(
+            v.port,
+            format!(
+                "POST /api/load HTTP/1.1\r\nHost: {host}\r\n{}Content-Type: {kind}\r\nContent-Length: {}\r\n\r\n{body}",
+                v.auth(), body.len()
+            )
+            .as_bytes(),
+        );
+        assert_eq!(a.status, 415, "{kind}: {}", a.body);
+    }
+    assert_eq!(
+        v.get("/api/model").json()["nq"],
+        2,
+        "the model was not switched"
+    );
+    // --no-token: no token in the URL and none asked.
+    let open = start(&["builtin:planar2", "--no-token"]);
+    assert!(open.token.is_none());
+    assert_eq!(open.get("/api/model").status, 200);
+}
+
+#[test]
+fn oversized_requests_get_their_status_without_an_echo() {
+    let v = start(&["builtin:planar2"]);
+    let host = v.host();
+    let long_path = format!("/{}", "a".repeat(9 * 1024));
+    let a = raw(
+        v.port,
+        format!("GET {long_path} HTTP/1.1\r\nHost: {host}\r\n\r\n").as_bytes(),
+    );
+    assert_eq!(a.status, 414);
+    assert!(a.body.len() < 300, "{}", a.body.len());
+    // A 200 MB request line is refused at 8 KiB, not read whole.
+    let mut s = TcpStream::connect(("127.0.0.1", v.port)).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let chunk = vec![b'a'; 1 << 20];
+    let _ = s.write_all(b"GET /");
+    let mut sent = 0;
+    for _ in 0..200 {
+        if s.write_all(&chunk).is_err() {
+            break;
+        }
+        sent += 1;
+    }
+    assert!(sent < 200, "the server read all 200 MB");
+    let mut out = Vec::new();
+    let _ = s.read_to_end(&mut out);
+    // The 414 may be lost when the server closes a socket with unread input (a reset).
+    if !out.is_empty() {
+        assert_eq!(parse(&out).status, 414);
+    }
+    let many = format!("X-Filler: {}\r\n", "b".repeat(1000)).repeat(70);
+    let a = raw(
+        v.port,
+        format!("GET / HTTP/1.1\r\nHost: {host}\r\n{many}\r\n").as_bytes(),
+    );
+    assert_eq!(a.status, 431);
+    let a = raw(
+        v.port,
+        format!(
+            "POST /api/fk HTTP/1.1\r\nHost: {host}\r\n{}Content-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+            v.auth(),
+            17 << 20
+        )
+        .as_bytes(),
+    );
+    assert_eq!(a.status, 413);
+    let a = raw(
+        v.port,
+        format!(
+            "POST /api/fk HTTP/1.1\r\nHost: {host}\r\nTransfer-Encoding: chunked\r\n\r\n0\r\n\r\n"
+        )
+        .as_bytes(),
+    );
+    assert_eq!(a.status, 411);
+    // Unknown names are quoted short.
+    let name = "x".repeat(5000);
+    let a = v.post("/api/load", &format!(r#"{{"model": "{name}"}}"#));
+    assert_eq!(a.status, 404);
+    assert!(a.body.len() < 1000, "{}", a.body.len());
+    // And the server still serves.
+    assert_eq!(v.get("/api/model").status, 200);
+}
+
+#[test]
+fn a_slow_request_is_cut_off_at_its_deadline() {
+    let v = start(&["builtin:planar2", "--request-timeout", "0.5"]);
+    let mut s = TcpStream::connect(("127.0.0.1", v.port)).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    // A byte every 100 ms: each read comes in time, the whole never does.
+    let mut cut = false;
+    for b in
+        b"GET /api/model HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Pad: aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa"
+    {
+        if s.write_all(&[*b]).is_err() {
+            cut = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let mut out = Vec::new();
+    let _ = s.read_to_end(&mut out);
+    assert!(
+        cut || parse(&out).status == 408,
+        "{}",
+        String::from_utf8_lossy(&out)
+    );
+    assert_eq!(v.get("/api/model").status, 200);
+}
+
+#[test]
+fn answers_carry_security_headers_and_no_absolute_paths() {
+    let dir = std::fs::canonicalize(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/data/urdf"
+    ))
+    .unwrap();
+    let file = dir.join("branching_arm.urdf");
+    let v = start(&[file.to_str().unwrap()]);
+    for a in [
+        v.get("/"),
+        v.get("/app.js"),
+        v.get("/api/model"),
+        v.get("/nope"),
+    ] {
+        assert!(
+            a.head.contains("X-Content-Type-Options: nosniff"),
+            "{}",
+            a.head
+        );
+        assert!(
+            a.head
+                .contains("Content-Security-Policy: default-src 'self'"),
+            "{}",
+            a.head
+        );
+        assert!(a.head.contains("frame-ancestors 'none'"), "{}", a.head);
+        assert!(!a.body.contains(dir.to_str().unwrap()), "{}", a.body);
+    }
+    let model = v.get("/api/model").json();
+    assert_eq!(model["label"], "branching_arm.urdf");
+    assert_eq!(model["models"][0], "branching_arm.urdf");
+}
+
+#[test]
+fn each_tab_has_its_own_scene_and_the_launch_options_stay() {
+    let v = start(&["builtin:planar2", "--floating-base"]);
+    let nq = |session: &str| {
+        let a = raw(
+            v.port,
+            format!(
+                "GET /api/model HTTP/1.1\r\nHost: {}\r\n{}X-Kinetree-Session: {session}\r\nConnection: close\r\n\r\n",
+                v.host(),
+                v.auth()
+            )
+            .as_bytes(),
+        );
+        a.json()["nq"].as_u64().unwrap()
+    };
+    assert_eq!(nq("a"), 9, "planar2 on a floating base: 7 + 2");
+    let load = v.post_as("a", "/api/load", r#"{"model": "builtin:arm6"}"#);
+    assert_eq!(load.status, 200, "{}", load.body);
+    assert_eq!(nq("a"), 6);
+    assert_eq!(nq("b"), 9, "another tab still shows the launch model");
+    let back = v.post_as("a", "/api/load", r#"{"model": "builtin:planar2"}"#);
+    assert_eq!(back.json()["nq"], 9, "switching back keeps --floating-base");
+    let bad = raw(
+        v.port,
+        format!(
+            "GET /api/model HTTP/1.1\r\nHost: {}\r\n{}X-Kinetree-Session: ../x\r\n\r\n",
+            v.host(),
+            v.auth()
+        )
+        .as_bytes(),
+    );
+    assert_eq!(bad.status, 400);
+}
+
+#[test]
+fn a_client_that_never_reads_holds_up_no_one() {
+    let v = start(&["builtin:humanoid"]);
+    // Tab one asks for workspace clouds (about 100 kB each) and reads nothing.
+    let mut stuck = TcpStream::connect(("127.0.0.1", v.port)).unwrap();
+    let ask = format!(
+        "GET /api/workspace?frame=right_hand HTTP/1.1\r\nHost: {}\r\n{}X-Kinetree-Session: same\r\n\r\n",
+        v.host(),
+        v.auth()
+    );
+    stuck
+        .set_write_timeout(Some(Duration::from_secs(2)))
+        .unwrap();
+    for _ in 0..40 {
+        if stuck.write_all(ask.as_bytes()).is_err() {
+            break;
+        }
+    }
+    // The same session on another connection drags IK without delay, on one kept-alive socket.
+    let mut s = TcpStream::connect(("127.0.0.1", v.port)).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let q = v.get("/api/model").json()["q"].clone();
+    let mut slowest = Duration::ZERO;
+    for k in 0..100 {
+        let x = 0.2 + 0.001 * k as f64;
+        let body = format!(r#"{{"q": {q}, "frame": "right_hand", "target": [{x}, -0.3, 1.0]}}"#);
+        let t = Instant::now();
+        s.write_all(v.post_request("same", "/api/ik", &body, true).as_bytes())
+            .unwrap();
+        let a = read_answer(&mut s);
+        slowest = slowest.max(t.elapsed());
+        assert_eq!(a.status, 200, "{}", a.body);
+        assert!(a.head.contains("Connection: keep-alive"));
+    }
+    // Far below the 5 s the stuck writer may block for.
+    assert!(slowest < Duration::from_secs(2), "{slowest:?}");
+    drop(stuck);
+}
+
+#[test]
+fn six_hundred_idle_connections_at_a_1024_file_limit() {
+    let log = common::scratch("view-idle").join("stderr.log");
+    let v = start_with(
+        &["builtin:planar2"],
+        Some("ulimit -n 1024"),
+        Some(std::fs::File::create(&log).unwrap()),
+    );
+    let idle: Vec<TcpStream> = (0..600)
+        .map(|_| TcpStream::connect(("127.0.0.1", v.port)).unwrap())
+        .collect();
+    std::thread::sleep(Duration::from_millis(300));
+    // A tab still gets its answers: idle connections make room.
+    for _ in 0..5 {
+        let a = v.get("/api/model");
+        assert_eq!(a.status, 200, "{}", a.body);
+    }
+    drop(idle);
+    // At a limit too low for the cap, accept() fails: the server backs off
+    // (a few lines, not a flood) and serves again once files are free.
+    let log2 = common::scratch("view-emfile").join("stderr.log");
+    let tight = start_with(
+        &["builtin:planar2"],
+        Some("ulimit -n 40"),
+        Some(std::fs::File::create(&log2).unwrap()),
+    );
+    let idle: Vec<TcpStream> = (0..100)
+        .map(|_| TcpStream::connect(("127.0.0.1", tight.port)).unwrap())
+        .collect();
+    std::thread::sleep(Duration::from_millis(500));
+    let a = tight.get("/api/model");
+    assert_eq!(a.status, 200, "{}", a.body);
+    drop(idle);
+    let lines = std::fs::read_to_string(&log2).unwrap().lines().count();
+    assert!(lines < 20, "{lines} log lines");
+    assert!(std::fs::read_to_string(&log).unwrap().lines().count() < 20);
 }

@@ -21,10 +21,26 @@ const state = {
   lastError: null,
 };
 
+// The API token comes in the page's URL (as `kinetree view` printed it);
+// each tab names its own session so that tabs do not share a scene.
+const token = new URLSearchParams(location.search).get("token");
+const session = (() => {
+  let id = sessionStorage.getItem("kinetree-session");
+  if (!id) {
+    const bytes = crypto.getRandomValues(new Uint8Array(12));
+    id = Array.from(bytes, (b) => b.toString(16).padStart(2, "0")).join("");
+    sessionStorage.setItem("kinetree-session", id);
+  }
+  return id;
+})();
+
 async function api(method, path, body) {
+  const headers = { "X-Kinetree-Session": session };
+  if (token) headers["X-Kinetree-Token"] = token;
+  if (body) headers["Content-Type"] = "application/json";
   const response = await fetch(path, {
     method,
-    headers: body ? { "Content-Type": "application/json" } : {},
+    headers,
     body: body ? JSON.stringify(body) : undefined,
   });
   const value = await response.json();
@@ -120,6 +136,12 @@ function draw() {
     ctx.fill();
   });
   if ($("show-axes").checked) drawAxes();
+  const selected = state.model.frames.indexOf($("frame").value);
+  (state.pose.frame_points || []).forEach((p, i) => {
+    const [x, y] = project(p);
+    ctx.fillStyle = i === selected ? "#1e9c3c" : "#555555";
+    ctx.fillRect(x - 2, y - 2, 4, 4);
+  });
   if (state.target) {
     const [x, y] = project(state.target);
     ctx.strokeStyle = "#1e9c3c";
@@ -210,10 +232,12 @@ function showPose(pose) {
   draw();
 }
 
+// The selected frame's origin, as the server posed it (frames are links and
+// operational frames, listed in the order of model.frames).
 function framePoint() {
-  const name = $("frame").value;
-  const i = state.pose.names.indexOf(name);
-  return i >= 0 ? state.pose.points[i] : state.pose.points[state.pose.points.length - 1];
+  const i = state.model.frames.indexOf($("frame").value);
+  const points = state.pose.frame_points || [];
+  return i >= 0 && points[i] ? points[i] : state.pose.points[state.pose.points.length - 1];
 }
 
 function placeTargetAtFrame() {
@@ -295,7 +319,8 @@ function solve() {
     updateSliders();
     showPose(r);
     const mm = (r.position_error * 1000).toFixed(2);
-    if (r.converged) setStatus(`Reached: error ${mm} mm (${r.iterations} iterations)`, "reached");
+    if (r.status === "invalid_input") setStatus("Not solved: the solver refused its input", "unreached");
+    else if (r.converged) setStatus(`Reached: error ${mm} mm (${r.iterations} iterations)`, "reached");
     else setStatus(`Not reached (${r.status}): error ${mm} mm`, "unreached");
   });
 }
@@ -497,6 +522,8 @@ window.kinetree = {
   ready: false,
   state,
   screenPoint: (i) => project(state.pose.points[i]),
+  project: (p) => project(p),
+  api,
   targetScreen: () => project(state.target),
 };
 
