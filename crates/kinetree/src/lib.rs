@@ -40,6 +40,7 @@ pub mod prelude;
 pub mod random;
 pub mod retarget;
 pub mod spatial;
+pub mod visual;
 
 pub use data::Data;
 pub use model::Model;

@@ -1,7 +1,9 @@
 //! Mesh files into the core's [`TriangleMesh`]: STL (binary and ASCII),
-//! Wavefront OBJ and MuJoCo's binary MSH. One reader for every user of
-//! meshes: MJCF's mesh assets, URDF's collision stand-ins, the viewer.
+//! Wavefront OBJ (with its MTL colours), COLLADA and MuJoCo's binary MSH.
+//! One reader for every user of meshes: MJCF's mesh assets, URDF's
+//! collision stand-ins and visuals, pictures and the viewer.
 
+mod dae;
 mod msh;
 mod obj;
 mod stl;
@@ -10,6 +12,80 @@ use std::fmt;
 
 use kinetree::math::Vec3;
 use kinetree::mesh::TriangleMesh;
+use kinetree::visual::Rgba;
+
+/// The longest piece of a file's text an error message quotes.
+const QUOTED: usize = 40;
+
+/// At most [`QUOTED`] characters of `s`.
+pub(crate) fn short(s: &str) -> String {
+    match s.char_indices().nth(QUOTED) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
+    }
+}
+
+/// One coloured piece of a visual mesh: a COLLADA primitive, an OBJ
+/// material group, or a whole STL.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshPart {
+    /// The geometry's or material's name in the file.
+    pub name: String,
+    /// Metres, z up (COLLADA's unit and up axis applied; other formats as stored).
+    pub mesh: TriangleMesh,
+    /// The file's colour for it, if it gives one.
+    pub color: Option<Rgba>,
+}
+
+/// A visual mesh and what of it was not drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VisualMesh {
+    /// Its coloured pieces.
+    pub parts: Vec<MeshPart>,
+    /// What the file holds that is not drawn, or colours that could not be read.
+    pub notes: Vec<String>,
+}
+
+/// Reads a mesh for drawing: its format told by the extension of `name`,
+/// an OBJ's material library read through `read` (by the name the OBJ
+/// gives, relative to the OBJ).
+pub fn read_visual_mesh(
+    bytes: &[u8],
+    name: &str,
+    read: &dyn Fn(&str) -> Result<Vec<u8>, String>,
+) -> Result<VisualMesh, MeshError> {
+    let lower = name.to_ascii_lowercase();
+    let located = |e: MeshError| MeshError::In {
+        file: name.to_string(),
+        error: Box::new(e),
+    };
+    let (parts, notes) = if lower.ends_with(".dae") {
+        dae::read(bytes).map_err(located)?
+    } else if lower.ends_with(".obj") {
+        let file = obj::read(bytes).map_err(located)?;
+        obj::colour_groups(file, read)
+    } else {
+        let file = read_mesh(bytes, name).map_err(located)?;
+        (
+            vec![MeshPart {
+                name: name.to_string(),
+                mesh: file.mesh,
+                color: None,
+            }],
+            Vec::new(),
+        )
+    };
+    let parts: Vec<MeshPart> = parts
+        .into_iter()
+        .filter(|p| !p.mesh.triangles.is_empty())
+        .collect();
+    if parts.is_empty() {
+        return Err(MeshError::NoFiniteVertices {
+            file: name.to_string(),
+        });
+    }
+    Ok(VisualMesh { parts, notes })
+}
 
 /// A mesh as its file gives it.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -19,6 +95,10 @@ pub struct MeshFile {
     /// For an OBJ file of several objects (`o`/`g`): how many triangles
     /// the first one has (MuJoCo reads only the first).
     pub first_object_triangles: Option<usize>,
+    /// For an OBJ file: each `usemtl`, as the first triangle it colours and the material's name.
+    pub materials: Vec<(usize, String)>,
+    /// For an OBJ file: the material libraries (`mtllib`) it names.
+    pub material_libraries: Vec<String>,
 }
 
 /// Why a mesh file could not be read.
@@ -55,6 +135,15 @@ pub enum MeshError {
     },
     /// An MSH file whose header or size is wrong.
     BadMsh(String),
+    /// A COLLADA file that breaks the format: what, and in which element.
+    Dae(String),
+    /// An error in a file, named.
+    In {
+        /// The file's name.
+        file: String,
+        /// What is wrong in it.
+        error: Box<MeshError>,
+    },
 }
 
 impl fmt::Display for MeshError {
@@ -62,7 +151,7 @@ impl fmt::Display for MeshError {
         match self {
             MeshError::Format { file, extension } => write!(
                 f,
-                "`{file}`: only STL, OBJ and MSH meshes are read (not {extension})"
+                "`{file}`: only STL, OBJ, COLLADA (.dae, for drawing) and MSH meshes are read (not {extension})"
             ),
             MeshError::NoFiniteVertices { file } => write!(f, "`{file}`: no finite vertices"),
             MeshError::NotStl => {
@@ -74,6 +163,8 @@ impl fmt::Display for MeshError {
             }
             MeshError::BadFace { line, reason } => write!(f, "line {line}: {reason}"),
             MeshError::BadMsh(reason) => write!(f, "MSH file: {reason}"),
+            MeshError::Dae(reason) => write!(f, "COLLADA: {reason}"),
+            MeshError::In { file, error } => write!(f, "`{file}`: {error}"),
         }
     }
 }
@@ -86,14 +177,14 @@ pub fn read_mesh(bytes: &[u8], name: &str) -> Result<MeshFile, MeshError> {
     let file = if lower.ends_with(".stl") {
         MeshFile {
             mesh: stl::read(bytes)?,
-            first_object_triangles: None,
+            ..MeshFile::default()
         }
     } else if lower.ends_with(".obj") {
         obj::read(bytes)?
     } else if lower.ends_with(".msh") {
         MeshFile {
             mesh: msh::read(bytes)?,
-            first_object_triangles: None,
+            ..MeshFile::default()
         }
     } else {
         return Err(MeshError::Format {

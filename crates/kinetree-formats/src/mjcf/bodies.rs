@@ -446,6 +446,7 @@ impl Reader<'_> {
             obstacles: self.obstacles,
             collision_warnings: Vec::new(),
             meshes: Vec::new(),
+            visuals: Vec::new(),
             initial_q: Some(initial),
         })
     }

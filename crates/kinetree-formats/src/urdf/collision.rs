@@ -98,6 +98,12 @@ pub(super) fn collision_geometry(
     geometry
 }
 
+/// What a `<geometry>` holds.
+pub(super) enum GeometrySpec {
+    Shape(Shape),
+    Mesh { filename: String, scale: Vec3 },
+}
+
 pub(super) struct LinkCollision {
     pub(super) link: String,
     pub(super) name: String,
@@ -226,6 +232,35 @@ impl Reader<'_, '_> {
             );
             return Ok(());
         };
+        let (shape, mesh) = match self.read_geometry(g, link, "collision")? {
+            Some(GeometrySpec::Shape(shape)) => (Some(shape), None),
+            Some(GeometrySpec::Mesh { filename, scale }) => (None, Some((filename, scale))),
+            None => return Ok(()),
+        };
+        let name = node.attribute("name").map_or_else(
+            || format!("{link}/collision{}", self.collisions.len()),
+            str::to_string,
+        );
+        let position = self.pos(node);
+        self.collisions.push(LinkCollision {
+            link: link.to_string(),
+            name,
+            shape,
+            mesh,
+            origin,
+            position,
+        });
+        Ok(())
+    }
+
+    /// A `<geometry>`'s shape or mesh file; `None` (with a warning) for a
+    /// shape kinetree does not know.
+    pub(super) fn read_geometry(
+        &mut self,
+        g: Node,
+        link: &str,
+        what: &str,
+    ) -> Result<Option<GeometrySpec>, ParseError> {
         let Some(shape_node) = g.children().find(Node::is_element) else {
             return Err(self.error(g, "<geometry> names no shape"));
         };
@@ -243,16 +278,15 @@ impl Reader<'_, '_> {
                 ))
             }
         };
-        let mut mesh = None;
-        let shape = match shape_node.tag_name().name() {
-            "sphere" => Some(Shape::Sphere {
+        Ok(Some(match shape_node.tag_name().name() {
+            "sphere" => GeometrySpec::Shape(Shape::Sphere {
                 radius: positive(self, "radius")?,
             }),
-            "cylinder" => Some(Shape::Cylinder {
+            "cylinder" => GeometrySpec::Shape(Shape::Cylinder {
                 radius: positive(self, "radius")?,
                 half_length: 0.5 * positive(self, "length")?,
             }),
-            "capsule" => Some(Shape::Capsule {
+            "capsule" => GeometrySpec::Shape(Shape::Capsule {
                 radius: positive(self, "radius")?,
                 half_length: 0.5 * positive(self, "length")?,
             }),
@@ -269,7 +303,7 @@ impl Reader<'_, '_> {
                         ),
                     ));
                 }
-                Some(Shape::Box {
+                GeometrySpec::Shape(Shape::Box {
                     half_extents: size.scale(0.5),
                 })
             }
@@ -278,30 +312,24 @@ impl Reader<'_, '_> {
                 let scale = self
                     .optional_vec3(shape_node, "scale")?
                     .unwrap_or(Vec3::new(1.0, 1.0, 1.0));
-                mesh = Some((filename, scale));
-                None
+                if scale.0.iter().any(|x| !x.is_finite() || *x == 0.0) {
+                    return Err(self.error(
+                        shape_node,
+                        format!(
+                            "<mesh> attribute `scale`: expected non-zero sizes, got {:?}",
+                            scale.0
+                        ),
+                    ));
+                }
+                GeometrySpec::Mesh { filename, scale }
             }
             other => {
                 self.warn(
                     shape_node,
-                    format!("link `{link}`: unknown collision geometry <{other}> was not read"),
+                    format!("link `{link}`: unknown {what} geometry <{other}> was not read"),
                 );
-                return Ok(());
+                return Ok(None);
             }
-        };
-        let name = node.attribute("name").map_or_else(
-            || format!("{link}/collision{}", self.collisions.len()),
-            str::to_string,
-        );
-        let position = self.pos(node);
-        self.collisions.push(LinkCollision {
-            link: link.to_string(),
-            name,
-            shape,
-            mesh,
-            origin,
-            position,
-        });
-        Ok(())
+        }))
     }
 }

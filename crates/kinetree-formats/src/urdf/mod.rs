@@ -5,10 +5,13 @@
 //! `axis`, `limit`, `mimic`, `dynamics`), every joint type, `<collision>`
 //! shapes (box, cylinder, sphere, capsule; a mesh stands in as capsules
 //! along the link until [`read_collision_meshes`] puts its convex hull
-//! there; either way with a warning). Ignored quietly: visuals, materials,
-//! transmissions, gazebo and calibration tags. Anything else is a warning.
+//! there; either way with a warning), `<visual>` and `<material>` (meshes
+//! read by [`read_visuals`]). Ignored quietly: transmissions, gazebo and
+//! calibration tags. Anything else is a warning.
 
 mod collision;
+mod files;
+mod visual;
 
 use kinetree::collision::{Geometry, Obstacle};
 use kinetree::math::{Mat3, Real, Vec3};
@@ -21,6 +24,8 @@ use roxmltree::{Document, Node};
 use crate::diagnostics::{ParseError, Position, Warning};
 use collision::{collision_geometry, LinkCollision};
 pub use collision::{read_collision_meshes, MeshCollision};
+pub use files::read_urdf_file;
+pub use visual::{read_visuals, VisualGeometry, VisualSpec};
 
 /// How to read a URDF.
 #[derive(Clone, Debug, Default)]
@@ -45,6 +50,8 @@ pub struct Loaded {
     pub collision_warnings: Vec<Warning>,
     /// Collision meshes, for [`read_collision_meshes`].
     pub meshes: Vec<MeshCollision>,
+    /// What the links look like (URDF `<visual>`), for [`read_visuals`].
+    pub visuals: Vec<VisualSpec>,
     /// The configuration the file starts from where it states one (MJCF:
     /// free bodies where `pos` and `quat` put them); otherwise neutral.
     pub initial_q: Option<Vec<Real>>,
@@ -69,6 +76,9 @@ pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseErro
         doc: &doc,
         warnings: Vec::new(),
         collisions: Vec::new(),
+        visuals: Vec::new(),
+        materials: std::collections::HashMap::new(),
+        pending_materials: Vec::new(),
     };
     let (mut builder, link_nodes, joint_nodes) = reader.read_robot()?;
     if options.floating_base {
@@ -81,6 +91,7 @@ pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseErro
             .or_else(|| e.link.and_then(|l| link_nodes.get(l)));
         ParseError::new(node.map(|n| reader.pos(*n)), e.problem.to_string())
     })?;
+    reader.resolve_materials();
     let (mut collision_warnings, mut meshes) = (Vec::new(), Vec::new());
     let geometry = collision_geometry(
         &model,
@@ -95,6 +106,7 @@ pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseErro
         obstacles: Vec::new(),
         collision_warnings,
         meshes,
+        visuals: reader.visuals,
         initial_q: None,
     })
 }
@@ -114,6 +126,12 @@ struct Reader<'a, 'input> {
     warnings: Vec<Warning>,
     /// `<collision>` shapes per link, in the link frame; `None` for a mesh.
     collisions: Vec<LinkCollision>,
+    /// `<visual>`s, in file order.
+    visuals: Vec<VisualSpec>,
+    /// Top-level `<material>` colours by name.
+    materials: std::collections::HashMap<String, Option<kinetree::visual::Rgba>>,
+    /// Visuals naming a material not yet defined: index, name, where.
+    pending_materials: Vec<(usize, String, Position)>,
 }
 
 type Robot<'a, 'input> = (ModelBuilder, Vec<Node<'a, 'input>>, Vec<Node<'a, 'input>>);
@@ -163,7 +181,8 @@ impl<'a, 'input> Reader<'a, 'input> {
                     builder.joints.push(self.read_joint(node)?);
                     joints.push(node);
                 }
-                "material" | "transmission" | "gazebo" => {}
+                "material" => self.read_material(node)?,
+                "transmission" | "gazebo" => {}
                 other => self.warn(
                     node,
                     format!("ignored element <{other}>: not part of kinetree's URDF"),
@@ -218,7 +237,8 @@ impl<'a, 'input> Reader<'a, 'input> {
                     inertia = self.read_inertial(child)?;
                 }
                 "collision" => self.read_collision(child, &name)?,
-                "visual" | "self_collision_checking" => {}
+                "visual" => self.read_visual(child, &name)?,
+                "self_collision_checking" => {}
                 other => self.warn(child, format!("ignored element <{other}> in link `{name}`")),
             }
         }

@@ -189,7 +189,7 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
         &mut src.geometry,
         &mut src.collision_warnings,
         &meshes,
-        &|name| source::read_mesh(&label, name),
+        &|name| kinetree_formats::urdf::read_urdf_file(&label, name),
     );
     for w in &src.collision_warnings {
         eprintln!("warning: {label}: {w}");
