@@ -28,7 +28,23 @@ pub struct Source {
     pub initial_q: Option<Vec<f64>>,
     /// Whether the file is MuJoCo's MJCF.
     pub mjcf: bool,
+    /// URDF `<visual>`s, their meshes read by [`Source::visuals`].
+    pub visual_specs: Vec<kinetree_formats::urdf::VisualSpec>,
 }
+
+/// Which of a model's shapes to draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layer {
+    /// What the model looks like.
+    Visual,
+    /// What it collides with.
+    Collision,
+}
+
+/// The colour of collision shapes: a translucent-looking orange.
+const COLLISION_COLOR: kinetree::visual::Rgba = [0.95, 0.55, 0.2, 1.0];
+/// The colour of shaded bones.
+const BONE_COLOR: kinetree::visual::Rgba = [0.66, 0.74, 0.9, 1.0];
 
 /// Reads a file as UTF-8 text, naming the file in errors.
 pub fn read_text(spec: &str) -> anyhow::Result<String> {
@@ -182,6 +198,7 @@ impl Source {
             clip: None,
             initial_q: None,
             mjcf: false,
+            visual_specs: Vec::new(),
         }
     }
 
@@ -193,7 +210,49 @@ impl Source {
             collision_warnings: loaded.collision_warnings,
             meshes: loaded.meshes,
             initial_q: loaded.initial_q,
+            visual_specs: loaded.visuals,
             ..Source::of_model(loaded.model, loaded.warnings, spec)
+        }
+    }
+
+    /// Whether the file states shapes to draw (URDF visuals, MJCF geoms).
+    pub fn has_shapes(&self) -> bool {
+        !self.visual_specs.is_empty() || (self.mjcf && !self.geometry.colliders.is_empty())
+    }
+
+    /// The shapes of `layer`, meshes read from beside the file; warnings
+    /// name the meshes that could not be read (the rest still show). A
+    /// model without shapes (BVH, glTF, built-ins) gets shaded bones, and
+    /// an MJCF model shows its geoms (meshes as their convex hulls).
+    pub fn visuals(&self, layer: Layer) -> (Vec<kinetree::visual::Visual>, Vec<String>) {
+        use kinetree::visual::{bone_visuals, collision_visuals};
+        let read = |name: &str| kinetree_formats::urdf::read_urdf_file(&self.label, name);
+        match layer {
+            Layer::Visual if !self.visual_specs.is_empty() => {
+                let (visuals, warnings) =
+                    kinetree_formats::urdf::read_visuals(&self.model, &self.visual_specs, &read);
+                (visuals, warnings.iter().map(|w| w.to_string()).collect())
+            }
+            Layer::Visual if self.mjcf && !self.geometry.colliders.is_empty() => {
+                (collision_visuals(&self.geometry, BONE_COLOR), Vec::new())
+            }
+            Layer::Visual => (bone_visuals(&self.model, BONE_COLOR), Vec::new()),
+            Layer::Collision => {
+                let mut geometry = self.geometry.clone();
+                let mut warnings = self.collision_warnings.clone();
+                kinetree_formats::urdf::read_collision_meshes(
+                    &mut geometry,
+                    &mut warnings,
+                    &self.meshes,
+                    &read,
+                );
+                let notes = warnings
+                    .iter()
+                    .filter(|w| w.message.contains("not read") || w.message.contains("not found"))
+                    .map(|w| w.to_string())
+                    .collect();
+                (collision_visuals(&geometry, COLLISION_COLOR), notes)
+            }
         }
     }
 

@@ -150,7 +150,32 @@ fn check_model(label: &str, model: &Model, seed: u64, options: &BatchOptions) {
             crba(model, &mut data, &q).unwrap(),
         );
         match (&aba_batch, aba(model, &mut data, &q, &v, &a, None)) {
-            (Ok(()), Ok(want)) => agree(&at("aba"), &ddq[c * nv..(c + 1) * nv], want),
+            // Compared as the torques they stand for (the backward error):
+            // on an ill-conditioned mass matrix (human.urdf's light hands)
+            // two correct solves differ along its softest directions by the
+            // condition number times rounding. Each must give back the
+            // torques to rounding of |τ| + |M| |q̈|, the bound of a stable solve.
+            (Ok(()), Ok(want)) => {
+                let want = want.to_vec();
+                let got = ddq[c * nv..(c + 1) * nv].to_vec();
+                let m_max = crba(model, &mut data, &q)
+                    .unwrap()
+                    .iter()
+                    .fold(0.0f64, |m, x| m.max(x.abs()));
+                let a_max = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let ddq_max = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let bound = BATCH_TOLERANCE * (1.0 + a_max + nv as f64 * m_max * ddq_max);
+                for (label, ddq) in [("batch", &got), ("scalar", &want)] {
+                    let tau = rnea(model, &mut data, &q, &v, ddq, None).unwrap();
+                    for (k, (t, w)) in tau.iter().zip(&a).enumerate() {
+                        assert!(
+                            (t - w).abs() <= bound,
+                            "{}: rnea of the {label} q̈: entry {k} is {t}, the torque was {w} (bound {bound})",
+                            at("aba")
+                        );
+                    }
+                }
+            }
             (Err(BatchError::Singular { configuration, .. }), Err(_)) => {
                 assert!(
                     *configuration <= c,

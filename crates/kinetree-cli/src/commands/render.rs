@@ -3,7 +3,7 @@
 
 use std::process::ExitCode;
 
-use anyhow::{anyhow, bail};
+use anyhow::{anyhow, bail, Context};
 use clap::{Arg, ArgAction, ArgMatches, Command};
 use kinetree::animation::{Clip, Interpolation, Wrap};
 use kinetree::math::Real;
@@ -12,11 +12,12 @@ use kinetree_formats::bvh::Channel;
 use kinetree_formats::json::q_from_json;
 
 use crate::args::{floating_arg, model_arg};
-use crate::picture::canvas::{BLACK, GREY, WHITE};
+use crate::picture::canvas::{Canvas, BLACK, GREY, WHITE};
 use crate::picture::drawing::Drawing;
+use crate::picture::lit::{self, Triangle};
 use crate::picture::skeleton::{draw, extent, nice_step, skeleton, Camera, Style, View};
 use crate::source::model_spec;
-use crate::source::{self, Source};
+use crate::source::{self, Layer, Source};
 
 /// `WxH`, each within 16 ..= 8192.
 pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
@@ -123,6 +124,20 @@ pub fn render_command() -> Command {
                 .help("name the joints"),
         )
         .arg(
+            Arg::new("style")
+                .long("style")
+                .value_parser(["auto", "lines", "meshes"])
+                .default_value("auto")
+                .help("lines: bones and joints; meshes: lit shapes (a skeleton's shaded bones, a glTF's skinned mesh); auto: meshes for a PNG of a model that has shapes or a skinned mesh, lines otherwise (SVG is always lines)"),
+        )
+        .arg(
+            Arg::new("layer")
+                .long("layer")
+                .value_parser(["visual", "collision"])
+                .default_value("visual")
+                .help("with meshes: what the model looks like, or what it collides with"),
+        )
+        .arg(
             Arg::new("no-grid")
                 .long("no-grid")
                 .action(ArgAction::SetTrue)
@@ -200,6 +215,54 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             configurations.push((None, q));
         }
     }
+    let up = src.y_up(m.get_one::<String>("up").map(String::as_str));
+    let svg = out.to_ascii_lowercase().ends_with(".svg");
+    let skinned = skinned_gltf(&src)?;
+    let meshes = match m.get_one::<String>("style").map_or("auto", String::as_str) {
+        "meshes" if svg => bail!("--style meshes draws pixels: write a .png (SVG keeps lines)"),
+        "meshes" => true,
+        "lines" => false,
+        _ => !svg && (src.has_shapes() || skinned.is_some()),
+    };
+    if meshes {
+        let layer = match m.get_one::<String>("layer").map(String::as_str) {
+            Some("collision") => Layer::Collision,
+            _ => Layer::Visual,
+        };
+        let panels: Vec<(Option<Real>, Vec<Triangle>)> =
+            posed_shapes(&src, skinned.as_ref(), layer, &configurations)?;
+        let all: Vec<_> = panels.iter().flat_map(|(_, t)| lit::corners(t)).collect();
+        let n = panels.len() as u32;
+        if u64::from(w) * u64::from(n) * u64::from(h) > 16 << 20 {
+            bail!("{n} lit panels of {w}x{h} is over 16 million pixels; make --size smaller or the strip shorter");
+        }
+        let mut rgb = vec![0u8; (w * n * h * 3) as usize];
+        for (k, (t, triangles)) in panels.iter().enumerate() {
+            // Every panel frames the shapes of all of them, so they compare.
+            let cam = Camera::framing(view, up, &all, (w, h), (0.0, 0.0));
+            let raster = lit::render(&cam, triangles, style.grid);
+            let mut canvas = Canvas {
+                width: w,
+                height: h,
+                pixels: raster.rgb(),
+            };
+            if let Some(t) = t {
+                canvas.text(8, 8, &format!("t = {t:.3} s"), 2, BLACK);
+            }
+            if k > 0 {
+                canvas.fill_rect(0, 0, 1, i64::from(h), GREY);
+            }
+            let pixels = canvas.pixels;
+            for y in 0..h as usize {
+                let from = y * w as usize * 3;
+                let to = (y * (w * n) as usize + k * w as usize) * 3;
+                rgb[to..to + w as usize * 3].copy_from_slice(&pixels[from..from + w as usize * 3]);
+            }
+        }
+        std::fs::write(out, crate::picture::png::encode_rgb(w * n, h, &rgb))
+            .with_context(|| format!("{out}: cannot write the picture"))?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let mut data = Data::new(model);
     let skeletons: Vec<_> = configurations
         .iter()
@@ -215,7 +278,6 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         bail!("{n} panels of {w}x{h} is over 64 million pixels; make --size smaller or the strip shorter");
     }
     let mut d = Drawing::new(w * n, h, WHITE);
-    let up = src.y_up(m.get_one::<String>("up").map(String::as_str));
     for (k, (s, (t, _))) in skeletons.iter().zip(&configurations).enumerate() {
         let origin = ((k as u32 * w) as Real, 0.0);
         // Every panel frames the points of all frames, so they compare.
@@ -231,6 +293,77 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     d.write(out)?;
     Ok(ExitCode::SUCCESS)
 }
+
+/// A glTF file's skinned mesh and its animation, when the model is one.
+pub struct Skinned {
+    gltf: kinetree_formats::gltf::LoadedGltf,
+    animation: Option<usize>,
+}
+
+/// The skinned glTF behind `src`, if it is one.
+pub fn skinned_gltf(src: &Source) -> anyhow::Result<Option<Skinned>> {
+    if !source::is_gltf(&src.label) {
+        return Ok(None);
+    }
+    let gltf = source::load_gltf(&src.label)?;
+    if gltf.gltf.all_skinned.is_empty() {
+        return Ok(None);
+    }
+    let animation = (!gltf.gltf.animations.is_empty()).then_some(0);
+    Ok(Some(Skinned { gltf, animation }))
+}
+
+/// Each panel's world triangles: a skinned glTF's meshes at the panel's
+/// time (its first animation; the rest pose without one), or the model's
+/// shapes of `layer` at the panel's configuration.
+pub fn posed_shapes(
+    src: &Source,
+    skinned: Option<&Skinned>,
+    layer: Layer,
+    configurations: &[(Option<Real>, Vec<Real>)],
+) -> anyhow::Result<Vec<(Option<Real>, Vec<Triangle>)>> {
+    let mut panels = Vec::new();
+    if let (Some(s), Layer::Visual) = (skinned, layer) {
+        let g = &s.gltf.gltf;
+        let mut skinner = kinetree_formats::gltf::Skinner::default();
+        for (t, _) in configurations {
+            let time = t.unwrap_or(0.0);
+            let world = g.world(&g.locals_at(s.animation, time));
+            let mut triangles = Vec::new();
+            for prim in &g.all_skinned {
+                let joints = g.joint_matrices(prim.skin, &world);
+                let mut out = vec![[0.0; 3]; prim.positions.len()];
+                skinner
+                    .skin(
+                        &prim.binding(),
+                        &joints,
+                        kinetree_formats::gltf::SkinMethod::Linear,
+                        &mut out,
+                    )
+                    .map_err(|e| anyhow!("{}: {e}", src.label))?;
+                lit::world_triangles(&out, &prim.triangles, SKIN_COLOR, &mut triangles);
+            }
+            panels.push((*t, triangles));
+        }
+        return Ok(panels);
+    }
+    let (visuals, warnings) = src.visuals(layer);
+    for w in warnings {
+        eprintln!("warning: {}: {w}", src.label);
+    }
+    let mut data = Data::new(&src.model);
+    for (t, q) in configurations {
+        kinetree::kinematics::frames_forward_kinematics(&src.model, &mut data, q)
+            .map_err(|e| anyhow!("{e}"))?;
+        let mut triangles = Vec::new();
+        lit::posed_triangles(&data, &visuals, &mut triangles);
+        panels.push((*t, triangles));
+    }
+    Ok(panels)
+}
+
+/// The colour of a skinned mesh (its textures are not read).
+const SKIN_COLOR: kinetree::visual::Rgba = [0.85, 0.62, 0.42, 1.0];
 
 const SERIES: [[u8; 3]; 8] = [
     [31, 119, 180],
@@ -509,5 +642,165 @@ mod tests {
             ticks(0.0, 1.0),
             vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]
         );
+    }
+
+    fn repo(path: &str) -> String {
+        format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
+    }
+
+    /// Distinct colours among the raster's drawn pixels, and how many are drawn.
+    fn shades(cam: &Camera, triangles: &[Triangle]) -> (usize, usize, Vec<u8>) {
+        let raster = lit::render(cam, triangles, false);
+        let rgb = raster.rgb();
+        let mut seen = std::collections::HashSet::new();
+        let mut drawn = 0;
+        for (i, px) in rgb.chunks(3).enumerate() {
+            let (x, y) = ((i as u32) % cam.size.0, (i as u32) / cam.size.0);
+            if raster.covered(x, y) {
+                drawn += 1;
+                seen.insert([px[0], px[1], px[2]]);
+            }
+        }
+        (seen.len(), drawn, rgb)
+    }
+
+    #[test]
+    fn every_urdf_visual_is_read_coloured_and_drawn_on_its_link() {
+        let src = source::load(&repo("tests/data/urdf/visual_arm.urdf"), false).unwrap();
+        let (visuals, warnings) = src.visuals(Layer::Visual);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        // Box, cylinder, sphere; the DAE's and the OBJ's two materials; the STL.
+        assert_eq!(
+            visuals.len(),
+            8,
+            "{:?}",
+            visuals.iter().map(|v| &v.name).collect::<Vec<_>>()
+        );
+        let color = |name: &str| visuals.iter().find(|v| v.name == name).unwrap().color;
+        assert_eq!(
+            color("base/visual0"),
+            [0.6, 0.62, 0.66, 1.0],
+            "a material named before"
+        );
+        assert_eq!(
+            color("upper/visual1"),
+            [0.9, 0.5, 0.1, 1.0],
+            "a material named after"
+        );
+        assert_eq!(
+            color("upper/visual2"),
+            [0.2, 0.3, 0.8, 1.0],
+            "an inline colour"
+        );
+        assert_eq!(
+            color("fore/visual3#0"),
+            [0.1, 0.7, 0.2, 1.0],
+            "the DAE's own colour"
+        );
+        assert_eq!(
+            color("fore/visual4#1"),
+            [0.8, 0.1, 0.1, 1.0],
+            "the OBJ's MTL colour"
+        );
+        assert_eq!(
+            color("fore/visual5"),
+            [0.9, 0.5, 0.1, 1.0],
+            "an STL takes the URDF's"
+        );
+        // The three wedges are the same shape: same volume from all three readers.
+        // Signed volume by the divergence theorem: parts of one closed mesh add up.
+        let volume = |v: &kinetree::visual::Visual| match &v.shape {
+            kinetree::visual::VisualShape::Mesh(m) => (0..m.triangles.len())
+                .map(|t| {
+                    let [a, b, c] = m.corners(t);
+                    a.dot(b.cross(c)) / 6.0
+                })
+                .sum(),
+            _ => 0.0,
+        };
+        let wedge = 0.5 * 0.2 * 0.2 * 0.1;
+        let dae: f64 = visuals
+            .iter()
+            .filter(|v| v.name.starts_with("fore/visual3"))
+            .map(volume)
+            .sum();
+        let obj: f64 = visuals
+            .iter()
+            .filter(|v| v.name.starts_with("fore/visual4"))
+            .map(volume)
+            .sum();
+        let stl = volume(visuals.iter().find(|v| v.name == "fore/visual5").unwrap());
+        for v in [dae, obj, stl] {
+            assert!((v - wedge).abs() < 1e-6, "{dae} {obj} {stl} vs {wedge}");
+        }
+        // Drawn: lit (many shades), and the wedge inside `fore` where FK puts it.
+        let q = vec![0.4, 0.9];
+        let panels = posed_shapes(&src, None, Layer::Visual, &[(None, q.clone())]).unwrap();
+        let all = lit::corners(&panels[0].1);
+        let cam = Camera::framing(
+            View::parse("iso").unwrap(),
+            false,
+            &all,
+            (400, 300),
+            (0.0, 0.0),
+        );
+        let (n, drawn, _) = shades(&cam, &panels[0].1);
+        assert!(n > 30, "{n} shades");
+        assert!(drawn > 400 * 300 / 20, "{drawn} pixels drawn");
+        let mut data = Data::new(&src.model);
+        kinetree::kinematics::frames_forward_kinematics(&src.model, &mut data, &q).unwrap();
+        let fore = src.model.frame_id("fore").unwrap();
+        let raster = lit::render(&cam, &panels[0].1, false);
+        for inside in [[0.05, 0.05, 0.05], [0.05, 0.05, 0.2], [0.05, 0.05, 0.35]] {
+            let p = data.world_from_frame[fore].transform_point(kinetree::math::Vec3(inside));
+            let (x, y) = cam.project(p);
+            assert!(raster.covered(x as u32, y as u32), "{inside:?} at {x}, {y}");
+        }
+        // The collision layer: the two primitives that file states.
+        let (collision, _) = src.visuals(Layer::Collision);
+        assert_eq!(collision.len(), 2);
+    }
+
+    #[test]
+    fn skeletons_get_shaded_bones_and_a_skinned_gltf_moves() {
+        let src = source::load("builtin:humanoid", false).unwrap();
+        let q = src.start_q(None);
+        let panels = posed_shapes(&src, None, Layer::Visual, &[(None, q)]).unwrap();
+        let all = lit::corners(&panels[0].1);
+        let cam = Camera::framing(
+            View::parse("front").unwrap(),
+            false,
+            &all,
+            (300, 400),
+            (0.0, 0.0),
+        );
+        let (n, _, _) = shades(&cam, &panels[0].1);
+        assert!(n > 10, "{n} shades of bone");
+        let Some(corpus) = kinetree_testkit::corpus_for("the skinned Fox") else {
+            return;
+        };
+        let fox = corpus.join("gltf/Fox.gltf");
+        let src = source::load(fox.to_str().unwrap(), false).unwrap();
+        let skinned = skinned_gltf(&src).unwrap().expect("the Fox is skinned");
+        let panels = posed_shapes(
+            &src,
+            Some(&skinned),
+            Layer::Visual,
+            &[(Some(0.3), vec![]), (Some(1.1), vec![])],
+        )
+        .unwrap();
+        let all: Vec<_> = panels.iter().flat_map(|(_, t)| lit::corners(t)).collect();
+        let cam = Camera::framing(
+            View::parse("side").unwrap(),
+            true,
+            &all,
+            (400, 300),
+            (0.0, 0.0),
+        );
+        let (n0, d0, a) = shades(&cam, &panels[0].1);
+        let (_, _, b) = shades(&cam, &panels[1].1);
+        assert!(n0 > 30 && d0 > 4000, "{n0} shades, {d0} pixels");
+        let changed = a.chunks(3).zip(b.chunks(3)).filter(|(p, q)| p != q).count();
+        assert!(changed > 1000, "the mesh moved: {changed} pixels changed");
     }
 }
