@@ -1,11 +1,13 @@
 // Browser tests of `kinetree view` in a real headless Chromium (Debian's),
-// driven by playwright-core. usage: node view.test.mjs KINETREE_BIN OUT_DIR [BVH]
-// Screenshots go to OUT_DIR; the clip checks run where a BVH file is given.
+// driven by playwright-core. usage: node view.test.mjs KINETREE_BIN OUT_DIR [CORPUS]
+// Screenshots go to OUT_DIR; the clip, mesh and skin checks run where the
+// corpus is given (its CMU walk, panda with its COLLADA meshes, the Fox).
 import { chromium } from "playwright-core";
 import { spawn, execFileSync } from "node:child_process";
 import { mkdirSync } from "node:fs";
 
-const [bin, outDir = "target/browser", bvh] = process.argv.slice(2);
+const [bin, outDir = "target/browser", corpus] = process.argv.slice(2);
+const bvh = corpus && `${corpus}/bvh/01_01.bvh`;
 mkdirSync(outDir, { recursive: true });
 let failures = 0;
 const check = (ok, what) => {
@@ -44,13 +46,42 @@ async function open(url) {
   return { page, errors, context };
 }
 
+// Pixels drawn on the overlay (bones, joints, target) or, in the 3D layer,
+// off the background colour; and the distinct colours of the 3D layer.
 const inked = (page) =>
   page.evaluate(() => {
     const c = document.getElementById("view");
     const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
     let n = 0;
-    for (let i = 0; i < d.length; i += 4) if (d[i] < 200 || d[i + 1] < 200 || d[i + 2] < 200) n++;
+    for (let i = 0; i < d.length; i += 4) if (d[i + 3] > 0) n++;
     return n;
+  });
+const glStats = (page) =>
+  page.evaluate(() => {
+    const c = document.getElementById("gl");
+    const gl = c.getContext("webgl2");
+    window.kinetree.redraw();
+    const d = new Uint8Array(c.width * c.height * 4);
+    gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, d);
+    // The background is the commonest colour.
+    const counts = new Map();
+    for (let i = 0; i < d.length; i += 4 * 97) {
+      const k = (d[i] << 16) | (d[i + 1] << 8) | d[i + 2];
+      counts.set(k, (counts.get(k) || 0) + 1);
+    }
+    const top = [...counts.entries()].sort((a, b) => b[1] - a[1])[0][0];
+    const background = [top >> 16, (top >> 8) & 255, top & 255];
+    const colours = new Set();
+    let drawn = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      const off = Math.abs(d[i] - background[0]) + Math.abs(d[i + 1] - background[1]) + Math.abs(d[i + 2] - background[2]);
+      // Grid lines are light grey; shapes are what is darker or coloured.
+      if (off > 40) {
+        drawn++;
+        colours.add((d[i] << 16) | (d[i + 1] << 8) | d[i + 2]);
+      }
+    }
+    return { drawn, colours: colours.size, pixels: Array.from(d) };
   });
 
 const settle = (page) => page.waitForFunction(() => !window.kinetree.state.busy && !window.kinetree.state.pending);
@@ -139,6 +170,66 @@ if (bvh) {
   check(shift > 0, `the pose changed along the clip (${shift.toFixed(3)} units)`);
   check(Number(await page.inputValue("#timeline")) > 0.5, "the timeline slider follows");
   await page.screenshot({ path: `${outDir}/clip.png` });
+  check(errors.length === 0, `no console errors (${errors.join("; ")})`);
+  await context.close();
+  child.kill();
+}
+
+// 3. Panda with its COLLADA meshes: lit, on its links, fast enough.
+if (corpus) {
+  const { child, url } = await serve([`${corpus}/urdf/panda.urdf`]);
+  const { page, errors, context } = await open(url);
+  const stats = await glStats(page);
+  check(stats.colours > 50, `panda's meshes are shaded (${stats.colours} colours, ${stats.drawn} pixels)`);
+  // Each link's origin (inside its joint's housing) is covered by mesh:
+  // its pixel changes when the meshes are hidden.
+  const links = ["panda_link1", "panda_link2", "panda_link3", "panda_link4", "panda_link5", "panda_link6", "panda_link7"];
+  const originPixels = () =>
+    page.evaluate((names) => {
+      const { state } = window.kinetree;
+      return names.map((name) => {
+        const k = state.model.frames.indexOf(name);
+        const [x, y] = window.kinetree.project(state.pose.frame_points[k]);
+        return window.kinetree.glPixel(x, y).join(",");
+      });
+    }, links);
+  const withMeshes = await originPixels();
+  await page.uncheck("#show-meshes");
+  const without = await originPixels();
+  await page.check("#show-meshes");
+  const covered = links.filter((_, k) => withMeshes[k] !== without[k]).length;
+  check(covered >= 6, `the meshes cover their links (${covered} of ${links.length} link origins)`);
+  const fps = await page.evaluate(() => window.kinetree.fps(2000));
+  console.log(`measure: panda meshes ${fps.toFixed(1)} frames per second`);
+  check(fps > 5, `panda draws at ${fps.toFixed(1)} frames per second`);
+  await page.screenshot({ path: `${outDir}/panda.png` });
+  check(errors.length === 0, `no console errors (${errors.join("; ")})`);
+  await context.close();
+  child.kill();
+}
+
+// 4. The skinned Fox: deformed on the GPU, moving along its clip.
+if (corpus) {
+  const { child, url } = await serve([`${corpus}/gltf/Fox.gltf`]);
+  const { page, errors, context } = await open(url);
+  const at = async (t) => {
+    await page.evaluate((time) => {
+      window.kinetree.state.time = time;
+      document.getElementById("timeline").value = time;
+      document.getElementById("timeline").dispatchEvent(new Event("input"));
+    }, t);
+    await settle(page);
+    return glStats(page);
+  };
+  const a = await at(0.5);
+  const b = await at(1.5);
+  check(a.colours > 30 && a.drawn > 5000, `the Fox is drawn shaded (${a.colours} colours, ${a.drawn} pixels)`);
+  let changed = 0;
+  for (let i = 0; i < a.pixels.length; i += 4) if (a.pixels[i] !== b.pixels[i]) changed++;
+  check(changed > 1000, `the skinned mesh moves between 0.5 s and 1.5 s (${changed} pixels changed)`);
+  const fps = await page.evaluate(() => window.kinetree.fps(2000));
+  console.log(`measure: Fox skinned ${fps.toFixed(1)} frames per second`);
+  await page.screenshot({ path: `${outDir}/fox.png` });
   check(errors.length === 0, `no console errors (${errors.join("; ")})`);
   await context.close();
   child.kill();

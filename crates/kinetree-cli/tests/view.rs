@@ -71,11 +71,12 @@ fn start(args: &[&str]) -> View {
     start_with(args, None, None)
 }
 
-/// An answer: status, head and body.
+/// An answer: status, head and body (as text, and as the bytes sent).
 struct Answer {
     status: u16,
     head: String,
     body: String,
+    bytes: Vec<u8>,
 }
 
 impl Answer {
@@ -87,8 +88,12 @@ impl Answer {
     }
 }
 
-fn parse(out: &[u8]) -> Answer {
-    let out = String::from_utf8_lossy(out);
+fn parse(raw: &[u8]) -> Answer {
+    let bytes = raw
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .map_or_else(Vec::new, |i| raw[i + 4..].to_vec());
+    let out = String::from_utf8_lossy(raw);
     let (head, body) = out.split_once("\r\n\r\n").unwrap_or((&out, ""));
     let status = head
         .split_whitespace()
@@ -99,6 +104,7 @@ fn parse(out: &[u8]) -> Answer {
         status,
         head: head.to_string(),
         body: body.to_string(),
+        bytes,
     }
 }
 
@@ -608,4 +614,149 @@ fn six_hundred_idle_connections_at_a_1024_file_limit() {
     let lines = std::fs::read_to_string(&log2).unwrap().lines().count();
     assert!(lines < 20, "{lines} log lines");
     assert!(std::fs::read_to_string(&log).unwrap().lines().count() < 20);
+}
+
+#[test]
+fn shapes_and_meshes_are_served_for_the_3d_layer() {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/data/urdf/visual_arm.urdf"
+    );
+    let v = start(&[file]);
+    let shapes = v.get("/api/shapes?layer=visual").json();
+    let visuals = shapes["visuals"].as_array().unwrap();
+    assert_eq!(visuals.len(), 8, "{shapes}");
+    let geometries = shapes["geometries"].as_array().unwrap();
+    for (k, g) in geometries.iter().enumerate() {
+        let (nv, nt) = (
+            g["vertices"].as_u64().unwrap(),
+            g["triangles"].as_u64().unwrap(),
+        );
+        let r = format!(
+            "GET /api/geometry?layer=visual&id={k} HTTP/1.1\r\nHost: {}\r\n{}\r\n",
+            v.host(),
+            v.auth()
+        );
+        let mut s = TcpStream::connect(("127.0.0.1", v.port)).unwrap();
+        s.write_all(r.as_bytes()).unwrap();
+        let a = read_answer(&mut s);
+        assert_eq!(a.status, 200);
+        assert!(a.head.contains("application/octet-stream"));
+        let length: u64 = a
+            .head
+            .lines()
+            .find_map(|l| l.strip_prefix("Content-Length: "))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(length, 8 + 12 * nv + 12 * nt, "geometry {k}");
+    }
+    let n = geometries.len();
+    assert_eq!(v.get(&format!("/api/geometry?id={n}")).status, 404);
+    assert_eq!(v.get("/api/shapes?layer=nope").status, 400);
+    assert_eq!(
+        v.get("/api/shapes?layer=collision").json()["visuals"]
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
+    // Each pose carries every joint's world pose, for placing the shapes.
+    let fk = v.post("/api/fk", r#"{"q": [0.5, 0]}"#).json();
+    let poses = fk["joint_poses"].as_array().unwrap();
+    assert_eq!(poses.len(), 3);
+    // The elbow sits 0.5 m up the upper arm, turned 0.5 rad about y.
+    let elbow: Vec<f64> = poses[2]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!((elbow[3] - 0.5 * 0.5f64.sin()).abs() < 1e-12, "{elbow:?}");
+    assert!(
+        (elbow[11] - (0.1 + 0.5 * 0.5f64.cos())).abs() < 1e-12,
+        "{elbow:?}"
+    );
+    // A skeleton without shapes: shaded bones, one geometry each.
+    let bones = start(&["builtin:humanoid"]);
+    let shapes = bones.get("/api/shapes").json();
+    assert!(shapes["visuals"].as_array().unwrap().len() > 20);
+    assert_eq!(bones.get("/api/skin?id=0").status, 404);
+}
+
+#[test]
+fn a_skinned_gltf_sends_its_mesh_and_the_matrices_of_kinetree_skin() {
+    let Some(corpus) = common::corpus() else {
+        return;
+    };
+    let fox = corpus.join("gltf/Fox.gltf");
+    let v = start(&[fox.to_str().unwrap()]);
+    let model = v.get("/api/model").json();
+    assert_eq!(model["skinned"], true);
+    let skins = v.get("/api/shapes").json()["skins"].clone();
+    let joints = skins[0]["joints"].as_u64().unwrap();
+    let nv = skins[0]["vertices"].as_u64().unwrap();
+    let nt = skins[0]["triangles"].as_u64().unwrap();
+    let mut s = TcpStream::connect(("127.0.0.1", v.port)).unwrap();
+    s.write_all(
+        format!(
+            "GET /api/skin?id=0 HTTP/1.1\r\nHost: {}\r\n{}\r\n",
+            v.host(),
+            v.auth()
+        )
+        .as_bytes(),
+    )
+    .unwrap();
+    let a = read_answer(&mut s);
+    let b = &a.bytes;
+    assert_eq!(b.len() as u64, 8 + 12 * nv + 16 * nv + 16 * nv + 12 * nt);
+    let float = |i: usize| f64::from(f32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]));
+    let nv = nv as usize;
+    let position = [float(8), float(12), float(16)];
+    let joint = |k: usize| float(8 + 12 * nv + 4 * k) as usize;
+    let weight = |k: usize| float(8 + 28 * nv + 4 * k);
+    // The clip's joint matrices skin vertex 0 where `kinetree skin` puts it.
+    let clip = v.get("/api/clip?t=1").json();
+    let matrices: Vec<f64> = clip["skin"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(matrices.len() as u64, 16 * joints);
+    let o = common::kinetree(
+        &[
+            "skin",
+            fox.to_str().unwrap(),
+            "--times",
+            "1",
+            "--vertices",
+            "0",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let skinned: Value = serde_json::from_str(&common::stdout(&o)).unwrap();
+    let want: Vec<f64> = skinned["frames"][0]["positions"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(want.len(), 3, "{skinned}");
+    // Linear blend of vertex 0 with the served matrices (f32 positions).
+    let mut got = [0.0; 3];
+    for k in 0..4 {
+        let m = &matrices[16 * joint(k)..16 * joint(k) + 16];
+        for r in 0..3 {
+            let row = m[4 * r] * position[0]
+                + m[4 * r + 1] * position[1]
+                + m[4 * r + 2] * position[2]
+                + m[4 * r + 3];
+            got[r] += weight(k) * row;
+        }
+    }
+    for r in 0..3 {
+        assert!((got[r] - want[r]).abs() < 1e-3, "{got:?} vs {want:?}");
+    }
 }

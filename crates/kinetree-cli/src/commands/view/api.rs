@@ -14,9 +14,13 @@ use serde_json::{json, Value};
 
 use super::http::quote;
 use super::scene::{Catalog, Scene};
+use crate::source::Layer;
 
 /// The API's paths, for telling a wrong method (405) from a wrong path (404).
-const PATHS: [&str; 6] = [
+const PATHS: [&str; 9] = [
+    "/api/shapes",
+    "/api/geometry",
+    "/api/skin",
     "/api/model",
     "/api/load",
     "/api/fk",
@@ -27,6 +31,12 @@ const PATHS: [&str; 6] = [
 
 /// How many points the workspace cloud has.
 const WORKSPACE_POINTS: usize = 4000;
+
+/// An answer: JSON, or the bytes of a mesh.
+pub enum Body {
+    Json(Value),
+    Binary(Vec<u8>),
+}
 
 type Reply = Result<Value, (u16, String)>;
 
@@ -121,6 +131,64 @@ pub fn route(
     method: &str,
     path: &str,
     request_body: &[u8],
+) -> Result<Body, (u16, String)> {
+    let base = path.split('?').next().unwrap_or("");
+    let layer = || match query(path, "layer").as_deref() {
+        None | Some("visual") => Ok(Layer::Visual),
+        Some("collision") => Ok(Layer::Collision),
+        Some(other) => Err(bad(format!(
+            "layer must be visual or collision, not `{}`",
+            quote(other)
+        ))),
+    };
+    let index = |what: &str, n: usize| -> Result<usize, (u16, String)> {
+        query(path, "id")
+            .and_then(|s| s.parse::<usize>().ok())
+            .filter(|&i| i < n)
+            .ok_or_else(|| {
+                (
+                    404,
+                    format!("expected ?id= a {what} from 0 to {}", n.saturating_sub(1)),
+                )
+            })
+    };
+    match (method, base) {
+        ("GET", "/api/shapes") => {
+            let loaded = std::sync::Arc::clone(&scene.loaded);
+            let mut v = loaded.shapes(layer()?).describe();
+            v["skins"] = loaded.skins().map_or(Value::Null, |s| s.describe());
+            Ok(Body::Json(v))
+        }
+        ("GET", "/api/geometry") => {
+            let shapes = scene.loaded.shapes(layer()?);
+            let id = index("geometry", shapes.geometries.len())?;
+            shapes
+                .geometry_bytes(id)
+                .map(Body::Binary)
+                .ok_or_else(|| (404, "no such geometry".into()))
+        }
+        ("GET", "/api/skin") => {
+            let skins = scene
+                .loaded
+                .skins()
+                .ok_or_else(|| (404, "this model has no skinned mesh".to_string()))?;
+            let n = skins.describe().as_array().map_or(0, Vec::len);
+            let id = index("skinned primitive", n)?;
+            skins
+                .primitive_bytes(id)
+                .map(Body::Binary)
+                .ok_or_else(|| (404, "no such primitive".into()))
+        }
+        _ => json_route(scene, catalog, method, path, request_body).map(Body::Json),
+    }
+}
+
+fn json_route(
+    scene: &mut Scene,
+    catalog: &Catalog,
+    method: &str,
+    path: &str,
+    request_body: &[u8],
 ) -> Reply {
     let base = path.split('?').next().unwrap_or("");
     match (method, base) {
@@ -146,7 +214,9 @@ pub fn route(
         ("POST", "/api/fk") => {
             let request: FkRequest = body(request_body)?;
             let q = checked_q(scene, &request.q)?;
-            scene.pose(&q)
+            let mut out = scene.pose(&q)?;
+            skin_at_pose(scene, &mut out);
+            Ok(out)
         }
         ("POST", "/api/ik") => ik(scene, body(request_body)?),
         ("GET", "/api/clip") => {
@@ -168,6 +238,9 @@ pub fn route(
             let mut out = scene.pose(&q)?;
             out["q"] = json!(q);
             out["t"] = json!(t);
+            if let Some(skins) = loaded.skins() {
+                out["skin"] = skins.at_time(t);
+            }
             Ok(out)
         }
         ("GET", "/api/workspace") => {
@@ -231,6 +304,7 @@ fn ik(scene: &mut Scene, request: IkRequest) -> Reply {
     }
     let report = solver.solve(&[goal], &q, &options);
     let mut out = scene.pose(&report.q)?;
+    skin_at_pose(scene, &mut out);
     out["q"] = json!(report.q);
     out["converged"] = json!(report.converged);
     out["status"] = json!(report.status.name());
@@ -238,6 +312,13 @@ fn ik(scene: &mut Scene, request: IkRequest) -> Reply {
     out["iterations"] = json!(report.iterations);
     out["time_us"] = json!(report.time.as_secs_f64() * 1e6);
     Ok(out)
+}
+
+/// A skinned glTF's joint matrices at the pose just computed.
+fn skin_at_pose(scene: &Scene, out: &mut Value) {
+    if let Some(skins) = scene.loaded.skins() {
+        out["skin"] = skins.at_pose(scene.model(), &scene.data);
+    }
 }
 
 /// Positions of `frame` at random configurations within the limits.

@@ -11,6 +11,7 @@ mod api;
 mod connections;
 mod guard;
 mod http;
+mod look;
 mod scene;
 
 use std::io::Write;
@@ -30,6 +31,7 @@ use scene::{valid_session_id, Catalog, Scene, Sessions};
 
 const INDEX: &str = include_str!("page/index.html");
 const SCRIPT: &str = include_str!("page/app.js");
+const RENDERER: &str = include_str!("page/gl.js");
 const STYLE: &str = include_str!("page/style.css");
 
 /// The header a tab names itself by; calls without one share one scene.
@@ -63,6 +65,7 @@ impl Server {
         let page = match (request.method.as_str(), request.path()) {
             ("GET", "/") | ("GET", "/index.html") => Some(("text/html; charset=utf-8", INDEX)),
             ("GET", "/app.js") => Some(("text/javascript; charset=utf-8", SCRIPT)),
+            ("GET", "/gl.js") => Some(("text/javascript; charset=utf-8", RENDERER)),
             ("GET", "/style.css") => Some(("text/css; charset=utf-8", STYLE)),
             ("GET", "/favicon.ico") => Some(("image/x-icon", "")),
             _ => None,
@@ -96,10 +99,11 @@ impl Server {
             )
         };
         match reply {
-            Ok(v) => (
+            Ok(api::Body::Json(v)) => (
                 response(200, "application/json", v.to_string().as_bytes(), keep),
                 keep,
             ),
+            Ok(api::Body::Binary(b)) => (response(200, "application/octet-stream", &b, keep), keep),
             Err((status, msg)) => (error_response(status, &self.public(&msg), keep), keep),
         }
     }

@@ -2,7 +2,7 @@
 //! and shared, and one tab's model, configuration and FK workspace.
 
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use kinetree::animation::Clip;
 use kinetree::math::Real;
@@ -11,8 +11,9 @@ use kinetree::{Data, Model};
 use serde_json::{json, Value};
 
 use super::super::render::clip_of;
+use super::look::{row_major, Shapes, Skins};
 use crate::picture::skeleton::skeleton;
-use crate::source::{self, Source};
+use crate::source::{self, Layer, Source};
 
 /// A model as read, with its clip and up axis; shared by every tab showing it.
 pub struct Loaded {
@@ -21,6 +22,33 @@ pub struct Loaded {
     pub y_up: bool,
     /// The name the page knows it by: the launch file's name, or `builtin:NAME`.
     pub name: String,
+    /// Its shapes, visual and collision, read when a tab first asks.
+    shapes: [OnceLock<Shapes>; 2],
+    skins: OnceLock<Option<Skins>>,
+}
+
+impl Loaded {
+    fn new(src: Source, clip: Option<Clip>, y_up: bool, name: String) -> Loaded {
+        Loaded {
+            src,
+            clip,
+            y_up,
+            name,
+            shapes: [OnceLock::new(), OnceLock::new()],
+            skins: OnceLock::new(),
+        }
+    }
+
+    /// The shapes of `layer`, their meshes read on first use.
+    pub fn shapes(&self, layer: Layer) -> &Shapes {
+        let k = usize::from(layer == Layer::Collision);
+        self.shapes[k].get_or_init(|| Shapes::new(&self.src, layer))
+    }
+
+    /// A glTF's skinned meshes, if it has any.
+    pub fn skins(&self) -> Option<&Skins> {
+        self.skins.get_or_init(|| Skins::new(&self.src)).as_ref()
+    }
 }
 
 /// The models the page may show: the one given at launch (with its launch
@@ -50,12 +78,7 @@ impl Catalog {
         let y_up = src.y_up(up);
         Ok(Catalog {
             spec: spec.to_string(),
-            launch: Arc::new(Loaded {
-                src,
-                clip,
-                y_up,
-                name: name.clone(),
-            }),
+            launch: Arc::new(Loaded::new(src, clip, y_up, name.clone())),
             name,
             loaded: Mutex::new(HashMap::new()),
         })
@@ -105,12 +128,7 @@ impl Catalog {
         let src = source::load(name, false)?;
         let clip = clip_of(&src)?;
         let y_up = src.y_up(None);
-        Ok(Arc::new(Loaded {
-            src,
-            clip,
-            y_up,
-            name: name.to_string(),
-        }))
+        Ok(Arc::new(Loaded::new(src, clip, y_up, name.to_string())))
     }
 }
 
@@ -183,6 +201,8 @@ impl Scene {
             "clip": self.loaded.clip.as_ref().map(|c| json!({"start": c.start(), "end": c.end()})),
             "solvers": ["auto", "lm", "dls", "adaptive-dls", "pinv", "sdls", "transpose"],
             "models": models,
+            "shapes": self.loaded.src.has_shapes(),
+            "skinned": self.loaded.skins().is_some(),
         })
     }
 
@@ -204,6 +224,9 @@ impl Scene {
             "names": s.names,
             "axes": s.axes.iter().map(|a| [a[0].0, a[1].0, a[2].0]).collect::<Vec<_>>(),
             "frame_points": frame_points,
+            "joint_poses": self.data.world_from_joint.iter()
+                .map(|p| row_major(&kinetree::math::affine(&p.rotation, p.translation)))
+                .collect::<Vec<_>>(),
         }))
     }
 }

@@ -1,10 +1,18 @@
-// kinetree view: draws the model the server poses, on a 2D canvas through
-// its own orbiting camera. The server does all kinematics (FK, IK, clips);
-// this page only asks and draws.
+// kinetree view: draws the model the server poses through its own orbiting
+// camera: the shapes in WebGL2 (gl.js) on one canvas, bones, joints, frames
+// and the IK target on a 2D canvas over it. The server does all kinematics
+// (FK, IK, clips, skin matrices); this page only asks and draws.
 "use strict";
 
 const canvas = document.getElementById("view");
 const ctx = canvas.getContext("2d");
+const glCanvas = document.getElementById("gl");
+let renderer = null;
+try {
+  renderer = new window.KinetreeRenderer(glCanvas);
+} catch (e) {
+  console.warn("kinetree view: no 3D layer: " + e.message);
+}
 const $ = (id) => document.getElementById(id);
 
 const state = {
@@ -50,6 +58,30 @@ async function api(method, path, body) {
   return value;
 }
 
+async function apiBytes(path) {
+  const headers = { "X-Kinetree-Session": session };
+  if (token) headers["X-Kinetree-Token"] = token;
+  const response = await fetch(path, { headers });
+  if (!response.ok) throw new Error((await response.json()).error || response.statusText);
+  return response.arrayBuffer();
+}
+
+// The shapes of a layer, each geometry fetched once, for the 3D layer.
+async function loadShapes(layer) {
+  if (!renderer) return;
+  const shapes = await api("GET", "/api/shapes?layer=" + layer);
+  const geometries = await Promise.all(
+    shapes.geometries.map((_, k) => apiBytes(`/api/geometry?layer=${layer}&id=${k}`).then((b) => renderer.uploadGeometry(b))),
+  );
+  renderer.layers[layer] = { visuals: shapes.visuals, geometries };
+  if (layer === "visual" && shapes.skins) {
+    renderer.layers.skins = await Promise.all(
+      shapes.skins.map((_, k) => apiBytes("/api/skin?id=" + k).then((b) => renderer.uploadSkin(b))),
+    );
+  }
+  for (const w of shapes.warnings) console.warn("kinetree view: " + w);
+}
+
 // Turns a model-space point into the z-up space the camera orbits in.
 function toZUp(p) {
   return state.model && state.model.up === "y" ? [p[0], -p[2], p[1]] : p;
@@ -75,6 +107,45 @@ const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
 const add = (a, b) => [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
 const scale = (a, s) => [a[0] * s, a[1] * s, a[2] * s];
 
+// The camera as matrices for the 3D layer (row-major): model space → view
+// (x right, y up, z the depth in front) → clip, the same projection as
+// `project`, so that both layers agree to the pixel.
+function viewMatrix() {
+  const { right, up, forward } = cameraBasis();
+  const u = state.model && state.model.up === "y" ? [[1, 0, 0], [0, 0, -1], [0, 1, 0]] : [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+  const c = state.camera.center;
+  const rows = [right, up, forward].map((axis) => [0, 1, 2].map((k) => axis[0] * u[0][k] + axis[1] * u[1][k] + axis[2] * u[2][k]));
+  const shift = [right, up, forward].map((axis) => -dot(axis, c));
+  shift[2] += state.camera.distance;
+  return [...rows[0], shift[0], ...rows[1], shift[1], ...rows[2], shift[2], 0, 0, 0, 1];
+}
+function projMatrix() {
+  const f = 0.9 * Math.min(canvas.width, canvas.height);
+  const near = Math.max(1e-3, state.camera.distance * 0.01);
+  const far = state.camera.distance * 100;
+  const a = (far + near) / (far - near);
+  const b = (-2 * far * near) / (far - near);
+  return [(2 * f) / canvas.width, 0, 0, 0, 0, (2 * f) / canvas.height, 0, 0, 0, 0, a, b, 0, 0, 1, 0];
+}
+function glScene() {
+  const { right, up, forward } = cameraBasis();
+  const toward = fromZUp(scale(forward, -1));
+  const normalize = (v) => scale(v, 1 / Math.hypot(...v));
+  const key = normalize(add(add(toward, scale(fromZUp(up), 0.9)), scale(fromZUp(right), -0.5)));
+  return {
+    view: viewMatrix(),
+    proj: projMatrix(),
+    up: state.model.up === "y" ? [0, 1, 0] : [0, 0, 1],
+    toward,
+    key,
+    half: normalize(add(key, toward)),
+    jointPoses: state.pose.joint_poses,
+    skin: state.pose.skin,
+    grid: true,
+    layers: { visual: $("show-meshes").checked, collision: $("show-collision").checked },
+  };
+}
+
 // Perspective projection of a model-space point to canvas pixels.
 function project(p) {
   const { right, up, forward } = cameraBasis();
@@ -97,7 +168,8 @@ function unproject(x, y, reference) {
 }
 
 function frameTheModel() {
-  const pts = state.pose.points.map(toZUp);
+  const shapes = renderer ? renderer.corners(state.pose.joint_poses) : [];
+  const pts = state.pose.points.concat(shapes).map(toZUp);
   const lo = [0, 1, 2].map((k) => Math.min(...pts.map((p) => p[k])));
   const hi = [0, 1, 2].map((k) => Math.max(...pts.map((p) => p[k])));
   state.camera.center = lo.map((l, k) => (l + hi[k]) / 2);
@@ -106,10 +178,15 @@ function frameTheModel() {
 }
 
 function draw() {
-  ctx.fillStyle = "#ffffff";
-  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  if (renderer) {
+    ctx.clearRect(0, 0, canvas.width, canvas.height);
+    if (state.pose) renderer.draw(glScene());
+  } else {
+    ctx.fillStyle = "#ffffff";
+    ctx.fillRect(0, 0, canvas.width, canvas.height);
+  }
   if (!state.pose) return;
-  drawGrid();
+  if (!renderer) drawGrid();
   if (state.workspace && $("show-workspace").checked) {
     ctx.fillStyle = "rgba(120,120,120,0.35)";
     for (const p of state.workspace) {
@@ -119,6 +196,11 @@ function draw() {
   }
   const { points, bones, root } = state.pose;
   const screen = points.map(project);
+  if ($("show-bones").checked) drawBones(screen, bones, root);
+  finishDraw();
+}
+
+function drawBones(screen, bones, root) {
   ctx.lineCap = "round";
   ctx.strokeStyle = "#2846a0";
   ctx.lineWidth = 4;
@@ -135,9 +217,14 @@ function draw() {
     ctx.arc(x, y, i === root ? 6 : 4, 0, 2 * Math.PI);
     ctx.fill();
   });
+}
+
+function finishDraw() {
   if ($("show-axes").checked) drawAxes();
   const selected = state.model.frames.indexOf($("frame").value);
   (state.pose.frame_points || []).forEach((p, i) => {
+    // Over meshes only the selected frame is marked.
+    if (i !== selected && !$("show-bones").checked) return;
     const [x, y] = project(p);
     ctx.fillStyle = i === selected ? "#1e9c3c" : "#555555";
     ctx.fillRect(x - 2, y - 2, 4, 4);
@@ -390,6 +477,19 @@ async function load(model) {
   }
   const pose = await api("POST", "/api/fk", { q: state.q });
   state.pose = pose;
+  // Shapes where the model has them; bones alone where it has none.
+  const look = model.shapes || model.skinned;
+  $("show-meshes").checked = true;
+  $("show-bones").checked = !look;
+  $("show-collision").checked = false;
+  if (renderer) {
+    renderer.layers = { visual: null, collision: null, skins: [] };
+    await loadShapes("visual");
+    const pts = pose.points.concat(renderer.corners(pose.joint_poses)).map(toZUp);
+    const floor = Math.min(0, ...pts.map((p) => p[2]));
+    const size = Math.max(1, ...pts.map((p) => Math.hypot(p[0], p[1]))) * 1.5;
+    renderer.setGrid(model.up, floor, size);
+  }
   buildSliders();
   frameTheModel();
   showPose(pose);
@@ -484,6 +584,42 @@ $("frame").addEventListener("change", () => {
   draw();
 });
 $("show-axes").addEventListener("change", () => request(posture));
+$("show-bones").addEventListener("change", draw);
+$("show-meshes").addEventListener("change", draw);
+$("show-collision").addEventListener("change", () => {
+  if ($("show-collision").checked && renderer && !renderer.layers.collision) {
+    request(() => loadShapes("collision").then(draw));
+  } else draw();
+});
+$("screenshot").addEventListener("click", () => {
+  const out = document.createElement("canvas");
+  out.width = canvas.width;
+  out.height = canvas.height;
+  const c = out.getContext("2d");
+  draw();
+  if (renderer) c.drawImage(glCanvas, 0, 0);
+  c.drawImage(canvas, 0, 0);
+  const a = document.createElement("a");
+  a.href = out.toDataURL("image/png");
+  a.download = (state.model ? state.model.label.replace(/[^A-Za-z0-9_.-]/g, "_") : "kinetree") + ".png";
+  a.click();
+});
+// Keys: Space plays or pauses a clip, arrows step it, F frames the model.
+window.addEventListener("keydown", (e) => {
+  if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement) return;
+  if (e.key === " " && state.model && state.model.clip) {
+    e.preventDefault();
+    $("play").click();
+  } else if ((e.key === "ArrowRight" || e.key === "ArrowLeft") && state.model && state.model.clip) {
+    e.preventDefault();
+    const { start, end } = state.model.clip;
+    state.time = Math.min(end, Math.max(start, state.time + (e.key === "ArrowRight" ? 1 : -1) / 30));
+    showTime();
+  } else if (e.key === "f") {
+    frameTheModel();
+    draw();
+  }
+});
 $("show-workspace").addEventListener("change", () => {
   if ($("show-workspace").checked && !state.workspace) fetchWorkspace();
   draw();
@@ -509,10 +645,15 @@ $("timeline").addEventListener("input", () => {
   showTime();
 });
 
+// Both canvases at the screen's own resolution (HiDPI): the camera works in
+// canvas pixels, and mouse positions are scaled to them.
 function resize() {
   const r = canvas.getBoundingClientRect();
-  canvas.width = Math.max(200, Math.round(r.width));
-  canvas.height = Math.max(200, Math.round(r.height));
+  const ratio = window.devicePixelRatio || 1;
+  for (const c of [canvas, glCanvas]) {
+    c.width = Math.max(200, Math.round(r.width * ratio));
+    c.height = Math.max(200, Math.round(r.height * ratio));
+  }
   draw();
 }
 window.addEventListener("resize", resize);
@@ -524,6 +665,28 @@ window.kinetree = {
   screenPoint: (i) => project(state.pose.points[i]),
   project: (p) => project(p),
   api,
+  // Frames per second of the 3D layer drawn as fast as the browser lets it, over `ms`.
+  fps: (ms) =>
+    new Promise((resolve) => {
+      const start = performance.now();
+      let frames = 0;
+      const step = () => {
+        draw();
+        frames++;
+        if (performance.now() - start < ms) requestAnimationFrame(step);
+        else resolve((1000 * frames) / (performance.now() - start));
+      };
+      requestAnimationFrame(step);
+    }),
+  // The 3D layer's pixel at canvas pixel (x, y), top-left origin.
+  redraw: () => draw(),
+  glPixel: (x, y) => {
+    draw();
+    const gl = renderer.gl;
+    const px = new Uint8Array(4);
+    gl.readPixels(Math.round(x), glCanvas.height - 1 - Math.round(y), 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    return Array.from(px);
+  },
   targetScreen: () => project(state.target),
 };
 

@@ -1,0 +1,242 @@
+//! What the page draws of a model: its shapes (each mesh once, sent as
+//! binary), where each sits on its joint, and a glTF's skinned meshes with
+//! the joint matrices that deform them, as `kinetree skin` computes them.
+
+use std::sync::Arc;
+
+use kinetree::math::{affine, mul4, Mat4, Real, Vec3};
+use kinetree::mesh::TriangleMesh;
+use kinetree::visual::{shape_triangles, Visual, VisualShape};
+use kinetree::{Data, Model};
+use kinetree_formats::gltf::LoadedGltf;
+use serde_json::{json, Value};
+
+use crate::source::{Layer, Source};
+
+/// One layer's shapes: each visual names a geometry, shared where the
+/// file shares a mesh.
+pub struct Shapes {
+    pub visuals: Vec<Visual>,
+    /// Per visual, its geometry's index.
+    pub geometry_of: Vec<usize>,
+    pub geometries: Vec<Arc<TriangleMesh>>,
+    /// Meshes that could not be read, said once.
+    pub warnings: Vec<String>,
+}
+
+impl Shapes {
+    pub fn new(src: &Source, layer: Layer) -> Shapes {
+        let (visuals, warnings) = src.visuals(layer);
+        let mut geometries: Vec<Arc<TriangleMesh>> = Vec::new();
+        let mut geometry_of = Vec::with_capacity(visuals.len());
+        for v in &visuals {
+            let mesh = match &v.shape {
+                VisualShape::Mesh(m) => Arc::clone(m),
+                other => Arc::new(shape_triangles(other)),
+            };
+            let id = match geometries.iter().position(|g| Arc::ptr_eq(g, &mesh)) {
+                Some(k) => k,
+                None => {
+                    geometries.push(mesh);
+                    geometries.len() - 1
+                }
+            };
+            geometry_of.push(id);
+        }
+        Shapes {
+            visuals,
+            geometry_of,
+            geometries,
+            warnings,
+        }
+    }
+
+    /// The list the page asks for first: each visual's joint, placement,
+    /// colour and geometry, and each geometry's size.
+    pub fn describe(&self) -> Value {
+        let visuals: Vec<Value> = self
+            .visuals
+            .iter()
+            .zip(&self.geometry_of)
+            .map(|(v, g)| {
+                json!({
+                    "name": v.name, "joint": v.joint, "geometry": g,
+                    "placement": row_major(&affine(&v.placement.rotation, v.placement.translation)),
+                    "color": v.color,
+                })
+            })
+            .collect();
+        let geometries: Vec<Value> = self
+            .geometries
+            .iter()
+            .map(|m| json!({"vertices": m.vertices.len(), "triangles": m.triangles.len()}))
+            .collect();
+        json!({"visuals": visuals, "geometries": geometries, "warnings": self.warnings})
+    }
+
+    /// Geometry `id` as little-endian bytes: vertex count and triangle
+    /// count (u32), positions (f32 × 3), vertex indices (u32 × 3).
+    pub fn geometry_bytes(&self, id: usize) -> Option<Vec<u8>> {
+        let m = self.geometries.get(id)?;
+        Some(mesh_bytes(m))
+    }
+}
+
+fn mesh_bytes(m: &TriangleMesh) -> Vec<u8> {
+    let mut out = Vec::with_capacity(8 + 12 * m.vertices.len() + 12 * m.triangles.len());
+    out.extend_from_slice(&(m.vertices.len() as u32).to_le_bytes());
+    out.extend_from_slice(&(m.triangles.len() as u32).to_le_bytes());
+    for v in &m.vertices {
+        for x in v.0 {
+            out.extend_from_slice(&(x as f32).to_le_bytes());
+        }
+    }
+    for t in &m.triangles {
+        for i in t {
+            out.extend_from_slice(&i.to_le_bytes());
+        }
+    }
+    out
+}
+
+/// A 4×4 matrix as 16 numbers, row after row.
+pub fn row_major(m: &Mat4) -> Vec<Real> {
+    m.iter().flatten().copied().collect()
+}
+
+/// A glTF's skinned meshes and how its nodes map onto the model's frames.
+pub struct Skins {
+    gltf: LoadedGltf,
+    animation: Option<usize>,
+    /// Per node: the model frame of its name, if the skeleton has one.
+    frame_of_node: Vec<Option<usize>>,
+    /// Per node: its scale in the rest pose, which the model's rigid frames drop.
+    rest_scale: Vec<Vec3>,
+}
+
+impl Skins {
+    /// The skins of the glTF `src` was read from; `None` for other models
+    /// and glTF files without a skinned mesh.
+    pub fn new(src: &Source) -> Option<Skins> {
+        if !crate::source::is_gltf(&src.label) {
+            return None;
+        }
+        let gltf = crate::source::load_gltf(&src.label).ok()?;
+        if gltf.gltf.all_skinned.is_empty() {
+            return None;
+        }
+        let g = &gltf.gltf;
+        let rest = g.world(&g.locals_at(None, 0.0));
+        // The skeleton's link names: the node's, or node<i>; repeats and
+        // `world` get `#<i>` (as `Gltf::skeleton` names them).
+        let mut names: Vec<String> = Vec::with_capacity(g.nodes.len());
+        for (i, node) in g.nodes.iter().enumerate() {
+            let base = node.name.clone().unwrap_or_else(|| format!("node{i}"));
+            let name = if base == "world" || names.contains(&base) {
+                format!("{base}#{i}")
+            } else {
+                base
+            };
+            names.push(name);
+        }
+        let frame_of_node = names.iter().map(|n| src.model.frame_id(n)).collect();
+        let rest_scale = rest
+            .iter()
+            .map(|m| {
+                let col = |c: usize| Vec3::new(m[0][c], m[1][c], m[2][c]).norm();
+                Vec3::new(col(0), col(1), col(2))
+            })
+            .collect();
+        let animation = (!g.animations.is_empty()).then_some(0);
+        Some(Skins {
+            gltf,
+            animation,
+            frame_of_node,
+            rest_scale,
+        })
+    }
+
+    /// Each skinned primitive's size, for the page to fetch.
+    pub fn describe(&self) -> Value {
+        let prims: Vec<Value> = self
+            .gltf
+            .gltf
+            .all_skinned
+            .iter()
+            .map(|p| {
+                json!({
+                    "vertices": p.positions.len(), "triangles": p.triangles.len(),
+                    "joints": self.gltf.gltf.skins[p.skin].joints.len(),
+                })
+            })
+            .collect();
+        json!(prims)
+    }
+
+    /// Primitive `id` as little-endian bytes: vertex and triangle counts
+    /// (u32), positions (f32 × 3), joint indices (f32 × 4), weights
+    /// (f32 × 4), vertex indices (u32 × 3).
+    pub fn primitive_bytes(&self, id: usize) -> Option<Vec<u8>> {
+        let p = self.gltf.gltf.all_skinned.get(id)?;
+        let mut out = Vec::new();
+        out.extend_from_slice(&(p.positions.len() as u32).to_le_bytes());
+        out.extend_from_slice(&(p.triangles.len() as u32).to_le_bytes());
+        let mut floats = |xs: &mut dyn Iterator<Item = f64>| {
+            for x in xs {
+                out.extend_from_slice(&(x as f32).to_le_bytes());
+            }
+        };
+        floats(&mut p.positions.iter().flatten().copied());
+        floats(&mut p.joints.iter().flatten().map(|&j| j as f64));
+        floats(&mut p.weights.iter().flatten().copied());
+        for t in &p.triangles {
+            for &i in t {
+                out.extend_from_slice(&(i as u32).to_le_bytes());
+            }
+        }
+        Some(out)
+    }
+
+    /// The joint matrices of every skinned primitive (16 numbers each, row
+    /// after row) at clip time `t`: exactly those of `kinetree skin`.
+    pub fn at_time(&self, t: Real) -> Value {
+        let g = &self.gltf.gltf;
+        let world = g.world(&g.locals_at(self.animation, t));
+        self.matrices(&world)
+    }
+
+    /// The joint matrices at the pose FK left in `data`: each node with a
+    /// frame takes its frame's pose and its rest scale; others their rest world.
+    pub fn at_pose(&self, model: &Model, data: &Data) -> Value {
+        let g = &self.gltf.gltf;
+        let mut world = g.world(&g.locals_at(None, 0.0));
+        for (i, w) in world.iter_mut().enumerate() {
+            if let Some(f) = self.frame_of_node[i].filter(|&f| f < model.frames().len()) {
+                let pose = data.world_from_frame[f];
+                let s = self.rest_scale[i];
+                let scale =
+                    kinetree::math::Mat3([[s[0], 0.0, 0.0], [0.0, s[1], 0.0], [0.0, 0.0, s[2]]]);
+                *w = mul4(
+                    &affine(&pose.rotation, pose.translation),
+                    &affine(&scale, Vec3::ZERO),
+                );
+            }
+        }
+        self.matrices(&world)
+    }
+
+    fn matrices(&self, world: &[Mat4]) -> Value {
+        let g = &self.gltf.gltf;
+        let per_prim: Vec<Vec<Real>> = g
+            .all_skinned
+            .iter()
+            .map(|p| {
+                g.joint_matrices(p.skin, world)
+                    .iter()
+                    .flat_map(row_major)
+                    .collect()
+            })
+            .collect();
+        json!(per_prim)
+    }
+}
