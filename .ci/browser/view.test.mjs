@@ -4,7 +4,7 @@
 // corpus is given (its CMU walk, panda with its COLLADA meshes, the Fox).
 import { chromium } from "playwright-core";
 import { spawn, execFileSync } from "node:child_process";
-import { mkdirSync } from "node:fs";
+import { mkdirSync, writeFileSync } from "node:fs";
 
 const [bin, outDir = "target/browser", corpus] = process.argv.slice(2);
 const bvh = corpus && `${corpus}/bvh/01_01.bvh`;
@@ -140,6 +140,38 @@ const settle = (page) => page.waitForFunction(() => !window.kinetree.state.busy 
   check(true, "the workspace point cloud is shown");
   await page.screenshot({ path: `${outDir}/humanoid-reach.png` });
   check(errors.length === 0, `no console errors (${errors.join("; ")})`);
+  // Keyframes: two keys set from the sliders, exported as BVH, read back
+  // by `kinetree sample` with the joints where the page posed them.
+  await page.fill("#key-time", "0");
+  await page.click("#set-key");
+  await page.$eval('input[data-joint="left_knee"][data-index]', (el) => {
+    el.value = 0.9;
+    el.dispatchEvent(new Event("input"));
+  });
+  await settle(page);
+  await page.fill("#key-time", "1");
+  await page.click("#set-key");
+  const ticks = await page.locator("#key-ticks .tick").count();
+  check(ticks === 2, `two keys set, two ticks drawn (${ticks})`);
+  const posed = await page.evaluate(() => {
+    const { state } = window.kinetree;
+    return Object.fromEntries(state.pose.names.map((n, i) => [n, state.pose.points[i]]));
+  });
+  await page.click("#export-bvh");
+  await page.waitForFunction(() => window.kinetree.state.lastExport);
+  await settle(page);
+  const bytes = await page.evaluate(() => Array.from(window.kinetree.state.lastExport));
+  writeFileSync(`${outDir}/keys.bvh`, Buffer.from(bytes));
+  const sampled = JSON.parse(execFileSync(bin, ["sample", `${outDir}/keys.bvh`, "--times", "1"]).toString());
+  const sampledJoints = sampled.frames[0].joints;
+  let worst = 0;
+  let compared = 0;
+  for (const [name, p] of Object.entries(sampledJoints)) {
+    if (!posed[name]) continue;
+    worst = Math.max(worst, Math.hypot(p[0] - posed[name][0], p[1] - posed[name][1], p[2] - posed[name][2]));
+    compared++;
+  }
+  check(compared > 10 && worst < 1e-4, `the exported BVH round-trips through kinetree sample (${compared} joints, ${worst.toExponential(1)} m)`);
   // A second tab switching models leaves the first one's model alone.
   const other = await open(url);
   await other.page.selectOption("#model", "builtin:arm6");

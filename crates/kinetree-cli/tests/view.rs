@@ -760,3 +760,80 @@ fn a_skinned_gltf_sends_its_mesh_and_the_matrices_of_kinetree_skin() {
         assert!((got[r] - want[r]).abs() < 1e-3, "{got:?} vs {want:?}");
     }
 }
+
+#[test]
+fn keys_play_as_a_spline_and_export_as_files() {
+    let v = start(&["builtin:planar2"]);
+    let keys = r#"[{"t": 0, "q": [0, 0]}, {"t": 1, "q": [1, -1]}, {"t": 2, "q": [0, 0.5]}]"#;
+    // Through the keys at the keys' times, between them in between.
+    for (t, want) in [(1.0, [1.0, -1.0]), (2.0, [0.0, 0.5]), (5.0, [0.0, 0.5])] {
+        let a = v.post("/api/spline", &format!(r#"{{"keys": {keys}, "t": {t}}}"#));
+        assert_eq!(a.status, 200, "{}", a.body);
+        let q: Vec<f64> = a.json()["q"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert!(
+            (q[0] - want[0]).abs() < 1e-12 && (q[1] - want[1]).abs() < 1e-12,
+            "{t}: {q:?}"
+        );
+    }
+    let mid = v
+        .post("/api/spline", &format!(r#"{{"keys": {keys}, "t": 0.5}}"#))
+        .json();
+    let q0 = mid["q"][0].as_f64().unwrap();
+    assert!(q0 > 0.3 && q0 < 1.0, "{mid}");
+    for (body, needle) in [
+        (r#"{"keys": [], "t": 0}"#.to_string(), "set a key first"),
+        (
+            r#"{"keys": [{"t": 1, "q": [0, 0]}, {"t": 1, "q": [1, 1]}], "t": 0}"#.to_string(),
+            "two keys at 1 s",
+        ),
+        (
+            r#"{"keys": [{"t": 0, "q": [0]}], "t": 0}"#.to_string(),
+            "must hold 2 finite numbers",
+        ),
+        (
+            r#"{"keys": [{"t": -1, "q": [0, 0]}], "t": 0}"#.to_string(),
+            "finite time",
+        ),
+        (
+            format!(r#"{{"keys": {keys}, "t": 0, "extra": 1}}"#),
+            "unknown field `extra`",
+        ),
+    ] {
+        let a = v.post("/api/spline", &body);
+        assert_eq!(a.status, 400, "{body}: {}", a.body);
+        assert!(a.error().contains(needle), "{needle}: {}", a.body);
+    }
+    let bvh = v.post(
+        "/api/export",
+        &format!(r#"{{"keys": {keys}, "format": "bvh", "fps": 10}}"#),
+    );
+    assert_eq!(bvh.status, 200, "{}", bvh.body);
+    assert!(
+        bvh.body.starts_with("HIERARCHY"),
+        "{}",
+        &bvh.body[..40.min(bvh.body.len())]
+    );
+    assert!(bvh.body.contains("Frames: 21"), "2 s at 10 fps, both ends");
+    let glb = v.post(
+        "/api/export",
+        &format!(r#"{{"keys": {keys}, "format": "glb"}}"#),
+    );
+    assert_eq!(glb.status, 200);
+    assert_eq!(&glb.bytes[..4], b"glTF");
+    let bad = v.post(
+        "/api/export",
+        &format!(r#"{{"keys": {keys}, "format": "fbx"}}"#),
+    );
+    assert_eq!(bad.status, 400);
+    assert!(bad.error().contains("bvh or glb"));
+    let bad = v.post(
+        "/api/export",
+        &format!(r#"{{"keys": {keys}, "format": "bvh", "fps": 0}}"#),
+    );
+    assert_eq!(bad.status, 400);
+}

@@ -13,11 +13,14 @@ use kinetree::{Data, Model};
 use serde_json::{json, Value};
 
 use super::http::quote;
+use super::keys;
 use super::scene::{Catalog, Scene};
 use crate::source::Layer;
 
 /// The API's paths, for telling a wrong method (405) from a wrong path (404).
-const PATHS: [&str; 9] = [
+const PATHS: [&str; 11] = [
+    "/api/spline",
+    "/api/export",
     "/api/shapes",
     "/api/geometry",
     "/api/skin",
@@ -56,6 +59,23 @@ struct LoadRequest {
 #[serde(deny_unknown_fields)]
 struct FkRequest {
     q: Vec<f64>,
+}
+
+/// `POST /api/spline`: the keyed spline's pose at `t`.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SplineRequest {
+    keys: Vec<keys::Key>,
+    t: f64,
+}
+
+/// `POST /api/export`: the keys as a file.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExportRequest {
+    keys: Vec<keys::Key>,
+    format: String,
+    fps: Option<f64>,
 }
 
 /// `POST /api/ik`.
@@ -179,6 +199,14 @@ pub fn route(
                 .map(Body::Binary)
                 .ok_or_else(|| (404, "no such primitive".into()))
         }
+        ("POST", "/api/export") => {
+            let request: ExportRequest = body(request_body)?;
+            let model = scene.model();
+            let clip = keys::clip_through(model, &request.keys).map_err(bad)?;
+            keys::export(model, &clip, &request.format, request.fps.unwrap_or(30.0))
+                .map(Body::Binary)
+                .map_err(bad)
+        }
         _ => json_route(scene, catalog, method, path, request_body).map(Body::Json),
     }
 }
@@ -219,6 +247,21 @@ fn json_route(
             Ok(out)
         }
         ("POST", "/api/ik") => ik(scene, body(request_body)?),
+        ("POST", "/api/spline") => {
+            let request: SplineRequest = body(request_body)?;
+            if !request.t.is_finite() {
+                return Err(bad("\"t\" must be a finite number of seconds"));
+            }
+            let loaded = std::sync::Arc::clone(&scene.loaded);
+            let model = &loaded.src.model;
+            let clip = keys::clip_through(model, &request.keys).map_err(bad)?;
+            let q = keys::sample(model, &clip, request.t).map_err(bad)?;
+            let mut out = scene.pose(&q)?;
+            skin_at_pose(scene, &mut out);
+            out["q"] = json!(q);
+            out["t"] = json!(request.t);
+            Ok(out)
+        }
         ("GET", "/api/clip") => {
             let t: Real = query(path, "t")
                 .ok_or_else(|| bad("expected ?t=SECONDS"))?

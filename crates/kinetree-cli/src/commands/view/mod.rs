@@ -11,6 +11,7 @@ mod api;
 mod connections;
 mod guard;
 mod http;
+mod keys;
 mod look;
 mod scene;
 

@@ -27,6 +27,10 @@ const state = {
   busy: false,
   pending: null,
   lastError: null,
+  keys: [],
+  keyTime: 0,
+  keysPlaying: false,
+  lastExport: null,
 };
 
 // The API token comes in the page's URL (as `kinetree view` printed it);
@@ -331,61 +335,175 @@ function placeTargetAtFrame() {
   if (state.pose) state.target = framePoint().slice();
 }
 
-// A ball joint's quaternion [x, y, z, w] as a rotation vector, and back.
-function quatToVector(q) {
-  const s = Math.hypot(q[0], q[1], q[2]);
-  const angle = 2 * Math.atan2(s, q[3]);
-  const k = s > 1e-12 ? angle / s : 2;
-  return [q[0] * k, q[1] * k, q[2] * k];
+// A ball joint's quaternion [x, y, z, w] as roll, pitch and yaw (radians:
+// x, then y, then z, about the parent's axes: q = qz · qy · qx), and back.
+function quatToEuler(q) {
+  const [x, y, z, w] = q;
+  const roll = Math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y));
+  const pitch = Math.asin(Math.max(-1, Math.min(1, 2 * (w * y - z * x))));
+  const yaw = Math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
+  return [roll, pitch, yaw];
 }
-function vectorToQuat(r) {
-  const angle = Math.hypot(r[0], r[1], r[2]);
-  const k = angle > 1e-12 ? Math.sin(angle / 2) / angle : 0.5;
-  return [r[0] * k, r[1] * k, r[2] * k, Math.cos(angle / 2)];
+function eulerToQuat([roll, pitch, yaw]) {
+  const [cr, sr] = [Math.cos(roll / 2), Math.sin(roll / 2)];
+  const [cp, sp] = [Math.cos(pitch / 2), Math.sin(pitch / 2)];
+  const [cy, sy] = [Math.cos(yaw / 2), Math.sin(yaw / 2)];
+  return [
+    sr * cp * cy - cr * sp * sy,
+    cr * sp * cy + sr * cp * sy,
+    cr * cp * sy - sr * sp * cy,
+    cr * cp * cy + sr * sp * sy,
+  ];
+}
+const EULER_NAMES = ["roll x", "pitch y", "yaw z"];
+const DEG = 180 / Math.PI;
+
+// The value a slider shows: degrees for angles, metres for lengths.
+function shown(input) {
+  return input.dataset.unit === "deg" ? Number(input.value) * DEG : Number(input.value);
 }
 
 function updateSliders() {
-  for (const input of document.querySelectorAll("#sliders input")) {
+  for (const input of document.querySelectorAll("#sliders input[type=range]")) {
     let value;
     if (input.dataset.ball !== undefined) {
       const i = Number(input.dataset.ball);
-      value = quatToVector(state.q.slice(i, i + 4))[Number(input.dataset.axis)];
+      value = quatToEuler(state.q.slice(i, i + 4))[Number(input.dataset.axis)];
     } else {
       value = state.q[Number(input.dataset.index)];
     }
     input.value = value;
-    input.nextElementSibling.textContent = Number(value).toFixed(2);
+    input.nextElementSibling.value = shown(input).toFixed(input.dataset.unit === "deg" ? 1 : 3);
   }
 }
 
+// The joints in chains: a chain starts at the root or where the tree
+// branches and runs down while each joint has one child.
+function chains(joints) {
+  const children = new Map();
+  for (const j of joints) children.set(j.parent, (children.get(j.parent) || 0) + 1);
+  const chainOf = new Map();
+  const out = [];
+  for (const j of joints) {
+    const parentChain = chainOf.get(j.parent);
+    if (parentChain === undefined || children.get(j.parent) > 1) {
+      out.push({ name: j.name, joints: [j] });
+      chainOf.set(j.index, out.length - 1);
+    } else {
+      out[parentChain].joints.push(j);
+      chainOf.set(j.index, parentChain);
+    }
+  }
+  return out;
+}
+
+// One slider row: a range in radians or metres and a typed value in degrees or metres.
+function sliderRow(box, label, lo, hi, unit, value, onInput, data) {
+  const row = document.createElement("label");
+  row.className = "slider";
+  row.dataset.name = label.toLowerCase();
+  const name = document.createElement("span");
+  name.textContent = label;
+  name.title = label;
+  const input = document.createElement("input");
+  input.type = "range";
+  input.min = lo;
+  input.max = hi;
+  input.step = (hi - lo) / 1000;
+  input.dataset.unit = unit;
+  Object.assign(input.dataset, data);
+  input.value = value;
+  const typed = document.createElement("input");
+  typed.type = "number";
+  typed.className = "typed";
+  typed.step = unit === "deg" ? 1 : 0.01;
+  typed.setAttribute("aria-label", `${label} in ${unit === "deg" ? "degrees" : "metres"}`);
+  typed.value = shown(input).toFixed(unit === "deg" ? 1 : 3);
+  input.addEventListener("input", () => {
+    typed.value = shown(input).toFixed(unit === "deg" ? 1 : 3);
+    onInput(Number(input.value));
+  });
+  typed.addEventListener("change", () => {
+    const v = Number(typed.value);
+    if (!Number.isFinite(v)) return;
+    input.value = unit === "deg" ? v / DEG : v;
+    onInput(Number(input.value));
+  });
+  row.append(name, input, typed);
+  box.append(row);
+  return input;
+}
+
+// Roll, pitch and yaw sliders of a ball joint (or a floating base's rotation).
 function ballSliders(box, j, start) {
-  const r = quatToVector(state.q.slice(start, start + 4));
+  const e = quatToEuler(state.q.slice(start, start + 4));
   const inputs = [];
   for (let axis = 0; axis < 3; axis++) {
-    const row = document.createElement("label");
-    row.className = "slider";
-    const name = document.createElement("span");
-    name.textContent = `${j.name} r${"xyz"[axis]}`;
-    const input = document.createElement("input");
-    input.type = "range";
-    input.min = -Math.PI;
-    input.max = Math.PI;
-    input.step = 0.01;
-    input.dataset.ball = start;
-    input.dataset.axis = axis;
-    input.dataset.joint = j.name;
-    input.value = r[axis];
-    const value = document.createElement("span");
-    value.textContent = r[axis].toFixed(2);
-    inputs.push(input);
-    input.addEventListener("input", () => {
-      const v = inputs.map((el) => Number(el.value));
-      state.q.splice(start, 4, ...vectorToQuat(v));
-      value.textContent = Number(input.value).toFixed(2);
-      request(posture);
-    });
-    row.append(name, input, value);
-    box.append(row);
+    const limit = axis === 1 ? Math.PI / 2 : Math.PI;
+    inputs.push(
+      sliderRow(box, `${j.name} ${EULER_NAMES[axis]}`, -limit, limit, "deg", e[axis], () => {
+        state.q.splice(start, 4, ...eulerToQuat(inputs.map((el) => Number(el.value))));
+        request(posture);
+      }, { ball: start, axis, joint: j.name }),
+    );
+  }
+}
+
+function buildSliders() {
+  // Translations without limits range over twice the model's farthest point.
+  const reach = Math.max(2, ...state.pose.points.flat().map((x) => 2 * Math.abs(x)));
+  const box = $("sliders");
+  box.textContent = "";
+  for (const chain of chains(state.model.joints)) {
+    const group = document.createElement("details");
+    group.open = true;
+    const summary = document.createElement("summary");
+    summary.textContent = `${chain.name} (${chain.joints.length})`;
+    group.append(summary);
+    for (const j of chain.joints) {
+      if (j.kind === "floating") {
+        ["x", "y", "z"].forEach((axis, k) => {
+          const i = j.idx_q + k;
+          sliderRow(group, `${j.name} ${axis}`, -reach, reach, "m", state.q[i], (v) => {
+            state.q[i] = v;
+            request(posture);
+          }, { index: i, joint: j.name });
+        });
+        ballSliders(group, j, j.idx_q + 3);
+        continue;
+      }
+      if (j.kind === "spherical") {
+        ballSliders(group, j, j.idx_q);
+        continue;
+      }
+      for (let k = 0; k < j.nq; k++) {
+        let [lo, hi] = j.limits[k];
+        const linear = j.kind === "prismatic" || (j.kind === "planar" && k < 2);
+        if (lo === null || hi === null) [lo, hi] = linear ? [-reach, reach] : [-Math.PI, Math.PI];
+        const label = j.nq > 1 ? `${j.name} ${j.kind === "planar" ? ["x", "y", "θ"][k] : k}` : j.name;
+        const i = j.idx_q + k;
+        sliderRow(group, label, lo, hi, linear ? "m" : "deg", state.q[i], (v) => {
+          state.q[i] = v;
+          request(posture);
+        }, { index: i, joint: j.name });
+      }
+    }
+    box.append(group);
+  }
+  filterSliders();
+}
+
+// Shows the rows whose name holds the search text, and their chains.
+function filterSliders() {
+  const text = $("joint-search").value.trim().toLowerCase();
+  for (const group of document.querySelectorAll("#sliders details")) {
+    let any = false;
+    for (const row of group.querySelectorAll(".slider")) {
+      const show = !text || row.dataset.name.includes(text);
+      row.hidden = !show;
+      any = any || show;
+    }
+    group.hidden = !any;
   }
 }
 
@@ -412,46 +530,10 @@ function solve() {
   });
 }
 
-function buildSliders() {
-  // Translations without limits range over twice the model's farthest point.
-  const reach = Math.max(2, ...state.pose.points.flat().map((x) => 2 * Math.abs(x)));
-  const box = $("sliders");
-  box.textContent = "";
-  for (const j of state.model.joints) {
-    if (j.kind === "spherical") ballSliders(box, j, j.idx_q);
-    if (j.kind === "floating") ballSliders(box, j, j.idx_q + 3);
-    for (let k = 0; k < j.nq; k++) {
-      if (j.kind === "spherical" || (j.kind === "floating" && k >= 3)) continue;
-      let [lo, hi] = j.limits[k];
-      const linear = j.kind === "prismatic" || j.kind === "floating";
-      if (lo === null || hi === null) [lo, hi] = linear ? [-reach, reach] : [-Math.PI, Math.PI];
-      const row = document.createElement("label");
-      row.className = "slider";
-      const name = document.createElement("span");
-      name.textContent = j.nq > 1 ? `${j.name}[${k}]` : j.name;
-      const input = document.createElement("input");
-      input.type = "range";
-      input.min = lo;
-      input.max = hi;
-      input.step = (hi - lo) / 500;
-      input.dataset.index = j.idx_q + k;
-      input.dataset.joint = j.name;
-      input.value = state.q[j.idx_q + k];
-      const value = document.createElement("span");
-      value.textContent = Number(input.value).toFixed(2);
-      input.addEventListener("input", () => {
-        state.q[j.idx_q + k] = Number(input.value);
-        value.textContent = Number(input.value).toFixed(2);
-        request(posture);
-      });
-      row.append(name, input, value);
-      box.append(row);
-    }
-  }
-}
-
 async function load(model) {
   state.model = model;
+  state.keys = [];
+  state.keysPlaying = false;
   state.q = model.q.slice();
   state.target = null;
   state.workspace = null;
@@ -499,18 +581,110 @@ async function load(model) {
 // Playback: the timeline advances in real time; poses come from the server.
 let lastFrame = null;
 function tick(now) {
-  if (state.playing && state.model.clip) {
+  const playingKeys = state.keysPlaying && state.keys.length > 1;
+  if ((state.playing && state.model.clip) || playingKeys) {
     if (lastFrame !== null) {
-      const { start, end } = state.model.clip;
-      state.time += (now - lastFrame) / 1000;
-      if (state.time > end) state.time = start + ((state.time - start) % Math.max(end - start, 1e-9));
-      showTime();
+      const dt = ((now - lastFrame) / 1000) * Number($("speed").value);
+      if (playingKeys) {
+        const end = state.keys[state.keys.length - 1].t;
+        state.keyTime += dt;
+        if (state.keyTime > end) state.keyTime = $("loop").checked ? state.keyTime % Math.max(end, 1e-9) : end;
+        showKeyTime();
+      } else {
+        const { start, end } = state.model.clip;
+        state.time += dt;
+        if (state.time > end) {
+          if ($("loop").checked) state.time = start + ((state.time - start) % Math.max(end - start, 1e-9));
+          else {
+            state.time = end;
+            $("play").click();
+          }
+        }
+        showTime();
+      }
     }
     lastFrame = now;
   } else {
     lastFrame = null;
   }
   requestAnimationFrame(tick);
+}
+
+// Keyframes: whole poses at times, played as the server's spline.
+function keyBodies() {
+  return state.keys.map((k) => ({ t: k.t, q: k.q }));
+}
+function showKeyTime() {
+  $("key-time").value = state.keyTime.toFixed(3);
+  const t = state.keyTime;
+  request(() =>
+    api("POST", "/api/spline", { keys: keyBodies(), t }).then((r) => {
+      state.q = r.q;
+      updateSliders();
+      showPose(r);
+    }),
+  );
+}
+function drawKeys() {
+  const list = $("key-list");
+  list.textContent = "";
+  const end = Math.max(1, ...state.keys.map((k) => k.t));
+  const ticks = $("key-ticks");
+  ticks.textContent = "";
+  state.keys.forEach((key, i) => {
+    const tick = document.createElement("span");
+    tick.className = "tick";
+    tick.style.left = `${(100 * key.t) / end}%`;
+    tick.title = `${key.t.toFixed(3)} s`;
+    ticks.append(tick);
+    const row = document.createElement("div");
+    row.className = "key";
+    const time = document.createElement("input");
+    time.type = "number";
+    time.step = 0.1;
+    time.min = 0;
+    time.value = key.t;
+    time.setAttribute("aria-label", `key ${i + 1} time`);
+    time.addEventListener("change", () => {
+      const t = Number(time.value);
+      if (Number.isFinite(t) && t >= 0 && !state.keys.some((k, j) => j !== i && k.t === t)) key.t = t;
+      state.keys.sort((a, b) => a.t - b.t);
+      drawKeys();
+    });
+    const go = document.createElement("button");
+    go.type = "button";
+    go.textContent = "Go";
+    go.addEventListener("click", () => {
+      state.keyTime = key.t;
+      showKeyTime();
+    });
+    const del = document.createElement("button");
+    del.type = "button";
+    del.textContent = "Delete";
+    del.addEventListener("click", () => {
+      state.keys.splice(i, 1);
+      drawKeys();
+    });
+    row.append(`Key ${i + 1} at `, time, " s ", go, del);
+    list.append(row);
+  });
+}
+async function exportKeys(format) {
+  const headers = { "X-Kinetree-Session": session, "Content-Type": "application/json" };
+  if (token) headers["X-Kinetree-Token"] = token;
+  const response = await fetch("/api/export", {
+    method: "POST",
+    headers,
+    body: JSON.stringify({ keys: keyBodies(), format, fps: 30 }),
+  });
+  if (!response.ok) throw new Error((await response.json()).error || response.statusText);
+  const blob = await response.blob();
+  state.lastExport = new Uint8Array(await blob.arrayBuffer());
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(blob);
+  a.download = `keys.${format}`;
+  a.click();
+  setStatus(`Exported ${state.keys.length} keys as ${format.toUpperCase()}`, "reached");
 }
 
 function showTime() {
@@ -612,9 +786,7 @@ window.addEventListener("keydown", (e) => {
     $("play").click();
   } else if ((e.key === "ArrowRight" || e.key === "ArrowLeft") && state.model && state.model.clip) {
     e.preventDefault();
-    const { start, end } = state.model.clip;
-    state.time = Math.min(end, Math.max(start, state.time + (e.key === "ArrowRight" ? 1 : -1) / 30));
-    showTime();
+    stepClip(e.key === "ArrowRight" ? 1 : -1);
   } else if (e.key === "f") {
     frameTheModel();
     draw();
@@ -636,6 +808,34 @@ function fetchWorkspace() {
 $("model").addEventListener("change", () => {
   request(() => api("POST", "/api/load", { model: $("model").value }).then(load));
 });
+$("joint-search").addEventListener("input", filterSliders);
+$("step-back").addEventListener("click", () => stepClip(-1));
+$("step-forward").addEventListener("click", () => stepClip(1));
+function stepClip(direction) {
+  const { start, end } = state.model.clip;
+  state.time = Math.min(end, Math.max(start, state.time + direction / 30));
+  showTime();
+}
+$("set-key").addEventListener("click", () => {
+  const t = Number($("key-time").value);
+  if (!Number.isFinite(t) || t < 0) return setStatus("The key time must be a number of seconds ≥ 0", "unreached");
+  const at = state.keys.findIndex((k) => k.t === t);
+  const key = { t, q: state.q.slice() };
+  if (at >= 0) state.keys[at] = key;
+  else state.keys.push(key);
+  state.keys.sort((a, b) => a.t - b.t);
+  // The next key a second later, as animators step.
+  $("key-time").value = (t + 1).toFixed(3);
+  drawKeys();
+});
+$("play-keys").addEventListener("click", () => {
+  if (state.keys.length < 2) return setStatus("Set two keys or more to play them", "unreached");
+  state.keysPlaying = !state.keysPlaying;
+  if (state.keysPlaying) state.keyTime = 0;
+  $("play-keys").textContent = state.keysPlaying ? "Stop keys" : "Play keys";
+});
+$("export-bvh").addEventListener("click", () => request(() => exportKeys("bvh")));
+$("export-glb").addEventListener("click", () => request(() => exportKeys("glb")));
 $("play").addEventListener("click", () => {
   state.playing = !state.playing;
   $("play").textContent = state.playing ? "Pause" : "Play";
