@@ -215,9 +215,24 @@ impl Source {
         }
     }
 
+    /// An MJCF file's visual geoms, read again with their meshes.
+    fn mjcf_shapes(&self) -> anyhow::Result<Vec<kinetree::visual::Visual>> {
+        let text = read_text(&self.label)?;
+        let dir = std::path::Path::new(&self.label)
+            .parent()
+            .map(std::path::Path::to_path_buf)
+            .unwrap_or_default();
+        let read = |name: &str| {
+            std::fs::read(dir.join(name)).map_err(|e| format!("{}: {e}", dir.join(name).display()))
+        };
+        let loaded = kinetree_formats::mjcf::parse_mjcf_with_visuals(&text, &read)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        Ok(loaded.shapes)
+    }
+
     /// Whether the file states shapes to draw (URDF visuals, MJCF geoms).
     pub fn has_shapes(&self) -> bool {
-        !self.visual_specs.is_empty() || (self.mjcf && !self.geometry.colliders.is_empty())
+        !self.visual_specs.is_empty() || self.mjcf
     }
 
     /// The shapes of `layer`, meshes read from beside the file; warnings
@@ -233,9 +248,16 @@ impl Source {
                     kinetree_formats::urdf::read_visuals(&self.model, &self.visual_specs, &read);
                 (visuals, warnings.iter().map(|w| w.to_string()).collect())
             }
-            Layer::Visual if self.mjcf && !self.geometry.colliders.is_empty() => {
-                (collision_visuals(&self.geometry, BONE_COLOR), Vec::new())
-            }
+            Layer::Visual if self.mjcf => match self.mjcf_shapes() {
+                Ok(shapes) if !shapes.is_empty() => (shapes, Vec::new()),
+                Ok(_) => (bone_visuals(&self.model, BONE_COLOR), Vec::new()),
+                Err(e) => (
+                    collision_visuals(&self.geometry, BONE_COLOR),
+                    vec![format!(
+                        "its visual geoms were not read ({e}); collision shapes stand in"
+                    )],
+                ),
+            },
             Layer::Visual => (bone_visuals(&self.model, BONE_COLOR), Vec::new()),
             Layer::Collision => {
                 let mut geometry = self.geometry.clone();

@@ -148,3 +148,64 @@ fn broken_meshes_name_the_file_and_the_model_still_loads() {
         "{e}"
     );
 }
+
+#[test]
+fn mjcf_shows_the_geoms_of_mujocos_visible_groups_in_their_colours() {
+    let xml = r#"<mujoco model="m">
+  <asset>
+    <material name="red" rgba="1 0 0 1"/>
+    <mesh name="tet" vertex="0 0 0  0.1 0 0  0 0.1 0  0 0 0.1"/>
+  </asset>
+  <worldbody>
+    <geom type="plane" size="1 1 0.1"/>
+    <body name="a" pos="0 0 1">
+      <joint type="hinge"/>
+      <geom name="painted" type="box" size="0.1 0.2 0.3" material="red" contype="0" conaffinity="0"/>
+      <geom name="own" type="sphere" size="0.05" rgba="0 1 0 1" group="2"/>
+      <geom name="hidden" type="capsule" size="0.05 0.1" group="3"/>
+      <geom name="invisible" type="sphere" size="0.05" rgba="0 0 1 0"/>
+      <geom name="seen" type="mesh" mesh="tet" contype="0" conaffinity="0"/>
+    </body>
+  </worldbody>
+</mujoco>"#;
+    let plain = kinetree_formats::mjcf::parse_mjcf(xml, &none).unwrap();
+    assert!(plain.shapes.is_empty(), "shapes only when asked for");
+    let loaded = kinetree_formats::mjcf::parse_mjcf_with_visuals(xml, &none).unwrap();
+    let names: Vec<&str> = loaded.shapes.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names, ["painted", "own", "seen"]);
+    let by = |n: &str| loaded.shapes.iter().find(|v| v.name == n).unwrap();
+    assert_eq!(by("painted").color, [1.0, 0.0, 0.0, 1.0]);
+    assert_eq!(by("own").color, [0.0, 1.0, 0.0, 1.0]);
+    assert_eq!(
+        by("seen").color,
+        [0.5, 0.5, 0.5, 1.0],
+        "MuJoCo's default grey"
+    );
+    let a = loaded.model.frame_id("a").unwrap();
+    assert!(loaded.shapes.iter().all(|v| v.link == Some(a)));
+    // The mesh with its four faces, placed at its centre of mass in the body.
+    let VisualShape::Mesh(m) = &by("seen").shape else {
+        panic!("a mesh geom is drawn as its mesh")
+    };
+    assert_eq!(m.triangles.len(), 4);
+    let Some(corpus) = kinetree_testkit::corpus_for("the Menagerie robots") else {
+        return;
+    };
+    let path = corpus.join("mjcf-menagerie/pal_tiago/tiago.xml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let dir = path.parent().unwrap().to_path_buf();
+    let read = move |n: &str| std::fs::read(dir.join(n)).map_err(|e| e.to_string());
+    let tiago = kinetree_formats::mjcf::parse_mjcf_with_visuals(&text, &read).unwrap();
+    let meshes = tiago
+        .shapes
+        .iter()
+        .filter(|v| matches!(v.shape, VisualShape::Mesh(_)))
+        .count();
+    assert!(meshes > 30, "{meshes} mesh geoms drawn");
+    let colours: std::collections::HashSet<[u32; 4]> = tiago
+        .shapes
+        .iter()
+        .map(|v| v.color.map(f32::to_bits))
+        .collect();
+    assert!(colours.len() >= 3, "{} colours", colours.len());
+}

@@ -60,6 +60,73 @@ impl Reader<'_> {
         }
     }
 
+    /// A geom MuJoCo's viewer shows (groups 0 to 2), as a shape to draw in
+    /// its colour; planes and height fields are left out (the page has its
+    /// own floor), ellipsoids drawn as spheres of their largest radius.
+    fn visual_geom(
+        &mut self,
+        g: &El,
+        name: &str,
+        kind: &str,
+        parent: &str,
+    ) -> Result<(), ParseError> {
+        use kinetree::visual::{Visual, VisualShape};
+        let group = numbers(g, "group", 1)?.map_or(0.0, |v| v[0]);
+        if !(0.0..=2.0).contains(&group) || matches!(kind, "plane" | "hfield") {
+            return Ok(());
+        }
+        let (kind, size, frame) = self.geom_shape(g)?;
+        let at = |k: usize| size.get(k).copied().unwrap_or(0.0);
+        let shape = match kind {
+            "mesh" => {
+                let mesh = self.mesh_of(g, g.get("mesh").unwrap_or_default())?;
+                VisualShape::Mesh(mesh.visual_mesh())
+            }
+            "sphere" => VisualShape::Sphere { radius: at(0) },
+            "ellipsoid" => VisualShape::Sphere {
+                radius: at(0).max(at(1)).max(at(2)),
+            },
+            "capsule" => VisualShape::Capsule {
+                radius: at(0),
+                half_length: at(1),
+            },
+            "cylinder" => VisualShape::Cylinder {
+                radius: at(0),
+                half_length: at(1),
+            },
+            "box" => VisualShape::Box {
+                half_extents: Vec3::new(at(0), at(1), at(2)),
+            },
+            _ => return Ok(()),
+        };
+        let rgba = match numbers(g, "rgba", 4)? {
+            Some(c) => Some([c[0], c[1], c[2], c[3]].map(|x| x.clamp(0.0, 1.0) as f32)),
+            None => g
+                .get("material")
+                .and_then(|m| self.meshes.materials.get(m).copied()),
+        };
+        // MuJoCo's own default geom colour.
+        const MUJOCO_GREY: [f32; 4] = [0.5, 0.5, 0.5, 1.0];
+        let color = rgba.unwrap_or(MUJOCO_GREY);
+        if color[3] <= 0.0 {
+            return Ok(());
+        }
+        if let Some(v) = self.visuals.as_mut() {
+            v.push((
+                Visual {
+                    name: name.to_string(),
+                    joint: 0,
+                    link: None,
+                    placement: frame,
+                    shape,
+                    color,
+                },
+                parent.to_string(),
+            ));
+        }
+        Ok(())
+    }
+
     /// A geom as a collider of its body, or as an obstacle where it is a
     /// plane or a box of the world body.
     pub(super) fn geom(
@@ -88,6 +155,9 @@ impl Reader<'_> {
             }
         };
         let (group, mask) = (bits("contype")?, bits("conaffinity")?);
+        if self.visuals.is_some() {
+            self.visual_geom(&g, &name, kind, parent)?;
+        }
         // A mesh that collides with nothing is only seen: nothing to read.
         if kind == "mesh" && group == 0 && mask == 0 {
             return Ok(());
@@ -410,6 +480,16 @@ impl Reader<'_> {
                 .add_operational_frame(name, f, *pose)
                 .map_err(|e| ParseError::new(None, format!("site `{name}`: {e}")))?;
         }
+        let mut shapes = Vec::new();
+        for (mut v, body) in self.visuals.take().unwrap_or_default() {
+            if let Some(f) = model.frame_id(&body) {
+                let frame = &model.frames()[f];
+                v.joint = frame.parent_joint;
+                v.placement = frame.placement.compose(&v.placement);
+                v.link = Some(f);
+                shapes.push(v);
+            }
+        }
         let mut geometry = Geometry::default();
         for (mut c, body) in self.geoms {
             if let Some(f) = model.frame_id(&body) {
@@ -447,6 +527,7 @@ impl Reader<'_> {
             collision_warnings: Vec::new(),
             meshes: Vec::new(),
             visuals: Vec::new(),
+            shapes,
             initial_q: Some(initial),
         })
     }

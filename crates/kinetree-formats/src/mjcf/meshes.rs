@@ -31,6 +31,9 @@ pub(super) struct ProcessedMesh {
     pub(super) mass: MeshMass,
     /// Vertices in the mesh's (asset) frame.
     vertices: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    /// All its triangles in the principal frame, for drawing.
+    drawn: OnceCell<Arc<TriangleMesh>>,
     /// The hull in the principal frame, built the first time a colliding
     /// geom uses the mesh (most meshes are only seen).
     hull: OnceCell<Option<Arc<ConvexHull>>>,
@@ -57,6 +60,23 @@ impl ProcessedMesh {
             })
             .clone()
     }
+
+    /// The mesh as drawn, in the geom's frame (the principal frame).
+    pub(super) fn visual_mesh(&self) -> Arc<TriangleMesh> {
+        self.drawn
+            .get_or_init(|| {
+                let (axes, center) = self.mass.frame();
+                Arc::new(TriangleMesh {
+                    vertices: self
+                        .vertices
+                        .iter()
+                        .map(|v| axes.tr_mul_vec(*v - center))
+                        .collect(),
+                    triangles: self.triangles.clone(),
+                })
+            })
+            .clone()
+    }
 }
 
 /// The model's mesh assets, each processed the first time a geom needs it.
@@ -67,12 +87,28 @@ pub(super) struct Meshes {
     /// Folder of mesh files (`meshdir`, else `assetdir`), relative to the model.
     pub(super) dir: String,
     pub(super) strip_path: bool,
+    /// `<material>` colours by name.
+    pub(super) materials: HashMap<String, [f32; 4]>,
 }
 
 impl Meshes {
     /// Every `<mesh>` of the `<asset>` elements of `root`.
     pub(super) fn read(&mut self, root: &El, defaults: &Defaults, warnings: &mut Vec<Warning>) {
         for asset in root.children.iter().filter(|c| c.tag == "asset") {
+            for m in asset.children.iter().filter(|c| c.tag == "material") {
+                let el = defaults.apply(m, m.get("class").unwrap_or("main"));
+                let rgba = el.get("rgba").and_then(|v| {
+                    let x: Vec<f32> = v
+                        .split_whitespace()
+                        .filter_map(|s| s.parse().ok())
+                        .collect();
+                    (x.len() == 4 && x.iter().all(|c| c.is_finite()))
+                        .then(|| [x[0], x[1], x[2], x[3]].map(|c| c.clamp(0.0, 1.0)))
+                });
+                if let (Some(name), Some(rgba)) = (el.get("name"), rgba) {
+                    self.materials.insert(name.to_string(), rgba);
+                }
+            }
             for m in asset.children.iter().filter(|c| c.tag == "mesh") {
                 let el = defaults.apply(m, m.get("class").unwrap_or("main"));
                 let file = el.get("file").map(str::to_string);
@@ -193,6 +229,8 @@ impl Meshes {
         Ok(ProcessedMesh {
             mass,
             vertices: mesh.vertices,
+            triangles: mesh.triangles,
+            drawn: OnceCell::new(),
             hull: OnceCell::new(),
         })
     }

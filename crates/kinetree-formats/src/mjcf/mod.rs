@@ -75,11 +75,25 @@ struct Reader<'a> {
     free_poses: Vec<(String, Pose)>,
     /// `<contact><exclude>` body pairs, with where they were stated.
     excludes: Vec<(String, String, Option<Position>)>,
+    /// Shapes to draw and their bodies, when asked for (else `None`).
+    visuals: Option<Vec<(kinetree::visual::Visual, String)>>,
 }
 
 /// Reads an MJCF document; `read` opens the files it names (`<include>`,
 /// mesh files), by their path relative to the model's folder.
 pub fn parse_mjcf(text: &str, read: FileReader) -> Result<Loaded, ParseError> {
+    parse(text, read, false)
+}
+
+/// [`parse_mjcf`], also reading what MuJoCo's viewer shows: the geoms of
+/// groups 0 to 2 with their colours (`rgba`, else their material's), mesh
+/// geoms with all their triangles, into [`Loaded::shapes`]. Visual-only
+/// meshes are read for this, so it is slower than `parse_mjcf`.
+pub fn parse_mjcf_with_visuals(text: &str, read: FileReader) -> Result<Loaded, ParseError> {
+    parse(text, read, true)
+}
+
+fn parse(text: &str, read: FileReader, visuals: bool) -> Result<Loaded, ParseError> {
     let mut root = parse_tree(text, "", read, 0)?;
     if root.tag != "mujoco" {
         return Err(root.err(format!(
@@ -210,6 +224,7 @@ pub fn parse_mjcf(text: &str, read: FileReader) -> Result<Loaded, ParseError> {
         warned_stiffness: false,
         free_poses: Vec::new(),
         excludes: Vec::new(),
+        visuals: visuals.then(Vec::new),
     };
     reader.builder = std::mem::take(&mut reader.builder).link("world");
     let mut seen_world = false;

@@ -52,6 +52,9 @@ pub struct Loaded {
     pub meshes: Vec<MeshCollision>,
     /// What the links look like (URDF `<visual>`), for [`read_visuals`].
     pub visuals: Vec<VisualSpec>,
+    /// Shapes to draw, read with their meshes (MJCF, where asked for by
+    /// [`crate::mjcf::parse_mjcf_with_visuals`]).
+    pub shapes: Vec<kinetree::visual::Visual>,
     /// The configuration the file starts from where it states one (MJCF:
     /// free bodies where `pos` and `quat` put them); otherwise neutral.
     pub initial_q: Option<Vec<Real>>,
@@ -107,6 +110,7 @@ pub fn parse_urdf(text: &str, options: &UrdfOptions) -> Result<Loaded, ParseErro
         collision_warnings,
         meshes,
         visuals: reader.visuals,
+        shapes: Vec::new(),
         initial_q: None,
     })
 }
