@@ -231,6 +231,25 @@ if (corpus) {
   await page.check("#show-meshes");
   const covered = links.filter((_, k) => withMeshes[k] !== without[k]).length;
   check(covered >= 6, `the meshes cover their links (${covered} of ${links.length} link origins)`);
+  // A click on a link's mesh selects that link; the IK handle moves to its origin.
+  const [cx, cy] = await page.evaluate(() => {
+    const { state } = window.kinetree;
+    return window.kinetree.project(state.pose.frame_points[state.model.frames.indexOf("panda_link4")]);
+  });
+  const view = await page.locator("#view").boundingBox();
+  const ratio = view.width / (await page.evaluate(() => document.getElementById("view").width));
+  await page.mouse.click(view.x + cx * ratio, view.y + cy * ratio);
+  await settle(page);
+  const picked = await page.inputValue("#frame");
+  const handle = await page.evaluate(() => {
+    const { state } = window.kinetree;
+    const k = state.model.frames.indexOf(document.getElementById("frame").value);
+    const [fx, fy] = window.kinetree.project(state.pose.frame_points[k]);
+    const [tx, ty] = window.kinetree.targetScreen();
+    return Math.hypot(fx - tx, fy - ty);
+  });
+  check(["panda_link3", "panda_link4", "panda_link5"].includes(picked) && handle < 1,
+    `a click on panda_link4's housing selects ${picked}, the handle on its origin (${handle.toFixed(2)} px)`);
   const fps = await page.evaluate(() => window.kinetree.fps(2000));
   console.log(`measure: panda meshes ${fps.toFixed(1)} frames per second`);
   check(fps > 5, `panda draws at ${fps.toFixed(1)} frames per second`);

@@ -175,7 +175,7 @@ pub fn route(
     match (method, base) {
         ("GET", "/api/shapes") => {
             let loaded = std::sync::Arc::clone(&scene.loaded);
-            let mut v = loaded.shapes(layer()?).describe();
+            let mut v = loaded.shapes(layer()?).describe(&loaded.src.model);
             v["skins"] = loaded.skins().map_or(Value::Null, |s| s.describe());
             Ok(Body::Json(v))
         }

@@ -53,14 +53,18 @@ impl Shapes {
 
     /// The list the page asks for first: each visual's joint, placement,
     /// colour and geometry, and each geometry's size.
-    pub fn describe(&self) -> Value {
+    pub fn describe(&self, model: &Model) -> Value {
         let visuals: Vec<Value> = self
             .visuals
             .iter()
             .zip(&self.geometry_of)
             .map(|(v, g)| {
+                let link = v
+                    .link
+                    .and_then(|f| model.frames().get(f))
+                    .map(|f| f.name.as_str());
                 json!({
-                    "name": v.name, "joint": v.joint, "geometry": g,
+                    "name": v.name, "joint": v.joint, "geometry": g, "link": link,
                     "placement": row_major(&affine(&v.placement.rotation, v.placement.translation)),
                     "color": v.color,
                 })

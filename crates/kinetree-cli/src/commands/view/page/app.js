@@ -31,6 +31,7 @@ const state = {
   keyTime: 0,
   keysPlaying: false,
   lastExport: null,
+  axisLock: null,
 };
 
 // The API token comes in the page's URL (as `kinetree view` printed it);
@@ -714,7 +715,7 @@ canvas.addEventListener("mousedown", (e) => {
     const [tx, ty] = project(state.target);
     if (Math.hypot(tx - x, ty - y) < 14) mode = "target";
   }
-  drag = { mode, x, y };
+  drag = { mode, x, y, x0: x, y0: y };
   canvas.style.cursor = "grabbing";
 });
 window.addEventListener("mousemove", (e) => {
@@ -727,7 +728,13 @@ window.addEventListener("mousemove", (e) => {
   drag.x = x;
   drag.y = y;
   if (drag.mode === "target") {
-    state.target = unproject(x, y, state.target);
+    const moved = unproject(x, y, state.target);
+    if (state.axisLock) {
+      const k = "xyz".indexOf(state.axisLock);
+      state.target = state.target.map((c, i) => (i === k ? moved[i] : c));
+    } else {
+      state.target = moved;
+    }
     draw();
     request(solve);
   } else if (drag.mode === "orbit") {
@@ -741,9 +748,44 @@ window.addEventListener("mousemove", (e) => {
     draw();
   }
 });
+// A click (a press that barely moves) selects the link under the pointer:
+// its shape in the 3D layer, else the nearest link origin within 20 px.
 window.addEventListener("mouseup", () => {
+  if (drag && drag.mode !== "target" && Math.hypot(drag.x - drag.x0, drag.y - drag.y0) < 4) {
+    selectAt(drag.x0, drag.y0);
+  }
   drag = null;
   canvas.style.cursor = "grab";
+});
+function selectAt(x, y) {
+  let link = null;
+  if (renderer && $("show-meshes").checked && state.pose) {
+    const v = renderer.pick(glScene(), x, y);
+    if (v && v.link) link = v.link;
+  }
+  if (!link && state.pose && state.pose.frame_points) {
+    let best = 20;
+    state.pose.frame_points.forEach((p, i) => {
+      const [px, py] = project(p);
+      const d = Math.hypot(px - x, py - y);
+      if (d < best) {
+        best = d;
+        link = state.model.frames[i];
+      }
+    });
+  }
+  if (link && state.model.frames.includes(link)) {
+    $("frame").value = link;
+    $("frame").dispatchEvent(new Event("change"));
+    setStatus(`Selected ${link}: drag the green target (hold X, Y or Z to move along an axis)`);
+  }
+}
+// X, Y or Z held while dragging the target: it moves along that world axis.
+window.addEventListener("keydown", (e) => {
+  if (["x", "y", "z"].includes(e.key) && !(e.target instanceof HTMLInputElement)) state.axisLock = e.key;
+});
+window.addEventListener("keyup", (e) => {
+  if (e.key === state.axisLock) state.axisLock = null;
 });
 canvas.addEventListener("wheel", (e) => {
   e.preventDefault();

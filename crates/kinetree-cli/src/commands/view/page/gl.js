@@ -48,6 +48,14 @@ void main() {
   color = vec4(min(u_color.rgb * (ambient + diffuse) + spec, 1.0), u_color.a);
 }`;
 
+// The picking pass: each shape in a colour that numbers it.
+const PICK_FS = `#version 300 es
+precision highp float;
+in vec3 v_world;
+uniform vec4 u_color;
+out vec4 color;
+void main() { color = u_color; }`;
+
 const LINE_VS = `#version 300 es
 in vec3 a_pos;
 in vec3 a_color;
@@ -122,6 +130,7 @@ class Renderer {
     this.rigid = compile(gl, MESH_VS, MESH_FS, "");
     this.skinned = compile(gl, MESH_VS, MESH_FS, `#define SKINNED\n#define MAX_JOINTS ${this.maxJoints}\n`);
     this.lines = compile(gl, LINE_VS, LINE_FS, "");
+    this.picker = compile(gl, MESH_VS, PICK_FS, "");
     this.layers = { visual: null, collision: null, skins: [] };
     this.grid = null;
     this.frames = 0;
@@ -302,5 +311,51 @@ class Renderer {
     this.frames++;
   }
 }
+
+// The visual under canvas pixel (x, y) (top-left origin), or null: the
+// shapes drawn once more off screen, each in the colour of its index.
+Renderer.prototype.pick = function (scene, x, y) {
+  const gl = this.gl;
+  const layer = this.layers.visual;
+  if (!layer || !scene.jointPoses) return null;
+  const [w, h] = [this.canvas.width, this.canvas.height];
+  const fb = gl.createFramebuffer();
+  const colour = gl.createRenderbuffer();
+  const depth = gl.createRenderbuffer();
+  gl.bindRenderbuffer(gl.RENDERBUFFER, colour);
+  gl.renderbufferStorage(gl.RENDERBUFFER, gl.RGBA8, w, h);
+  gl.bindRenderbuffer(gl.RENDERBUFFER, depth);
+  gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT24, w, h);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+  gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, colour);
+  gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, depth);
+  gl.viewport(0, 0, w, h);
+  gl.clearColor(0, 0, 0, 0);
+  gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+  gl.enable(gl.DEPTH_TEST);
+  gl.disable(gl.CULL_FACE);
+  const p = this.picker;
+  gl.useProgram(p.program);
+  gl.uniformMatrix4fv(p.uniforms.u_viewproj, true, mul4(scene.proj, scene.view));
+  layer.visuals.forEach((v, k) => {
+    const g = layer.geometries[v.geometry];
+    const pose = scene.jointPoses[v.joint];
+    if (!g || !pose) return;
+    const id = k + 1;
+    gl.uniformMatrix4fv(p.uniforms.u_model, true, mul4(pose, v.placement));
+    gl.uniform4fv(p.uniforms.u_color, [(id & 255) / 255, ((id >> 8) & 255) / 255, ((id >> 16) & 255) / 255, 1]);
+    gl.bindVertexArray(g.vao);
+    gl.drawElements(gl.TRIANGLES, g.count, gl.UNSIGNED_INT, 0);
+  });
+  gl.bindVertexArray(null);
+  const px = new Uint8Array(4);
+  gl.readPixels(Math.round(x), h - 1 - Math.round(y), 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  gl.deleteFramebuffer(fb);
+  gl.deleteRenderbuffer(colour);
+  gl.deleteRenderbuffer(depth);
+  const id = px[0] | (px[1] << 8) | (px[2] << 16);
+  return id > 0 ? layer.visuals[id - 1] : null;
+};
 
 window.KinetreeRenderer = Renderer;
