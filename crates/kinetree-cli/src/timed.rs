@@ -20,12 +20,14 @@ pub struct TimedLine {
     kinetic_energy: Option<Value>,
     potential_energy: Option<Value>,
     energy: Option<Value>,
-    contacts: Option<Value>,
+    /// `simulate`'s contacts of the step (the viewer draws them).
+    pub contacts: Option<Value>,
 }
 
 impl TimedLine {
-    /// The fields of a `simulate` line that a motion does not use.
-    fn unread(&self) -> Vec<&'static str> {
+    /// The fields of a `simulate` line that a motion does not use (those in
+    /// `used` aside).
+    fn unread(&self, used: &[&str]) -> Vec<&'static str> {
         [
             ("v", self.v.is_some()),
             ("kinetic_energy", self.kinetic_energy.is_some()),
@@ -34,7 +36,7 @@ impl TimedLine {
             ("contacts", self.contacts.is_some()),
         ]
         .into_iter()
-        .filter_map(|(name, present)| present.then_some(name))
+        .filter_map(|(name, present)| (present && !used.contains(&name)).then_some(name))
         .collect()
     }
 }
@@ -46,6 +48,18 @@ pub fn read_timed_lines(
     path: &str,
     what: &str,
     field: &str,
+    each: impl FnMut(&TimedLine) -> Result<(), String>,
+) -> anyhow::Result<()> {
+    read_timed_lines_using(path, what, field, &[], each)
+}
+
+/// [`read_timed_lines`] for a reader that also uses the fields in `used`
+/// (not warned about as unread).
+pub fn read_timed_lines_using(
+    path: &str,
+    what: &str,
+    field: &str,
+    used: &[&str],
     mut each: impl FnMut(&TimedLine) -> Result<(), String>,
 ) -> anyhow::Result<()> {
     let reader: Box<dyn BufRead> = if path == "-" {
@@ -64,7 +78,7 @@ pub fn read_timed_lines(
         let at = |e: String| anyhow!("{path}: line {}: {e}", n + 1);
         let timed: TimedLine =
             kinetree_formats::input::from_str(&line).map_err(|e| at(e.to_string()))?;
-        let unread = timed.unread();
+        let unread = timed.unread(used);
         if !unread.is_empty() && !warned {
             warned = true;
             eprintln!(

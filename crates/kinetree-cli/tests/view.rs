@@ -837,3 +837,80 @@ fn keys_play_as_a_spline_and_export_as_files() {
     );
     assert_eq!(bad.status, 400);
 }
+
+#[test]
+fn a_simulated_motion_plays_with_its_contacts() {
+    let dir = common::scratch("view-motion");
+    let motion = dir.join("drop.jsonl");
+    let o = common::kinetree(
+        &[
+            "simulate",
+            "builtin:humanoid",
+            "--floating-base",
+            "--ground",
+            "--drop",
+            "1.0",
+            "--duration",
+            "0.4",
+            "--dt",
+            "0.002",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    std::fs::write(&motion, &o.stdout).unwrap();
+    let lines: Vec<Value> = common::stdout(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let touching = lines
+        .iter()
+        .find(|l| l["contacts"].as_array().is_some_and(|c| !c.is_empty()))
+        .unwrap();
+    let t = touching["t"].as_f64().unwrap();
+    let v = start(&[
+        "builtin:humanoid",
+        "--floating-base",
+        "--motion",
+        motion.to_str().unwrap(),
+    ]);
+    let model = v.get("/api/model").json();
+    assert_eq!(
+        model["clip"]["end"].as_f64().unwrap(),
+        lines.last().unwrap()["t"].as_f64().unwrap()
+    );
+    let at = v.get(&format!("/api/clip?t={t}")).json();
+    assert_eq!(
+        at["contacts"], touching["contacts"],
+        "the line's own contacts"
+    );
+    // The pose is the line's: the root where the file puts it.
+    let root = &touching["q"]["root_joint"];
+    for k in 0..3 {
+        let got = at["q"][k].as_f64().unwrap();
+        assert!(
+            (got - root[k].as_f64().unwrap()).abs() < 1e-12,
+            "{k}: {got}"
+        );
+    }
+    // A motion that is not one: the command says which line.
+    let bad = dir.join("bad.jsonl");
+    std::fs::write(&bad, "{\"t\": 0, \"q\": {}}\n{\"t\": \"x\"}\n").unwrap();
+    let o = common::kinetree(
+        &[
+            "view",
+            "builtin:humanoid",
+            "--motion",
+            bad.to_str().unwrap(),
+            "--port",
+            "0",
+        ],
+        None,
+    );
+    assert!(!o.status.success());
+    assert!(
+        common::stderr(&o).contains("line 2"),
+        "{}",
+        common::stderr(&o)
+    );
+}

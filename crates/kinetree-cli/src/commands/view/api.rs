@@ -284,6 +284,9 @@ fn json_route(
             if let Some(skins) = loaded.skins() {
                 out["skin"] = skins.at_time(t);
             }
+            if let Some(c) = loaded.contacts_at(t) {
+                out["contacts"] = c.clone();
+            }
             Ok(out)
         }
         ("GET", "/api/workspace") => {

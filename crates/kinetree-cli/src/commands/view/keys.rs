@@ -11,6 +11,8 @@ use kinetree_formats::bvh::{write_bvh, BvhFromModelOptions};
 
 /// The most keys one request may carry.
 pub const MAX_KEYS: usize = 1000;
+/// The most lines of a motion file the viewer plays (an hour at 1 kHz).
+pub const MAX_MOTION_LINES: usize = 3_600_000;
 /// The slowest and fastest frame rates an export may ask for.
 const FPS_RANGE: (Real, Real) = (1.0, 240.0);
 
@@ -25,11 +27,16 @@ pub struct Key {
 /// A clip through `keys` (at least one; times distinct and finite, each
 /// `q` the model's size). Joints take every key.
 pub fn clip_through(model: &Model, keys: &[Key]) -> Result<Clip, String> {
-    if keys.is_empty() {
-        return Err("\"keys\" is empty: set a key first".into());
-    }
     if keys.len() > MAX_KEYS {
         return Err(format!("at most {MAX_KEYS} keys, got {}", keys.len()));
+    }
+    clip_through_lines(model, keys)
+}
+
+/// [`clip_through`] without the cap on keys (a motion file's lines).
+pub fn clip_through_lines(model: &Model, keys: &[Key]) -> Result<Clip, String> {
+    if keys.is_empty() {
+        return Err("\"keys\" is empty: set a key first".into());
     }
     let nq = model.nq();
     let mut sorted: Vec<(f64, Vec<Real>)> = Vec::with_capacity(keys.len());

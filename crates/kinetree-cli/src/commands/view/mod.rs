@@ -153,6 +153,7 @@ pub fn view_command() -> Command {
         .arg(floating_arg())
         .arg(Arg::new("port").long("port").value_name("N").default_value("8080").value_parser(clap::value_parser!(u16)).help("the port (0: any free one; the address is printed)"))
         .arg(Arg::new("up").long("up").value_parser(["y", "z"]).help("the up axis (default y for BVH and glTF, z otherwise)"))
+        .arg(Arg::new("motion").long("motion").value_name("FILE.jsonl").help("play a motion of the model: timed JSON lines {\"t\", \"q\"}, as `simulate` writes them, with their contacts drawn"))
         .arg(Arg::new("request-timeout").long("request-timeout").value_name("SECONDS").value_parser(clap::value_parser!(f64)).help("how long a request may take to arrive, from its first byte; a slow client is cut off with 408 (default 10)"))
         .arg(Arg::new("no-token").long("no-token").action(clap::ArgAction::SetTrue).help("serve the API without the random token in the printed URL (any local program, and any page that guesses the port, can then use it)"))
 }
@@ -162,7 +163,8 @@ pub fn run_view(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .get_one::<String>("model")
         .map_or("builtin:humanoid", String::as_str);
     let up = m.get_one::<String>("up").map(String::as_str);
-    let catalog = Catalog::new(spec, m.get_flag("floating-base"), up)?;
+    let motion = m.get_one::<String>("motion").map(String::as_str);
+    let catalog = Catalog::new(spec, m.get_flag("floating-base"), up, motion)?;
     let port = *m.get_one::<u16>("port").unwrap_or(&8080);
     let listener = TcpListener::bind(("127.0.0.1", port))
         .with_context(|| format!("cannot listen on 127.0.0.1:{port}"))?;

@@ -22,6 +22,8 @@ pub struct Loaded {
     pub y_up: bool,
     /// The name the page knows it by: the launch file's name, or `builtin:NAME`.
     pub name: String,
+    /// A motion's contacts (`simulate`'s output), by line: time and contacts.
+    pub contacts: Vec<(Real, Value)>,
     /// Its shapes, visual and collision, read when a tab first asks.
     shapes: [OnceLock<Shapes>; 2],
     skins: OnceLock<Option<Skins>>,
@@ -34,6 +36,7 @@ impl Loaded {
             clip,
             y_up,
             name,
+            contacts: Vec::new(),
             shapes: [OnceLock::new(), OnceLock::new()],
             skins: OnceLock::new(),
         }
@@ -43,6 +46,12 @@ impl Loaded {
     pub fn shapes(&self, layer: Layer) -> &Shapes {
         let k = usize::from(layer == Layer::Collision);
         self.shapes[k].get_or_init(|| Shapes::new(&self.src, layer))
+    }
+
+    /// The contacts of the motion's line at or before `t`, if it has any.
+    pub fn contacts_at(&self, t: Real) -> Option<&Value> {
+        let k = self.contacts.partition_point(|(time, _)| *time <= t);
+        self.contacts.get(k.checked_sub(1)?).map(|(_, c)| c)
     }
 
     /// A glTF's skinned meshes, if it has any.
@@ -63,8 +72,15 @@ pub struct Catalog {
 }
 
 impl Catalog {
-    /// Reads the launch model (its errors end the command, with paths).
-    pub fn new(spec: &str, floating: bool, up: Option<&str>) -> anyhow::Result<Catalog> {
+    /// Reads the launch model (its errors end the command, with paths); a
+    /// `motion` (timed JSON lines of `q`, as `simulate` writes them) becomes
+    /// its clip, with the contacts of each line.
+    pub fn new(
+        spec: &str,
+        floating: bool,
+        up: Option<&str>,
+        motion: Option<&str>,
+    ) -> anyhow::Result<Catalog> {
         let name = if spec.starts_with("builtin:") {
             spec.to_string()
         } else {
@@ -74,11 +90,19 @@ impl Catalog {
         };
         let src = source::load(spec, floating)?;
         src.print_warnings();
-        let clip = clip_of(&src)?;
+        let mut clip = clip_of(&src)?;
         let y_up = src.y_up(up);
+        let mut contacts = Vec::new();
+        if let Some(path) = motion {
+            let (motion, lines) = read_motion(&src.model, path)?;
+            clip = Some(motion);
+            contacts = lines;
+        }
+        let mut launch = Loaded::new(src, clip, y_up, name.clone());
+        launch.contacts = contacts;
         Ok(Catalog {
             spec: spec.to_string(),
-            launch: Arc::new(Loaded::new(src, clip, y_up, name.clone())),
+            launch: Arc::new(launch),
             name,
             loaded: Mutex::new(HashMap::new()),
         })
@@ -229,6 +253,32 @@ impl Scene {
                 .collect::<Vec<_>>(),
         }))
     }
+}
+
+/// A motion file as a clip through its lines (played linearly between
+/// them) and each line's contacts.
+fn read_motion(model: &Model, path: &str) -> anyhow::Result<(Clip, Vec<(Real, Value)>)> {
+    let mut keys = Vec::new();
+    let mut contacts = Vec::new();
+    crate::timed::read_timed_lines_using(path, "motion", "q", &["contacts"], |line| {
+        let q = line.q.as_ref().ok_or("expected \"q\"")?;
+        let q = kinetree_formats::json::q_from_json(model, q).map_err(|e| e.to_string())?;
+        keys.push(super::keys::Key { t: line.t, q });
+        if let Some(c) = &line.contacts {
+            contacts.push((line.t, c.clone()));
+        }
+        Ok(())
+    })?;
+    if keys.len() > super::keys::MAX_MOTION_LINES {
+        anyhow::bail!(
+            "{path}: {} lines; the viewer plays at most {}",
+            keys.len(),
+            super::keys::MAX_MOTION_LINES
+        );
+    }
+    let clip = super::keys::clip_through_lines(model, &keys)
+        .map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+    Ok((clip, contacts))
 }
 
 fn finite(x: Real) -> Value {

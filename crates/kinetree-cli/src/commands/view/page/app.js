@@ -224,8 +224,34 @@ function drawBones(screen, bones, root) {
   });
 }
 
+// A motion's contacts at this time: points, and forces as arrows (the
+// largest a sixth of the view).
+function drawContacts(contacts) {
+  const largest = Math.max(1e-9, ...contacts.map((c) => Math.hypot(...(c.force || [0, 0, 0]))));
+  const reach = state.camera.distance / 6;
+  for (const c of contacts) {
+    if (!c.point) continue;
+    const [x, y] = project(c.point);
+    if (c.force) {
+      const tip = add(c.point, scale(c.force, reach / largest));
+      const [tx, ty] = project(tip);
+      ctx.strokeStyle = "#e67e00";
+      ctx.lineWidth = 2;
+      ctx.beginPath();
+      ctx.moveTo(x, y);
+      ctx.lineTo(tx, ty);
+      ctx.stroke();
+    }
+    ctx.fillStyle = "#d0261d";
+    ctx.beginPath();
+    ctx.arc(x, y, 4, 0, 2 * Math.PI);
+    ctx.fill();
+  }
+}
+
 function finishDraw() {
   if ($("show-axes").checked) drawAxes();
+  if (state.pose.contacts) drawContacts(state.pose.contacts);
   const selected = state.model.frames.indexOf($("frame").value);
   (state.pose.frame_points || []).forEach((p, i) => {
     // Over meshes only the selected frame is marked.
