@@ -147,6 +147,7 @@ function glScene() {
     jointPoses: state.pose.joint_poses,
     skin: state.pose.skin,
     grid: true,
+    shadows: $("show-shadows").checked,
     layers: { visual: $("show-meshes").checked, collision: $("show-collision").checked },
   };
 }
@@ -383,6 +384,8 @@ function eulerToQuat([roll, pitch, yaw]) {
   ];
 }
 const EULER_NAMES = ["roll x", "pitch y", "yaw z"];
+// Above this many triangles, software WebGL draws no shadows by default.
+const SOFTWARE_SHADOW_TRIANGLES = 50000;
 const DEG = 180 / Math.PI;
 
 // The value a slider shows: degrees for angles, metres for lengths.
@@ -594,6 +597,8 @@ async function load(model) {
   if (renderer) {
     renderer.layers = { visual: null, collision: null, skins: [] };
     await loadShapes("visual");
+    // Shadows draw every triangle twice: in software, only for light models.
+    $("show-shadows").checked = !(renderer.software && renderer.triangles() > SOFTWARE_SHADOW_TRIANGLES);
     const pts = pose.points.concat(renderer.corners(pose.joint_poses)).map(toZUp);
     const floor = Math.min(0, ...pts.map((p) => p[2]));
     const size = Math.max(1, ...pts.map((p) => Math.hypot(p[0], p[1]))) * 1.5;
@@ -828,6 +833,7 @@ $("frame").addEventListener("change", () => {
 $("show-axes").addEventListener("change", () => request(posture));
 $("show-bones").addEventListener("change", draw);
 $("show-meshes").addEventListener("change", draw);
+$("show-shadows").addEventListener("change", draw);
 $("show-collision").addEventListener("change", () => {
   if ($("show-collision").checked && renderer && !renderer.layers.collision) {
     request(() => loadShapes("collision").then(draw));

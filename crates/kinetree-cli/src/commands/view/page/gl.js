@@ -48,6 +48,14 @@ void main() {
   color = vec4(min(u_color.rgb * (ambient + diffuse) + spec, 1.0), u_color.a);
 }`;
 
+// Shadows: the shapes flattened onto the floor along the light, in a
+// translucent grey (planar projected shadows: no self-shadowing).
+const SHADOW_FS = `#version 300 es
+precision highp float;
+in vec3 v_world;
+out vec4 color;
+void main() { color = vec4(0.15, 0.16, 0.2, 0.22); }`;
+
 // The picking pass: each shape in a colour that numbers it.
 const PICK_FS = `#version 300 es
 precision highp float;
@@ -117,10 +125,11 @@ function softwareWebGL() {
 class Renderer {
   constructor(canvas) {
     const msaa = new URLSearchParams(location.search).get("msaa");
-    this.msaa = msaa === "1" || (msaa !== "0" && !softwareWebGL());
+    this.software = softwareWebGL();
+    this.msaa = msaa === "1" || (msaa !== "0" && !this.software);
     // Opaque, and not kept after it is shown: no blending, no copy per frame.
     // Who reads pixels (screenshots, tests) draws first, in the same task.
-    const gl = canvas.getContext("webgl2", { antialias: this.msaa, alpha: false, preserveDrawingBuffer: false });
+    const gl = canvas.getContext("webgl2", { antialias: this.msaa, alpha: false, stencil: true, preserveDrawingBuffer: false });
     if (!gl) throw new Error("this browser has no WebGL2");
     this.gl = gl;
     this.canvas = canvas;
@@ -131,6 +140,8 @@ class Renderer {
     this.skinned = compile(gl, MESH_VS, MESH_FS, `#define SKINNED\n#define MAX_JOINTS ${this.maxJoints}\n`);
     this.lines = compile(gl, LINE_VS, LINE_FS, "");
     this.picker = compile(gl, MESH_VS, PICK_FS, "");
+    this.shadow = compile(gl, MESH_VS, SHADOW_FS, "");
+    this.shadowSkinned = compile(gl, MESH_VS, SHADOW_FS, `#define SKINNED\n#define MAX_JOINTS ${this.maxJoints}\n`);
     this.layers = { visual: null, collision: null, skins: [] };
     this.grid = null;
     this.frames = 0;
@@ -156,6 +167,14 @@ class Renderer {
       hi[i % 3] = Math.max(hi[i % 3], positions[i]);
     }
     return { vao, count: 3 * nt, lo, hi };
+  }
+
+  // How many triangles the visual layer draws.
+  triangles() {
+    const layer = this.layers.visual;
+    if (!layer) return 0;
+    const rigid = layer.visuals.reduce((n, v) => n + (layer.geometries[v.geometry]?.count || 0) / 3, 0);
+    return rigid + this.layers.skins.reduce((n, p) => n + p.count / 3, 0);
   }
 
   // The corners of every shape's box at the joint poses, in model space.
@@ -216,6 +235,7 @@ class Renderer {
   // The floor grid at height `floor` along the model's up axis, and the world axes.
   setGrid(up, floor, size) {
     const gl = this.gl;
+    this.floor = { up, height: floor };
     const step = Math.pow(10, Math.floor(Math.log10(Math.max(size, 1e-3) / 3)));
     const n = Math.ceil(size / step);
     const data = [];
@@ -276,6 +296,7 @@ class Renderer {
       gl.uniform3fv(p.uniforms.u_half, scene.half);
       gl.uniform3fv(p.uniforms.u_toward, scene.toward);
     };
+    if (scene.shadows && this.floor) this.drawShadows(scene, viewproj);
     // Closed meshes face outward: their back faces are hidden anyway (as
     // three.js draws by default), and skipping them halves the raster work.
     gl.enable(gl.CULL_FACE);
@@ -356,6 +377,70 @@ Renderer.prototype.pick = function (scene, x, y) {
   gl.deleteRenderbuffer(depth);
   const id = px[0] | (px[1] << 8) | (px[2] << 16);
   return id > 0 ? layer.visuals[id - 1] : null;
+};
+
+// The projection onto the floor plane (normal n, height h) along the light
+// direction l, as a row-major matrix: p ↦ p − l (n·p − h) / (n·l).
+function flatten(n, h, l) {
+  const d = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
+  const m = [];
+  for (let r = 0; r < 3; r++) {
+    const row = [0, 1, 2].map((c) => (r === c ? 1 : 0) - (l[r] * n[c]) / d);
+    row.push((l[r] * h) / d);
+    m.push(...row);
+  }
+  m.push(0, 0, 0, 1);
+  return m;
+}
+
+Renderer.prototype.drawShadows = function (scene, viewproj) {
+  const gl = this.gl;
+  const n = this.floor.up === "y" ? [0, 1, 0] : [0, 0, 1];
+  // The light from straight above, leaning with the key light.
+  const l = scene.key.map((x, k) => x * 0.5 + n[k]);
+  // A hair above the floor, so that the grid does not show through.
+  const h = this.floor.height + 1e-3;
+  const flat = mul4(viewproj, flatten(n, h, l));
+  gl.enable(gl.BLEND);
+  gl.blendFunc(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA);
+  // Each pixel darkened once, however many shapes overlap there.
+  gl.enable(gl.STENCIL_TEST);
+  gl.clearStencil(0);
+  gl.clear(gl.STENCIL_BUFFER_BIT);
+  gl.stencilFunc(gl.EQUAL, 0, 0xff);
+  gl.stencilOp(gl.KEEP, gl.KEEP, gl.INCR);
+  gl.depthMask(false);
+  gl.disable(gl.CULL_FACE);
+  const layer = this.layers.visual;
+  if (layer && scene.layers.visual && scene.jointPoses) {
+    const p = this.shadow;
+    gl.useProgram(p.program);
+    gl.uniformMatrix4fv(p.uniforms.u_viewproj, true, flat);
+    for (const v of layer.visuals) {
+      const g = layer.geometries[v.geometry];
+      const pose = scene.jointPoses[v.joint];
+      if (!g || !pose) continue;
+      gl.uniformMatrix4fv(p.uniforms.u_model, true, mul4(pose, v.placement));
+      gl.bindVertexArray(g.vao);
+      gl.drawElements(gl.TRIANGLES, g.count, gl.UNSIGNED_INT, 0);
+    }
+  }
+  if (scene.layers.visual && scene.skin && this.layers.skins.length) {
+    const p = this.shadowSkinned;
+    gl.useProgram(p.program);
+    gl.uniformMatrix4fv(p.uniforms.u_viewproj, true, flat);
+    this.layers.skins.forEach((prim, k) => {
+      const joints = scene.skin[k];
+      if (!joints || joints.length / 16 > this.maxJoints) return;
+      gl.uniformMatrix4fv(p.uniforms.u_joints, true, new Float32Array(joints));
+      gl.bindVertexArray(prim.vao);
+      gl.drawElements(gl.TRIANGLES, prim.count, gl.UNSIGNED_INT, 0);
+    });
+  }
+  gl.bindVertexArray(null);
+  gl.depthMask(true);
+  gl.disable(gl.STENCIL_TEST);
+  gl.disable(gl.BLEND);
 };
 
 window.KinetreeRenderer = Renderer;
