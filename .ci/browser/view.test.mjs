@@ -4,7 +4,8 @@
 // corpus is given (its CMU walk, panda with its COLLADA meshes, the Fox).
 import { chromium } from "playwright-core";
 import { spawn, execFileSync } from "node:child_process";
-import { mkdirSync, writeFileSync } from "node:fs";
+import { mkdirSync, readFileSync, writeFileSync } from "node:fs";
+import { inflateSync } from "node:zlib";
 
 const [bin, outDir = "target/browser", corpus] = process.argv.slice(2);
 const bvh = corpus && `${corpus}/bvh/01_01.bvh`;
@@ -15,9 +16,14 @@ const check = (ok, what) => {
   if (!ok) failures++;
 };
 
+// Every server started, stopped however this script ends (a failed check
+// that throws must not leave one holding the terminal open).
+const servers = [];
+process.on("exit", () => servers.forEach((c) => c.kill()));
 function serve(args) {
   return new Promise((resolve, reject) => {
     const child = spawn(bin, ["view", ...args, "--port", "0"], { stdio: ["ignore", "pipe", "inherit"] });
+    servers.push(child);
     let text = "";
     child.stdout.on("data", (d) => {
       text += d;
@@ -83,6 +89,23 @@ const glStats = (page) =>
     }
     return { drawn, colours: colours.size, pixels: Array.from(d) };
   });
+
+// RGB pixels of a PNG that kinetree wrote (8-bit RGB, filter 0 rows).
+function readPng(path) {
+  const b = readFileSync(path);
+  const width = b.readUInt32BE(16);
+  const height = b.readUInt32BE(20);
+  const chunks = [];
+  for (let at = 8; at < b.length; ) {
+    const n = b.readUInt32BE(at);
+    if (b.toString("latin1", at + 4, at + 8) === "IDAT") chunks.push(b.subarray(at + 8, at + 8 + n));
+    at += 12 + n;
+  }
+  const raw = inflateSync(Buffer.concat(chunks));
+  const rgb = Buffer.alloc(width * height * 3);
+  for (let y = 0; y < height; y++) raw.copy(rgb, y * width * 3, y * (width * 3 + 1) + 1, (y + 1) * (width * 3 + 1));
+  return { width, height, rgb };
+}
 
 const settle = (page) => page.waitForFunction(() => !window.kinetree.state.busy && !window.kinetree.state.pending);
 
@@ -250,6 +273,40 @@ if (corpus) {
   });
   check(["panda_link3", "panda_link4", "panda_link5"].includes(picked) && handle < 1,
     `a click on panda_link4's housing selects ${picked}, the handle on its origin (${handle.toFixed(2)} px)`);
+  // `kinetree render` with the viewer's camera draws the same picture: the
+  // masks of the two (shapes against the background) overlap.
+  await page.uncheck("#show-grid");
+  await page.uncheck("#show-shadows");
+  const cam = await page.evaluate(() => {
+    const { camera } = window.kinetree.state;
+    const c = document.getElementById("gl");
+    return { view: [camera.azimuth, camera.elevation, camera.distance, ...camera.center], w: c.width, h: c.height };
+  });
+  const q = await page.evaluate(() => {
+    const { state } = window.kinetree;
+    return Object.fromEntries(state.model.joints.filter((j) => j.nq === 1).map((j) => [j.name, state.q[j.idx_q]]));
+  });
+  const shot = await glStats(page);
+  execFileSync(bin, ["render", `${corpus}/urdf/panda.urdf`, "--q", JSON.stringify(q), `--view-camera=${cam.view.join(",")}`,
+    "--size", `${cam.w}x${cam.h}`, "--no-grid", "-o", `${outDir}/panda-render.png`], { stdio: ["ignore", "ignore", "ignore"] });
+  const png = readPng(`${outDir}/panda-render.png`);
+  let both = 0;
+  let either = 0;
+  for (let y = 0; y < cam.h; y++) {
+    for (let x = 0; x < cam.w; x++) {
+      // GL rows run bottom-up.
+      const g = ((cam.h - 1 - y) * cam.w + x) * 4;
+      const inViewer = Math.abs(shot.pixels[g] - 245) + Math.abs(shot.pixels[g + 1] - 247) + Math.abs(shot.pixels[g + 2] - 250) > 6;
+      const r = (y * cam.w + x) * 3;
+      const inRender = Math.abs(png.rgb[r] - 245) + Math.abs(png.rgb[r + 1] - 247) + Math.abs(png.rgb[r + 2] - 250) > 6;
+      if (inViewer && inRender) both++;
+      if (inViewer || inRender) either++;
+    }
+  }
+  const overlap = both / Math.max(either, 1);
+  console.log(`measure: panda render/viewer mask overlap ${(100 * overlap).toFixed(1)}% of ${either} pixels`);
+  check(overlap >= 0.9, `render and the viewer draw the same panda (${(100 * overlap).toFixed(1)}% of the masks overlap)`);
+  await page.check("#show-grid");
   const fps = await page.evaluate(() => window.kinetree.fps(2000));
   console.log(`measure: panda meshes ${fps.toFixed(1)} frames per second`);
   check(fps > 5, `panda draws at ${fps.toFixed(1)} frames per second`);

@@ -124,6 +124,14 @@ pub fn render_command() -> Command {
                 .help("name the joints"),
         )
         .arg(
+            Arg::new("view-camera")
+                .long("view-camera")
+                .value_name("AZ,EL,DIST,CX,CY,CZ")
+                .allow_negative_numbers(true)
+                .conflicts_with("camera")
+                .help("the perspective camera of `kinetree view` (its state.camera: azimuth and elevation in radians, distance, and the centre in its z-up space), for the picture the viewer shows"),
+        )
+        .arg(
             Arg::new("style")
                 .long("style")
                 .value_parser(["auto", "lines", "meshes"])
@@ -164,6 +172,14 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             .map_or("800x600", String::as_str),
     )?;
     let view = View::parse(m.get_one::<String>("camera").map_or("iso", String::as_str))?;
+    let view_camera: Option<[Real; 6]> = numbers(m, "view-camera")?
+        .map(|v| {
+            <[Real; 6]>::try_from(v.as_slice())
+                .ok()
+                .filter(|c| c[2] > 0.0)
+                .ok_or_else(|| anyhow!("--view-camera: expected AZ,EL,DIST,CX,CY,CZ with DIST > 0"))
+        })
+        .transpose()?;
     let style = Style {
         axes: m.get_flag("axes"),
         labels: m.get_flag("labels"),
@@ -239,7 +255,10 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         let mut rgb = vec![0u8; (w * n * h * 3) as usize];
         for (k, (t, triangles)) in panels.iter().enumerate() {
             // Every panel frames the shapes of all of them, so they compare.
-            let cam = Camera::framing(view, up, &all, (w, h), (0.0, 0.0));
+            let cam = match view_camera {
+                Some(v) => Camera::viewer(v, up, (w, h)),
+                None => Camera::framing(view, up, &all, (w, h), (0.0, 0.0)),
+            };
             let raster = lit::render(&cam, triangles, style.grid);
             let mut canvas = Canvas {
                 width: w,
@@ -281,7 +300,13 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     for (k, (s, (t, _))) in skeletons.iter().zip(&configurations).enumerate() {
         let origin = ((k as u32 * w) as Real, 0.0);
         // Every panel frames the points of all frames, so they compare.
-        let cam = Camera::framing(view, up, &all, (w, h), origin);
+        let cam = match view_camera {
+            Some(v) => Camera {
+                origin,
+                ..Camera::viewer(v, up, (w, h))
+            },
+            None => Camera::framing(view, up, &all, (w, h), origin),
+        };
         draw(&mut d, &cam, s, style, size);
         if let Some(t) = t {
             d.text((origin.0 + 8.0, 8.0), &format!("t = {t:.3} s"), 14.0, BLACK);

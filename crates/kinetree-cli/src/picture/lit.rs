@@ -89,7 +89,7 @@ pub fn render(cam: &Camera, triangles: &[Triangle], grid: bool) -> Raster {
         [
             (x - cam.origin.0) as f32,
             (y - cam.origin.1) as f32,
-            p.dot(toward) as f32,
+            cam.nearness(p) as f32,
         ]
     };
     if grid && !triangles.is_empty() {

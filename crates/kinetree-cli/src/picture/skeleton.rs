@@ -105,7 +105,8 @@ impl View {
     }
 }
 
-/// An orthographic camera: world → pixels.
+/// A camera: world → pixels, orthographic, or in perspective as `kinetree
+/// view` shows the model.
 #[derive(Clone, Copy, Debug)]
 pub struct Camera {
     pub right: Vec3,
@@ -116,7 +117,13 @@ pub struct Camera {
     pub center: (Real, Real),
     pub size: (u32, u32),
     pub origin: (Real, Real),
+    /// Where a perspective camera looks and from how far; `None`: orthographic.
+    pub perspective: Option<(Vec3, Real)>,
 }
+
+/// The viewer's share of the smaller side of its canvas that one unit of
+/// depth spans: its focal length in pixels is this × that side.
+const VIEWER_FOCAL: Real = 0.9;
 
 /// A z-up direction in a model whose up is `y_up`'s.
 fn from_z_up(v: Vec3, y_up: bool) -> Vec3 {
@@ -167,10 +174,52 @@ impl Camera {
             center: (0.5 * (lo.0 + hi.0), 0.5 * (lo.1 + hi.1)),
             size,
             origin,
+            perspective: None,
+        }
+    }
+
+    /// The camera of `kinetree view` (`window.kinetree.state.camera`):
+    /// azimuth and elevation (rad), distance, and the centre it orbits in
+    /// its z-up space, for a canvas of `size` pixels.
+    pub fn viewer(view: [Real; 6], y_up: bool, size: (u32, u32)) -> Camera {
+        let [a, e, distance, cx, cy, cz] = view;
+        let right = Vec3::new(a.cos(), a.sin(), 0.0);
+        let forward = Vec3::new(-a.sin() * e.cos(), a.cos() * e.cos(), -e.sin());
+        let up = right.cross(forward);
+        let center = from_z_up(Vec3::new(cx, cy, cz), y_up);
+        Camera {
+            right: from_z_up(right, y_up),
+            up: from_z_up(up, y_up),
+            world_up: if y_up { Vec3::Y } else { Vec3::Z },
+            scale: VIEWER_FOCAL * size.0.min(size.1) as Real / distance.max(1e-9),
+            center: (0.0, 0.0),
+            size,
+            origin: (0.0, 0.0),
+            perspective: Some((center, distance)),
+        }
+    }
+
+    /// How far in front of the camera `p` is (larger is nearer for an
+    /// orthographic camera, whose depth is along the view).
+    pub fn nearness(&self, p: Vec3) -> Real {
+        let toward = self.right.cross(self.up);
+        match self.perspective {
+            Some((center, distance)) => -(distance - (p - center).dot(toward)),
+            None => p.dot(toward),
         }
     }
 
     pub fn project(&self, p: Vec3) -> (Real, Real) {
+        if let Some((center, distance)) = self.perspective {
+            let d = p - center;
+            let toward = self.right.cross(self.up);
+            let depth = (distance - d.dot(toward)).max(1e-6);
+            let f = VIEWER_FOCAL * self.size.0.min(self.size.1) as Real / depth;
+            return (
+                self.origin.0 + 0.5 * self.size.0 as Real + d.dot(self.right) * f,
+                self.origin.1 + 0.5 * self.size.1 as Real - d.dot(self.up) * f,
+            );
+        }
         let (x, y) = (p.dot(self.right), p.dot(self.up));
         (
             self.origin.0 + 0.5 * self.size.0 as Real + (x - self.center.0) * self.scale,

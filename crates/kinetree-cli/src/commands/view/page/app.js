@@ -146,7 +146,7 @@ function glScene() {
     half: normalize(add(key, toward)),
     jointPoses: state.pose.joint_poses,
     skin: state.pose.skin,
-    grid: true,
+    grid: $("show-grid").checked,
     shadows: $("show-shadows").checked,
     layers: { visual: $("show-meshes").checked, collision: $("show-collision").checked },
   };
@@ -834,6 +834,7 @@ $("show-axes").addEventListener("change", () => request(posture));
 $("show-bones").addEventListener("change", draw);
 $("show-meshes").addEventListener("change", draw);
 $("show-shadows").addEventListener("change", draw);
+$("show-grid").addEventListener("change", draw);
 $("show-collision").addEventListener("change", () => {
   if ($("show-collision").checked && renderer && !renderer.layers.collision) {
     request(() => loadShapes("collision").then(draw));
