@@ -45,6 +45,24 @@ fn rigid(local: &Local) -> (Vec3, Quat, [f64; 3]) {
 }
 
 impl Gltf {
+    /// The link each node becomes in [`Gltf::skeleton`]'s model: the node's
+    /// name, or `node<i>`; a repeat, or `world`, gets `#<i>`.
+    pub fn link_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = Vec::with_capacity(self.nodes.len());
+        for (i, node) in self.nodes.iter().enumerate() {
+            let base = node.name.clone().unwrap_or_else(|| format!("node{i}"));
+            let name = if base == "world" || names.contains(&base) {
+                format!("{base}#{i}")
+            } else {
+                base
+            };
+            names.push(name);
+        }
+        names
+    }
+}
+
+impl Gltf {
     /// The kinetree model of the node hierarchy (see the module notes).
     pub fn skeleton(&self, warnings: &mut Vec<Warning>) -> Result<GltfSkeleton, ParseError> {
         let n = self.nodes.len();
@@ -65,17 +83,7 @@ impl Gltf {
             }
         }
         warnings.dedup();
-        // Unique link names: the node's name, or node<i>.
-        let mut names: Vec<String> = Vec::with_capacity(n);
-        for (i, node) in self.nodes.iter().enumerate() {
-            let base = node.name.clone().unwrap_or_else(|| format!("node{i}"));
-            let name = if base == "world" || names.contains(&base) {
-                format!("{base}#{i}")
-            } else {
-                base
-            };
-            names.push(name);
-        }
+        let names = self.link_names();
         let mut b = ModelBuilder::new("gltf").link("world");
         for &i in &self.order {
             let (t, r, scale) = rigid(&self.nodes[i].local);

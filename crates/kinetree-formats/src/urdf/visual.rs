@@ -220,7 +220,10 @@ impl Reader<'_, '_> {
             return Ok(());
         };
         let geometry = match self.read_geometry(g, link, "visual")? {
-            Some(GeometrySpec::Shape(s)) => VisualGeometry::Shape(visual_shape(s)),
+            Some(GeometrySpec::Shape(s)) => match VisualShape::of_collision(&s) {
+                Some(shape) => VisualGeometry::Shape(shape),
+                None => return Ok(()),
+            },
             Some(GeometrySpec::Mesh { filename, scale }) => {
                 VisualGeometry::Mesh { filename, scale }
             }
@@ -253,31 +256,5 @@ impl Reader<'_, '_> {
                 }),
             }
         }
-    }
-}
-
-fn visual_shape(s: kinetree::collision::Shape) -> VisualShape {
-    use kinetree::collision::Shape;
-    match s {
-        Shape::Sphere { radius } => VisualShape::Sphere { radius },
-        Shape::Capsule {
-            radius,
-            half_length,
-        } => VisualShape::Capsule {
-            radius,
-            half_length,
-        },
-        Shape::Box { half_extents } => VisualShape::Box { half_extents },
-        Shape::Cylinder {
-            radius,
-            half_length,
-        } => VisualShape::Cylinder {
-            radius,
-            half_length,
-        },
-        Shape::Hull(h) => VisualShape::Mesh(Arc::new(kinetree::mesh::TriangleMesh {
-            triangles: kinetree::mesh::hull_triangles(&h.vertices).unwrap_or_default(),
-            vertices: h.vertices.clone(),
-        })),
     }
 }

@@ -83,45 +83,49 @@ pub struct Visuals {
     pub collision: Vec<Visual>,
 }
 
+impl VisualShape {
+    /// A collision shape drawn as it collides (a hull as its faces); `None`
+    /// for a hull without faces.
+    pub fn of_collision(shape: &Shape) -> Option<VisualShape> {
+        Some(match shape {
+            Shape::Sphere { radius } => VisualShape::Sphere { radius: *radius },
+            Shape::Capsule {
+                radius,
+                half_length,
+            } => VisualShape::Capsule {
+                radius: *radius,
+                half_length: *half_length,
+            },
+            Shape::Box { half_extents } => VisualShape::Box {
+                half_extents: *half_extents,
+            },
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => VisualShape::Cylinder {
+                radius: *radius,
+                half_length: *half_length,
+            },
+            Shape::Hull(h) => VisualShape::Mesh(Arc::new(TriangleMesh {
+                triangles: hull_triangles(&h.vertices)?,
+                vertices: h.vertices.clone(),
+            })),
+        })
+    }
+}
+
 /// The collision shapes of `geometry` as visuals, in `color`.
 pub fn collision_visuals(geometry: &Geometry, color: Rgba) -> Vec<Visual> {
     geometry
         .colliders
         .iter()
         .filter_map(|c| {
-            let shape = match &c.shape {
-                Shape::Sphere { radius } => VisualShape::Sphere { radius: *radius },
-                Shape::Capsule {
-                    radius,
-                    half_length,
-                } => VisualShape::Capsule {
-                    radius: *radius,
-                    half_length: *half_length,
-                },
-                Shape::Box { half_extents } => VisualShape::Box {
-                    half_extents: *half_extents,
-                },
-                Shape::Cylinder {
-                    radius,
-                    half_length,
-                } => VisualShape::Cylinder {
-                    radius: *radius,
-                    half_length: *half_length,
-                },
-                Shape::Hull(h) => {
-                    let triangles = hull_triangles(&h.vertices)?;
-                    VisualShape::Mesh(Arc::new(TriangleMesh {
-                        vertices: h.vertices.clone(),
-                        triangles,
-                    }))
-                }
-            };
             Some(Visual {
                 name: c.name.clone(),
                 joint: c.joint,
                 link: c.link,
                 placement: c.placement,
-                shape,
+                shape: VisualShape::of_collision(&c.shape)?,
                 color,
             })
         })

@@ -131,19 +131,11 @@ impl Skins {
         }
         let g = &gltf.gltf;
         let rest = g.world(&g.locals_at(None, 0.0));
-        // The skeleton's link names: the node's, or node<i>; repeats and
-        // `world` get `#<i>` (as `Gltf::skeleton` names them).
-        let mut names: Vec<String> = Vec::with_capacity(g.nodes.len());
-        for (i, node) in g.nodes.iter().enumerate() {
-            let base = node.name.clone().unwrap_or_else(|| format!("node{i}"));
-            let name = if base == "world" || names.contains(&base) {
-                format!("{base}#{i}")
-            } else {
-                base
-            };
-            names.push(name);
-        }
-        let frame_of_node = names.iter().map(|n| src.model.frame_id(n)).collect();
+        let frame_of_node = g
+            .link_names()
+            .iter()
+            .map(|n| src.model.frame_id(n))
+            .collect();
         let rest_scale = rest
             .iter()
             .map(|m| {
