@@ -709,12 +709,34 @@ fn a_skinned_gltf_sends_its_mesh_and_the_matrices_of_kinetree_skin() {
     .unwrap();
     let a = read_answer(&mut s);
     let b = &a.bytes;
-    assert_eq!(b.len() as u64, 8 + 12 * nv + 16 * nv + 16 * nv + 12 * nt);
+    // The Fox has texture coordinates: 2 floats a vertex after the weights.
+    assert_eq!(skins[0]["textured"], true);
+    assert_eq!(
+        b.len() as u64,
+        12 + 12 * nv + 16 * nv + 16 * nv + 8 * nv + 12 * nt
+    );
     let float = |i: usize| f64::from(f32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]));
     let nv = nv as usize;
-    let position = [float(8), float(12), float(16)];
-    let joint = |k: usize| float(8 + 12 * nv + 4 * k) as usize;
-    let weight = |k: usize| float(8 + 28 * nv + 4 * k);
+    let position = [float(12), float(16), float(20)];
+    let joint = |k: usize| float(12 + 12 * nv + 4 * k) as usize;
+    let weight = |k: usize| float(12 + 28 * nv + 4 * k);
+    // Its texture is the PNG the file names.
+    let mut s = TcpStream::connect(("127.0.0.1", v.port)).unwrap();
+    s.write_all(
+        format!(
+            "GET /api/texture?id=0 HTTP/1.1\r\nHost: {}\r\n{}\r\n",
+            v.host(),
+            v.auth()
+        )
+        .as_bytes(),
+    )
+    .unwrap();
+    let png = read_answer(&mut s);
+    assert_eq!(&png.bytes[..4], b"\x89PNG");
+    assert_eq!(
+        png.bytes,
+        std::fs::read(corpus.join("gltf/Texture.png")).unwrap()
+    );
     // The clip's joint matrices skin vertex 0 where `kinetree skin` puts it.
     let clip = v.get("/api/clip?t=1").json();
     let matrices: Vec<f64> = clip["skin"][0]

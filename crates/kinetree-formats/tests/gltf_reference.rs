@@ -169,6 +169,9 @@ fn twisted_cylinder() -> (kinetree_formats::gltf::SkinnedPrimitive, Vec<Mat4>) {
         joints,
         weights,
         triangles: Vec::new(),
+        uvs: Vec::new(),
+        base_color: [1.0; 4],
+        texture: None,
     };
     let identity = kinetree_formats::gltf::IDENTITY4;
     let mut turn = identity;

@@ -366,7 +366,15 @@ pub fn posed_shapes(
                         &mut out,
                     )
                     .map_err(|e| anyhow!("{}: {e}", src.label))?;
-                lit::world_triangles(&out, &prim.triangles, SKIN_COLOR, &mut triangles);
+                // Textures are not sampled here: a textured or white
+                // material is drawn in a skin tone, others in their colour.
+                let white = prim.base_color.iter().all(|c| *c == 1.0);
+                let color = if prim.texture.is_some() || white {
+                    SKIN_COLOR
+                } else {
+                    prim.base_color.map(|c| c as f32)
+                };
+                lit::world_triangles(&out, &prim.triangles, color, &mut triangles);
             }
             panels.push((*t, triangles));
         }
@@ -387,7 +395,7 @@ pub fn posed_shapes(
     Ok(panels)
 }
 
-/// The colour of a skinned mesh (its textures are not read).
+/// The colour of a skinned mesh whose texture is not sampled.
 const SKIN_COLOR: kinetree::visual::Rgba = [0.85, 0.62, 0.42, 1.0];
 
 const SERIES: [[u8; 3]; 8] = [

@@ -10,7 +10,7 @@ fn err(msg: impl Into<String>) -> ParseError {
 }
 
 /// Standard base64 (the data URIs of `.gltf` files).
-fn base64(text: &str) -> Result<Vec<u8>, ParseError> {
+pub(super) fn base64(text: &str) -> Result<Vec<u8>, ParseError> {
     let mut out = Vec::with_capacity(text.len() * 3 / 4);
     let (mut acc, mut bits) = (0u32, 0u32);
     for c in text.bytes() {
@@ -50,6 +50,15 @@ pub struct Accessor {
 }
 
 impl Buffers {
+    /// The bytes of buffer view `v` (an image's), if it lies in a buffer.
+    pub fn view_bytes(&self, root: &Value, v: usize) -> Option<&[u8]> {
+        let bv = root["bufferViews"].get(v)?;
+        let data = self.data.get(bv["buffer"].as_u64()? as usize)?;
+        let offset = bv["byteOffset"].as_u64().unwrap_or(0) as usize;
+        let length = bv["byteLength"].as_u64()? as usize;
+        data.get(offset..offset.checked_add(length)?)
+    }
+
     pub fn load(root: &Value, bin: Option<&[u8]>, read: UriReader) -> Result<Buffers, ParseError> {
         let mut data = Vec::new();
         for (i, b) in root["buffers"].as_array().into_iter().flatten().enumerate() {

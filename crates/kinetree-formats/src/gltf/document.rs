@@ -3,7 +3,7 @@
 
 use serde_json::Value;
 
-use super::accessor::Buffers;
+use super::accessor::{self, Buffers};
 use super::container::split_glb;
 use super::scene::from_column_major;
 use super::{extensions, mesh};
@@ -290,6 +290,7 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
     }
     // Every primitive of every skinned mesh (the first is `skinned`).
     let mut all_skinned = Vec::new();
+    let mut images: Images = std::collections::HashMap::new();
     let meshes = list("meshes");
     for (ni, n) in nodes.iter().enumerate() {
         let (Some(m), Some(s)) = (n.mesh, n.skin) else {
@@ -358,6 +359,30 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
             };
             let triangles =
                 mesh::triangles(&root, &buffers, prim, pos.count, &what, &mut warnings)?;
+            let uvs = if attr["TEXCOORD_0"].is_null() {
+                Vec::new()
+            } else {
+                let t = buffers.read(
+                    &root,
+                    &attr["TEXCOORD_0"],
+                    &format!("{what}.TEXCOORD_0"),
+                    true,
+                    &mut warnings,
+                )?;
+                if t.components != 2 || t.count != pos.count {
+                    return Err(err(format!("{what}: TEXCOORD_0 does not match POSITION")));
+                }
+                t.values.chunks(2).map(|v| [v[0], v[1]]).collect()
+            };
+            let (base_color, texture) = material(
+                &root,
+                &buffers,
+                read,
+                prim,
+                &what,
+                &mut images,
+                &mut warnings,
+            );
             let nj = skins[s].joints.len();
             let mut joints = Vec::with_capacity(pos.count);
             let mut weights = Vec::with_capacity(pos.count);
@@ -399,6 +424,9 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
                 weights,
                 normals,
                 triangles,
+                uvs,
+                base_color,
+                texture,
             });
         }
     }
@@ -418,4 +446,71 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
         },
         warnings,
     })
+}
+
+/// Images read so far, by index (an image that could not be read: `None`).
+type Images = std::collections::HashMap<usize, Option<std::sync::Arc<(Vec<u8>, String)>>>;
+
+/// A primitive's base colour factor and base colour texture (its image
+/// read once, from a URI, a data URI or a buffer view); a texture that
+/// cannot be read is a warning, and the colour stays.
+fn material(
+    root: &Value,
+    buffers: &Buffers,
+    read: UriReader,
+    prim: &Value,
+    what: &str,
+    images: &mut Images,
+    warnings: &mut Vec<Warning>,
+) -> ([f64; 4], Option<std::sync::Arc<(Vec<u8>, String)>>) {
+    let Some(m) = prim["material"].as_u64() else {
+        return ([1.0; 4], None);
+    };
+    let pbr = &root["materials"][m as usize]["pbrMetallicRoughness"];
+    let mut color = [1.0; 4];
+    if let Some(f) = pbr["baseColorFactor"].as_array() {
+        for (k, c) in f.iter().take(4).enumerate() {
+            color[k] = c
+                .as_f64()
+                .filter(|x| x.is_finite())
+                .unwrap_or(1.0)
+                .clamp(0.0, 1.0);
+        }
+    }
+    let Some(t) = pbr["baseColorTexture"]["index"].as_u64() else {
+        return (color, None);
+    };
+    let Some(source) = root["textures"][t as usize]["source"].as_u64() else {
+        return (color, None);
+    };
+    let source = source as usize;
+    let image = images
+        .entry(source)
+        .or_insert_with(|| {
+            let img = &root["images"][source];
+            let mime = img["mimeType"].as_str().unwrap_or("");
+            let bytes = match (img["uri"].as_str(), img["bufferView"].as_u64()) {
+                (Some(uri), _) if uri.starts_with("data:") => uri
+                    .split_once(";base64,")
+                    .and_then(|(_, b)| accessor::base64(b).ok()),
+                (Some(uri), _) => read(uri)
+                    .map_err(|e| {
+                        warnings.push(Warning {
+                            position: None,
+                            message: format!("images[{source}]: `{uri}` not read ({e}); {what} is drawn without its texture"),
+                        })
+                    })
+                    .ok(),
+                (None, Some(v)) => buffers.view_bytes(root, v as usize).map(<[u8]>::to_vec),
+                _ => None,
+            }?;
+            let mime = if mime.is_empty() {
+                if bytes.starts_with(b"\x89PNG") { "image/png" } else { "image/jpeg" }
+            } else {
+                mime
+            };
+            Some(std::sync::Arc::new((bytes, mime.to_string())))
+        })
+        .clone();
+    (color, image)
 }

@@ -146,6 +146,13 @@ pub struct SkinnedPrimitive {
     /// Faces as vertex indices, from `indices` (or the vertices in order)
     /// and the primitive's mode; empty for points and lines.
     pub triangles: Vec<[usize; 3]>,
+    /// TEXCOORD_0, when the primitive has them (else empty).
+    pub uvs: Vec<[f64; 2]>,
+    /// Its material's base colour factor (linear RGBA; white without a material).
+    pub base_color: [f64; 4],
+    /// Its material's base colour texture: the image file's bytes and MIME
+    /// type, shared by the primitives that use it.
+    pub texture: Option<std::sync::Arc<(Vec<u8>, String)>>,
 }
 
 impl SkinnedPrimitive {

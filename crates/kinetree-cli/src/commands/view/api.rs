@@ -18,7 +18,8 @@ use super::scene::{Catalog, Scene};
 use crate::source::Layer;
 
 /// The API's paths, for telling a wrong method (405) from a wrong path (404).
-const PATHS: [&str; 11] = [
+const PATHS: [&str; 12] = [
+    "/api/texture",
     "/api/spline",
     "/api/export",
     "/api/shapes",
@@ -198,6 +199,18 @@ pub fn route(
                 .primitive_bytes(id)
                 .map(Body::Binary)
                 .ok_or_else(|| (404, "no such primitive".into()))
+        }
+        ("GET", "/api/texture") => {
+            let skins = scene
+                .loaded
+                .skins()
+                .ok_or_else(|| (404, "this model has no skinned mesh".to_string()))?;
+            let n = skins.describe().as_array().map_or(0, Vec::len);
+            let id = index("skinned primitive", n)?;
+            skins
+                .texture(id)
+                .map(|b| Body::Binary(b.to_vec()))
+                .ok_or_else(|| (404, format!("skinned primitive {id} has no texture")))
         }
         ("POST", "/api/export") => {
             let request: ExportRequest = body(request_body)?;

@@ -163,6 +163,8 @@ impl Skins {
                 json!({
                     "vertices": p.positions.len(), "triangles": p.triangles.len(),
                     "joints": self.gltf.gltf.skins[p.skin].joints.len(),
+                    "base_color": p.base_color,
+                    "textured": p.texture.is_some() && !p.uvs.is_empty(),
                 })
             })
             .collect();
@@ -170,13 +172,15 @@ impl Skins {
     }
 
     /// Primitive `id` as little-endian bytes: vertex and triangle counts
-    /// (u32), positions (f32 × 3), joint indices (f32 × 4), weights
-    /// (f32 × 4), vertex indices (u32 × 3).
+    /// and whether texture coordinates follow (u32 each), positions (f32 ×
+    /// 3), joint indices (f32 × 4), weights (f32 × 4), texture coordinates
+    /// (f32 × 2, where it has them), vertex indices (u32 × 3).
     pub fn primitive_bytes(&self, id: usize) -> Option<Vec<u8>> {
         let p = self.gltf.gltf.all_skinned.get(id)?;
         let mut out = Vec::new();
         out.extend_from_slice(&(p.positions.len() as u32).to_le_bytes());
         out.extend_from_slice(&(p.triangles.len() as u32).to_le_bytes());
+        out.extend_from_slice(&u32::from(!p.uvs.is_empty()).to_le_bytes());
         let mut floats = |xs: &mut dyn Iterator<Item = f64>| {
             for x in xs {
                 out.extend_from_slice(&(x as f32).to_le_bytes());
@@ -185,12 +189,19 @@ impl Skins {
         floats(&mut p.positions.iter().flatten().copied());
         floats(&mut p.joints.iter().flatten().map(|&j| j as f64));
         floats(&mut p.weights.iter().flatten().copied());
+        floats(&mut p.uvs.iter().flatten().copied());
         for t in &p.triangles {
             for &i in t {
                 out.extend_from_slice(&(i as u32).to_le_bytes());
             }
         }
         Some(out)
+    }
+
+    /// The image of primitive `id`'s base colour texture, if it has one.
+    pub fn texture(&self, id: usize) -> Option<&[u8]> {
+        let p = self.gltf.gltf.all_skinned.get(id)?;
+        p.texture.as_ref().map(|t| t.0.as_slice())
     }
 
     /// The joint matrices of every skinned primitive (16 numbers each, row

@@ -81,7 +81,14 @@ async function loadShapes(layer) {
   renderer.layers[layer] = { visuals: shapes.visuals, geometries };
   if (layer === "visual" && shapes.skins) {
     renderer.layers.skins = await Promise.all(
-      shapes.skins.map((_, k) => apiBytes("/api/skin?id=" + k).then((b) => renderer.uploadSkin(b))),
+      shapes.skins.map((info, k) => apiBytes("/api/skin?id=" + k).then((b) => renderer.uploadSkin(b, info))),
+    );
+    await Promise.all(
+      shapes.skins.map((info, k) =>
+        info.textured
+          ? apiBytes("/api/texture?id=" + k).then((b) => renderer.uploadTexture(renderer.layers.skins[k], new Blob([b])))
+          : null,
+      ),
     );
   }
   for (const w of shapes.warnings) console.warn("kinetree view: " + w);

@@ -11,7 +11,9 @@ in vec3 a_pos;
 #ifdef SKINNED
 in vec4 a_joints;
 in vec4 a_weights;
+in vec2 a_uv;
 uniform mat4 u_joints[MAX_JOINTS];
+out vec2 v_uv;
 #endif
 uniform mat4 u_model;
 uniform mat4 u_viewproj;
@@ -21,6 +23,7 @@ void main() {
   mat4 skin = a_weights.x * u_joints[int(a_joints.x)] + a_weights.y * u_joints[int(a_joints.y)]
             + a_weights.z * u_joints[int(a_joints.z)] + a_weights.w * u_joints[int(a_joints.w)];
   vec4 world = skin * vec4(a_pos, 1.0);
+  v_uv = a_uv;
 #else
   vec4 world = u_model * vec4(a_pos, 1.0);
 #endif
@@ -31,6 +34,11 @@ void main() {
 const MESH_FS = `#version 300 es
 precision highp float;
 in vec3 v_world;
+#ifdef SKINNED
+in vec2 v_uv;
+uniform sampler2D u_texture;
+uniform bool u_textured;
+#endif
 uniform vec4 u_color;
 uniform vec3 u_up;
 uniform vec3 u_key;
@@ -45,7 +53,11 @@ void main() {
   float ambient = 0.22 + (0.50 - 0.22) * hemi;
   float diffuse = 0.62 * max(dot(n, u_key), 0.0);
   float spec = 0.18 * pow(max(dot(n, u_half), 0.0), 24.0);
-  color = vec4(min(u_color.rgb * (ambient + diffuse) + spec, 1.0), u_color.a);
+  vec4 base = u_color;
+#ifdef SKINNED
+  if (u_textured) base *= texture(u_texture, v_uv);
+#endif
+  color = vec4(min(base.rgb * (ambient + diffuse) + spec, 1.0), base.a);
 }`;
 
 // Shadows: the shapes flattened onto the floor along the light, in a
@@ -195,12 +207,13 @@ class Renderer {
     return out;
   }
 
-  // A skinned primitive: counts, positions, joints (as floats), weights, indices.
-  uploadSkin(bytes) {
+  // A skinned primitive: counts and whether it has texture coordinates,
+  // positions, joints (as floats), weights, texture coordinates, indices.
+  uploadSkin(bytes, info) {
     const gl = this.gl;
-    const head = new Uint32Array(bytes, 0, 2);
-    const [nv, nt] = [head[0], head[1]];
-    let at = 8;
+    const head = new Uint32Array(bytes, 0, 3);
+    const [nv, nt, hasUv] = [head[0], head[1], head[2]];
+    let at = 12;
     const floats = (n) => {
       const a = new Float32Array(bytes, at, n);
       at += 4 * n;
@@ -209,6 +222,7 @@ class Renderer {
     const positions = floats(3 * nv);
     const joints = floats(4 * nv);
     const weights = floats(4 * nv);
+    const uvs = hasUv ? floats(2 * nv) : null;
     const indices = new Uint32Array(bytes, at, 3 * nt);
     const vao = gl.createVertexArray();
     gl.bindVertexArray(vao);
@@ -216,10 +230,25 @@ class Renderer {
     this.buffer(gl.ARRAY_BUFFER, positions, p.attribute("a_pos"), 3);
     this.buffer(gl.ARRAY_BUFFER, joints, p.attribute("a_joints"), 4);
     this.buffer(gl.ARRAY_BUFFER, weights, p.attribute("a_weights"), 4);
+    if (uvs) this.buffer(gl.ARRAY_BUFFER, uvs, p.attribute("a_uv"), 2);
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, gl.createBuffer());
     gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, indices, gl.STATIC_DRAW);
     gl.bindVertexArray(null);
-    return { vao, count: 3 * nt };
+    return { vao, count: 3 * nt, color: info.base_color, texture: null };
+  }
+
+  // A primitive's base colour texture from its image (decoded by the browser).
+  async uploadTexture(prim, blob) {
+    const gl = this.gl;
+    const image = await createImageBitmap(blob);
+    const texture = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, texture);
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA, gl.RGBA, gl.UNSIGNED_BYTE, image);
+    gl.generateMipmap(gl.TEXTURE_2D);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+    prim.texture = texture;
   }
 
   buffer(target, data, location, size) {
@@ -319,11 +348,20 @@ class Renderer {
     }
     if (scene.layers.visual && scene.skin && this.layers.skins.length) {
       light(this.skinned);
-      gl.uniform4fv(this.skinned.uniforms.u_color, [0.85, 0.62, 0.42, 1]);
       this.layers.skins.forEach((prim, k) => {
         const joints = scene.skin[k];
         if (!joints || joints.length / 16 > this.maxJoints) return;
-        gl.uniformMatrix4fv(this.skinned.uniforms.u_joints, true, new Float32Array(joints));
+        const u = this.skinned.uniforms;
+        // An untextured white material would read as plaster: a skin tone instead.
+        const plain = !prim.texture && prim.color.every((c) => c === 1);
+        gl.uniform4fv(u.u_color, plain ? [0.85, 0.62, 0.42, 1] : prim.color);
+        gl.uniform1i(u.u_textured, prim.texture ? 1 : 0);
+        if (prim.texture) {
+          gl.activeTexture(gl.TEXTURE0);
+          gl.bindTexture(gl.TEXTURE_2D, prim.texture);
+          gl.uniform1i(u.u_texture, 0);
+        }
+        gl.uniformMatrix4fv(u.u_joints, true, new Float32Array(joints));
         gl.bindVertexArray(prim.vao);
         gl.drawElements(gl.TRIANGLES, prim.count, gl.UNSIGNED_INT, 0);
       });
