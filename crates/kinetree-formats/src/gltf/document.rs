@@ -449,7 +449,7 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
 }
 
 /// Images read so far, by index (an image that could not be read: `None`).
-type Images = std::collections::HashMap<usize, Option<std::sync::Arc<(Vec<u8>, String)>>>;
+type Images = std::collections::HashMap<usize, Option<super::Image>>;
 
 /// A primitive's base colour factor and base colour texture (its image
 /// read once, from a URI, a data URI or a buffer view); a texture that
@@ -462,7 +462,7 @@ fn material(
     what: &str,
     images: &mut Images,
     warnings: &mut Vec<Warning>,
-) -> ([f64; 4], Option<std::sync::Arc<(Vec<u8>, String)>>) {
+) -> ([f64; 4], Option<super::Image>) {
     let Some(m) = prim["material"].as_u64() else {
         return ([1.0; 4], None);
     };

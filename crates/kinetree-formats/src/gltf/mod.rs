@@ -152,8 +152,11 @@ pub struct SkinnedPrimitive {
     pub base_color: [f64; 4],
     /// Its material's base colour texture: the image file's bytes and MIME
     /// type, shared by the primitives that use it.
-    pub texture: Option<std::sync::Arc<(Vec<u8>, String)>>,
+    pub texture: Option<Image>,
 }
+
+/// An image file's bytes and MIME type, shared by the primitives that use it.
+pub type Image = std::sync::Arc<(Vec<u8>, String)>;
 
 impl SkinnedPrimitive {
     /// The vertices and their influences, for [`Skinner`].
