@@ -30,6 +30,8 @@ pub struct Source {
     pub mjcf: bool,
     /// URDF `<visual>`s, their meshes read by [`Source::visuals`].
     pub visual_specs: Vec<kinetree_formats::urdf::VisualSpec>,
+    /// A glTF's meshes on nodes without a skin, on their nodes' links.
+    pub gltf_visuals: Vec<kinetree::visual::Visual>,
 }
 
 /// Which of a model's shapes to draw.
@@ -45,6 +47,45 @@ pub enum Layer {
 const COLLISION_COLOR: kinetree::visual::Rgba = [0.95, 0.55, 0.2, 1.0];
 /// The colour of shaded bones.
 const BONE_COLOR: kinetree::visual::Rgba = [0.66, 0.74, 0.9, 1.0];
+
+/// A glTF's rigid meshes as visuals on their nodes' links: vertices scaled
+/// by the node's rest scale, which the model's rigid frames drop.
+fn rigid_visuals(g: &kinetree_formats::gltf::Gltf, model: &Model) -> Vec<kinetree::visual::Visual> {
+    use kinetree::math::Vec3;
+    let names = g.link_names();
+    let rest = g.world(&g.locals_at(None, 0.0));
+    g.rigid
+        .iter()
+        .filter_map(|p| {
+            let f = model.frame_id(names.get(p.node)?)?;
+            let frame = &model.frames()[f];
+            let m = rest.get(p.node)?;
+            let scale = |c: usize| Vec3::new(m[0][c], m[1][c], m[2][c]).norm();
+            let s = Vec3::new(scale(0), scale(1), scale(2));
+            let mesh = kinetree::mesh::TriangleMesh {
+                vertices: p
+                    .positions
+                    .iter()
+                    .map(|v| Vec3::new(v[0] * s[0], v[1] * s[1], v[2] * s[2]))
+                    .collect(),
+                triangles: p.triangles.iter().map(|t| t.map(|i| i as u32)).collect(),
+            };
+            let white = p.base_color.iter().all(|c| *c == 1.0);
+            Some(kinetree::visual::Visual {
+                name: format!("{}#{}", frame.name, p.node),
+                joint: frame.parent_joint,
+                link: Some(f),
+                placement: frame.placement,
+                shape: kinetree::visual::VisualShape::Mesh(std::sync::Arc::new(mesh)),
+                color: if white {
+                    kinetree::visual::DEFAULT_COLOR
+                } else {
+                    p.base_color.map(|c| c as f32)
+                },
+            })
+        })
+        .collect()
+}
 
 /// Reads a file as UTF-8 text, naming the file in errors.
 pub fn read_text(spec: &str) -> anyhow::Result<String> {
@@ -139,8 +180,10 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
                         .map_err(|e| anyhow::anyhow!("{spec}: {e}"))?,
                 )
             };
+            let gltf_visuals = rigid_visuals(&loaded.gltf, &skel.model);
             let mut src = Source::of_model(skel.model, warnings, spec);
             src.clip = clip;
+            src.gltf_visuals = gltf_visuals;
             Ok(src)
         }
         "urdf" | "xml" | "mjcf" | "xacro" | "" => {
@@ -199,6 +242,7 @@ impl Source {
             initial_q: None,
             mjcf: false,
             visual_specs: Vec::new(),
+            gltf_visuals: Vec::new(),
         }
     }
 
@@ -232,7 +276,7 @@ impl Source {
 
     /// Whether the file states shapes to draw (URDF visuals, MJCF geoms).
     pub fn has_shapes(&self) -> bool {
-        !self.visual_specs.is_empty() || self.mjcf
+        !self.visual_specs.is_empty() || self.mjcf || !self.gltf_visuals.is_empty()
     }
 
     /// The shapes of `layer`, meshes read from beside the file; warnings
@@ -243,6 +287,9 @@ impl Source {
         use kinetree::visual::{bone_visuals, collision_visuals};
         let read = |name: &str| kinetree_formats::urdf::read_urdf_file(&self.label, name);
         match layer {
+            Layer::Visual if !self.gltf_visuals.is_empty() => {
+                (self.gltf_visuals.clone(), Vec::new())
+            }
             Layer::Visual if !self.visual_specs.is_empty() => {
                 let (visuals, warnings) =
                     kinetree_formats::urdf::read_visuals(&self.model, &self.visual_specs, &read);

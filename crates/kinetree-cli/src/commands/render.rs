@@ -836,4 +836,40 @@ mod tests {
         let changed = a.chunks(3).zip(b.chunks(3)).filter(|(p, q)| p != q).count();
         assert!(changed > 1000, "the mesh moved: {changed} pixels changed");
     }
+
+    #[test]
+    fn a_gltf_mesh_without_a_skin_moves_with_its_node() {
+        let dir = std::env::temp_dir().join(format!("kinetree-rigid-gltf-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut bin = Vec::new();
+        for v in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+            for x in v {
+                bin.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        std::fs::write(dir.join("tri.bin"), &bin).unwrap();
+        let gltf = r#"{"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+          "nodes": [{"name": "base", "translation": [0, 0, 1], "scale": [2, 2, 2], "mesh": 0}],
+          "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "material": 0}]}],
+          "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1, 0, 0, 1]}}],
+          "buffers": [{"uri": "tri.bin", "byteLength": 36}],
+          "bufferViews": [{"buffer": 0, "byteLength": 36}],
+          "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                         "min": [0, 0, 0], "max": [1, 1, 0]}]}"#;
+        let path = dir.join("tri.gltf");
+        std::fs::write(&path, gltf).unwrap();
+        let src = source::load(path.to_str().unwrap(), false).unwrap();
+        assert!(src.has_shapes());
+        let (visuals, _) = src.visuals(Layer::Visual);
+        assert_eq!(visuals.len(), 1);
+        assert_eq!(visuals[0].color, [1.0, 0.0, 0.0, 1.0]);
+        let panels = posed_shapes(&src, None, Layer::Visual, &[(None, src.start_q(None))]).unwrap();
+        let (corners, _) = panels[0].1[0];
+        // The node's scale and translation: (1, 0, 0) lands at (2, 0, 1).
+        assert!(
+            (corners[1] - kinetree::math::Vec3::new(2.0, 0.0, 1.0)).norm() < 1e-6,
+            "{corners:?}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -430,6 +430,7 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
             });
         }
     }
+    let rigid = rigid_primitives(&root, &buffers, &nodes, read, &mut images, &mut warnings)?;
     let skinned = all_skinned.first().cloned();
     // One warning per cause, however many accessors share it.
     let mut seen = std::collections::HashSet::new();
@@ -443,6 +444,7 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
             animations,
             skinned,
             all_skinned,
+            rigid,
         },
         warnings,
     })
@@ -513,4 +515,56 @@ fn material(
         })
         .clone();
     (color, image)
+}
+
+/// The triangle primitives of meshes on nodes without a skin.
+fn rigid_primitives(
+    root: &Value,
+    buffers: &Buffers,
+    nodes: &[super::Node],
+    read: UriReader,
+    images: &mut Images,
+    warnings: &mut Vec<Warning>,
+) -> Result<Vec<super::RigidPrimitive>, ParseError> {
+    let mut out = Vec::new();
+    for (ni, n) in nodes.iter().enumerate() {
+        let (Some(m), None) = (n.mesh, n.skin) else {
+            continue;
+        };
+        let prims = root["meshes"][m]["primitives"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default();
+        for (pi, prim) in prims.iter().enumerate() {
+            let what = format!("meshes[{m}].primitives[{pi}]");
+            let attr = &prim["attributes"];
+            if attr["POSITION"].is_null() {
+                continue;
+            }
+            let pos = buffers.read(
+                root,
+                &attr["POSITION"],
+                &format!("{what}.POSITION"),
+                true,
+                warnings,
+            )?;
+            if pos.components != 3 {
+                return Err(err(format!(
+                    "{what}: POSITION is not three numbers a vertex"
+                )));
+            }
+            let triangles = mesh::triangles(root, buffers, prim, pos.count, &what, warnings)?;
+            if triangles.is_empty() {
+                continue;
+            }
+            let (base_color, _) = material(root, buffers, read, prim, &what, images, warnings);
+            out.push(super::RigidPrimitive {
+                node: ni,
+                positions: pos.values.chunks(3).map(|p| [p[0], p[1], p[2]]).collect(),
+                triangles,
+                base_color,
+            });
+        }
+    }
+    Ok(out)
 }

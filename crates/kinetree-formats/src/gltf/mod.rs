@@ -187,6 +187,21 @@ pub struct Gltf {
     pub skinned: Option<SkinnedPrimitive>,
     /// Every skinned primitive, mesh by mesh.
     pub all_skinned: Vec<SkinnedPrimitive>,
+    /// Every triangle primitive of the meshes of nodes without a skin.
+    pub rigid: Vec<RigidPrimitive>,
+}
+
+/// A primitive of a mesh a node carries without a skin: it moves with the node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigidPrimitive {
+    /// The node that carries it.
+    pub node: usize,
+    /// POSITION, in the node's frame.
+    pub positions: Vec<[f64; 3]>,
+    /// Faces as vertex indices.
+    pub triangles: Vec<[usize; 3]>,
+    /// Its material's base colour factor (white without a material).
+    pub base_color: [f64; 4],
 }
 
 /// A glTF asset and what reading it warned about.

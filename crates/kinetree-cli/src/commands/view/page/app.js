@@ -847,6 +847,19 @@ $("show-collision").addEventListener("change", () => {
     request(() => loadShapes("collision").then(draw));
   } else draw();
 });
+// View presets, as `kinetree render --camera` names them (azimuth and
+// elevation about the up axis), and framing the whole model.
+const VIEWS = { front: [0, 0], side: [Math.PI / 2, 0], top: [0, Math.PI / 2 - 1e-3], iso: [-0.6, 0.35] };
+for (const button of document.querySelectorAll("button[data-view]")) {
+  button.addEventListener("click", () => {
+    [state.camera.azimuth, state.camera.elevation] = VIEWS[button.dataset.view];
+    draw();
+  });
+}
+$("frame-all").addEventListener("click", () => {
+  frameTheModel();
+  draw();
+});
 $("screenshot").addEventListener("click", () => {
   const out = document.createElement("canvas");
   out.width = canvas.width;
