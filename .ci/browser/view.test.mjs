@@ -195,6 +195,18 @@ const settle = (page) => page.waitForFunction(() => !window.kinetree.state.busy 
     compared++;
   }
   check(compared > 10 && worst < 1e-4, `the exported BVH round-trips through kinetree sample (${compared} joints, ${worst.toExponential(1)} m)`);
+  // Dragging the handle's z arrow moves the target along z only.
+  const targetBefore = await page.evaluate(() => window.kinetree.state.target.slice());
+  const [zx, zy] = await page.evaluate(() => window.kinetree.handleTips()[2]);
+  await page.mouse.move(box.x + zx * sx, box.y + zy * sx);
+  await page.mouse.down();
+  for (let k = 1; k <= 5; k++) await page.mouse.move(box.x + zx * sx, box.y + (zy - 6 * k) * sx);
+  await page.mouse.up();
+  await settle(page);
+  const targetAfter = await page.evaluate(() => window.kinetree.state.target.slice());
+  const shift = targetAfter.map((c, k) => c - targetBefore[k]);
+  check(Math.abs(shift[2]) > 1e-3 && Math.abs(shift[0]) < 1e-12 && Math.abs(shift[1]) < 1e-12,
+    `the z arrow moves the target along z only (Δ ${shift.map((d) => d.toFixed(3)).join(", ")})`);
   // A second tab switching models leaves the first one's model alone.
   const other = await open(url);
   await other.page.selectOption("#model", "builtin:arm6");

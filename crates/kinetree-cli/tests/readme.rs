@@ -146,7 +146,7 @@ fn every_readme_command_runs_and_redraws_its_pictures() {
         );
         pictures += 1;
     }
-    assert_eq!(pictures, 6);
+    assert_eq!(pictures, 7);
     // The key file shown in the README is the one the tour solves.
     let shown = readme
         .split("```json\n")

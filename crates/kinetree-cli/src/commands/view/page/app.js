@@ -270,6 +270,18 @@ function finishDraw() {
   });
   if (state.target) {
     const [x, y] = project(state.target);
+    // The handle's axes: drag an arrow to move the target along it.
+    handleTips().forEach(([tx, ty], k) => {
+      ctx.strokeStyle = ctx.fillStyle = HANDLE_COLORS[k];
+      ctx.lineWidth = 2;
+      ctx.beginPath();
+      ctx.moveTo(x, y);
+      ctx.lineTo(tx, ty);
+      ctx.stroke();
+      ctx.beginPath();
+      ctx.arc(tx, ty, 4, 0, 2 * Math.PI);
+      ctx.fill();
+    });
     ctx.strokeStyle = "#1e9c3c";
     ctx.fillStyle = "rgba(30,156,60,0.35)";
     ctx.lineWidth = 2;
@@ -278,6 +290,17 @@ function finishDraw() {
     ctx.fill();
     ctx.stroke();
   }
+}
+
+const HANDLE_COLORS = ["#dc1e1e", "#1ea01e", "#1e3cdc"];
+// The screen points of the handle's axis tips (model x, y, z).
+function handleTips() {
+  const length = 0.12 * state.camera.distance;
+  return [0, 1, 2].map((k) => {
+    const e = [0, 0, 0];
+    e[k] = length;
+    return project(add(state.target, e));
+  });
 }
 
 function drawGrid() {
@@ -749,11 +772,20 @@ canvas.addEventListener("mousedown", (e) => {
   const x = ((e.clientX - r.left) * canvas.width) / r.width;
   const y = ((e.clientY - r.top) * canvas.height) / r.height;
   let mode = e.shiftKey ? "pan" : "orbit";
+  let axis = null;
   if (state.target) {
     const [tx, ty] = project(state.target);
     if (Math.hypot(tx - x, ty - y) < 14) mode = "target";
+    else {
+      handleTips().forEach(([hx, hy], k) => {
+        if (Math.hypot(hx - x, hy - y) < 10) {
+          mode = "target";
+          axis = k;
+        }
+      });
+    }
   }
-  drag = { mode, x, y, x0: x, y0: y };
+  drag = { mode, x, y, x0: x, y0: y, axis };
   canvas.style.cursor = "grabbing";
 });
 window.addEventListener("mousemove", (e) => {
@@ -765,7 +797,19 @@ window.addEventListener("mousemove", (e) => {
   const dy = y - drag.y;
   drag.x = x;
   drag.y = y;
-  if (drag.mode === "target") {
+  if (drag.mode === "target" && drag.axis !== null) {
+    // Along the arrow: the pointer's motion measured on the arrow's screen direction.
+    const [ox, oy] = project(state.target);
+    const [hx, hy] = handleTips()[drag.axis];
+    const span = Math.hypot(hx - ox, hy - oy);
+    if (span > 1) {
+      const along = (dx * (hx - ox) + dy * (hy - oy)) / (span * span);
+      state.target = state.target.slice();
+      state.target[drag.axis] += along * 0.12 * state.camera.distance;
+    }
+    draw();
+    request(solve);
+  } else if (drag.mode === "target") {
     const moved = unproject(x, y, state.target);
     if (state.axisLock) {
       const k = "xyz".indexOf(state.axisLock);
@@ -983,6 +1027,7 @@ window.kinetree = {
     return Array.from(px);
   },
   targetScreen: () => project(state.target),
+  handleTips: () => handleTips(),
 };
 
 resize();
