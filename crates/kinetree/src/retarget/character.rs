@@ -28,11 +28,25 @@ struct Leg {
     knee: JointId,
     foot: JointId,
     foot_pair: usize,
+    /// The axis the knee bends about at rest, in the hip joint's frame
+    /// (for a leg held straight, where the pose itself has no bend plane).
+    bend_axis: Vec3,
 }
 
-fn legs(plan: &Plan, model: &Model) -> Vec<Leg> {
+fn legs(plan: &Plan, target: &Body) -> Vec<Leg> {
+    let model = target.model;
     let find = |part: Part| plan.pairs.iter().position(|p| p.part == Some(part));
     let joint = |k: usize| model.frames()[plan.pairs[k].pair.target].parent_joint;
+    let mut rest = Data::new(model);
+    let posed = crate::kinematics::forward_kinematics(model, &mut rest, target.rest).is_ok();
+    let at = |j: JointId| rest.world_from_joint[j];
+    // The body's left at rest: from the right hip to the left one.
+    let hips =
+        [Side::Left, Side::Right].map(|s| find(Part::Hip(s)).map(|h| at(joint(h)).translation));
+    let left = match hips {
+        [Some(l), Some(r)] if posed => (l - r).normalized(),
+        _ => None,
+    };
     let mut out = Vec::new();
     for s in [Side::Left, Side::Right] {
         let (Some(h), Some(k), Some(f)) =
@@ -50,12 +64,26 @@ fn legs(plan: &Plan, model: &Model) -> Vec<Leg> {
                 .take_while(|&j| model.support(j).contains(&hip))
                 .count()
                 + hip;
+            let (a, b, c) = (
+                at(hip).translation,
+                at(knee).translation,
+                at(foot).translation,
+            );
+            let (u, v) = (a - b, c - b);
+            // A knee bends about the body's right axis (the shin swings back):
+            // the rest pose's own bend plane where it has one.
+            let world_axis = u.cross(v).normalized().or_else(|| {
+                let right = -left?;
+                (right - u.scale(right.dot(u) / u.norm_squared().max(NORM_EPSILON))).normalized()
+            });
+            let bend_axis = world_axis.map_or(Vec3::Y, |n| at(hip).rotation.tr_mul_vec(n));
             out.push(Leg {
                 end,
                 hip,
                 knee,
                 foot,
                 foot_pair: f,
+                bend_axis,
             });
         }
     }
@@ -181,7 +209,7 @@ impl<'a> Copy<'a> {
 pub(crate) fn place_feet(plan: &Plan, target: &Body, keys: &mut Keys, out: &mut [Real]) {
     let model = target.model;
     let nq = model.nq();
-    let legs = legs(plan, model);
+    let legs = legs(plan, target);
     let mut copy = Copy::new(target);
     for f in 0..keys.frames {
         copy.frame(plan, keys, f);
@@ -200,7 +228,7 @@ pub(crate) fn place_feet(plan: &Plan, target: &Body, keys: &mut Keys, out: &mut 
 pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> Outcome {
     let model = target.model;
     let nq = model.nq();
-    let legs = legs(plan, model);
+    let legs = legs(plan, target);
     let mut copy = Copy::new(target);
     let mut outcome = Outcome::default();
     for f in 0..keys.frames {
@@ -291,11 +319,12 @@ fn bend(data: &mut Data, wanted: &mut [Option<Mat3>], leg: &Leg, goal: Vec3, pla
     let d = want.clamp((l1 - l2).abs(), l1 + l2);
     let (u, v) = (a - b, c - b);
     let n = u.cross(v).normalized().unwrap_or_else(|| {
-        // A straight leg bends about the body's left axis.
-        rh.mul_vec(plan.align.mul_vec(Vec3::X))
-            .cross(u)
+        // A straight leg bends about its rest bend axis, turned with the hip
+        // and made square to the thigh.
+        let axis = rh.mul_vec(leg.bend_axis);
+        (axis - u.scale(axis.dot(u) / (l1 * l1)))
             .normalized()
-            .unwrap_or(Vec3::X)
+            .unwrap_or(axis)
     });
     let phi = n.dot(u.cross(v)).atan2(u.dot(v));
     let cos_beta = ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
