@@ -259,11 +259,10 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
                 Some(v) => Camera::viewer(v, up, (w, h)),
                 None => Camera::framing(view, up, &all, (w, h), (0.0, 0.0)),
             };
-            let raster = lit::render(&cam, triangles, style.grid);
             let mut canvas = Canvas {
                 width: w,
                 height: h,
-                pixels: raster.rgb(),
+                pixels: lit::render_rgb(&cam, triangles, style.grid),
             };
             if let Some(t) = t {
                 canvas.text(8, 8, &format!("t = {t:.3} s"), 2, BLACK);

@@ -7,7 +7,7 @@ use kinetree::math::{Real, Vec3};
 use kinetree::visual::{shape_triangles, Rgba, Visual, VisualShape};
 use kinetree::Data;
 
-use super::raster::Raster;
+use super::raster::{Corner, Raster};
 use super::skeleton::{nice_step, Camera};
 
 /// The background, light grey-blue.
@@ -75,10 +75,57 @@ pub fn corners(triangles: &[Triangle]) -> Vec<Vec3> {
         .collect()
 }
 
-/// Draws `triangles` through `cam` onto a fresh raster the camera's size,
-/// over a floor grid under them when `grid`.
+/// A triangle on screen (pixels and nearness) and its shaded colour.
+type Shaded = ([Corner; 3], [f32; 3]);
+
+/// Draws `triangles` through `cam` into RGB pixels the camera's size, over
+/// a floor grid under them when `grid`: shaded once, then rasterized in
+/// horizontal bands, one per core (every pixel sees the triangles in the
+/// same order, so the picture does not depend on the number of cores).
+pub fn render_rgb(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<u8> {
+    let shaded = shade(cam, triangles, grid);
+    let (w, h) = cam.size;
+    let bands = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, h.max(1) as usize) as u32;
+    let rows = h.div_ceil(bands);
+    let mut out = Vec::with_capacity((w * h * 3) as usize);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..bands)
+            .map(|k| {
+                let shaded = &shaded;
+                scope.spawn(move || {
+                    let (y0, y1) = ((k * rows).min(h), ((k + 1) * rows).min(h));
+                    let mut band = Raster::band(w, y0, y1, BACKGROUND);
+                    for (corners, color) in shaded {
+                        band.triangle(*corners, *color);
+                    }
+                    band.rgb()
+                })
+            })
+            .collect();
+        for handle in handles {
+            // A band that panicked would be a bug here: draw it blank, not crash.
+            out.extend(handle.join().unwrap_or_default());
+        }
+    });
+    out.resize((w * h * 3) as usize, 0);
+    out
+}
+
+/// Draws `triangles` through `cam` onto one raster (for tests that look at coverage).
+#[cfg(test)]
 pub fn render(cam: &Camera, triangles: &[Triangle], grid: bool) -> Raster {
     let mut raster = Raster::new(cam.size.0, cam.size.1, BACKGROUND);
+    for (corners, color) in shade(cam, triangles, grid) {
+        raster.triangle(corners, color);
+    }
+    raster
+}
+
+/// The grid quads and the triangles on screen, each in its lit colour.
+fn shade(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<Shaded> {
+    let mut out = Vec::with_capacity(triangles.len() + 64);
     let toward = cam.right.cross(cam.up);
     let key = (toward + cam.up.scale(0.9) - cam.right.scale(0.5))
         .normalized()
@@ -93,7 +140,7 @@ pub fn render(cam: &Camera, triangles: &[Triangle], grid: bool) -> Raster {
         ]
     };
     if grid && !triangles.is_empty() {
-        floor_grid(&mut raster, cam, triangles, &screen);
+        floor_grid(&mut out, cam, triangles, &screen);
     }
     for (c, color) in triangles {
         let Some(mut n) = (c[1] - c[0]).cross(c[2] - c[0]).normalized() else {
@@ -108,15 +155,15 @@ pub fn render(cam: &Camera, triangles: &[Triangle], grid: bool) -> Raster {
         let diffuse = KEY * n.dot(key).max(0.0) as f32;
         let spec = SPECULAR * (n.dot(half).max(0.0) as f32).powi(SHININESS);
         let shaded = [0, 1, 2].map(|k| (color[k] * (ambient + diffuse) + spec).min(1.0));
-        raster.triangle(c.map(screen), shaded);
+        out.push((c.map(screen), shaded));
     }
-    raster
+    out
 }
 
 /// Grid lines on the floor under the triangles (thin quads, so that the
 /// model hides them where it stands in front).
 fn floor_grid(
-    raster: &mut Raster,
+    out: &mut Vec<Shaded>,
     cam: &Camera,
     triangles: &[Triangle],
     screen: &dyn Fn(Vec3) -> [f32; 3],
@@ -149,8 +196,8 @@ fn floor_grid(
             s[2] -= behind;
             s
         });
-        raster.triangle([corners[0], corners[1], corners[2]], GRID);
-        raster.triangle([corners[0], corners[2], corners[3]], GRID);
+        out.push(([corners[0], corners[1], corners[2]], GRID));
+        out.push(([corners[0], corners[2], corners[3]], GRID));
     };
     let mut a = a0;
     while a <= a1 {

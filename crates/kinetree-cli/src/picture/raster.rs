@@ -9,6 +9,8 @@ pub const SUPERSAMPLE: usize = 2;
 pub struct Raster {
     width: usize,
     height: usize,
+    /// The first sample row this raster holds (a band of a larger picture).
+    row0: usize,
     /// 8-bit RGB packed in the low three bytes (a quarter of the memory of
     /// floats: a 1280×720 picture has 3.7 million samples).
     color: Vec<u32>,
@@ -22,11 +24,20 @@ pub type Corner = [f32; 3];
 
 impl Raster {
     /// A picture of `width × height` pixels in `background` (0..1 RGB).
+    #[cfg(test)]
     pub fn new(width: u32, height: u32, background: [f32; 3]) -> Raster {
-        let (w, h) = (width as usize * SUPERSAMPLE, height as usize * SUPERSAMPLE);
+        Raster::band(width, 0, height, background)
+    }
+
+    /// Picture rows `y0..y1` of a picture `width` pixels wide, so that
+    /// bands drawn apart (one per core) put together make the picture.
+    pub fn band(width: u32, y0: u32, y1: u32, background: [f32; 3]) -> Raster {
+        let w = width as usize * SUPERSAMPLE;
+        let h = (y1.saturating_sub(y0)) as usize * SUPERSAMPLE;
         Raster {
             width: w,
             height: h,
+            row0: y0 as usize * SUPERSAMPLE,
             color: vec![pack(background); w * h],
             depth: vec![f32::NEG_INFINITY; w * h],
         }
@@ -47,12 +58,13 @@ impl Raster {
         }
         let lo_x = a[0].min(b[0]).min(c[0]).floor().max(0.0);
         let hi_x = a[0].max(b[0]).max(c[0]).ceil().min(self.width as f32 - 1.0);
-        let lo_y = a[1].min(b[1]).min(c[1]).floor().max(0.0);
+        // Only the rows of this band.
+        let lo_y = a[1].min(b[1]).min(c[1]).floor().max(self.row0 as f32);
         let hi_y = a[1]
             .max(b[1])
             .max(c[1])
             .ceil()
-            .min(self.height as f32 - 1.0);
+            .min((self.row0 + self.height) as f32 - 1.0);
         if lo_x > hi_x || lo_y > hi_y {
             return;
         }
@@ -69,7 +81,7 @@ impl Raster {
         let px0 = x0 as f32 + 0.5;
         for y in lo_y as usize..=hi_y as usize {
             let py = y as f32 + 0.5;
-            let row = y * self.width;
+            let row = (y - self.row0) * self.width;
             let mut w = e.map(|(ea, eb, ec)| ea * px0 + eb * py + ec);
             for x in x0..=hi_x as usize {
                 if w[0] >= 0.0 && w[1] >= 0.0 && w[2] >= 0.0 {
@@ -90,7 +102,10 @@ impl Raster {
     /// Whether a picture pixel has anything drawn in any of its samples.
     #[cfg(test)]
     pub fn covered(&self, x: u32, y: u32) -> bool {
-        let (x, y) = (x as usize * SUPERSAMPLE, y as usize * SUPERSAMPLE);
+        let (x, y) = (
+            x as usize * SUPERSAMPLE,
+            y as usize * SUPERSAMPLE - self.row0,
+        );
         (0..SUPERSAMPLE).any(|dy| {
             (0..SUPERSAMPLE).any(|dx| {
                 let i = (y + dy) * self.width + x + dx;

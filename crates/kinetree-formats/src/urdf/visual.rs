@@ -49,23 +49,81 @@ pub enum VisualGeometry {
 }
 
 /// Each mesh file at each scale (its bits), read once.
-type MeshParts = HashMap<
-    (String, [u64; 3]),
-    Result<Vec<(Arc<kinetree::mesh::TriangleMesh>, Option<Rgba>)>, String>,
+type MeshParts = HashMap<(String, [u64; 3]), ReadMesh>;
+
+/// A file's parts, scaled, and its notes; or why it could not be read.
+type ReadMesh = Result<
+    (
+        Vec<(Arc<kinetree::mesh::TriangleMesh>, Option<Rgba>)>,
+        Vec<String>,
+    ),
+    String,
 >;
+
+/// Reads and parses one mesh file at one scale.
+fn read_one(
+    filename: &str,
+    scale: Vec3,
+    read: &(dyn Fn(&str) -> Result<Vec<u8>, String> + Sync),
+) -> ReadMesh {
+    let bytes = read(filename)?;
+    let beside = |lib: &str| read(&sibling(filename, lib));
+    let file = read_visual_mesh(&bytes, filename, &beside).map_err(|e| e.to_string())?;
+    let parts = file
+        .parts
+        .into_iter()
+        .map(|MeshPart { mesh, color, .. }| (Arc::new(mesh.scaled(scale)), color))
+        .collect();
+    Ok((parts, file.notes))
+}
 
 /// The visuals of `specs` on `model`'s joints, their meshes read through
 /// `read` (given the file name as the URDF states it, or an OBJ's material
-/// library beside it). A mesh that cannot be read is left out with a
-/// warning naming the file and why; the rest still show.
+/// library beside it), each file at each scale once, on every core. A mesh
+/// that cannot be read is left out with a warning naming the file and why;
+/// the rest still show.
 pub fn read_visuals(
     model: &Model,
     specs: &[VisualSpec],
-    read: &dyn Fn(&str) -> Result<Vec<u8>, String>,
+    read: &(dyn Fn(&str) -> Result<Vec<u8>, String> + Sync),
 ) -> (Vec<Visual>, Vec<Warning>) {
+    // The distinct files, in the order the URDF first uses them.
+    let mut keys: Vec<(String, Vec3)> = Vec::new();
+    for spec in specs {
+        if let VisualGeometry::Mesh { filename, scale } = &spec.geometry {
+            if !keys
+                .iter()
+                .any(|(f, s)| f == filename && s.0.map(f64::to_bits) == scale.0.map(f64::to_bits))
+            {
+                keys.push((filename.clone(), *scale));
+            }
+        }
+    }
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(keys.len())
+        .max(1);
+    let mut results: Vec<Option<ReadMesh>> = (0..keys.len()).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let chunk = keys.len().div_ceil(threads).max(1);
+        for (keys, out) in keys.chunks(chunk).zip(results.chunks_mut(chunk)) {
+            scope.spawn(move || {
+                for ((filename, scale), slot) in keys.iter().zip(out.iter_mut()) {
+                    *slot = Some(read_one(filename, *scale, read));
+                }
+            });
+        }
+    });
+    let mut meshes: MeshParts = HashMap::new();
+    for ((filename, scale), result) in keys.into_iter().zip(results) {
+        meshes.insert(
+            (filename, scale.0.map(f64::to_bits)),
+            result.unwrap_or_else(|| Err("not read".into())),
+        );
+    }
     let mut out = Vec::new();
     let mut warnings = Vec::new();
-    let mut meshes: MeshParts = HashMap::new();
+    let mut noted = std::collections::HashSet::new();
     for spec in specs {
         let Some(f) = model.frame_id(&spec.link) else {
             continue;
@@ -92,25 +150,16 @@ pub fn read_visuals(
             }
             VisualGeometry::Mesh { filename, scale } => {
                 let key = (filename.clone(), scale.0.map(f64::to_bits));
-                let parts = meshes.entry(key).or_insert_with(|| {
-                    let bytes = read(filename)?;
-                    let beside = |lib: &str| read(&sibling(filename, lib));
-                    let file =
-                        read_visual_mesh(&bytes, filename, &beside).map_err(|e| e.to_string())?;
-                    for note in &file.notes {
-                        warnings.push(Warning {
-                            position: Some(spec.position),
-                            message: format!("mesh `{filename}`: {note}"),
-                        });
-                    }
-                    Ok(file
-                        .parts
-                        .into_iter()
-                        .map(|MeshPart { mesh, color, .. }| (Arc::new(mesh.scaled(*scale)), color))
-                        .collect())
-                });
-                match parts {
-                    Ok(parts) => {
+                match meshes.get(&key) {
+                    Some(Ok((parts, notes))) => {
+                        if noted.insert(key.clone()) {
+                            for note in notes {
+                                warnings.push(Warning {
+                                    position: Some(spec.position),
+                                    message: format!("mesh `{filename}`: {note}"),
+                                });
+                            }
+                        }
                         for (k, (mesh, color)) in parts.iter().enumerate() {
                             // RViz's rule: the mesh's own colours, else the URDF's.
                             let color = color.or(spec.color).unwrap_or(DEFAULT_COLOR);
@@ -122,13 +171,14 @@ pub fn read_visuals(
                             push(name, VisualShape::Mesh(Arc::clone(mesh)), color);
                         }
                     }
-                    Err(e) => warnings.push(Warning {
+                    Some(Err(e)) => warnings.push(Warning {
                         position: Some(spec.position),
                         message: format!(
                             "link `{}`: visual mesh `{filename}` not shown: {e}",
                             spec.link
                         ),
                     }),
+                    None => {}
                 }
             }
         }
