@@ -32,6 +32,9 @@ pub struct Source {
     pub visual_specs: Vec<kinetree_formats::urdf::VisualSpec>,
     /// A glTF's meshes on nodes without a skin, on their nodes' links.
     pub gltf_visuals: Vec<kinetree::visual::Visual>,
+    /// A glTF file as read (its skinned meshes, animations, nodes), so that
+    /// drawing it does not read it again.
+    pub gltf: Option<Box<kinetree_formats::gltf::Gltf>>,
 }
 
 /// Which of a model's shapes to draw.
@@ -184,6 +187,7 @@ pub fn load(spec: &str, floating_base: bool) -> anyhow::Result<Source> {
             let mut src = Source::of_model(skel.model, warnings, spec);
             src.clip = clip;
             src.gltf_visuals = gltf_visuals;
+            src.gltf = Some(Box::new(loaded.gltf));
             Ok(src)
         }
         "urdf" | "xml" | "mjcf" | "xacro" | "" => {
@@ -243,6 +247,7 @@ impl Source {
             mjcf: false,
             visual_specs: Vec::new(),
             gltf_visuals: Vec::new(),
+            gltf: None,
         }
     }
 
@@ -272,6 +277,11 @@ impl Source {
         let loaded = kinetree_formats::mjcf::parse_mjcf_with_visuals(&text, &read)
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         Ok(loaded.shapes)
+    }
+
+    /// The glTF behind the model, where it has skinned meshes.
+    pub fn skinned_gltf(&self) -> Option<&kinetree_formats::gltf::Gltf> {
+        self.gltf.as_deref().filter(|g| !g.all_skinned.is_empty())
     }
 
     /// Whether the file states shapes to draw (URDF visuals, MJCF geoms).

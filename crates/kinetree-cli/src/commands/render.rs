@@ -233,12 +233,11 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     }
     let up = src.y_up(m.get_one::<String>("up").map(String::as_str));
     let svg = out.to_ascii_lowercase().ends_with(".svg");
-    let skinned = skinned_gltf(&src)?;
     let meshes = match m.get_one::<String>("style").map_or("auto", String::as_str) {
         "meshes" if svg => bail!("--style meshes draws pixels: write a .png (SVG keeps lines)"),
         "meshes" => true,
         "lines" => false,
-        _ => !svg && (src.has_shapes() || skinned.is_some()),
+        _ => !svg && (src.has_shapes() || src.skinned_gltf().is_some()),
     };
     if meshes {
         let layer = match m.get_one::<String>("layer").map(String::as_str) {
@@ -246,7 +245,7 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             _ => Layer::Visual,
         };
         let panels: Vec<(Option<Real>, Vec<Triangle>)> =
-            posed_shapes(&src, skinned.as_ref(), layer, &configurations)?;
+            posed_shapes(&src, layer, &configurations)?;
         let all: Vec<_> = panels.iter().flat_map(|(_, t)| lit::corners(t)).collect();
         let n = panels.len() as u32;
         if u64::from(w) * u64::from(n) * u64::from(h) > 16 << 20 {
@@ -318,41 +317,21 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// A glTF file's skinned mesh and its animation, when the model is one.
-pub struct Skinned {
-    gltf: kinetree_formats::gltf::LoadedGltf,
-    animation: Option<usize>,
-}
-
-/// The skinned glTF behind `src`, if it is one.
-pub fn skinned_gltf(src: &Source) -> anyhow::Result<Option<Skinned>> {
-    if !source::is_gltf(&src.label) {
-        return Ok(None);
-    }
-    let gltf = source::load_gltf(&src.label)?;
-    if gltf.gltf.all_skinned.is_empty() {
-        return Ok(None);
-    }
-    let animation = (!gltf.gltf.animations.is_empty()).then_some(0);
-    Ok(Some(Skinned { gltf, animation }))
-}
-
 /// Each panel's world triangles: a skinned glTF's meshes at the panel's
 /// time (its first animation; the rest pose without one), or the model's
 /// shapes of `layer` at the panel's configuration.
 pub fn posed_shapes(
     src: &Source,
-    skinned: Option<&Skinned>,
     layer: Layer,
     configurations: &[(Option<Real>, Vec<Real>)],
 ) -> anyhow::Result<Vec<(Option<Real>, Vec<Triangle>)>> {
     let mut panels = Vec::new();
-    if let (Some(s), Layer::Visual) = (skinned, layer) {
-        let g = &s.gltf.gltf;
+    if let (Some(g), Layer::Visual) = (src.skinned_gltf(), layer) {
+        let animation = (!g.animations.is_empty()).then_some(0);
         let mut skinner = kinetree_formats::gltf::Skinner::default();
         for (t, _) in configurations {
             let time = t.unwrap_or(0.0);
-            let world = g.world(&g.locals_at(s.animation, time));
+            let world = g.world(&g.locals_at(animation, time));
             let mut triangles = Vec::new();
             for prim in &g.all_skinned {
                 let joints = g.joint_matrices(prim.skin, &world);
@@ -767,7 +746,7 @@ mod tests {
         }
         // Drawn: lit (many shades), and the wedge inside `fore` where FK puts it.
         let q = vec![0.4, 0.9];
-        let panels = posed_shapes(&src, None, Layer::Visual, &[(None, q.clone())]).unwrap();
+        let panels = posed_shapes(&src, Layer::Visual, &[(None, q.clone())]).unwrap();
         let all = lit::corners(&panels[0].1);
         let cam = Camera::framing(
             View::parse("iso").unwrap(),
@@ -797,7 +776,7 @@ mod tests {
     fn skeletons_get_shaded_bones_and_a_skinned_gltf_moves() {
         let src = source::load("builtin:humanoid", false).unwrap();
         let q = src.start_q(None);
-        let panels = posed_shapes(&src, None, Layer::Visual, &[(None, q)]).unwrap();
+        let panels = posed_shapes(&src, Layer::Visual, &[(None, q)]).unwrap();
         let all = lit::corners(&panels[0].1);
         let cam = Camera::framing(
             View::parse("front").unwrap(),
@@ -813,10 +792,9 @@ mod tests {
         };
         let fox = corpus.join("gltf/Fox.gltf");
         let src = source::load(fox.to_str().unwrap(), false).unwrap();
-        let skinned = skinned_gltf(&src).unwrap().expect("the Fox is skinned");
+        assert!(src.skinned_gltf().is_some(), "the Fox is skinned");
         let panels = posed_shapes(
             &src,
-            Some(&skinned),
             Layer::Visual,
             &[(Some(0.3), vec![]), (Some(1.1), vec![])],
         )
@@ -862,7 +840,7 @@ mod tests {
         let (visuals, _) = src.visuals(Layer::Visual);
         assert_eq!(visuals.len(), 1);
         assert_eq!(visuals[0].color, [1.0, 0.0, 0.0, 1.0]);
-        let panels = posed_shapes(&src, None, Layer::Visual, &[(None, src.start_q(None))]).unwrap();
+        let panels = posed_shapes(&src, Layer::Visual, &[(None, src.start_q(None))]).unwrap();
         let (corners, _) = panels[0].1[0];
         // The node's scale and translation: (1, 0, 0) lands at (2, 0, 1).
         assert!(

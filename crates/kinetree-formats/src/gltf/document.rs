@@ -342,38 +342,34 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
                     "{what}: POSITION, JOINTS_0 and WEIGHTS_0 do not match"
                 )));
             }
-            let normals = if attr["NORMAL"].is_null() {
-                Vec::new()
-            } else {
-                let n = buffers.read(
-                    &root,
-                    &attr["NORMAL"],
-                    &format!("{what}.NORMAL"),
-                    true,
-                    &mut warnings,
-                )?;
-                if n.components != 3 || n.count != pos.count {
-                    return Err(err(format!("{what}: NORMAL does not match POSITION")));
-                }
-                n.values.chunks(3).map(|v| [v[0], v[1], v[2]]).collect()
-            };
+            let normals = optional_attribute(
+                &root,
+                &buffers,
+                attr,
+                "NORMAL",
+                3,
+                pos.count,
+                &what,
+                &mut warnings,
+            )?
+            .chunks(3)
+            .map(|v| [v[0], v[1], v[2]])
+            .collect();
             let triangles =
                 mesh::triangles(&root, &buffers, prim, pos.count, &what, &mut warnings)?;
-            let uvs = if attr["TEXCOORD_0"].is_null() {
-                Vec::new()
-            } else {
-                let t = buffers.read(
-                    &root,
-                    &attr["TEXCOORD_0"],
-                    &format!("{what}.TEXCOORD_0"),
-                    true,
-                    &mut warnings,
-                )?;
-                if t.components != 2 || t.count != pos.count {
-                    return Err(err(format!("{what}: TEXCOORD_0 does not match POSITION")));
-                }
-                t.values.chunks(2).map(|v| [v[0], v[1]]).collect()
-            };
+            let uvs = optional_attribute(
+                &root,
+                &buffers,
+                attr,
+                "TEXCOORD_0",
+                2,
+                pos.count,
+                &what,
+                &mut warnings,
+            )?
+            .chunks(2)
+            .map(|v| [v[0], v[1]])
+            .collect();
             let (base_color, texture) = material(
                 &root,
                 &buffers,
@@ -448,6 +444,29 @@ pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseErro
         },
         warnings,
     })
+}
+
+/// An optional vertex attribute's values, `components` a vertex for each
+/// of the `count` vertices (empty where the primitive lacks it).
+#[allow(clippy::too_many_arguments)]
+fn optional_attribute(
+    root: &Value,
+    buffers: &Buffers,
+    attr: &Value,
+    name: &str,
+    components: usize,
+    count: usize,
+    what: &str,
+    warnings: &mut Vec<Warning>,
+) -> Result<Vec<f64>, ParseError> {
+    if attr[name].is_null() {
+        return Ok(Vec::new());
+    }
+    let a = buffers.read(root, &attr[name], &format!("{what}.{name}"), true, warnings)?;
+    if a.components != components || a.count != count {
+        return Err(err(format!("{what}: {name} does not match POSITION")));
+    }
+    Ok(a.values)
 }
 
 /// Images read so far, by index (an image that could not be read: `None`).

@@ -14,6 +14,7 @@ use serde_json::{json, Value};
 
 use super::http::quote;
 use super::keys;
+use super::look::Skins;
 use super::scene::{Catalog, Scene};
 use crate::source::Layer;
 
@@ -162,17 +163,7 @@ pub fn route(
             quote(other)
         ))),
     };
-    let index = |what: &str, n: usize| -> Result<usize, (u16, String)> {
-        query(path, "id")
-            .and_then(|s| s.parse::<usize>().ok())
-            .filter(|&i| i < n)
-            .ok_or_else(|| {
-                (
-                    404,
-                    format!("expected ?id= a {what} from 0 to {}", n.saturating_sub(1)),
-                )
-            })
-    };
+    let index = |what: &str, n: usize| id_below(path, what, n);
     match (method, base) {
         ("GET", "/api/shapes") => {
             let loaded = std::sync::Arc::clone(&scene.loaded);
@@ -189,24 +180,14 @@ pub fn route(
                 .ok_or_else(|| (404, "no such geometry".into()))
         }
         ("GET", "/api/skin") => {
-            let skins = scene
-                .loaded
-                .skins()
-                .ok_or_else(|| (404, "this model has no skinned mesh".to_string()))?;
-            let n = skins.describe().as_array().map_or(0, Vec::len);
-            let id = index("skinned primitive", n)?;
+            let (skins, id) = skinned_primitive(scene, path)?;
             skins
                 .primitive_bytes(id)
                 .map(Body::Binary)
                 .ok_or_else(|| (404, "no such primitive".into()))
         }
         ("GET", "/api/texture") => {
-            let skins = scene
-                .loaded
-                .skins()
-                .ok_or_else(|| (404, "this model has no skinned mesh".to_string()))?;
-            let n = skins.describe().as_array().map_or(0, Vec::len);
-            let id = index("skinned primitive", n)?;
+            let (skins, id) = skinned_primitive(scene, path)?;
             skins
                 .texture(id)
                 .map(|b| Body::Binary(b.to_vec()))
@@ -222,6 +203,31 @@ pub fn route(
         }
         _ => json_route(scene, catalog, method, path, request_body).map(Body::Json),
     }
+}
+
+/// The `?id=` of `path`: one of `n` things called `what` (404 otherwise).
+fn id_below(path: &str, what: &str, n: usize) -> Result<usize, (u16, String)> {
+    query(path, "id")
+        .and_then(|s| s.parse::<usize>().ok())
+        .filter(|&i| i < n)
+        .ok_or_else(|| {
+            (
+                404,
+                format!("expected ?id= a {what} from 0 to {}", n.saturating_sub(1)),
+            )
+        })
+}
+
+/// The model's skins and the skinned primitive `?id=` names.
+fn skinned_primitive<'s>(
+    scene: &'s Scene,
+    path: &str,
+) -> Result<(&'s Skins, usize), (u16, String)> {
+    let skins = scene
+        .loaded
+        .skins()
+        .ok_or_else(|| (404, "this model has no skinned mesh".to_string()))?;
+    Ok((skins, id_below(path, "skinned primitive", skins.len())?))
 }
 
 fn json_route(

@@ -8,7 +8,7 @@ use kinetree::math::{affine, mul4, Mat4, Real, Vec3};
 use kinetree::mesh::TriangleMesh;
 use kinetree::visual::{shape_triangles, Visual, VisualShape};
 use kinetree::{Data, Model};
-use kinetree_formats::gltf::LoadedGltf;
+use kinetree_formats::gltf::Gltf;
 use serde_json::{json, Value};
 
 use crate::source::{Layer, Source};
@@ -110,7 +110,7 @@ pub fn row_major(m: &Mat4) -> Vec<Real> {
 
 /// A glTF's skinned meshes and how its nodes map onto the model's frames.
 pub struct Skins {
-    gltf: LoadedGltf,
+    gltf: Gltf,
     animation: Option<usize>,
     /// Per node: the model frame of its name, if the skeleton has one.
     frame_of_node: Vec<Option<usize>>,
@@ -122,14 +122,9 @@ impl Skins {
     /// The skins of the glTF `src` was read from; `None` for other models
     /// and glTF files without a skinned mesh.
     pub fn new(src: &Source) -> Option<Skins> {
-        if !crate::source::is_gltf(&src.label) {
-            return None;
-        }
-        let gltf = crate::source::load_gltf(&src.label).ok()?;
-        if gltf.gltf.all_skinned.is_empty() {
-            return None;
-        }
-        let g = &gltf.gltf;
+        // The copy the source read, not the file again.
+        let gltf = src.skinned_gltf()?.clone();
+        let g = &gltf;
         let rest = g.world(&g.locals_at(None, 0.0));
         let frame_of_node = g
             .link_names()
@@ -152,17 +147,21 @@ impl Skins {
         })
     }
 
+    /// How many skinned primitives there are.
+    pub fn len(&self) -> usize {
+        self.gltf.all_skinned.len()
+    }
+
     /// Each skinned primitive's size, for the page to fetch.
     pub fn describe(&self) -> Value {
         let prims: Vec<Value> = self
-            .gltf
             .gltf
             .all_skinned
             .iter()
             .map(|p| {
                 json!({
                     "vertices": p.positions.len(), "triangles": p.triangles.len(),
-                    "joints": self.gltf.gltf.skins[p.skin].joints.len(),
+                    "joints": self.gltf.skins[p.skin].joints.len(),
                     "base_color": p.base_color,
                     "textured": p.texture.is_some() && !p.uvs.is_empty(),
                 })
@@ -176,7 +175,7 @@ impl Skins {
     /// 3), joint indices (f32 × 4), weights (f32 × 4), texture coordinates
     /// (f32 × 2, where it has them), vertex indices (u32 × 3).
     pub fn primitive_bytes(&self, id: usize) -> Option<Vec<u8>> {
-        let p = self.gltf.gltf.all_skinned.get(id)?;
+        let p = self.gltf.all_skinned.get(id)?;
         let mut out = Vec::new();
         out.extend_from_slice(&(p.positions.len() as u32).to_le_bytes());
         out.extend_from_slice(&(p.triangles.len() as u32).to_le_bytes());
@@ -200,14 +199,14 @@ impl Skins {
 
     /// The image of primitive `id`'s base colour texture, if it has one.
     pub fn texture(&self, id: usize) -> Option<&[u8]> {
-        let p = self.gltf.gltf.all_skinned.get(id)?;
+        let p = self.gltf.all_skinned.get(id)?;
         p.texture.as_ref().map(|t| t.0.as_slice())
     }
 
     /// The joint matrices of every skinned primitive (16 numbers each, row
     /// after row) at clip time `t`: exactly those of `kinetree skin`.
     pub fn at_time(&self, t: Real) -> Value {
-        let g = &self.gltf.gltf;
+        let g = &self.gltf;
         let world = g.world(&g.locals_at(self.animation, t));
         self.matrices(&world)
     }
@@ -215,7 +214,7 @@ impl Skins {
     /// The joint matrices at the pose FK left in `data`: each node with a
     /// frame takes its frame's pose and its rest scale; others their rest world.
     pub fn at_pose(&self, model: &Model, data: &Data) -> Value {
-        let g = &self.gltf.gltf;
+        let g = &self.gltf;
         let mut world = g.world(&g.locals_at(None, 0.0));
         for (i, w) in world.iter_mut().enumerate() {
             if let Some(f) = self.frame_of_node[i].filter(|&f| f < model.frames().len()) {
@@ -233,7 +232,7 @@ impl Skins {
     }
 
     fn matrices(&self, world: &[Mat4]) -> Value {
-        let g = &self.gltf.gltf;
+        let g = &self.gltf;
         let per_prim: Vec<Vec<Real>> = g
             .all_skinned
             .iter()
