@@ -323,6 +323,17 @@ if (corpus) {
   console.log(`measure: panda meshes ${fps.toFixed(1)} frames per second`);
   check(fps > 5, `panda draws at ${fps.toFixed(1)} frames per second`);
   await page.screenshot({ path: `${outDir}/panda.png` });
+  // In software WebGL the meshes come simplified to the page's budget;
+  // "full mesh detail" fetches them whole.
+  const software = await page.evaluate(() => renderer.software);
+  const drawn = await page.evaluate(() => renderer.triangles());
+  await page.check("#full-detail");
+  await page.waitForFunction((n) => renderer.triangles() !== n, drawn, { timeout: 15000 });
+  const whole = await page.evaluate(() => renderer.triangles());
+  check(whole === 134924 && (software ? drawn <= 20000 && drawn > 10000 : drawn === whole),
+    `panda draws ${drawn} triangles by default, ${whole} at full detail`);
+  const fullFps = await page.evaluate(() => window.kinetree.fps(2000));
+  console.log(`measure: panda full detail (${whole} triangles) ${fullFps.toFixed(1)} frames per second`);
   check(errors.length === 0, `no console errors (${errors.join("; ")})`);
   await context.close();
   child.kill();

@@ -105,11 +105,22 @@ fn every_readme_command_runs_and_redraws_its_pictures() {
     );
     let lines = sh_lines(&readme);
     assert!(lines.len() >= 20, "{lines:?}");
+    // The commands that draw from the corpus run where it is; without it
+    // (and without CI) their pictures are the ones not compared.
+    let corpus = kinetree_testkit::corpus_for("the README's pictures of corpus models");
+    let mut not_drawn = Vec::new();
     let mut ran = 0;
     for line in &lines {
         let Some(command) = as_run_here(line) else {
             continue;
         };
+        if command.contains("KINETREE_CORPUS") && corpus.is_none() {
+            not_drawn.extend(command.split(" -o ").nth(1).map(|o| {
+                let out = o.split_whitespace().next().unwrap_or("");
+                out.trim_start_matches("docs/images/").to_string()
+            }));
+            continue;
+        }
         if command.starts_with("kinetree view") {
             check_view(&command, &dir);
             ran += 1;
@@ -119,7 +130,11 @@ fn every_readme_command_runs_and_redraws_its_pictures() {
             command.starts_with("kinetree ") || command.contains("| kinetree "),
             "{command}"
         );
-        let o = Command::new("bash")
+        let mut run = Command::new("bash");
+        if let Some(c) = &corpus {
+            run.env("KINETREE_CORPUS", c);
+        }
+        let o = run
             .args(["-o", "pipefail", "-c", &command])
             .current_dir(&dir)
             .env("PATH", &path)
@@ -136,6 +151,9 @@ fn every_readme_command_runs_and_redraws_its_pictures() {
     let mut pictures = 0;
     for e in std::fs::read_dir(repo.join("docs/images")).unwrap() {
         let name = e.unwrap().file_name();
+        if not_drawn.iter().any(|n| *n == name.to_string_lossy()) {
+            continue;
+        }
         let drawn = std::fs::read(dir.join("docs/images").join(&name)).unwrap_or_else(|_| {
             panic!("{name:?} is in docs/images but no README command draws it")
         });
@@ -146,7 +164,8 @@ fn every_readme_command_runs_and_redraws_its_pictures() {
         );
         pictures += 1;
     }
-    assert_eq!(pictures, 7);
+    assert_eq!(not_drawn.len(), if corpus.is_some() { 0 } else { 3 });
+    assert_eq!(pictures, 10 - not_drawn.len());
     // The key file shown in the README is the one the tour solves.
     let shown = readme
         .split("```json\n")

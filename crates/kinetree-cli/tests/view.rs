@@ -653,6 +653,27 @@ fn shapes_and_meshes_are_served_for_the_3d_layer() {
     }
     let n = geometries.len();
     assert_eq!(v.get(&format!("/api/geometry?id={n}")).status, 404);
+    // With a budget (software graphics): the mesh simplified to at most that
+    // many triangles, its indices inside its vertices; bad budgets refused.
+    let triangles = |k: usize| geometries[k]["triangles"].as_u64().unwrap();
+    let biggest = (0..n).max_by_key(|&k| triangles(k)).unwrap();
+    let budget = triangles(biggest) / 3;
+    assert!(budget >= 20, "{}", triangles(biggest));
+    let a = v.get(&format!("/api/geometry?id={biggest}&triangles={budget}"));
+    assert_eq!(a.status, 200);
+    let word = |i: usize| u32::from_le_bytes(a.bytes[4 * i..4 * i + 4].try_into().unwrap());
+    let (nv, nt) = (word(0) as usize, word(1) as usize);
+    assert!(
+        nt as u64 <= budget && nt > 0,
+        "{nt} triangles for a budget of {budget}"
+    );
+    assert_eq!(a.bytes.len(), 8 + 12 * nv + 12 * nt);
+    assert!((0..3 * nt).all(|i| (word(2 + 3 * nv + i) as usize) < nv));
+    for bad in ["0", "-3", "many", "1e3"] {
+        let a = v.get(&format!("/api/geometry?id={biggest}&triangles={bad}"));
+        assert_eq!(a.status, 400, "{bad}");
+        assert!(a.body.contains("?triangles="), "{}", a.body);
+    }
     assert_eq!(v.get("/api/shapes?layer=nope").status, 400);
     assert_eq!(
         v.get("/api/shapes?layer=collision").json()["visuals"]

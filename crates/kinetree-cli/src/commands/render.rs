@@ -246,7 +246,7 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         };
         let panels: Vec<(Option<Real>, Vec<Triangle>)> =
             posed_shapes(&src, layer, &configurations)?;
-        let all: Vec<_> = panels.iter().flat_map(|(_, t)| lit::corners(t)).collect();
+        let all = || panels.iter().flat_map(|(_, t)| lit::corners(t));
         let n = panels.len() as u32;
         if u64::from(w) * u64::from(n) * u64::from(h) > 16 << 20 {
             bail!("{n} lit panels of {w}x{h} is over 16 million pixels; make --size smaller or the strip shorter");
@@ -256,7 +256,7 @@ pub fn run_render(m: &ArgMatches) -> anyhow::Result<ExitCode> {
             // Every panel frames the shapes of all of them, so they compare.
             let cam = match view_camera {
                 Some(v) => Camera::viewer(v, up, (w, h)),
-                None => Camera::framing(view, up, &all, (w, h), (0.0, 0.0)),
+                None => Camera::framing(view, up, all(), (w, h), (0.0, 0.0)),
             };
             let mut canvas = Canvas {
                 width: w,
@@ -747,7 +747,7 @@ mod tests {
         // Drawn: lit (many shades), and the wedge inside `fore` where FK puts it.
         let q = vec![0.4, 0.9];
         let panels = posed_shapes(&src, Layer::Visual, &[(None, q.clone())]).unwrap();
-        let all = lit::corners(&panels[0].1);
+        let all: Vec<kinetree::math::Vec3> = lit::corners(&panels[0].1).copied().collect();
         let cam = Camera::framing(
             View::parse("iso").unwrap(),
             false,
@@ -777,7 +777,7 @@ mod tests {
         let src = source::load("builtin:humanoid", false).unwrap();
         let q = src.start_q(None);
         let panels = posed_shapes(&src, Layer::Visual, &[(None, q)]).unwrap();
-        let all = lit::corners(&panels[0].1);
+        let all: Vec<kinetree::math::Vec3> = lit::corners(&panels[0].1).copied().collect();
         let cam = Camera::framing(
             View::parse("front").unwrap(),
             false,
@@ -799,7 +799,11 @@ mod tests {
             &[(Some(0.3), vec![]), (Some(1.1), vec![])],
         )
         .unwrap();
-        let all: Vec<_> = panels.iter().flat_map(|(_, t)| lit::corners(t)).collect();
+        let all: Vec<kinetree::math::Vec3> = panels
+            .iter()
+            .flat_map(|(_, t)| lit::corners(t))
+            .copied()
+            .collect();
         let cam = Camera::framing(
             View::parse("side").unwrap(),
             true,

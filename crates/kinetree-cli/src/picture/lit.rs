@@ -21,6 +21,9 @@ const GROUND: f32 = 0.22;
 const KEY: f32 = 0.62;
 const SPECULAR: f32 = 0.18;
 const SHININESS: i32 = 24;
+/// Picture rows rasterized together: 2 × 16 sample rows of a 1280-pixel
+/// picture are 0.6 MB of colour and depth, which stay in cache.
+const STRIP_ROWS: u32 = 16;
 /// Grid lines this many pixels wide.
 const GRID_LINE_PX: Real = 1.2;
 
@@ -68,48 +71,63 @@ pub fn world_triangles(
 }
 
 /// Every corner, for framing a camera.
-pub fn corners(triangles: &[Triangle]) -> Vec<Vec3> {
-    triangles
-        .iter()
-        .flat_map(|(c, _)| c.iter().copied())
-        .collect()
+pub fn corners(triangles: &[Triangle]) -> impl Iterator<Item = &Vec3> {
+    triangles.iter().flat_map(|(c, _)| c.iter())
 }
 
 /// A triangle on screen (pixels and nearness) and its shaded colour.
 type Shaded = ([Corner; 3], [f32; 3]);
 
 /// Draws `triangles` through `cam` into RGB pixels the camera's size, over
-/// a floor grid under them when `grid`: shaded once, then rasterized in
-/// horizontal bands, one per core (every pixel sees the triangles in the
-/// same order, so the picture does not depend on the number of cores).
+/// a floor grid under them when `grid`: shaded once, sorted into strips of
+/// `STRIP_ROWS` rows, then each strip rasterized in a buffer small enough
+/// to stay in cache, the strips shared out among the cores (every pixel
+/// sees its triangles in the same order, so the picture does not depend on
+/// the number of cores).
 pub fn render_rgb(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<u8> {
     let shaded = shade(cam, triangles, grid);
     let (w, h) = cam.size;
-    let bands = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .clamp(1, h.max(1) as usize) as u32;
-    let rows = h.div_ceil(bands);
-    let mut out = Vec::with_capacity((w * h * 3) as usize);
+    let strips = h.div_ceil(STRIP_ROWS).max(1) as usize;
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); strips];
+    for (k, (corners, _)) in shaded.iter().enumerate() {
+        let lo = corners.iter().map(|c| c[1]).fold(f32::INFINITY, f32::min);
+        let hi = corners
+            .iter()
+            .map(|c| c[1])
+            .fold(f32::NEG_INFINITY, f32::max);
+        if !(lo.is_finite() && hi.is_finite()) || hi < 0.0 || lo >= h as f32 {
+            continue;
+        }
+        let strip = |y: f32| ((y.max(0.0) as u32 / STRIP_ROWS) as usize).min(strips - 1);
+        for bin in &mut bins[strip(lo.floor())..=strip(hi.ceil())] {
+            bin.push(k as u32);
+        }
+    }
+    let mut out = vec![0u8; (w * h * 3) as usize];
+    let strip_bytes = (STRIP_ROWS * w * 3) as usize;
+    let threads = cores().clamp(1, strips);
+    // Strip k to core k mod threads.
+    let mut shares: Vec<Vec<(usize, &mut [u8])>> = (0..threads).map(|_| Vec::new()).collect();
+    for (k, rows) in out.chunks_mut(strip_bytes.max(1)).enumerate() {
+        shares[k % threads].push((k, rows));
+    }
     std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..bands)
-            .map(|k| {
-                let shaded = &shaded;
-                scope.spawn(move || {
-                    let (y0, y1) = ((k * rows).min(h), ((k + 1) * rows).min(h));
-                    let mut band = Raster::band(w, y0, y1, BACKGROUND);
-                    for (corners, color) in shaded {
-                        band.triangle(*corners, *color);
+        for share in shares {
+            let (shaded, bins) = (&shaded, &bins);
+            scope.spawn(move || {
+                let mut raster = Raster::band(w, 0, 0, BACKGROUND);
+                for (k, rows) in share {
+                    let y0 = k as u32 * STRIP_ROWS;
+                    raster.reset(y0, (y0 + STRIP_ROWS).min(h));
+                    for &t in &bins[k] {
+                        let (corners, color) = shaded[t as usize];
+                        raster.triangle(corners, color);
                     }
-                    band.rgb()
-                })
-            })
-            .collect();
-        for handle in handles {
-            // A band that panicked would be a bug here: draw it blank, not crash.
-            out.extend(handle.join().unwrap_or_default());
+                    raster.rgb_into(rows);
+                }
+            });
         }
     });
-    out.resize((w * h * 3) as usize, 0);
     out
 }
 
@@ -142,11 +160,10 @@ fn shade(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<Shaded> {
     if grid && !triangles.is_empty() {
         floor_grid(&mut out, cam, triangles, &screen);
     }
-    for (c, color) in triangles {
-        let Some(mut n) = (c[1] - c[0]).cross(c[2] - c[0]).normalized() else {
-            continue;
-        };
-        // Open meshes show their inside: light it as if it faced us.
+    let shade_one = |(c, color): &Triangle| -> Option<Shaded> {
+        let mut n = (c[1] - c[0]).cross(c[2] - c[0]).normalized()?;
+        // Open meshes show their inside: light it as if it faced us (so no
+        // face is culled here; the depth buffer hides the back of closed ones).
         if n.dot(toward) < 0.0 {
             n = -n;
         }
@@ -155,9 +172,25 @@ fn shade(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<Shaded> {
         let diffuse = KEY * n.dot(key).max(0.0) as f32;
         let spec = SPECULAR * (n.dot(half).max(0.0) as f32).powi(SHININESS);
         let shaded = [0, 1, 2].map(|k| (color[k] * (ambient + diffuse) + spec).min(1.0));
-        out.push((c.map(screen), shaded));
-    }
+        Some((c.map(screen), shaded))
+    };
+    // In chunks on every core, put together in order.
+    let chunk = triangles.len().div_ceil(cores()).max(1);
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = triangles
+            .chunks(chunk)
+            .map(|part| scope.spawn(move || part.iter().filter_map(shade_one).collect::<Vec<_>>()))
+            .collect();
+        for w in workers {
+            // A chunk that panicked would be a bug here: left out, not a crash.
+            out.extend(w.join().unwrap_or_default());
+        }
+    });
     out
+}
+
+fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// Grid lines on the floor under the triangles (thin quads, so that the
@@ -216,5 +249,82 @@ fn floor_grid(
             w.scale(half_width),
         );
         b += 1.0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::picture::skeleton::View;
+
+    /// Spheres and boxes along a diagonal, so that triangles cross strips.
+    fn scene() -> Vec<Triangle> {
+        let mut out = Vec::new();
+        for k in 0..5 {
+            let shape = if k % 2 == 0 {
+                VisualShape::Sphere { radius: 0.3 }
+            } else {
+                VisualShape::Box {
+                    half_extents: Vec3::new(0.2, 0.3, 0.25),
+                }
+            };
+            let mesh = shape_triangles(&shape);
+            let at = Vec3::new(0.4 * k as Real, 0.1 * k as Real, 0.5 * k as Real);
+            for t in &mesh.triangles {
+                out.push((
+                    t.map(|i| mesh.vertices[i as usize] + at),
+                    [0.8, 0.5, 0.3, 1.0],
+                ));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn strips_draw_the_picture_one_raster_draws() {
+        let triangles = scene();
+        let all: Vec<Vec3> = corners(&triangles).copied().collect();
+        let view = View::parse("iso").unwrap();
+        for size in [(200, 150), (97, 301)] {
+            let cam = Camera::framing(view, false, &all, size, (0.0, 0.0));
+            let strips = render_rgb(&cam, &triangles, true);
+            let whole = render(&cam, &triangles, true).rgb();
+            assert_eq!(strips.len(), (size.0 * size.1 * 3) as usize);
+            assert!(
+                strips == whole,
+                "{size:?}: the strips differ from one raster"
+            );
+            // Something is drawn: not every pixel is the background.
+            let background = BACKGROUND.map(|c| (c * 255.0).round() as u8);
+            assert!(strips.chunks(3).filter(|p| *p != background).count() > 1000);
+        }
+    }
+
+    #[test]
+    fn the_inside_of_an_open_mesh_is_drawn_lit() {
+        let cam = Camera::framing(
+            View::parse("front").unwrap(),
+            false,
+            &[Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 0.0, 1.0)],
+            (40, 40),
+            (0.0, 0.0),
+        );
+        let toward = cam.right.cross(cam.up);
+        let (a, b, c) = (cam.right.scale(-1.0), cam.right, cam.up);
+        // Counter-clockwise seen from the camera: its normal points at it.
+        let facing = [a - cam.up.scale(0.5), b - cam.up.scale(0.5), c];
+        assert!(
+            (facing[1] - facing[0])
+                .cross(facing[2] - facing[0])
+                .dot(toward)
+                > 0.0
+        );
+        let away = [facing[0], facing[2], facing[1]];
+        let picture = |t: [Vec3; 3]| render(&cam, &[(t, [1.0, 0.0, 0.0, 1.0])], false).rgb();
+        let front = picture(facing);
+        let drawn = front.chunks(3).filter(|p| p[0] > 100 && p[1] < 80).count();
+        assert!(drawn > 100, "{drawn}");
+        // Seen from behind, the same pixels in the same light.
+        assert!(picture(away) == front);
     }
 }

@@ -12,10 +12,29 @@ pub struct Raster {
     /// The first sample row this raster holds (a band of a larger picture).
     row0: usize,
     /// 8-bit RGB packed in the low three bytes (a quarter of the memory of
-    /// floats: a 1280×720 picture has 3.7 million samples).
+    /// floats: a 1280×720 picture has 3.7 million samples), `DRAWN` set
+    /// where a triangle was drawn; 0 is the background.
     color: Vec<u32>,
-    /// Larger is nearer the viewer; `NEG_INFINITY` where nothing is drawn.
-    depth: Vec<f32>,
+    /// The depth as an ordered key ([`depth_key`]): larger is nearer the
+    /// viewer, 0 where nothing is drawn.
+    depth: Vec<u32>,
+    /// The background's packed colour.
+    background: u32,
+}
+
+/// The flag of a drawn sample's colour.
+const DRAWN: u32 = 0xFF00_0000;
+
+/// A depth as a `u32` in the same order, every number above 0: both buffers
+/// then start as zeros, which the allocator hands out without writing
+/// (most of a picture is background, never touched).
+fn depth_key(z: f32) -> u32 {
+    let bits = z.to_bits();
+    if bits >> 31 == 0 {
+        bits | 0x8000_0000
+    } else {
+        !bits
+    }
 }
 
 /// A triangle's corner on screen: pixel x, y (of the picture, not the
@@ -38,8 +57,20 @@ impl Raster {
             width: w,
             height: h,
             row0: y0 as usize * SUPERSAMPLE,
-            color: vec![pack(background); w * h],
-            depth: vec![f32::NEG_INFINITY; w * h],
+            color: vec![0; w * h],
+            depth: vec![0; w * h],
+            background: pack(background),
+        }
+    }
+
+    /// The same raster, its memory kept, now for picture rows `y0..y1`, blank.
+    pub fn reset(&mut self, y0: u32, y1: u32) {
+        self.row0 = y0 as usize * SUPERSAMPLE;
+        self.height = y1.saturating_sub(y0) as usize * SUPERSAMPLE;
+        let n = self.width * self.height;
+        for buffer in [&mut self.color, &mut self.depth] {
+            buffer.clear();
+            buffer.resize(n, 0);
         }
     }
 
@@ -48,7 +79,8 @@ impl Raster {
         let s = SUPERSAMPLE as f32;
         let [a, mut b, mut c] = corners.map(|p| [p[0] * s, p[1] * s, p[2]]);
         let mut area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-        if area.abs() < 1e-12 || !area.is_finite() {
+        let depths_finite = a[2].is_finite() && b[2].is_finite() && c[2].is_finite();
+        if area.abs() < 1e-12 || !area.is_finite() || !depths_finite {
             return;
         }
         // One winding for both: the edge functions are then positive inside.
@@ -69,7 +101,7 @@ impl Raster {
             return;
         }
         let inv = 1.0 / area;
-        let color = pack(color);
+        let color = pack(color) | DRAWN;
         // Edge functions w_k(x, y) = A_k x + B_k y + C_k, stepped by A_k along a row.
         let edge = |p: &Corner, q: &Corner| {
             let (ea, eb) = (p[1] - q[1], q[0] - p[0]);
@@ -85,7 +117,7 @@ impl Raster {
             let mut w = e.map(|(ea, eb, ec)| ea * px0 + eb * py + ec);
             for x in x0..=hi_x as usize {
                 if w[0] >= 0.0 && w[1] >= 0.0 && w[2] >= 0.0 {
-                    let z = w[0] * za + w[1] * zb + w[2] * zc;
+                    let z = depth_key(w[0] * za + w[1] * zb + w[2] * zc);
                     let i = row + x;
                     if z > self.depth[i] {
                         self.depth[i] = z;
@@ -109,31 +141,44 @@ impl Raster {
         (0..SUPERSAMPLE).any(|dy| {
             (0..SUPERSAMPLE).any(|dx| {
                 let i = (y + dy) * self.width + x + dx;
-                i < self.depth.len() && self.depth[i] > f32::NEG_INFINITY
+                i < self.depth.len() && self.depth[i] > 0
             })
         })
     }
 
     /// The picture: samples averaged, as 8-bit sRGB rows.
+    #[cfg(test)]
     pub fn rgb(&self) -> Vec<u8> {
+        let mut out = vec![0; self.width * self.height * 3 / (SUPERSAMPLE * SUPERSAMPLE)];
+        self.rgb_into(&mut out);
+        out
+    }
+
+    /// The picture's rows into `out` (as many as both hold), 8-bit sRGB.
+    pub fn rgb_into(&self, out: &mut [u8]) {
         let (w, h) = (self.width / SUPERSAMPLE, self.height / SUPERSAMPLE);
-        let mut out = Vec::with_capacity(w * h * 3);
         let n = (SUPERSAMPLE * SUPERSAMPLE) as u32;
+        let mut pixels = out.chunks_exact_mut(3);
         for y in 0..h {
             for x in 0..w {
                 let mut sum = [0u32; 3];
                 for dy in 0..SUPERSAMPLE {
                     let row = (y * SUPERSAMPLE + dy) * self.width + x * SUPERSAMPLE;
-                    for c in &self.color[row..row + SUPERSAMPLE] {
+                    for &c in &self.color[row..row + SUPERSAMPLE] {
+                        let c = if c & DRAWN == 0 { self.background } else { c };
                         for (k, s) in sum.iter_mut().enumerate() {
                             *s += (c >> (8 * k)) & 0xFF;
                         }
                     }
                 }
-                out.extend(sum.map(|s| (s + n / 2) / n).map(|s| s as u8));
+                let Some(pixel) = pixels.next() else {
+                    return;
+                };
+                for (p, s) in pixel.iter_mut().zip(sum) {
+                    *p = ((s + n / 2) / n) as u8;
+                }
             }
         }
-        out
     }
 }
 

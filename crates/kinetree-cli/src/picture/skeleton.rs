@@ -137,10 +137,10 @@ fn from_z_up(v: Vec3, y_up: bool) -> Vec3 {
 impl Camera {
     /// A camera for `view` framing `points` within a panel of `size` pixels
     /// whose top-left corner is `origin`, with a margin of a tenth.
-    pub fn framing(
+    pub fn framing<'p>(
         view: View,
         y_up: bool,
-        points: &[Vec3],
+        points: impl IntoIterator<Item = &'p Vec3>,
         size: (u32, u32),
         origin: (Real, Real),
     ) -> Camera {
@@ -154,7 +154,7 @@ impl Camera {
             (Real::INFINITY, Real::INFINITY),
             (Real::NEG_INFINITY, Real::NEG_INFINITY),
         );
-        for p in points.iter().filter(|p| p.is_finite()) {
+        for p in points.into_iter().filter(|p| p.is_finite()) {
             let (x, y) = (p.dot(right), p.dot(up));
             lo = (lo.0.min(x), lo.1.min(y));
             hi = (hi.0.max(x), hi.1.max(y));

@@ -115,6 +115,44 @@ fn numbers<T: std::str::FromStr>(text: &str, what: &str) -> Result<Vec<T>, MeshE
         .collect()
 }
 
+/// The indices of a `<p>` or `<vcount>`: decimal digits separated by
+/// white space, read without the general number parser (they are half of a
+/// mesh file's text).
+fn indices(text: &str, what: &str) -> Result<Vec<u32>, MeshError> {
+    let mut out = Vec::with_capacity(text.len() / 4);
+    let bytes = text.as_bytes();
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i].is_ascii_whitespace() {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        let mut value: u32 = 0;
+        while i < bytes.len() && !bytes[i].is_ascii_whitespace() {
+            let digit = bytes[i].wrapping_sub(b'0');
+            value = match (digit < 10)
+                .then(|| value.checked_mul(10)?.checked_add(u32::from(digit)))
+                .flatten()
+            {
+                Some(v) => v,
+                None => {
+                    let end = text[start..]
+                        .find(|c: char| c.is_ascii_whitespace())
+                        .map_or(text.len(), |e| start + e);
+                    return Err(dae(format!(
+                        "{what}: `{}` is not an index",
+                        crate::mesh::short(&text[start..end])
+                    )));
+                }
+            };
+            i += 1;
+        }
+        out.push(value);
+    }
+    Ok(out)
+}
+
 struct Reader<'a, 'i> {
     by_id: HashMap<&'a str, Node<'a, 'i>>,
     notes: Vec<String>,
@@ -285,11 +323,11 @@ impl<'a, 'i> Reader<'a, 'i> {
             };
             let mut triangles = Vec::new();
             let lists: Vec<Node> = p.children().filter(|c| c.has_tag_name("p")).collect();
-            let vcount: Option<Vec<usize>> = child(p, "vcount")
-                .map(|v| numbers(v.text().unwrap_or(""), &format!("{what} <vcount>")))
+            let vcount: Option<Vec<u32>> = child(p, "vcount")
+                .map(|v| indices(v.text().unwrap_or(""), &format!("{what} <vcount>")))
                 .transpose()?;
             for list in &lists {
-                let index: Vec<u32> = numbers(list.text().unwrap_or(""), &format!("{what} <p>"))?;
+                let index = indices(list.text().unwrap_or(""), &format!("{what} <p>"))?;
                 let corners = index.len() / stride;
                 match kind {
                     "triangles" => {
@@ -307,6 +345,7 @@ impl<'a, 'i> Reader<'a, 'i> {
                             .ok_or_else(|| dae(format!("{what} has no <vcount>")))?;
                         let mut at = 0;
                         for &n in counts {
+                            let n = n as usize;
                             fan(&mut triangles, at, n, |k| corner(&index, k))?;
                             at += n;
                         }

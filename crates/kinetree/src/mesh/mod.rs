@@ -1,5 +1,6 @@
 //! Triangle meshes: the shape a mesh file describes, its mass properties as
-//! MuJoCo's compiler computes them, and its convex hull.
+//! MuJoCo's compiler computes them, its convex hull, and fewer triangles of
+//! it for drawing.
 //!
 //! A [`TriangleMesh`] holds vertices in metres and triangles as vertex
 //! indices, counter-clockwise seen from outside (the outward normal is
@@ -7,9 +8,11 @@
 
 mod hull;
 mod mass;
+mod simplify;
 
 pub use hull::{convex_hull, hull_triangles};
 pub use mass::{mass_properties, InertiaRule, MeshMass, MeshMassError};
+pub use simplify::{clustered, simplified};
 
 use crate::math::{Mat3, Vec3};
 
@@ -31,6 +34,46 @@ impl TriangleMesh {
             self.vertices[b as usize],
             self.vertices[c as usize],
         ]
+    }
+
+    /// Whether the mesh is closed: every edge, between vertices at the same
+    /// place (indices apart or not), is met once in each direction by the
+    /// triangles, as on a consistently oriented watertight surface. From
+    /// outside such a mesh only its front faces show; an open one's inside
+    /// can be seen.
+    pub fn is_closed(&self) -> bool {
+        use std::collections::HashMap;
+        if self.triangles.is_empty() {
+            return false;
+        }
+        // Vertices welded by their exact position.
+        let mut at: HashMap<[u64; 3], u32> = HashMap::with_capacity(self.vertices.len());
+        let mut weld = Vec::with_capacity(self.vertices.len());
+        for v in &self.vertices {
+            let next = at.len() as u32;
+            weld.push(*at.entry(v.0.map(f64::to_bits)).or_insert(next));
+        }
+        // Per undirected edge: the count one way minus the other way.
+        let mut balance: HashMap<(u32, u32), i32> =
+            HashMap::with_capacity(3 * self.triangles.len() / 2);
+        for t in &self.triangles {
+            let mut w = [0u32; 3];
+            for (welded, &i) in w.iter_mut().zip(t) {
+                match weld.get(i as usize) {
+                    Some(&x) => *welded = x,
+                    None => return false,
+                }
+            }
+            for k in 0..3 {
+                let (a, b) = (w[k], w[(k + 1) % 3]);
+                if a == b {
+                    continue;
+                }
+                let (key, sign) = if a < b { ((a, b), 1) } else { ((b, a), -1) };
+                *balance.entry(key).or_insert(0) += sign;
+            }
+        }
+        balance.values().all(|&n| n == 0)
     }
 
     /// Smallest and largest coordinates of the vertices (all of them, used by
@@ -65,5 +108,53 @@ impl TriangleMesh {
             *v = rotation.mul_vec(*v) + translation;
         }
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::visual::{shape_triangles, VisualShape};
+
+    #[test]
+    fn closed_surfaces_are_told_from_open_ones() {
+        for shape in [
+            VisualShape::Box {
+                half_extents: Vec3::new(0.1, 0.2, 0.3),
+            },
+            VisualShape::Sphere { radius: 0.2 },
+            VisualShape::Cylinder {
+                radius: 0.1,
+                half_length: 0.2,
+            },
+            VisualShape::Capsule {
+                radius: 0.1,
+                half_length: 0.15,
+            },
+        ] {
+            let m = shape_triangles(&shape);
+            assert!(m.is_closed(), "{shape:?}");
+            // As an STL stores it: every triangle its own three vertices.
+            let unwelded = TriangleMesh {
+                vertices: (0..m.triangles.len()).flat_map(|t| m.corners(t)).collect(),
+                triangles: (0..m.triangles.len() as u32)
+                    .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+                    .collect(),
+            };
+            assert!(unwelded.is_closed(), "{shape:?} unwelded");
+            // A hole, or one face turned inside out: open.
+            let mut holed = m.clone();
+            holed.triangles.pop();
+            assert!(!holed.is_closed(), "{shape:?} with a hole");
+            let mut flipped = m.clone();
+            flipped.triangles[0].swap(1, 2);
+            assert!(!flipped.is_closed(), "{shape:?} with a flipped face");
+        }
+        assert!(!TriangleMesh::default().is_closed());
+        let bad = TriangleMesh {
+            vertices: vec![Vec3::ZERO],
+            triangles: vec![[0, 1, 2]],
+        };
+        assert!(!bad.is_closed());
     }
 }

@@ -174,8 +174,17 @@ pub fn route(
         ("GET", "/api/geometry") => {
             let shapes = scene.loaded.shapes(layer()?);
             let id = index("geometry", shapes.geometries.len())?;
+            let budget = match query(path, "triangles") {
+                None => None,
+                Some(n) => Some(n.parse::<usize>().ok().filter(|&n| n > 0).ok_or_else(|| {
+                    bad(format!(
+                        "?triangles= must be a positive whole number, not `{}`",
+                        quote(&n)
+                    ))
+                })?),
+            };
             shapes
-                .geometry_bytes(id)
+                .geometry_bytes(id, budget)
                 .map(Body::Binary)
                 .ok_or_else(|| (404, "no such geometry".into()))
         }

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use kinetree::math::{affine, mul4, Mat4, Real, Vec3};
-use kinetree::mesh::TriangleMesh;
+use kinetree::mesh::{simplified, TriangleMesh};
 use kinetree::visual::{shape_triangles, Visual, VisualShape};
 use kinetree::{Data, Model};
 use kinetree_formats::gltf::Gltf;
@@ -20,6 +20,9 @@ pub struct Shapes {
     /// Per visual, its geometry's index.
     pub geometry_of: Vec<usize>,
     pub geometries: Vec<Arc<TriangleMesh>>,
+    /// Per geometry, whether it is closed (the page culls its back faces)
+    /// or open (drawn from both sides, its inside lit as if it faced us).
+    pub closed: Vec<bool>,
     /// Meshes that could not be read, said once.
     pub warnings: Vec<String>,
 }
@@ -43,10 +46,12 @@ impl Shapes {
             };
             geometry_of.push(id);
         }
+        let closed = geometries.iter().map(|g| g.is_closed()).collect();
         Shapes {
             visuals,
             geometry_of,
             geometries,
+            closed,
             warnings,
         }
     }
@@ -73,16 +78,24 @@ impl Shapes {
         let geometries: Vec<Value> = self
             .geometries
             .iter()
-            .map(|m| json!({"vertices": m.vertices.len(), "triangles": m.triangles.len()}))
+            .zip(&self.closed)
+            .map(|(m, closed)| {
+                json!({"vertices": m.vertices.len(), "triangles": m.triangles.len(), "closed": closed})
+            })
             .collect();
         json!({"visuals": visuals, "geometries": geometries, "warnings": self.warnings})
     }
 
     /// Geometry `id` as little-endian bytes: vertex count and triangle
-    /// count (u32), positions (f32 × 3), vertex indices (u32 × 3).
-    pub fn geometry_bytes(&self, id: usize) -> Option<Vec<u8>> {
+    /// count (u32), positions (f32 × 3), vertex indices (u32 × 3); with
+    /// `max_triangles`, simplified to at most that many (for graphics that
+    /// run in software).
+    pub fn geometry_bytes(&self, id: usize, max_triangles: Option<usize>) -> Option<Vec<u8>> {
         let m = self.geometries.get(id)?;
-        Some(mesh_bytes(m))
+        Some(match max_triangles {
+            Some(n) if n < m.triangles.len() => mesh_bytes(&simplified(m, n)),
+            _ => mesh_bytes(m),
+        })
     }
 }
 

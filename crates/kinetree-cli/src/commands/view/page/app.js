@@ -71,12 +71,29 @@ async function apiBytes(path) {
   return response.arrayBuffer();
 }
 
+// Each geometry's triangle budget (null: all of them). Software WebGL draws
+// on the order of a million triangles a second: above SOFTWARE_TRIANGLES in
+// a layer, its meshes are simplified by the server in proportion, unless
+// "full mesh detail" is on.
+function triangleBudgets(shapes) {
+  const none = shapes.geometries.map(() => null);
+  if (!renderer.software || $("full-detail").checked) return none;
+  const drawn = shapes.visuals.reduce((n, v) => n + (shapes.geometries[v.geometry]?.triangles || 0), 0);
+  if (drawn <= SOFTWARE_TRIANGLES) return none;
+  return shapes.geometries.map((g) => Math.max(MIN_TRIANGLES, Math.floor((g.triangles * SOFTWARE_TRIANGLES) / drawn)));
+}
+
 // The shapes of a layer, each geometry fetched once, for the 3D layer.
 async function loadShapes(layer) {
   if (!renderer) return;
   const shapes = await api("GET", "/api/shapes?layer=" + layer);
+  const budgets = triangleBudgets(shapes);
   const geometries = await Promise.all(
-    shapes.geometries.map((_, k) => apiBytes(`/api/geometry?layer=${layer}&id=${k}`).then((b) => renderer.uploadGeometry(b))),
+    shapes.geometries.map((_, k) => {
+      const budget = budgets[k] === null ? "" : `&triangles=${budgets[k]}`;
+      const closed = shapes.geometries[k].closed;
+      return apiBytes(`/api/geometry?layer=${layer}&id=${k}${budget}`).then((b) => renderer.uploadGeometry(b, closed));
+    }),
   );
   renderer.layers[layer] = { visuals: shapes.visuals, geometries };
   if (layer === "visual" && shapes.skins) {
@@ -414,8 +431,12 @@ function eulerToQuat([roll, pitch, yaw]) {
   ];
 }
 const EULER_NAMES = ["roll x", "pitch y", "yaw z"];
-// Above this many triangles, software WebGL draws no shadows by default.
-const SOFTWARE_SHADOW_TRIANGLES = 50000;
+// Software WebGL: meshes simplified to about this many triangles a layer
+// (30 frames a second or more on two cores), none to fewer than MIN_TRIANGLES, and
+// shadows (every triangle drawn twice) off by default above half of it.
+const SOFTWARE_TRIANGLES = 20000;
+const MIN_TRIANGLES = 12;
+const SOFTWARE_SHADOW_TRIANGLES = SOFTWARE_TRIANGLES / 2;
 const DEG = 180 / Math.PI;
 
 // The value a slider shows: degrees for angles, metres for lengths.
@@ -626,6 +647,7 @@ async function load(model) {
   $("show-collision").checked = false;
   if (renderer) {
     renderer.layers = { visual: null, collision: null, skins: [] };
+    $("full-detail").checked = !renderer.software;
     await loadShapes("visual");
     // Shadows draw every triangle twice: in software, only for light models.
     $("show-shadows").checked = !(renderer.software && renderer.triangles() > SOFTWARE_SHADOW_TRIANGLES);
@@ -886,6 +908,12 @@ $("show-bones").addEventListener("change", draw);
 $("show-meshes").addEventListener("change", draw);
 $("show-shadows").addEventListener("change", draw);
 $("show-grid").addEventListener("change", draw);
+// Meshes again, at the detail asked for.
+$("full-detail").addEventListener("change", () => {
+  if (!renderer) return;
+  const layers = ["visual", "collision"].filter((l) => renderer.layers[l]);
+  request(() => Promise.all(layers.map(loadShapes)).then(draw));
+});
 $("show-collision").addEventListener("change", () => {
   if ($("show-collision").checked && renderer && !renderer.layers.collision) {
     request(() => loadShapes("collision").then(draw));

@@ -160,7 +160,9 @@ class Renderer {
   }
 
   // Geometries as the server sends them: counts, positions (f32), indices (u32).
-  uploadGeometry(bytes) {
+  // A geometry's bytes (as /api/geometry sends them) into GPU buffers;
+  // `closed`: its back faces may be culled.
+  uploadGeometry(bytes, closed) {
     const gl = this.gl;
     const head = new Uint32Array(bytes, 0, 2);
     const [nv, nt] = [head[0], head[1]];
@@ -178,7 +180,7 @@ class Renderer {
       lo[i % 3] = Math.min(lo[i % 3], positions[i]);
       hi[i % 3] = Math.max(hi[i % 3], positions[i]);
     }
-    return { vao, count: 3 * nt, lo, hi };
+    return { vao, count: 3 * nt, lo, hi, closed: closed !== false };
   }
 
   // How many triangles the visual layer draws.
@@ -326,9 +328,9 @@ class Renderer {
       gl.uniform3fv(p.uniforms.u_toward, scene.toward);
     };
     if (scene.shadows && this.floor) this.drawShadows(scene, viewproj);
-    // Closed meshes face outward: their back faces are hidden anyway (as
-    // three.js draws by default), and skipping them halves the raster work.
-    gl.enable(gl.CULL_FACE);
+    // Closed meshes face outward: their back faces are hidden anyway, and
+    // skipping them halves the raster work. Open ones (the server says
+    // which) are drawn from both sides, as `kinetree render` draws them.
     gl.cullFace(gl.BACK);
     // Seen from outside, outward faces wind counter-clockwise on screen.
     gl.frontFace(gl.CCW);
@@ -342,11 +344,15 @@ class Renderer {
         if (!g || !pose) continue;
         gl.uniformMatrix4fv(this.rigid.uniforms.u_model, true, mul4(pose, v.placement));
         gl.uniform4fv(this.rigid.uniforms.u_color, v.color);
+        if (g.closed) gl.enable(gl.CULL_FACE);
+        else gl.disable(gl.CULL_FACE);
         gl.bindVertexArray(g.vao);
         gl.drawElements(gl.TRIANGLES, g.count, gl.UNSIGNED_INT, 0);
       }
     }
     if (scene.layers.visual && scene.skin && this.layers.skins.length) {
+      // glTF materials are single-sided unless they say otherwise.
+      gl.enable(gl.CULL_FACE);
       light(this.skinned);
       this.layers.skins.forEach((prim, k) => {
         const joints = scene.skin[k];
