@@ -198,6 +198,40 @@ fn simulate_and_inverse_dynamics_commands() {
 }
 
 #[test]
+fn a_model_starting_below_the_floor_is_warned_with_the_drop_that_clears_it() {
+    // The built-in humanoid's root is at the origin: its feet start 1 m under the floor.
+    let run = |drop: &str| {
+        let args = [
+            "simulate",
+            "builtin:humanoid",
+            "--floating-base",
+            "--ground",
+            "--drop",
+            drop,
+            "--duration",
+            "0.01",
+            "--dt",
+            "0.002",
+        ];
+        kinetree(&args, None)
+    };
+    let o = run("0");
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("m inside an obstacle"), "{err}");
+    let suggested = err
+        .split("--drop ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no --drop suggested: {err}"));
+    let h: f64 = suggested.parse().unwrap();
+    assert!((1.0..1.2).contains(&h), "{h}");
+    let o = run(suggested);
+    assert!(o.status.success());
+    assert!(!stderr(&o).contains("inside an obstacle"), "{}", stderr(&o));
+}
+
+#[test]
 fn simulate_with_contacts_writes_contacts_and_refuses_bad_input() {
     // A floating humanoid (built in, bone capsules) dropped onto the ground.
     let o = kinetree(

@@ -5,7 +5,9 @@
 use anyhow::{anyhow, bail};
 use clap::ArgMatches;
 use kinetree::animation::Interpolation;
-use kinetree::collision::{bone_capsules, with_collider_inertias, Geometry, Obstacle, Other};
+use kinetree::collision::{
+    bone_capsules, detect_contacts, with_collider_inertias, Detector, Geometry, Obstacle, Other,
+};
 use kinetree::dynamics::simulation::{ContactOptions, Push, Simulation};
 use kinetree::math::{Mat3, Real, Vec3};
 use kinetree::model::{FrameKind, JointKind};
@@ -278,7 +280,8 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
     if let Some(v) = crate::batch::json_flag(m, "v0")? {
         v0 = v_from_json(&model, "v0", &v).map_err(|e| anyhow!("--v0: {e}"))?;
     }
-    if let Some(h) = number(m, "drop", -1e6, 1e6)? {
+    let drop = number(m, "drop", -1e6, 1e6)?;
+    if let Some(h) = drop {
         let Some(root) = model
             .joints()
             .iter()
@@ -288,6 +291,7 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
         };
         q0[root.idx_q + if y_up { 1 } else { 2 }] += h;
     }
+    warn_if_starting_inside(&label, &model, &geometry, &obstacles, &q0, drop);
     Ok(ContactSetup {
         model,
         geometry,
@@ -297,6 +301,70 @@ pub fn prepare(m: &ArgMatches, src: &mut Source) -> anyhow::Result<ContactSetup>
         v0,
         bvh,
     })
+}
+
+/// Starting deeper than this (m) inside an obstacle is worth a warning: the
+/// contact throws the model out at once, as a spring wound that far would.
+const START_DEPTH_WARNING: Real = 0.01;
+/// The clearance (m) the suggested `--drop` leaves under the deepest shape.
+const DROP_CLEARANCE: Real = 0.01;
+
+/// Says so when a shape starts inside an obstacle (a model standing with
+/// its feet below the floor), and what `--drop` would start it clear.
+fn warn_if_starting_inside(
+    label: &str,
+    model: &Model,
+    geometry: &Geometry,
+    obstacles: &[Obstacle],
+    q0: &[Real],
+    drop: Option<Real>,
+) {
+    if obstacles.is_empty() || geometry.colliders.is_empty() {
+        return;
+    }
+    let mut data = kinetree::Data::new(model);
+    if kinetree::kinematics::forward_kinematics(model, &mut data, q0).is_err() {
+        return;
+    }
+    let mut detector = Detector::new(model, geometry, false);
+    let mut contacts = Vec::new();
+    detect_contacts(
+        &mut detector,
+        &data,
+        geometry,
+        obstacles,
+        0.0,
+        &mut contacts,
+    );
+    let Some(deepest) = contacts
+        .iter()
+        .filter(|c| matches!(c.other, Other::Obstacle(_)))
+        .max_by(|a, b| a.depth.total_cmp(&b.depth))
+    else {
+        return;
+    };
+    // A NaN depth is not a reason to warn.
+    if deepest.depth.is_nan() || deepest.depth <= START_DEPTH_WARNING {
+        return;
+    }
+    let link = geometry
+        .colliders
+        .get(deepest.collider)
+        .map_or("?", |c| link_of(model, c));
+    let floating = model.joints().iter().any(|j| j.kind == JointKind::Floating);
+    let hint = if floating {
+        let clear = drop.unwrap_or(0.0) + deepest.depth + DROP_CLEARANCE;
+        format!(
+            "--drop {:.2} starts it clear",
+            (clear * 100.0).ceil() / 100.0
+        )
+    } else {
+        "a fixed base cannot be raised: move the obstacle or the pose".to_string()
+    };
+    eprintln!(
+        "warning: {label}: `{link}` starts {:.3} m inside an obstacle and will be thrown out of it; {hint}",
+        deepest.depth
+    );
 }
 
 /// Adds the `--push` flags to `sim`, and leaves out the self-collision

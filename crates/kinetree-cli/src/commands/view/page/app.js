@@ -95,8 +95,10 @@ async function loadShapes(layer) {
       return apiBytes(`/api/geometry?layer=${layer}&id=${k}${budget}`).then((b) => renderer.uploadGeometry(b, closed));
     }),
   );
+  renderer.release(renderer.layers[layer]?.geometries);
   renderer.layers[layer] = { visuals: shapes.visuals, geometries };
   if (layer === "visual" && shapes.skins) {
+    renderer.release(renderer.layers.skins);
     renderer.layers.skins = await Promise.all(
       shapes.skins.map((info, k) => apiBytes("/api/skin?id=" + k).then((b) => renderer.uploadSkin(b, info))),
     );
@@ -646,6 +648,8 @@ async function load(model) {
   $("show-bones").checked = !look;
   $("show-collision").checked = false;
   if (renderer) {
+    const old = renderer.layers;
+    renderer.release([...(old.visual?.geometries || []), ...(old.collision?.geometries || []), ...(old.skins || [])]);
     renderer.layers = { visual: null, collision: null, skins: [] };
     $("full-detail").checked = !renderer.software;
     await loadShapes("visual");

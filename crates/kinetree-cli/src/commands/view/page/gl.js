@@ -170,9 +170,10 @@ class Renderer {
     const indices = new Uint32Array(bytes, 8 + 12 * nv, 3 * nt);
     const vao = gl.createVertexArray();
     gl.bindVertexArray(vao);
-    this.buffer(gl.ARRAY_BUFFER, positions, this.rigid.attribute("a_pos"), 3);
-    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, gl.createBuffer());
-    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, indices, gl.STATIC_DRAW);
+    const buffers = [
+      this.buffer(gl.ARRAY_BUFFER, positions, this.rigid.attribute("a_pos"), 3),
+      this.buffer(gl.ELEMENT_ARRAY_BUFFER, indices, -1, 0),
+    ];
     gl.bindVertexArray(null);
     const lo = [Infinity, Infinity, Infinity];
     const hi = [-Infinity, -Infinity, -Infinity];
@@ -180,7 +181,7 @@ class Renderer {
       lo[i % 3] = Math.min(lo[i % 3], positions[i]);
       hi[i % 3] = Math.max(hi[i % 3], positions[i]);
     }
-    return { vao, count: 3 * nt, lo, hi, closed: closed !== false };
+    return { vao, buffers, count: 3 * nt, lo, hi, closed: closed !== false };
   }
 
   // How many triangles the visual layer draws.
@@ -229,14 +230,15 @@ class Renderer {
     const vao = gl.createVertexArray();
     gl.bindVertexArray(vao);
     const p = this.skinned;
-    this.buffer(gl.ARRAY_BUFFER, positions, p.attribute("a_pos"), 3);
-    this.buffer(gl.ARRAY_BUFFER, joints, p.attribute("a_joints"), 4);
-    this.buffer(gl.ARRAY_BUFFER, weights, p.attribute("a_weights"), 4);
-    if (uvs) this.buffer(gl.ARRAY_BUFFER, uvs, p.attribute("a_uv"), 2);
-    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, gl.createBuffer());
-    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, indices, gl.STATIC_DRAW);
+    const buffers = [
+      this.buffer(gl.ARRAY_BUFFER, positions, p.attribute("a_pos"), 3),
+      this.buffer(gl.ARRAY_BUFFER, joints, p.attribute("a_joints"), 4),
+      this.buffer(gl.ARRAY_BUFFER, weights, p.attribute("a_weights"), 4),
+      this.buffer(gl.ELEMENT_ARRAY_BUFFER, indices, -1, 0),
+    ];
+    if (uvs) buffers.push(this.buffer(gl.ARRAY_BUFFER, uvs, p.attribute("a_uv"), 2));
     gl.bindVertexArray(null);
-    return { vao, count: 3 * nt, color: info.base_color, texture: null };
+    return { vao, buffers, count: 3 * nt, color: info.base_color, texture: null };
   }
 
   // A primitive's base colour texture from its image (decoded by the browser).
@@ -253,13 +255,29 @@ class Renderer {
     prim.texture = texture;
   }
 
+  // A buffer of `data` bound to `target` (an attribute of `size` floats at
+  // `location`, when it is one); returned so that it can be freed.
   buffer(target, data, location, size) {
     const gl = this.gl;
-    gl.bindBuffer(target, gl.createBuffer());
+    const buffer = gl.createBuffer();
+    gl.bindBuffer(target, buffer);
     gl.bufferData(target, data, gl.STATIC_DRAW);
     if (location >= 0) {
       gl.enableVertexAttribArray(location);
       gl.vertexAttribPointer(location, size, gl.FLOAT, false, 0, 0);
+    }
+    return buffer;
+  }
+
+  // Frees what uploadGeometry or uploadSkin made for these (GPU memory is
+  // not collected with the objects that name it).
+  release(items) {
+    const gl = this.gl;
+    for (const item of items || []) {
+      if (!item) continue;
+      gl.deleteVertexArray(item.vao);
+      for (const b of item.buffers || []) gl.deleteBuffer(b);
+      if (item.texture) gl.deleteTexture(item.texture);
     }
   }
 
