@@ -12,29 +12,12 @@ pub struct Raster {
     /// The first sample row this raster holds (a band of a larger picture).
     row0: usize,
     /// 8-bit RGB packed in the low three bytes (a quarter of the memory of
-    /// floats: a 1280×720 picture has 3.7 million samples), `DRAWN` set
-    /// where a triangle was drawn; 0 is the background.
+    /// floats: a 1280×720 picture has 3.7 million samples).
     color: Vec<u32>,
-    /// The depth as an ordered key ([`depth_key`]): larger is nearer the
-    /// viewer, 0 where nothing is drawn.
-    depth: Vec<u32>,
-    /// The background's packed colour.
+    /// Larger is nearer the viewer; `NEG_INFINITY` where nothing is drawn.
+    depth: Vec<f32>,
+    /// The background's packed colour, where nothing is drawn.
     background: u32,
-}
-
-/// The flag of a drawn sample's colour.
-const DRAWN: u32 = 0xFF00_0000;
-
-/// A depth as a `u32` in the same order, every number above 0: both buffers
-/// then start as zeros, which the allocator hands out without writing
-/// (most of a picture is background, never touched).
-fn depth_key(z: f32) -> u32 {
-    let bits = z.to_bits();
-    if bits >> 31 == 0 {
-        bits | 0x8000_0000
-    } else {
-        !bits
-    }
 }
 
 /// A triangle's corner on screen: pixel x, y (of the picture, not the
@@ -57,8 +40,8 @@ impl Raster {
             width: w,
             height: h,
             row0: y0 as usize * SUPERSAMPLE,
-            color: vec![0; w * h],
-            depth: vec![0; w * h],
+            color: vec![pack(background); w * h],
+            depth: vec![f32::NEG_INFINITY; w * h],
             background: pack(background),
         }
     }
@@ -68,10 +51,10 @@ impl Raster {
         self.row0 = y0 as usize * SUPERSAMPLE;
         self.height = y1.saturating_sub(y0) as usize * SUPERSAMPLE;
         let n = self.width * self.height;
-        for buffer in [&mut self.color, &mut self.depth] {
-            buffer.clear();
-            buffer.resize(n, 0);
-        }
+        self.color.clear();
+        self.color.resize(n, self.background);
+        self.depth.clear();
+        self.depth.resize(n, f32::NEG_INFINITY);
     }
 
     /// Fills a triangle in one colour where it is nearer than what is drawn.
@@ -79,8 +62,7 @@ impl Raster {
         let s = SUPERSAMPLE as f32;
         let [a, mut b, mut c] = corners.map(|p| [p[0] * s, p[1] * s, p[2]]);
         let mut area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-        let depths_finite = a[2].is_finite() && b[2].is_finite() && c[2].is_finite();
-        if area.abs() < 1e-12 || !area.is_finite() || !depths_finite {
+        if area.abs() < 1e-12 || !area.is_finite() {
             return;
         }
         // One winding for both: the edge functions are then positive inside.
@@ -101,7 +83,7 @@ impl Raster {
             return;
         }
         let inv = 1.0 / area;
-        let color = pack(color) | DRAWN;
+        let color = pack(color);
         // Edge functions w_k(x, y) = A_k x + B_k y + C_k, stepped by A_k along a row.
         let edge = |p: &Corner, q: &Corner| {
             let (ea, eb) = (p[1] - q[1], q[0] - p[0]);
@@ -117,7 +99,7 @@ impl Raster {
             let mut w = e.map(|(ea, eb, ec)| ea * px0 + eb * py + ec);
             for x in x0..=hi_x as usize {
                 if w[0] >= 0.0 && w[1] >= 0.0 && w[2] >= 0.0 {
-                    let z = depth_key(w[0] * za + w[1] * zb + w[2] * zc);
+                    let z = w[0] * za + w[1] * zb + w[2] * zc;
                     let i = row + x;
                     if z > self.depth[i] {
                         self.depth[i] = z;
@@ -141,7 +123,7 @@ impl Raster {
         (0..SUPERSAMPLE).any(|dy| {
             (0..SUPERSAMPLE).any(|dx| {
                 let i = (y + dy) * self.width + x + dx;
-                i < self.depth.len() && self.depth[i] > 0
+                i < self.depth.len() && self.depth[i] > f32::NEG_INFINITY
             })
         })
     }
@@ -165,7 +147,6 @@ impl Raster {
                 for dy in 0..SUPERSAMPLE {
                     let row = (y * SUPERSAMPLE + dy) * self.width + x * SUPERSAMPLE;
                     for &c in &self.color[row..row + SUPERSAMPLE] {
-                        let c = if c & DRAWN == 0 { self.background } else { c };
                         for (k, s) in sum.iter_mut().enumerate() {
                             *s += (c >> (8 * k)) & 0xFF;
                         }
