@@ -306,13 +306,14 @@ fn cmu_onto_humanoid_robots() {
     let rep = dir.join("r.json");
     let rep = rep.to_str().unwrap();
     // Robot, largest slip (m), mean limb direction error (deg), share of
-    // phases held within 5 mm (%), deepest penetration (m): Talos's legs
-    // reach less of the capture.
-    for (robot, slip, segment, share, depth) in [
-        ("mjcf-menagerie/unitree_h1/h1.xml", 0.005, 10.0, 100, 0.02),
-        ("mjcf-menagerie/booster_t1/t1.xml", 0.005, 30.0, 100, 0.01),
-        ("urdf/talos_reduced.urdf", 0.1, 30.0, 55, 0.06),
-        ("urdf/human.urdf", 0.15, 10.0, 80, 0.15),
+    // phases held within 5 mm (%): Talos's legs reach less of the capture.
+    // No foot goes below the ground on any (the root is raised where the
+    // legs cannot reach: before, H1 sank 13 mm and Talos 50 mm).
+    for (robot, slip, segment, share) in [
+        ("mjcf-menagerie/unitree_h1/h1.xml", 0.005, 10.0, 100),
+        ("mjcf-menagerie/booster_t1/t1.xml", 0.005, 30.0, 100),
+        ("urdf/talos_reduced.urdf", 0.1, 30.0, 55),
+        ("urdf/human.urdf", 0.15, 10.0, 80),
     ] {
         let target = c.join(robot);
         let out = dir.join("o.jsonl");
@@ -340,7 +341,7 @@ fn cmu_onto_humanoid_robots() {
         );
         assert!(num(&r["max_slip"]) <= slip, "{robot}: {}", r["max_slip"]);
         assert!(
-            num(&r["max_penetration"]) < depth,
+            num(&r["max_penetration"]) < 1e-9,
             "{robot}: {}",
             r["max_penetration"]
         );
@@ -398,8 +399,11 @@ fn cmu_onto_a_mixamo_skeleton() {
         rep.to_str().unwrap(),
     ]);
     assert_eq!(r["mode"], "character");
+    // Flat feet are held as copied (the bind correction kept) and the
+    // motion is lowered to the ground, so the legs keep the source's
+    // directions: 2.0° measured, 4.8° before.
     assert!(
-        num(&r["mean_segment_direction_error_deg"]) < 5.0,
+        num(&r["mean_segment_direction_error_deg"]) < 3.0,
         "{}",
         r["mean_segment_direction_error_deg"]
     );
@@ -410,8 +414,8 @@ fn cmu_onto_a_mixamo_skeleton() {
     }
     let text = std::fs::read_to_string(out).unwrap();
     assert!(text.contains("ROOT mixamorig:Hips") && text.contains("Frames: 2752"));
-    // And back: the Mixamo take (69 frames) onto CMU's skeleton. Its feet
-    // slide on the source, so holding them bends the legs more.
+    // And back: the Mixamo take (69 frames) onto CMU's skeleton: 1.6°
+    // measured, 6.2° when flat feet were turned back to CMU's own rest.
     let back = dir.join("c.bvh");
     let r = run(&[
         "retarget",
@@ -423,8 +427,52 @@ fn cmu_onto_a_mixamo_skeleton() {
         "--report",
         rep.to_str().unwrap(),
     ]);
-    assert!(num(&r["mean_segment_direction_error_deg"]) < 7.0, "{r}");
+    assert!(num(&r["mean_segment_direction_error_deg"]) < 3.0, "{r}");
+    assert!(num(&r["max_penetration"]) < 1e-9, "{r}");
     assert!(num(&r["max_slip"]) < 1e-6);
     let text = std::fs::read_to_string(back).unwrap();
     assert!(text.contains("ROOT Hips") && text.contains("Frames: 69"));
+}
+
+/// Onto a glTF character, `.glb` is the character itself (its skinned
+/// mesh, material and texture) playing the motion.
+#[test]
+fn onto_a_gltf_character_the_glb_keeps_its_skin_and_texture() {
+    let Some(c) = corpus() else { return };
+    let dir = scratch("retarget-gltf");
+    let fox = c.join("gltf/Fox.gltf");
+    let fox = fox.to_str().unwrap();
+    let out = dir.join("fox.glb");
+    let r = run(&[
+        "retarget",
+        fox,
+        "--to",
+        fox,
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        dir.join("r.json").to_str().unwrap(),
+    ]);
+    assert_eq!(r["mode"], "character");
+    let frames = r["frames"].as_u64().unwrap();
+    let glb = std::fs::read(&out).unwrap();
+    let len = u32::from_le_bytes([glb[12], glb[13], glb[14], glb[15]]) as usize;
+    let doc: Value = serde_json::from_slice(&glb[20..20 + len]).unwrap();
+    assert_eq!(doc["skins"].as_array().unwrap().len(), 1);
+    assert_eq!(doc["meshes"].as_array().unwrap().len(), 1);
+    assert_eq!(doc["materials"].as_array().unwrap().len(), 1);
+    assert_eq!(doc["images"][0]["mimeType"], "image/png");
+    assert!(doc["images"][0]["uri"].is_null(), "the texture is inside");
+    assert_eq!(doc["animations"].as_array().unwrap().len(), 1);
+    let input = doc["animations"][0]["samplers"][0]["input"]
+        .as_u64()
+        .unwrap() as usize;
+    assert_eq!(doc["accessors"][input]["count"].as_u64(), Some(frames));
+    // And it reads back as a model with the same joints.
+    let o = kinetree(&["info", out.to_str().unwrap(), "--json"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = kinetree(&["info", fox, "--json"], None);
+    let b: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(a["nq"], b["nq"]);
 }

@@ -413,3 +413,150 @@ fn gltf_read_write_read_keeps_the_motion() {
         }
     }
 }
+
+/// A motion written onto an asset of its own (`write_glb_onto`): the
+/// asset's skins, meshes, materials and images kept, its external buffer
+/// and texture packed into the GLB, and the motion its only animation,
+/// playing the written frames' node poses.
+fn onto_keeps_the_asset_and_plays_the_frames(dir: &std::path::Path, file: &str) {
+    let bytes = std::fs::read(dir.join(file)).unwrap();
+    let read = |uri: &str| std::fs::read(dir.join(uri)).map_err(|e| e.to_string());
+    let loaded = parse_gltf(&bytes, &read).unwrap();
+    let g = &loaded.gltf;
+    let skel = g.skeleton(&mut Vec::new()).unwrap();
+    let model = &skel.model;
+    let nq = model.nq();
+    // Frames: the asset's first animation at 30 fps, then each rotation
+    // turned a little more, so the written track is not the original's.
+    let fps = 30.0;
+    let clip = g.clip(&skel, 0, fps).unwrap();
+    let n = ((clip.duration() * fps).floor() as usize + 1).min(12);
+    let mut frames = vec![0.0; n * nq];
+    for (k, q) in frames.chunks_exact_mut(nq).enumerate() {
+        clip.sample(
+            model,
+            k as f64 / fps,
+            kinetree::animation::Interpolation::Linear,
+            kinetree::animation::Wrap::Clamp,
+            q,
+        )
+        .unwrap();
+        for j in &model.joints()[1..] {
+            if j.kind == kinetree::model::JointKind::Spherical {
+                let turn =
+                    kinetree::math::Quat::exp(kinetree::math::Vec3::new(0.02 * k as f64, 0.0, 0.0));
+                let r = kinetree::math::Quat([
+                    q[j.idx_q],
+                    q[j.idx_q + 1],
+                    q[j.idx_q + 2],
+                    q[j.idx_q + 3],
+                ]);
+                q[j.idx_q..j.idx_q + 4].copy_from_slice(&(turn * r).0);
+            }
+        }
+    }
+    let glb =
+        kinetree_formats::gltf::write_glb_onto(&bytes, &read, &skel, &frames, 1.0 / fps, "moved")
+            .unwrap();
+    let none = |uri: &str| Err::<Vec<u8>, String>(format!("no {uri}"));
+    let back = parse_gltf(&glb, &none).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let b = &back.gltf;
+    assert_eq!(b.nodes.len(), g.nodes.len(), "{file}");
+    assert_eq!(b.skins.len(), g.skins.len(), "{file}");
+    assert_eq!(b.all_skinned.len(), g.all_skinned.len(), "{file}");
+    assert_eq!(
+        b.all_skinned[0].positions, g.all_skinned[0].positions,
+        "{file}: the skinned mesh is the asset's"
+    );
+    assert_eq!(b.animations.len(), 1);
+    let bskel = b.skeleton(&mut Vec::new()).unwrap();
+    assert_eq!(bskel.model.nq(), nq);
+    let mut data = kinetree::Data::new(model);
+    for (k, q) in frames.chunks_exact(nq).enumerate() {
+        kinetree::kinematics::forward_kinematics(model, &mut data, q).unwrap();
+        let world = b.world(&b.locals_at(Some(0), k as f64 / fps));
+        let original = g.world(&g.locals_at(None, 0.0));
+        for (node, &frame) in skel.frames.iter().enumerate() {
+            let fr = &model.frames()[frame];
+            let p = data.world_from_joint[fr.parent_joint]
+                .compose(&fr.placement)
+                .translation;
+            // Scale stays in the asset's matrices, not in the model: compare
+            // unscaled assets exactly and scaled ones by their rest.
+            let scaled = (0..3).any(|c| {
+                let col = (0..3)
+                    .map(|r| original[node][r][c].powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                (col - 1.0).abs() > 1e-6
+            });
+            if scaled {
+                continue;
+            }
+            for r in 0..3 {
+                let d = (world[node][r][3] - p.0[r]).abs();
+                assert!(d < 1e-4, "{file}: frame {k} node {node}: {d}");
+            }
+        }
+    }
+    // The texture travels inside: every image is a buffer view now.
+    let root: Value = {
+        let len = u32::from_le_bytes([glb[12], glb[13], glb[14], glb[15]]) as usize;
+        serde_json::from_slice(&glb[20..20 + len]).unwrap()
+    };
+    for image in root["images"].as_array().into_iter().flatten() {
+        assert!(
+            image["uri"].is_null() && image["bufferView"].is_u64(),
+            "{image}"
+        );
+        assert!(image["mimeType"].is_string());
+    }
+    assert_eq!(root["buffers"].as_array().unwrap().len(), 1);
+    assert_eq!(root["animations"][0]["name"], "moved");
+}
+
+#[test]
+fn a_motion_onto_the_repository_tube_keeps_its_skin() {
+    let dir = kinetree_testkit::repository_data().join("gltf");
+    onto_keeps_the_asset_and_plays_the_frames(&dir, "tube.gltf");
+}
+
+#[test]
+fn a_motion_onto_the_fox_keeps_its_skin_and_texture() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    onto_keeps_the_asset_and_plays_the_frames(&corpus.join("gltf"), "Fox.gltf");
+    onto_keeps_the_asset_and_plays_the_frames(&corpus.join("gltf"), "RiggedSimple.glb");
+}
+
+#[test]
+fn a_motion_that_does_not_fit_the_asset_is_refused() {
+    let dir = kinetree_testkit::repository_data().join("gltf");
+    let bytes = std::fs::read(dir.join("tube.gltf")).unwrap();
+    let read = |uri: &str| std::fs::read(dir.join(uri)).map_err(|e| e.to_string());
+    let g = parse_gltf(&bytes, &read).unwrap().gltf;
+    let skel = g.skeleton(&mut Vec::new()).unwrap();
+    let nq = skel.model.nq();
+    let write = |frames: &[f64], dt: f64| {
+        kinetree_formats::gltf::write_glb_onto(&bytes, &read, &skel, frames, dt, "x")
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    let rest = kinetree::model::configuration::neutral(&skel.model);
+    assert!(write(&rest, 1.0 / 30.0).is_ok());
+    assert!(write(&rest[..nq - 1], 1.0 / 30.0)
+        .unwrap_err()
+        .contains("whole frames"));
+    assert!(write(&[], 1.0 / 30.0).unwrap_err().contains("whole frames"));
+    assert!(write(&rest, 0.0).unwrap_err().contains("positive"));
+    let mut bad = rest.clone();
+    bad[0] = f64::NAN;
+    assert!(write(&bad, 1.0 / 30.0).unwrap_err().contains("not finite"));
+    assert!(
+        kinetree_formats::gltf::write_glb_onto(b"{", &read, &skel, &rest, 0.1, "x")
+            .unwrap_err()
+            .to_string()
+            .contains("JSON")
+    );
+}

@@ -17,6 +17,12 @@ use kinetree::Data;
 
 /// A y-up skeleton named as CMU's files name theirs, lengths times `s` (cm).
 fn skeleton(s: Real) -> Model {
+    skeleton_with_toes(s, [0.0, -6.0, 12.0])
+}
+
+/// [`skeleton`] with each foot's toe joint at `toe` from the ankle (cm,
+/// before scaling): another ankle height and foot bone direction.
+fn skeleton_with_toes(s: Real, toe: [Real; 3]) -> Model {
     let bones: &[(&str, &str, [Real; 3])] = &[
         ("Spine", "Hips", [0.0, 12.0, 0.0]),
         ("Spine1", "Spine", [0.0, 20.0, 0.0]),
@@ -33,11 +39,11 @@ fn skeleton(s: Real) -> Model {
         ("LeftUpLeg", "Hips", [9.0, -5.0, 0.0]),
         ("LeftLeg", "LeftUpLeg", [0.0, -43.0, 0.0]),
         ("LeftFoot", "LeftLeg", [0.0, -42.0, 0.0]),
-        ("LeftToeBase", "LeftFoot", [0.0, -6.0, 12.0]),
+        ("LeftToeBase", "LeftFoot", toe),
         ("RightUpLeg", "Hips", [-9.0, -5.0, 0.0]),
         ("RightLeg", "RightUpLeg", [0.0, -43.0, 0.0]),
         ("RightFoot", "RightLeg", [0.0, -42.0, 0.0]),
-        ("RightToeBase", "RightFoot", [0.0, -6.0, 12.0]),
+        ("RightToeBase", "RightFoot", toe),
     ];
     let mut b = ModelBuilder::new("cmu").link("world").link("Hips").joint(
         "Hips",
@@ -286,10 +292,96 @@ fn a_standing_foot_is_found_and_held_and_a_lifted_one_let_go() {
         assert!(p.slip < 1e-3, "{} slid {} m", p.body, p.slip);
     }
     assert_eq!(r.limit_violations, 0);
-    assert!(r.max_penetration < 1e-3, "{}", r.max_penetration);
+    assert!(r.max_penetration < 1e-9, "{}", r.max_penetration);
     for q in out.frames.chunks_exact(h.nq()) {
         assert!(within_limits(&h, q, 1e-9));
     }
+}
+
+/// Onto a character whose ankles stand higher above the sole and whose
+/// foot bones point lower: flat feet are held as the source's are copied
+/// (not turned back to the target's own rest) and the whole motion is
+/// raised to the ground, so the legs keep the source's directions.
+#[test]
+fn feet_of_other_proportions_stand_on_the_ground_with_the_legs_as_the_source() {
+    let (m, tall_feet) = (skeleton(1.0), skeleton_with_toes(1.0, [0.0, -12.0, 8.0]));
+    let (rest, rest_t) = (neutral(&m), neutral(&tall_feet));
+    let dt = 1.0 / 60.0;
+    let frames = stand_then_lift(&m, dt);
+    let (s, t) = (body(&m, &rest, Vec3::Y), body(&tall_feet, &rest_t, Vec3::Y));
+    let map = auto_mapping(&s, &t, Mode::Auto).unwrap();
+    let out = retarget(&s, &t, &map, &frames, dt, &RetargetOptions::default()).unwrap();
+    let r = &out.report;
+    assert_eq!(r.mode, "character");
+    assert_eq!(r.phases.len(), 2);
+    for p in &r.phases {
+        assert!(p.flat);
+        assert!(p.slip < 1e-9, "{} slid {} m", p.body, p.slip);
+    }
+    assert!(r.max_penetration < 1e-9, "{}", r.max_penetration);
+    assert!(
+        r.mean_segment_direction_error < 0.5,
+        "{}°",
+        r.mean_segment_direction_error
+    );
+    // The right foot, in contact throughout, is where it is held.
+    let foot = r.bodies.iter().find(|b| b.name == "right_foot").unwrap();
+    assert!(
+        foot.mean_position_error < 1e-9,
+        "{}",
+        foot.mean_position_error
+    );
+}
+
+/// Legs held straight at rest have no bend plane of their own: where a
+/// held foot comes nearer the hip than the leg's length, the knee bends
+/// forward (about the body's right axis), never sideways or backward.
+#[test]
+fn a_straight_leg_bends_its_knee_forward() {
+    let m = skeleton(1.0);
+    let rest = neutral(&m);
+    let (dt, n) = (1.0 / 30.0, 60);
+    let nq = m.nq();
+    // Standing still on straight legs while the hips bob 4 cm: the held
+    // feet stay on the ground, so the knees must take the bob.
+    let root = &m.joints()[m.joint_id("Hips").unwrap()];
+    let mut frames = Vec::with_capacity(n * nq);
+    for f in 0..n {
+        let mut q = rest.clone();
+        let t = f as Real * dt;
+        q[root.idx_q + 1] = -2.0 * (1.0 - (std::f64::consts::TAU * t).cos());
+        frames.extend_from_slice(&q);
+    }
+    let (s, t) = (body(&m, &rest, Vec3::Y), body(&m, &rest, Vec3::Y));
+    let map = auto_mapping(&s, &t, Mode::Auto).unwrap();
+    let out = retarget(&s, &t, &map, &frames, dt, &RetargetOptions::default()).unwrap();
+    let r = &out.report;
+    assert_eq!(r.phases.len(), 2, "both feet stand throughout");
+    for p in &r.phases {
+        assert!(p.slip < 1e-9, "{} slid {} m", p.body, p.slip);
+    }
+    let (hip, knee, foot) = (
+        m.joint_id("LeftUpLeg").unwrap(),
+        m.joint_id("LeftLeg").unwrap(),
+        m.joint_id("LeftFoot").unwrap(),
+    );
+    let mut data = Data::new(&m);
+    let mut deepest: Real = 0.0;
+    for q in out.frames.chunks_exact(nq) {
+        forward_kinematics(&m, &mut data, q).unwrap();
+        let at = |j: usize| data.world_from_joint[j].translation;
+        let (a, b, c) = (at(hip), at(knee), at(foot));
+        // The knee's offset from the hip–ankle line: forward is +z (the toes').
+        let line = (c - a).normalized().unwrap();
+        let off = (b - a) - line * (b - a).dot(line);
+        assert!(off.0[2] > -1e-9, "the knee went backward: {off:?}");
+        assert!(
+            off.0[0].abs() < 1e-6 * (1.0 + off.0[2]),
+            "the knee went sideways: {off:?}"
+        );
+        deepest = deepest.max(off.0[2]);
+    }
+    assert!(deepest > 1.0, "the knees bent {deepest} cm at most");
 }
 
 #[test]

@@ -453,8 +453,27 @@ fn write_motion(
             let clip = Clip::from_frames(model, "retarget", 0.0, dt, frames)
                 .map_err(|e| anyhow!("{e}"))?;
             if kind == OutKind::Glb {
-                kinetree_formats::gltf::write_glb(model, Some(&clip), 1.0 / dt)
-                    .map_err(|e| anyhow!("{e}"))?
+                match target.gltf.as_deref() {
+                    // A glTF target keeps its own meshes, skin and textures.
+                    Some(gltf) => {
+                        let bytes = std::fs::read(&target.label)
+                            .with_context(|| format!("{}: cannot read the file", target.label))?;
+                        let skel = gltf
+                            .skeleton(&mut Vec::new())
+                            .map_err(|e| anyhow!("{}: {e}", target.label))?;
+                        kinetree_formats::gltf::write_glb_onto(
+                            &bytes,
+                            &source::beside(&target.label),
+                            &skel,
+                            frames,
+                            dt,
+                            "retarget",
+                        )
+                        .map_err(|e| anyhow!("{}: {e}", target.label))?
+                    }
+                    None => kinetree_formats::gltf::write_glb(model, Some(&clip), 1.0 / dt)
+                        .map_err(|e| anyhow!("{e}"))?,
+                }
             } else {
                 let bvh = match target.bvh.as_deref() {
                     Some((bvh, skel)) => {

@@ -50,6 +50,11 @@ pub struct Accessor {
 }
 
 impl Buffers {
+    /// Every buffer's bytes, in the asset's order.
+    pub fn data(&self) -> &[Vec<u8>] {
+        &self.data
+    }
+
     /// The bytes of buffer view `v` (an image's), if it lies in a buffer.
     pub fn view_bytes(&self, root: &Value, v: usize) -> Option<&[u8]> {
         let bv = root["bufferViews"].get(v)?;

@@ -1,4 +1,5 @@
 //! The GLB container: a header, a JSON chunk and an optional binary chunk.
+//! Read (either a GLB or `.gltf` JSON text) and written.
 
 use super::document::err;
 use crate::diagnostics::ParseError;
@@ -49,4 +50,49 @@ pub(super) fn split_glb(bytes: &[u8]) -> Result<(&str, Option<&[u8]>), ParseErro
         at += 8 + len;
     }
     Ok((json.ok_or_else(|| err("GLB without a JSON chunk"))?, bin))
+}
+
+/// The JSON text and binary chunk of a `.gltf` (JSON text, no chunk) or a GLB.
+pub(super) fn split_any(bytes: &[u8]) -> Result<(&str, Option<&[u8]>), ParseError> {
+    if bytes.is_empty() {
+        return Err(err("empty file: expected glTF JSON or a GLB"));
+    }
+    // JSON text starts with `{` (after a BOM or white space); anything else must be a GLB.
+    let text_start = bytes
+        .iter()
+        .position(|b| !b" \t\r\n\xEF\xBB\xBF".contains(b));
+    if text_start.is_some_and(|i| bytes[i] == b'{') {
+        let text = std::str::from_utf8(bytes)
+            .map_err(|_| err("not a glTF file: neither JSON text nor GLB"))?;
+        Ok((text, None))
+    } else {
+        split_glb(bytes)
+    }
+}
+
+/// A GLB of `doc` and the binary chunk `bin` (none when empty), each
+/// chunk padded to four bytes as the spec asks (JSON with spaces).
+pub(super) fn glb_bytes(doc: &serde_json::Value, mut bin: Vec<u8>) -> Vec<u8> {
+    let mut json = serde_json::to_vec(doc).unwrap_or_default();
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let chunk = |len: usize| if len == 0 { 0 } else { 8 + len };
+    let total = 12 + 8 + json.len() + chunk(bin.len());
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(&0x4E4F_534Au32.to_le_bytes());
+    out.extend_from_slice(&json);
+    if !bin.is_empty() {
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(&0x004E_4942u32.to_le_bytes());
+        out.extend_from_slice(&bin);
+    }
+    out
 }

@@ -4,7 +4,7 @@
 use serde_json::Value;
 
 use super::accessor::{self, Buffers};
-use super::container::split_glb;
+use super::container::split_any;
 use super::scene::from_column_major;
 use super::{extensions, mesh};
 use super::{
@@ -46,23 +46,7 @@ pub(super) fn floats(v: &Value, n: usize, what: &str) -> Result<Vec<f64>, ParseE
 
 /// Reads a `.gltf` (text) or `.glb` (binary) asset.
 pub fn parse_gltf(bytes: &[u8], read: UriReader) -> Result<LoadedGltf, ParseError> {
-    if bytes.is_empty() {
-        return Err(err("empty file: expected glTF JSON or a GLB"));
-    }
-    // JSON text starts with `{` (after a BOM or white space); anything else must be a GLB.
-    let text_start = bytes
-        .iter()
-        .position(|b| !b" \t\r\n\xEF\xBB\xBF".contains(b));
-    let is_json = text_start.is_some_and(|i| bytes[i] == b'{');
-    let (json, bin) = if !is_json {
-        split_glb(bytes)?
-    } else {
-        (
-            std::str::from_utf8(bytes)
-                .map_err(|_| err("not a glTF file: neither JSON text nor GLB"))?,
-            None,
-        )
-    };
+    let (json, bin) = split_any(bytes)?;
     let root: Value = serde_json::from_str(json).map_err(|e| {
         ParseError::new(
             Some(crate::diagnostics::Position {

@@ -21,6 +21,7 @@ mod document;
 mod extensions;
 mod mesh;
 mod model;
+mod onto;
 mod sampling;
 mod scene;
 mod write;
@@ -29,6 +30,7 @@ pub use document::parse_gltf;
 pub use kinetree::animation::skinning::{SkinBinding, SkinMethod, Skinner};
 pub use kinetree::math::{mul4, Mat4, IDENTITY4};
 pub use model::GltfSkeleton;
+pub use onto::write_glb_onto;
 pub use write::write_glb;
 
 use crate::diagnostics::Warning;

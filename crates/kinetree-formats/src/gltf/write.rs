@@ -192,33 +192,5 @@ pub fn write_glb(model: &Model, clip: Option<&Clip>, fps: f64) -> Result<Vec<u8>
         doc["bufferViews"] = json!(bin.views);
         doc["accessors"] = json!(bin.accessors);
     }
-    let mut json_bytes = serde_json::to_vec(&doc).unwrap_or_default();
-    while !json_bytes.len().is_multiple_of(4) {
-        json_bytes.push(b' ');
-    }
-    let mut bin_bytes = bin.bytes;
-    while !bin_bytes.len().is_multiple_of(4) {
-        bin_bytes.push(0);
-    }
-    let mut out = Vec::with_capacity(28 + json_bytes.len() + bin_bytes.len());
-    let total = 12
-        + 8
-        + json_bytes.len()
-        + if bin_bytes.is_empty() {
-            0
-        } else {
-            8 + bin_bytes.len()
-        };
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
-    out.extend_from_slice(&0x4E4F_534Au32.to_le_bytes());
-    out.extend_from_slice(&json_bytes);
-    if !bin_bytes.is_empty() {
-        out.extend_from_slice(&(bin_bytes.len() as u32).to_le_bytes());
-        out.extend_from_slice(&0x004E_4942u32.to_le_bytes());
-        out.extend_from_slice(&bin_bytes);
-    }
-    Ok(out)
+    Ok(super::container::glb_bytes(&doc, bin.bytes))
 }

@@ -235,6 +235,9 @@ pub(crate) fn run(plan: &Plan, target: &Body, keys: &Keys, out: &mut [Real]) -> 
         // The copy `place_feet` made: its rotations and configuration.
         copy.want(plan, keys, f);
         copy.q.copy_from_slice(&out[f * nq..(f + 1) * nq]);
+        if let Some(r) = copy.root_joint {
+            copy.lift_root(r, plan.up_t * -keys.lowered);
+        }
         place_joints(model, &mut copy.data, &copy.q);
         // Feet beyond their legs' reach pull the root down until they are not.
         if let Some(r) = copy.root_joint {

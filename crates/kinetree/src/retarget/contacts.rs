@@ -27,6 +27,9 @@ pub(crate) struct Phase {
     /// Where the target body is held (target world).
     pub position: Vec3,
     pub rotation: Mat3,
+    /// How far the copied body stood above its place on the ground (the
+    /// mean of its frames' heights less the held height).
+    pub hover: Real,
 }
 
 /// The angle between a frame's rest-up axis and the world's up.
@@ -113,10 +116,43 @@ pub(crate) fn detect(plan: &Plan, keys: &Keys, dt: Real, options: &RetargetOptio
                 flat,
                 position,
                 rotation,
+                hover: mean.dot(plan.up_t) - on_ground,
             });
         }
     }
     phases
+}
+
+/// Character mode: lowers the whole motion by the median height at which
+/// the copied flat feet stand above the ground, so that a skeleton with
+/// another ankle height reaches the ground with its legs as the source's,
+/// not bent or stretched to it. Non-flat holds are lowered with it (never
+/// below the ground).
+pub(crate) fn settle(plan: &Plan, keys: &mut Keys, phases: &mut [Phase]) {
+    let mut hovers: Vec<Real> = phases.iter().filter(|p| p.flat).map(|p| p.hover).collect();
+    if hovers.is_empty() {
+        return;
+    }
+    hovers.sort_by(Real::total_cmp);
+    let m = hovers.len() / 2;
+    let lowered = if hovers.len() % 2 == 1 {
+        hovers[m]
+    } else {
+        0.5 * (hovers[m - 1] + hovers[m])
+    };
+    if !lowered.is_finite() {
+        return;
+    }
+    let down = plan.up_t * lowered;
+    keys.position.iter_mut().for_each(|x| *x -= down);
+    for ph in phases.iter_mut().filter(|p| !p.flat) {
+        let p = &plan.pairs[ph.pair];
+        let on_ground = keys.ground - lowest(&p.sole_points, &ph.rotation, plan.up_t);
+        let h = ph.position.dot(plan.up_t);
+        let h2 = (h - lowered).max(on_ground);
+        ph.position += plan.up_t * (h2 - h);
+    }
+    keys.lowered = lowered;
 }
 
 /// Holds each phase's body, blends the frames around it, and keeps every

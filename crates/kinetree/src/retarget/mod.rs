@@ -284,19 +284,25 @@ pub fn retarget(
     if plan.mode == Mode::Character {
         character::place_feet(&plan, target, &mut keys, &mut out);
     }
-    let phases = if options.contacts {
+    let mut phases = if options.contacts {
         contacts::detect(&plan, &keys, frame_time, options)
     } else {
         Vec::new()
     };
+    if plan.mode == Mode::Character {
+        contacts::settle(&plan, &mut keys, &mut phases);
+    }
     contacts::hold(&plan, &mut keys, &phases, frame_time, options);
     let outcome = match plan.mode {
         Mode::Character => character::run(&plan, target, &keys, &mut out),
         _ => solve::run(&plan, target, &keys, frame_time, options, &mut out),
     };
-    let report = report::measure(
-        &plan, target, &keys, &phases, &out, &outcome, options, start,
-    );
+    let solved = report::Solved {
+        phases: &phases,
+        out: &out,
+        outcome: &outcome,
+    };
+    let report = report::measure(&plan, target, &keys, &solved, options, start);
     Ok(Retargeted {
         frames: out,
         frame_time,

@@ -154,7 +154,9 @@ pub(crate) struct PairPlan {
     pub source_rest_rotation: Mat3,
     /// The source frame's axis that is up at rest (its own axes).
     pub source_up_local: Vec3,
-    /// The target frame's axis that is up at rest.
+    /// The target frame's axis that is up when the source's is (its own
+    /// axes): at rest, or through a bind correction, the source's up carried
+    /// by `offset`, so a flat source foot holds the target's as it copies it.
     pub target_up_local: Vec3,
     /// The part, where the pair is one.
     pub part: Option<Part>,
@@ -196,6 +198,9 @@ pub(crate) struct Keys {
     pub floor: Real,
     /// Height of the target's ground.
     pub ground: Real,
+    /// How far the whole motion was lowered so that flat feet in contact
+    /// stand on the ground (character mode; see `contacts::settle`).
+    pub lowered: Real,
 }
 
 impl Keys {
@@ -706,6 +711,7 @@ impl Plan {
             source_rotation: sr,
             floor,
             ground,
+            lowered: 0.0,
         }
     }
 }
@@ -737,6 +743,9 @@ fn bind_corrections(pairs: &mut [PairPlan], rs: &Rest, rt: &Rest, align: &Mat3) 
             .transpose()
             .mul_mat(&swing(dt, ds))
             .mul_mat(&rt0);
+        // Flat is then the source's flat, as copied: a foot whose bone is
+        // turned at rest is held turned, not back at the target's own rest.
+        pairs[i].target_up_local = pairs[i].offset.tr_mul_vec(pairs[i].source_up_local);
     }
 }
 

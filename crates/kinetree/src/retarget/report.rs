@@ -110,17 +110,29 @@ fn angle_between(a: &crate::math::Mat3, b: &crate::math::Mat3) -> Real {
     (0.5 * (trace - 1.0)).clamp(-1.0, 1.0).acos()
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What the solve made of the targets, for [`measure`].
+pub(crate) struct Solved<'a> {
+    /// The contact phases held.
+    pub phases: &'a [Phase],
+    /// The target's configurations, frame after frame.
+    pub out: &'a [Real],
+    /// Per frame: settled, at a limit.
+    pub outcome: &'a Outcome,
+}
+
 pub(crate) fn measure(
     plan: &Plan,
     target: &Body,
     keys: &Keys,
-    phases: &[Phase],
-    out: &[Real],
-    outcome: &Outcome,
+    solved: &Solved,
     options: &super::RetargetOptions,
     start: std::time::Instant,
 ) -> RetargetReport {
+    let Solved {
+        phases,
+        out,
+        outcome,
+    } = *solved;
     let model = target.model;
     let nq = model.nq();
     let n = keys.frames;

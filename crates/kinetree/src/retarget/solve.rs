@@ -5,7 +5,7 @@
 //! frame time about the previous frame) by fixing the joints that would
 //! leave their box and solving again for the others.
 
-use super::plan::{Keys, Plan};
+use super::plan::{lowest, Keys, Plan};
 use super::{Body, RetargetOptions};
 use crate::kinematics::{for_each_point_column, place_joints};
 use crate::linalg::cholesky_solve;
@@ -315,6 +315,36 @@ fn seed_root(model: &Model, plan: &Plan, keys: &Keys, q: &mut [Real]) {
     q[j.idx_q + 3..j.idx_q + 7].copy_from_slice(&quat.0);
 }
 
+/// Raises the floating root so that no contact body's sole is below the
+/// ground: where the limbs cannot reach as deep as the source (a crouch
+/// beyond the knees' range), the body stands higher rather than in the floor.
+fn lift_above_ground(model: &Model, plan: &Plan, ground: Real, data: &mut Data, q: &mut [Real]) {
+    let Some(j) = model
+        .joints()
+        .iter()
+        .skip(1)
+        .find(|j| j.parent == 0 && j.kind == JointKind::Floating)
+    else {
+        return;
+    };
+    place_joints(model, data, q);
+    let mut below: Real = 0.0;
+    for p in plan.pairs.iter().filter(|p| p.pair.contact) {
+        let fr = &model.frames()[p.pair.target];
+        let pose = data.world_from_joint[fr.parent_joint].compose(&fr.placement);
+        let low =
+            pose.translation.dot(plan.up_t) + lowest(&p.sole_points, &pose.rotation, plan.up_t);
+        below = below.max(ground - low);
+    }
+    if below > 0.0 && below.is_finite() {
+        // The root's translation is in its placement's axes.
+        let up = j.placement.rotation.tr_mul_vec(plan.up_t);
+        for a in 0..3 {
+            q[j.idx_q + a] += up.0[a] * below;
+        }
+    }
+}
+
 pub(crate) fn run(
     plan: &Plan,
     target: &Body,
@@ -343,6 +373,7 @@ pub(crate) fn run(
             (options.iterations, Some(prev.as_slice()))
         };
         let converged = ws.solve(&mut q, &targets, bound, dt, iterations);
+        lift_above_ground(model, plan, keys.ground, &mut ws.data, &mut q);
         let at_limit = ws.scalar_q.iter().flatten().any(|&k| {
             (q[k] - model.lower()[k]).abs() < AT_LIMIT || (model.upper()[k] - q[k]).abs() < AT_LIMIT
         });
