@@ -109,6 +109,16 @@ function readPng(path) {
 
 const settle = (page) => page.waitForFunction(() => !window.kinetree.state.busy && !window.kinetree.state.pending);
 
+// Moves the clip's timeline to `t` and waits for the pose.
+async function seek(page, t) {
+  await page.evaluate((time) => {
+    window.kinetree.state.time = time;
+    document.getElementById("timeline").value = time;
+    document.getElementById("timeline").dispatchEvent(new Event("input"));
+  }, t);
+  await settle(page);
+}
+
 // 1. The built-in humanoid: drawn, sliders move bones, the target is solved.
 {
   const { child, url } = await serve([]);
@@ -344,12 +354,7 @@ if (corpus) {
   const { child, url } = await serve([`${corpus}/gltf/Fox.gltf`]);
   const { page, errors, context } = await open(url);
   const at = async (t) => {
-    await page.evaluate((time) => {
-      window.kinetree.state.time = time;
-      document.getElementById("timeline").value = time;
-      document.getElementById("timeline").dispatchEvent(new Event("input"));
-    }, t);
-    await settle(page);
+    await seek(page, t);
     return glStats(page);
   };
   const a = await at(0.5);
@@ -361,6 +366,47 @@ if (corpus) {
   const fps = await page.evaluate(() => window.kinetree.fps(2000));
   console.log(`measure: Fox skinned ${fps.toFixed(1)} frames per second`);
   await page.screenshot({ path: `${outDir}/fox.png` });
+  check(errors.length === 0, `no console errors (${errors.join("; ")})`);
+  await context.close();
+  child.kill();
+}
+
+// 5. A source beside its retargeted result (the repository's walk onto the
+// built-in humanoid): its bones drawn in their own green, moving with the clip.
+{
+  const walk = new URL("../../tests/data/bvh/walk.bvh", import.meta.url).pathname;
+  const motion = `${outDir}/walk-humanoid.jsonl`;
+  execFileSync(bin, ["retarget", walk, "--to", "builtin:humanoid", "--out", motion], { stdio: ["ignore", "ignore", "ignore"] });
+  const { child, url } = await serve(["builtin:humanoid", "--motion", motion, "--beside", walk]);
+  const { page, errors, context } = await open(url);
+  check(await page.isVisible("#beside-option"), "the beside option is shown");
+  // Overlay pixels of the beside bones' colour (#2f8f4e), by their centre of mass.
+  const green = () =>
+    page.evaluate(() => {
+      const c = document.getElementById("view");
+      const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      let sx = 0;
+      for (let i = 0; i < d.length; i += 4) {
+        if (d[i + 3] > 200 && Math.abs(d[i] - 0x2f) + Math.abs(d[i + 1] - 0x8f) + Math.abs(d[i + 2] - 0x4e) < 30) {
+          n++;
+          sx += (i / 4) % c.width;
+        }
+      }
+      return { n, x: n ? sx / n : 0 };
+    });
+  const at = async (t) => {
+    await seek(page, t);
+    return green();
+  };
+  const a = await at(0.2);
+  const b = await at(1.5);
+  check(a.n > 200, `the source's bones are drawn beside the model (${a.n} green pixels)`);
+  check(Math.abs(a.x - b.x) > 3 || Math.abs(a.n - b.n) > 20, `they move with the clip (centre ${a.x.toFixed(0)} → ${b.x.toFixed(0)} px)`);
+  await page.screenshot({ path: `${outDir}/beside.png` });
+  await page.uncheck("#show-beside");
+  const hidden = await green();
+  check(hidden.n < 20, `unchecked, the source is not drawn (${hidden.n} green pixels)`);
   check(errors.length === 0, `no console errors (${errors.join("; ")})`);
   await context.close();
   child.kill();

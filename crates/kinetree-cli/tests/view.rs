@@ -957,3 +957,110 @@ fn a_simulated_motion_plays_with_its_contacts() {
         common::stderr(&o)
     );
 }
+
+/// `--beside`: the source of a retargeted motion plays next to the result,
+/// in the model's up axis, at its height, on its ground and to its side.
+#[test]
+fn a_source_motion_plays_beside_its_retargeted_result() {
+    let dir = common::scratch("view-beside");
+    let walk = format!(
+        "{}/bvh/walk.bvh",
+        kinetree_testkit::repository_data().display()
+    );
+    let motion = dir.join("h.jsonl");
+    let o = common::kinetree(
+        &[
+            "retarget",
+            &walk,
+            "--to",
+            "builtin:humanoid",
+            "--out",
+            motion.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let v = start(&[
+        "builtin:humanoid",
+        "--motion",
+        motion.to_str().unwrap(),
+        "--beside",
+        &walk,
+    ]);
+    let model = v.get("/api/model").json();
+    assert_eq!(model["beside"], "walk.bvh", "the name, not the path");
+    let at = |t: f64| v.get(&format!("/api/clip?t={t}")).json();
+    let (a, b) = (at(0.0), at(1.0));
+    let pts = |v: &Value| -> Vec<[f64; 3]> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .skip(1)
+            .map(|p| [0, 1, 2].map(|k| p[k].as_f64().unwrap()))
+            .collect()
+    };
+    let (robot, beside) = (pts(&a["points"]), pts(&a["beside"]["points"]));
+    let span = |p: &[[f64; 3]], k: usize| {
+        let lo = p.iter().map(|x| x[k]).fold(f64::INFINITY, f64::min);
+        let hi = p.iter().map(|x| x[k]).fold(f64::NEG_INFINITY, f64::max);
+        (lo, hi)
+    };
+    // z up: the walk (y up, cm) is turned and scaled to the humanoid.
+    let ((rlo, rhi), (blo, bhi)) = (span(&robot, 2), span(&beside, 2));
+    let height = rhi - rlo;
+    assert!(height > 1.0, "{height}");
+    assert!(
+        (bhi - blo - height).abs() < 0.15 * height,
+        "{blo}..{bhi} beside {rlo}..{rhi}"
+    );
+    assert!(
+        blo > rlo - 0.1 * height && blo < rlo + 0.1 * height,
+        "on the same ground"
+    );
+    // To the side, not inside the model.
+    let root = |p: &[[f64; 3]]| p[0];
+    let (r, s) = (root(&robot), root(&beside));
+    let apart = ((r[0] - s[0]).powi(2) + (r[1] - s[1]).powi(2)).sqrt();
+    assert!(
+        apart > 0.5 * height && apart < 1.2 * height,
+        "{apart} apart"
+    );
+    // It plays: a second later the walk has moved on.
+    let later = pts(&b["beside"]["points"]);
+    let moved = (0..3)
+        .map(|k| (later[0][k] - s[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(moved > 0.1 * height, "moved {moved}");
+    // A tree's bones: one fewer than its joints, each between two of its points.
+    let bones = a["beside"]["bones"].as_array().unwrap();
+    assert_eq!(bones.len(), beside.len() - 1);
+    for bone in bones {
+        for end in bone.as_array().unwrap() {
+            assert!((end.as_u64().unwrap() as usize) <= beside.len(), "{bone}");
+        }
+    }
+    drop(v);
+    // Beside a model with no motion, or a file with none: refused.
+    let o = common::kinetree(
+        &["view", "builtin:humanoid", "--beside", &walk, "--port", "0"],
+        None,
+    );
+    assert!(!o.status.success());
+    assert!(
+        common::stderr(&o).contains("no motion to play it beside"),
+        "{}",
+        common::stderr(&o)
+    );
+    let urdf = format!(
+        "{}/urdf/branching_arm.urdf",
+        kinetree_testkit::repository_data().display()
+    );
+    let o = common::kinetree(&["view", &walk, "--beside", &urdf, "--port", "0"], None);
+    assert!(!o.status.success());
+    assert!(
+        common::stderr(&o).contains("no motion to play"),
+        "{}",
+        common::stderr(&o)
+    );
+}

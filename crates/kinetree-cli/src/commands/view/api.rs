@@ -315,6 +315,9 @@ fn json_route(
             if let Some(c) = loaded.contacts_at(t) {
                 out["contacts"] = c.clone();
             }
+            if let Some(b) = &loaded.beside {
+                out["beside"] = b.at(t).map_err(bad)?;
+            }
             Ok(out)
         }
         ("GET", "/api/workspace") => {

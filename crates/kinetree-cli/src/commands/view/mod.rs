@@ -8,6 +8,7 @@
 //! the API, and how much of it, is in `guard` and `http`.
 
 mod api;
+mod beside;
 mod connections;
 mod guard;
 mod http;
@@ -153,6 +154,7 @@ pub fn view_command() -> Command {
         .arg(floating_arg())
         .arg(Arg::new("port").long("port").value_name("N").default_value("8080").value_parser(clap::value_parser!(u16)).help("the port (0: any free one; the address is printed)"))
         .arg(Arg::new("up").long("up").value_parser(["y", "z"]).help("the up axis (default y for BVH and glTF, z otherwise)"))
+        .arg(Arg::new("beside").long("beside").value_name("SOURCE").help("a BVH or animated glTF played beside the model, turned to its up axis, scaled to its height and set to the side: the source of a retargeted --motion next to the result"))
         .arg(Arg::new("motion").long("motion").value_name("FILE.jsonl").help("play a motion of the model: timed JSON lines {\"t\", \"q\"}, as `simulate` writes them, with their contacts drawn"))
         .arg(Arg::new("request-timeout").long("request-timeout").value_name("SECONDS").value_parser(clap::value_parser!(f64)).help("how long a request may take to arrive, from its first byte; a slow client is cut off with 408 (default 10)"))
         .arg(Arg::new("no-token").long("no-token").action(clap::ArgAction::SetTrue).help("serve the API without the random token in the printed URL (any local program, and any page that guesses the port, can then use it)"))
@@ -164,7 +166,8 @@ pub fn run_view(m: &ArgMatches) -> anyhow::Result<ExitCode> {
         .map_or("builtin:humanoid", String::as_str);
     let up = m.get_one::<String>("up").map(String::as_str);
     let motion = m.get_one::<String>("motion").map(String::as_str);
-    let catalog = Catalog::new(spec, m.get_flag("floating-base"), up, motion)?;
+    let beside = m.get_one::<String>("beside").map(String::as_str);
+    let catalog = Catalog::new(spec, m.get_flag("floating-base"), up, motion, beside)?;
     let port = *m.get_one::<u16>("port").unwrap_or(&8080);
     let listener = TcpListener::bind(("127.0.0.1", port))
         .with_context(|| format!("cannot listen on 127.0.0.1:{port}"))?;

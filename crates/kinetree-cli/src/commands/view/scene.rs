@@ -11,6 +11,7 @@ use kinetree::{Data, Model};
 use serde_json::{json, Value};
 
 use super::super::render::clip_of;
+use super::beside::Beside;
 use super::look::{row_major, Shapes, Skins};
 use crate::picture::skeleton::skeleton;
 use crate::source::{self, Layer, Source};
@@ -24,6 +25,8 @@ pub struct Loaded {
     pub name: String,
     /// A motion's contacts (`simulate`'s output), by line: time and contacts.
     pub contacts: Vec<(Real, Value)>,
+    /// A second body played beside it (`--beside`, the launch model only).
+    pub beside: Option<Beside>,
     /// Its shapes, visual and collision, read when a tab first asks.
     shapes: [OnceLock<Shapes>; 2],
     skins: OnceLock<Option<Skins>>,
@@ -37,6 +40,7 @@ impl Loaded {
             y_up,
             name,
             contacts: Vec::new(),
+            beside: None,
             shapes: [OnceLock::new(), OnceLock::new()],
             skins: OnceLock::new(),
         }
@@ -74,12 +78,14 @@ pub struct Catalog {
 impl Catalog {
     /// Reads the launch model (its errors end the command, with paths); a
     /// `motion` (timed JSON lines of `q`, as `simulate` writes them) becomes
-    /// its clip, with the contacts of each line.
+    /// its clip, with the contacts of each line; `beside` (a BVH or glTF
+    /// motion) is played next to it.
     pub fn new(
         spec: &str,
         floating: bool,
         up: Option<&str>,
         motion: Option<&str>,
+        beside: Option<&str>,
     ) -> anyhow::Result<Catalog> {
         let name = if spec.starts_with("builtin:") {
             spec.to_string()
@@ -98,8 +104,21 @@ impl Catalog {
             clip = Some(motion);
             contacts = lines;
         }
+        let beside = match beside {
+            Some(b) if clip.is_none() => anyhow::bail!(
+                "--beside {b}: {spec} has no motion to play it beside (give --motion)"
+            ),
+            Some(b) => Some(Beside::new(
+                b,
+                &src.model,
+                &src.start_q(clip.as_ref()),
+                y_up,
+            )?),
+            None => None,
+        };
         let mut launch = Loaded::new(src, clip, y_up, name.clone());
         launch.contacts = contacts;
+        launch.beside = beside;
         Ok(Catalog {
             spec: spec.to_string(),
             launch: Arc::new(launch),
@@ -227,6 +246,7 @@ impl Scene {
             "models": models,
             "shapes": self.loaded.src.has_shapes(),
             "skinned": self.loaded.skins().is_some(),
+            "beside": self.loaded.beside.as_ref().map(|b| b.label()),
         })
     }
 

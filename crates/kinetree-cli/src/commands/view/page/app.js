@@ -32,7 +32,17 @@ const state = {
   keysPlaying: false,
   lastExport: null,
   axisLock: null,
+  // A second body played beside the model (`--beside`): its points, bones, root.
+  beside: null,
 };
+
+// Bones of the model, and of the body beside it.
+const MODEL_BONES = { line: "#2846a0", joint: "#c82828", root: "#f08c00" };
+const BESIDE_BONES = { line: "#2f8f4e", joint: "#1d5e33", root: "#7a9a00" };
+
+function besideShown() {
+  return state.beside && $("show-beside").checked;
+}
 
 // The API token comes in the page's URL (as `kinetree view` printed it);
 // each tab names its own session so that tabs do not share a scene.
@@ -201,7 +211,8 @@ function unproject(x, y, reference) {
 
 function frameTheModel() {
   const shapes = renderer ? renderer.corners(state.pose.joint_poses) : [];
-  const pts = state.pose.points.concat(shapes).map(toZUp);
+  const beside = besideShown() ? state.beside.points : [];
+  const pts = state.pose.points.concat(shapes, beside).map(toZUp);
   const lo = [0, 1, 2].map((k) => Math.min(...pts.map((p) => p[k])));
   const hi = [0, 1, 2].map((k) => Math.max(...pts.map((p) => p[k])));
   state.camera.center = lo.map((l, k) => (l + hi[k]) / 2);
@@ -228,13 +239,17 @@ function draw() {
   }
   const { points, bones, root } = state.pose;
   const screen = points.map(project);
-  if ($("show-bones").checked) drawBones(screen, bones, root);
+  if ($("show-bones").checked) drawBones(screen, bones, root, MODEL_BONES);
+  if (besideShown()) {
+    const b = state.beside;
+    drawBones(b.points.map(project), b.bones, b.root, BESIDE_BONES);
+  }
   finishDraw();
 }
 
-function drawBones(screen, bones, root) {
+function drawBones(screen, bones, root, colours) {
   ctx.lineCap = "round";
-  ctx.strokeStyle = "#2846a0";
+  ctx.strokeStyle = colours.line;
   ctx.lineWidth = 4;
   for (const [a, b] of bones) {
     ctx.beginPath();
@@ -244,7 +259,7 @@ function drawBones(screen, bones, root) {
   }
   screen.forEach(([x, y], i) => {
     if (i === 0 && root !== 0) return;
-    ctx.fillStyle = i === root ? "#f08c00" : "#c82828";
+    ctx.fillStyle = i === root ? colours.root : colours.joint;
     ctx.beginPath();
     ctx.arc(x, y, i === root ? 6 : 4, 0, 2 * Math.PI);
     ctx.fill();
@@ -642,6 +657,11 @@ async function load(model) {
   }
   const pose = await api("POST", "/api/fk", { q: state.q });
   state.pose = pose;
+  state.beside = null;
+  $("beside-option").hidden = !model.beside;
+  if (model.beside && model.clip) {
+    state.beside = (await api("GET", "/api/clip?t=" + model.clip.start)).beside || null;
+  }
   // Shapes where the model has them; bones alone where it has none.
   const look = model.shapes || model.skinned;
   $("show-meshes").checked = true;
@@ -655,7 +675,8 @@ async function load(model) {
     await loadShapes("visual");
     // Shadows draw every triangle twice: in software, only for light models.
     $("show-shadows").checked = !(renderer.software && renderer.triangles() > SOFTWARE_SHADOW_TRIANGLES);
-    const pts = pose.points.concat(renderer.corners(pose.joint_poses)).map(toZUp);
+    const beside = state.beside ? state.beside.points : [];
+    const pts = pose.points.concat(renderer.corners(pose.joint_poses), beside).map(toZUp);
     const floor = Math.min(0, ...pts.map((p) => p[2]));
     const size = Math.max(1, ...pts.map((p) => Math.hypot(p[0], p[1]))) * 1.5;
     renderer.setGrid(model.up, floor, size);
@@ -782,6 +803,7 @@ function showTime() {
   request(() =>
     api("GET", "/api/clip?t=" + t).then((r) => {
       state.q = r.q;
+      state.beside = r.beside || null;
       updateSliders();
       showPose(r);
       // The target rides with its frame while the clip plays.
@@ -909,6 +931,10 @@ $("frame").addEventListener("change", () => {
 });
 $("show-axes").addEventListener("change", () => request(posture));
 $("show-bones").addEventListener("change", draw);
+$("show-beside").addEventListener("change", () => {
+  frameTheModel();
+  draw();
+});
 $("show-meshes").addEventListener("change", draw);
 $("show-shadows").addEventListener("change", draw);
 $("show-grid").addEventListener("change", draw);
