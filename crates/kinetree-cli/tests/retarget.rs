@@ -311,7 +311,9 @@ fn cmu_onto_humanoid_robots() {
     // legs cannot reach: before, H1 sank 13 mm and Talos 50 mm).
     for (robot, slip, segment, share) in [
         ("mjcf-menagerie/unitree_h1/h1.xml", 0.005, 10.0, 100),
-        ("mjcf-menagerie/booster_t1/t1.xml", 0.005, 30.0, 100),
+        // T1's hand link hangs from its elbow joint: mapped as the elbow
+        // (by the joint's name), 7.0°; as the hand, it was 23°.
+        ("mjcf-menagerie/booster_t1/t1.xml", 0.005, 10.0, 100),
         ("urdf/talos_reduced.urdf", 0.1, 30.0, 55),
         ("urdf/human.urdf", 0.15, 10.0, 80),
     ] {

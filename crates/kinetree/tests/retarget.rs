@@ -184,6 +184,82 @@ fn names_and_the_tree_find_the_key_bodies() {
     }
 }
 
+/// A link named for one part whose joint names another sits where its
+/// joint is: Booster T1's `left_hand_link` hangs from `Left_Elbow_Yaw`, so
+/// it is the elbow; links that say nothing (`AL1`) are read by their joint.
+#[test]
+fn a_joint_name_places_a_link_its_own_name_misplaces() {
+    let y = |d: Real| Pose::from_translation(Vec3::new(0.0, d, 0.0));
+    let m = ModelBuilder::new("t1-arm")
+        .link("world")
+        .link("Trunk")
+        .joint(
+            "root",
+            JointKind::Floating,
+            "world",
+            "Trunk",
+            Pose::IDENTITY,
+            Vec3::Z,
+        )
+        .link("AL1")
+        .joint(
+            "Left_Shoulder_Pitch",
+            JointKind::Revolute,
+            "Trunk",
+            "AL1",
+            y(0.1),
+            Vec3::Y,
+        )
+        .link("AL2")
+        .joint(
+            "Left_Shoulder_Roll",
+            JointKind::Revolute,
+            "AL1",
+            "AL2",
+            y(0.05),
+            Vec3::X,
+        )
+        .link("AL3")
+        .joint(
+            "Left_Elbow_Pitch",
+            JointKind::Revolute,
+            "AL2",
+            "AL3",
+            y(0.06),
+            Vec3::Y,
+        )
+        .link("left_hand_link")
+        .joint(
+            "Left_Elbow_Yaw",
+            JointKind::Revolute,
+            "AL3",
+            "left_hand_link",
+            y(0.15),
+            Vec3::Z,
+        )
+        .link("left_finger_link")
+        .joint(
+            "left_hand_finger",
+            JointKind::Revolute,
+            "left_hand_link",
+            "left_finger_link",
+            y(0.1),
+            Vec3::Z,
+        )
+        .build()
+        .unwrap();
+    let rest = vec![Vec3::ZERO; m.njoints()];
+    let parts = find_parts(&m, &rest);
+    let name = |p: Part| parts.get(p).map(|f| m.frames()[f].name.clone());
+    assert_eq!(name(Part::Shoulder(Side::Left)).as_deref(), Some("AL1"));
+    assert_eq!(
+        name(Part::Elbow(Side::Left)).as_deref(),
+        Some("left_hand_link")
+    );
+    // A finger is never a key body, whatever its joint says.
+    assert_eq!(name(Part::Hand(Side::Left)), None);
+}
+
 #[test]
 fn a_motion_onto_its_own_skeleton_comes_back() {
     let m = skeleton(1.0);

@@ -258,6 +258,28 @@ fn read(name: &str, style: Style) -> Option<Said> {
     None
 }
 
+/// What a body's names say: its link's, else its joint's. Where both name
+/// a limb's key part and differ, the joint's wins: the body's frame sits
+/// at its joint, so the joint says where the frame is (Booster T1's
+/// `left_hand_link` hangs from `Left_Elbow_Yaw`: its frame is the elbow).
+/// Joint names are read as robots write them (a shoulder is the shoulder,
+/// not the capture files' collar bone).
+fn said_of(link: &str, joint: &str, style: Style) -> Option<Said> {
+    if words(link).iter().any(|x| EXCLUDED.contains(&x.as_str())) {
+        return None;
+    }
+    let by_link = read(link, style);
+    if link == joint {
+        return by_link;
+    }
+    let by_joint = read(joint, Style { upper_words: false });
+    match (by_link, by_joint) {
+        (Some(Said::Key(a)), Some(Said::Key(b))) if a != b && a.side() == b.side() => by_joint,
+        (None, _) => by_joint,
+        _ => by_link,
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Style {
     upper_words: bool,
@@ -337,7 +359,7 @@ pub fn find_parts(model: &Model, rest: &[Vec3]) -> PartMap {
     let style = Style { upper_words };
     let mut said: Vec<(FrameId, JointId, Said)> = Vec::new();
     for &(f, j) in &bodies {
-        if let Some(s) = read(name(f), style) {
+        if let Some(s) = said_of(name(f), &model.joints()[j].name, style) {
             said.push((f, j, s));
         }
     }
