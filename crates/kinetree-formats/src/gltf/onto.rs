@@ -4,60 +4,16 @@
 //! animation, so that a retargeted character plays with its own skin in
 //! any viewer.
 
+use kinetree::math::Quat;
 use kinetree::model::JointKind;
 use serde_json::{json, Value};
 
 use super::accessor::{base64, Buffers};
 use super::container::{glb_bytes, split_any};
 use super::document::err;
+use super::write::{on_track_hemisphere, Bin};
 use super::{GltfSkeleton, UriReader};
 use crate::diagnostics::ParseError;
-
-/// Buffer views start on multiples of this many bytes (the largest
-/// component a glTF accessor has).
-const ALIGN: usize = 4;
-
-fn pad(bytes: &mut Vec<u8>) {
-    while !bytes.len().is_multiple_of(ALIGN) {
-        bytes.push(0);
-    }
-}
-
-/// The binary chunk being built and the views and accessors it adds.
-struct Packed {
-    bytes: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
-}
-
-impl Packed {
-    /// Appends `data` as a new buffer view; returns its index.
-    fn view(&mut self, data: &[u8]) -> usize {
-        pad(&mut self.bytes);
-        let offset = self.bytes.len();
-        self.bytes.extend_from_slice(data);
-        self.views
-            .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len()}));
-        self.views.len() - 1
-    }
-
-    /// Appends `values` (count × width floats) as a new accessor; returns its index.
-    fn floats(&mut self, values: &[f32], kind: &str, width: usize, bounds: bool) -> usize {
-        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-        let view = self.view(&bytes);
-        let count = values.len() / width.max(1);
-        let mut a =
-            json!({"bufferView": view, "componentType": 5126, "count": count, "type": kind});
-        if bounds && count > 0 {
-            let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
-            let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-            a["min"] = json!([lo]);
-            a["max"] = json!([hi]);
-        }
-        self.accessors.push(a);
-        self.accessors.len() - 1
-    }
-}
 
 /// Bytes per component of a glTF component type.
 fn component_size(kind: u64) -> Option<usize> {
@@ -84,7 +40,7 @@ fn components(kind: &str) -> Option<usize> {
 
 /// Accessors that are not vertex attributes but sit in a view with a byte
 /// stride get a tight copy of their elements in a view of their own.
-fn tighten(root: &Value, packed: &mut Packed) -> Result<(), ParseError> {
+fn tighten(root: &Value, packed: &mut Bin) -> Result<(), ParseError> {
     let mut vertex = vec![false; packed.accessors.len()];
     for mesh in root["meshes"].as_array().into_iter().flatten() {
         for prim in mesh["primitives"].as_array().into_iter().flatten() {
@@ -207,14 +163,14 @@ pub fn write_glb_onto(
     }
     let buffers = Buffers::load(&root, bin, read)?;
     // Every buffer into one, its views moved by where it now starts.
-    let mut packed = Packed {
+    let mut packed = Bin {
         bytes: Vec::new(),
         views: Vec::new(),
         accessors: Vec::new(),
     };
     let mut starts = Vec::new();
     for data in buffers.data() {
-        pad(&mut packed.bytes);
+        packed.pad();
         starts.push(packed.bytes.len());
         packed.bytes.extend_from_slice(data);
     }
@@ -271,7 +227,7 @@ pub fn write_glb_onto(
     // The motion: one key per frame on every node a joint moves.
     let count = frames.len() / nq;
     let times: Vec<f32> = (0..count).map(|k| (k as f64 * frame_time) as f32).collect();
-    let input = packed.floats(&times, "SCALAR", 1, true);
+    let input = packed.add(&times, "SCALAR", 1, true);
     let (mut samplers, mut channels) = (Vec::new(), Vec::new());
     for (node, &j) in skeleton.joints.iter().enumerate() {
         if j == 0 {
@@ -283,25 +239,16 @@ pub fn write_glb_onto(
             JointKind::Floating => (joint.idx_q + 3, true),
             _ => continue,
         };
-        let mut rotations: Vec<f32> = Vec::with_capacity(4 * count);
-        let mut last = [0.0f64, 0.0, 0.0, 1.0];
+        let mut rotations: Vec<f64> = Vec::with_capacity(4 * count);
         for q in frames.chunks_exact(nq) {
-            let mut r = [0.0; 4];
-            r.copy_from_slice(&q[rotation_at..rotation_at + 4]);
-            let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
-            r = if norm > 0.0 {
-                r.map(|x| x / norm)
-            } else {
-                [0.0, 0.0, 0.0, 1.0]
-            };
-            // One hemisphere along the track, so LINEAR takes the short path.
-            if (0..4).map(|k| last[k] * r[k]).sum::<f64>() < 0.0 {
-                r = r.map(|x| -x);
-            }
-            last = r;
-            rotations.extend(r.map(|x| x as f32));
+            let r = Quat([0, 1, 2, 3].map(|k| q[rotation_at + k]))
+                .normalized()
+                .unwrap_or(Quat::IDENTITY);
+            let r = on_track_hemisphere(&rotations, r.0);
+            rotations.extend_from_slice(&r);
         }
-        let out = packed.floats(&rotations, "VEC4", 4, false);
+        let rotations: Vec<f32> = rotations.iter().map(|&x| x as f32).collect();
+        let out = packed.add(&rotations, "VEC4", 4, false);
         samplers.push(json!({"input": input, "output": out, "interpolation": "LINEAR"}));
         channels.push(
             json!({"sampler": samplers.len() - 1, "target": {"node": node, "path": "rotation"}}),
@@ -311,7 +258,7 @@ pub fn write_glb_onto(
                 .chunks_exact(nq)
                 .flat_map(|q| q[joint.idx_q..joint.idx_q + 3].iter().map(|&x| x as f32))
                 .collect();
-            let out = packed.floats(&t, "VEC3", 3, false);
+            let out = packed.add(&t, "VEC3", 3, false);
             samplers.push(json!({"input": input, "output": out, "interpolation": "LINEAR"}));
             channels.push(
                 json!({"sampler": samplers.len() - 1, "target": {"node": node, "path": "translation"}}),
@@ -319,7 +266,7 @@ pub fn write_glb_onto(
         }
     }
     root["animations"] = json!([{"name": name, "channels": channels, "samplers": samplers}]);
-    pad(&mut packed.bytes);
+    packed.pad();
     root["buffers"] = json!([{"byteLength": packed.bytes.len()}]);
     root["bufferViews"] = json!(packed.views);
     root["accessors"] = json!(packed.accessors);

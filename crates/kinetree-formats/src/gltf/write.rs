@@ -10,25 +10,51 @@ use kinetree::model::{FrameKind, JointKind, Model};
 use kinetree::Data;
 use serde_json::{json, Value};
 
-/// Little-endian floats, accessor by accessor, each 4-byte aligned.
-struct Bin {
-    bytes: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
+/// A GLB's binary chunk being built, with the buffer views and accessors
+/// into it; each view starts 4-byte aligned.
+pub(super) struct Bin {
+    pub bytes: Vec<u8>,
+    pub views: Vec<Value>,
+    pub accessors: Vec<Value>,
+}
+
+/// `r` (a quaternion) or its negation, whichever lies on the hemisphere of
+/// the track's last key (`track`'s last four values), so that LINEAR
+/// interpolation takes the short path.
+pub(super) fn on_track_hemisphere(track: &[f64], r: [f64; 4]) -> [f64; 4] {
+    match track.len().checked_sub(4) {
+        Some(k) if (0..4).map(|i| track[k + i] * r[i]).sum::<f64>() < 0.0 => r.map(|x| -x),
+        _ => r,
+    }
 }
 
 impl Bin {
-    /// Adds `values` (count × width floats) as an accessor; returns its index.
-    fn add(&mut self, values: &[f32], kind: &str, width: usize, bounds: bool) -> usize {
-        let offset = self.bytes.len();
-        for v in values {
-            self.bytes.extend_from_slice(&v.to_le_bytes());
+    /// Pads the chunk to the next multiple of 4 bytes (the largest
+    /// component an accessor has), where the next view starts.
+    pub fn pad(&mut self) {
+        while !self.bytes.len().is_multiple_of(4) {
+            self.bytes.push(0);
         }
+    }
+
+    /// Appends `data` as a new buffer view; returns its index.
+    pub fn view(&mut self, data: &[u8]) -> usize {
+        self.pad();
+        let offset = self.bytes.len();
+        self.bytes.extend_from_slice(data);
         self.views
-            .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": values.len() * 4}));
+            .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len()}));
+        self.views.len() - 1
+    }
+
+    /// Adds `values` (count × width floats) as an accessor, with each
+    /// component's bounds when `bounds`; returns its index.
+    pub fn add(&mut self, values: &[f32], kind: &str, width: usize, bounds: bool) -> usize {
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let view = self.view(&bytes);
         let count = values.len() / width.max(1);
         let mut a = json!({
-            "bufferView": self.views.len() - 1,
+            "bufferView": view,
             "componentType": 5126,
             "count": count,
             "type": kind,
@@ -143,20 +169,8 @@ pub fn write_glb(model: &Model, clip: Option<&Clip>, fps: f64) -> Result<Vec<u8>
             forward_kinematics(model, &mut data, &q)?;
             for &i in &moving {
                 let local = &data.parent_from_joint[i];
-                let mut r = Quat::from_rotation(&local.rotation).0;
-                // Keep each track on one hemisphere, so LINEAR takes the short path.
-                if let Some(p) = rotations[i].len().checked_sub(4).map(|k| {
-                    [
-                        rotations[i][k],
-                        rotations[i][k + 1],
-                        rotations[i][k + 2],
-                        rotations[i][k + 3],
-                    ]
-                }) {
-                    if (0..4).map(|k| p[k] * r[k]).sum::<f64>() < 0.0 {
-                        r = r.map(|x| -x);
-                    }
-                }
+                let r = Quat::from_rotation(&local.rotation).0;
+                let r = on_track_hemisphere(&rotations[i], r);
                 rotations[i].extend_from_slice(&r);
                 translations[i].extend_from_slice(&local.translation.0);
             }

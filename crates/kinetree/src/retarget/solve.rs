@@ -11,7 +11,7 @@ use crate::kinematics::{for_each_point_column, place_joints};
 use crate::linalg::cholesky_solve;
 use crate::math::{Mat3, Real, Vec3};
 use crate::model::configuration::{apply_mimic, integrate};
-use crate::model::{JointKind, Model};
+use crate::model::{JointId, JointKind, Model};
 use crate::spatial::Pose;
 use crate::Data;
 
@@ -289,18 +289,18 @@ impl<'m> WholeBody<'m> {
     }
 }
 
+/// The floating joint on the world, where the model has one.
+fn floating_root(model: &Model) -> Option<JointId> {
+    (1..model.njoints()).find(|&i| {
+        let j = &model.joints()[i];
+        j.parent == 0 && j.kind == JointKind::Floating
+    })
+}
+
 /// The floating root placed so that the root pair's frame sits on its
 /// first target, the rest as at rest.
-fn seed_root(model: &Model, plan: &Plan, keys: &Keys, q: &mut [Real]) {
-    let Some((root, j)) = model
-        .joints()
-        .iter()
-        .enumerate()
-        .skip(1)
-        .find(|(_, j)| j.parent == 0 && j.kind == JointKind::Floating)
-    else {
-        return;
-    };
+fn seed_root(model: &Model, plan: &Plan, keys: &Keys, root: JointId, q: &mut [Real]) {
+    let j = &model.joints()[root];
     let mut data = Data::new(model);
     place_joints(model, &mut data, q);
     let frame = plan.pairs[0].pair.target;
@@ -318,15 +318,15 @@ fn seed_root(model: &Model, plan: &Plan, keys: &Keys, q: &mut [Real]) {
 /// Raises the floating root so that no contact body's sole is below the
 /// ground: where the limbs cannot reach as deep as the source (a crouch
 /// beyond the knees' range), the body stands higher rather than in the floor.
-fn lift_above_ground(model: &Model, plan: &Plan, ground: Real, data: &mut Data, q: &mut [Real]) {
-    let Some(j) = model
-        .joints()
-        .iter()
-        .skip(1)
-        .find(|j| j.parent == 0 && j.kind == JointKind::Floating)
-    else {
-        return;
-    };
+fn lift_above_ground(
+    model: &Model,
+    plan: &Plan,
+    ground: Real,
+    root: JointId,
+    data: &mut Data,
+    q: &mut [Real],
+) {
+    let j = &model.joints()[root];
     place_joints(model, data, q);
     let mut below: Real = 0.0;
     for p in plan.pairs.iter().filter(|p| p.pair.contact) {
@@ -358,7 +358,10 @@ pub(crate) fn run(
     let mut ws = WholeBody::new(model, plan, target.rest, options);
     let mut q = target.rest.to_vec();
     ws.clamp(&mut q);
-    seed_root(model, plan, keys, &mut q);
+    let root = floating_root(model);
+    if let Some(r) = root {
+        seed_root(model, plan, keys, r, &mut q);
+    }
     let mut targets = vec![(Vec3::ZERO, Mat3::IDENTITY); plan.pairs.len()];
     let mut outcome = Outcome::default();
     let mut prev = vec![0.0; nq];
@@ -373,7 +376,9 @@ pub(crate) fn run(
             (options.iterations, Some(prev.as_slice()))
         };
         let converged = ws.solve(&mut q, &targets, bound, dt, iterations);
-        lift_above_ground(model, plan, keys.ground, &mut ws.data, &mut q);
+        if let Some(r) = root {
+            lift_above_ground(model, plan, keys.ground, r, &mut ws.data, &mut q);
+        }
         let at_limit = ws.scalar_q.iter().flatten().any(|&k| {
             (q[k] - model.lower()[k]).abs() < AT_LIMIT || (model.upper()[k] - q[k]).abs() < AT_LIMIT
         });
