@@ -13,15 +13,22 @@ import kinetree
 corpus = sys.argv[1] if len(sys.argv) > 1 else "../shared/corpus"
 
 
-def per_call(f, n=20000, rounds=7):
-    """Median over rounds of the time per call (µs)."""
-    times = []
+def per_call(f, n=20000):
+    """One round's time per call (µs)."""
+    t = time.perf_counter()
+    for _ in range(n):
+        f()
+    return (time.perf_counter() - t) / n * 1e6
+
+
+def fastest_alternating(p, k, rounds=15):
+    """The fastest round of each, rounds of the two alternating: this VM's
+    speed drifts within seconds, and alternating exposes both to the same."""
+    tp, tk = float("inf"), float("inf")
     for _ in range(rounds):
-        t = time.perf_counter()
-        for _ in range(n):
-            f()
-        times.append((time.perf_counter() - t) / n * 1e6)
-    return sorted(times)[len(times) // 2]
+        tp = min(tp, per_call(p))
+        tk = min(tk, per_call(k))
+    return tp, tk
 
 
 print("| model | call | Pinocchio (µs) | kinetree (µs) | kinetree / Pinocchio |")
@@ -45,12 +52,21 @@ for robot in ["panda", "ur5_robot", "talos_reduced"]:
 
     rows = [
         ("frame_placement", pin_placement, lambda: kinetree.frame_placement(model, q, tip)),
-        ("frame_jacobian", lambda: pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED),
+        (f"frame_jacobian ({tip})", lambda: pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED),
          lambda: kinetree.frame_jacobian(model, q, tip)),
         ("rnea", lambda: pin.rnea(pm, pd, q, v, a), lambda: kinetree.rnea(model, q, v, a)),
     ]
+    # The last link is not always at the end of a chain (talos: its IMU, two
+    # joints from the root): the Jacobian of the deepest link as well.
+    bodies = [f for f in pm.frames if f.type == pin.FrameType.BODY]
+    deep = max(bodies, key=lambda f: len(pm.supports[f.parentJoint])).name
+    if deep != tip:
+        did = pm.getFrameId(deep)
+        rows.insert(2, (f"frame_jacobian ({deep})",
+                        lambda: pin.computeFrameJacobian(pm, pd, q, did, pin.LOCAL_WORLD_ALIGNED),
+                        lambda: kinetree.frame_jacobian(model, q, deep)))
     for name, p, k in rows:
-        tp, tk = per_call(p), per_call(k)
+        tp, tk = fastest_alternating(p, k)
         print(f"| {robot} | {name} | {tp:.2f} | {tk:.2f} | {tk / tp:.2f} |")
 
 print()

@@ -28,7 +28,7 @@ pub fn manipulability<'py>(
     rows: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &model.inner;
-    let f = self::frame(m, &frame, "frame")?;
+    let f = self::frame(model, &frame, "frame")?;
     let which = match rows {
         "all" => ConditioningRows::All,
         "position" => ConditioningRows::Position,
@@ -89,8 +89,8 @@ pub fn workspace<'py>(
     threads: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &model.inner;
-    let f = self::frame(m, &frame, "frame")?;
-    let base = crate::call::optional_frame(m, base, "base")?;
+    let f = self::frame(model, &frame, "frame")?;
+    let base = crate::call::optional_frame(model, base, "base")?;
     let threads = crate::call::threads(threads.as_ref())?;
     if !(precision.is_finite() && precision > 0.0) {
         return Err(error(

@@ -3,9 +3,13 @@
 //! are (the fast path of a single call); anything else goes through the
 //! Python half's `_rows`, which converts dtypes or raises naming the sizes.
 
-use kinetree::Model;
-use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use crate::model::PyModel;
+use std::cell::Cell;
+
+use numpy::ndarray::{ArrayD, ArrayView1, ArrayView2, ArrayView3, ArrayViewD, IxDyn, ShapeError};
+use numpy::{
+    IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods, ToPyArray,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString, PyTuple};
 
@@ -14,18 +18,30 @@ use crate::errors::{error, Kind};
 
 /// An argument's rows.
 pub struct Rows<'py> {
-    array: PyReadonlyArrayDyn<'py, f64>,
+    numbers: Numbers<'py>,
     /// How many rows.
     pub n: usize,
     /// Whether it was a single row (`(size,)`), not a stack.
     pub single: bool,
 }
 
+/// Where a call's numbers live.
+enum Numbers<'py> {
+    /// A stack of rows, borrowed (numpy's borrow flags keep it unchanged).
+    Borrowed(PyReadonlyArrayDyn<'py, f64>),
+    /// One row, copied: a few numbers copy in nanoseconds, where taking and
+    /// giving back numpy's borrow flag costs a tenth of a single call.
+    Copied(Vec<f64>),
+}
+
 impl Rows<'_> {
     /// The numbers, row after row.
     pub fn values(&self) -> &[f64] {
-        // Contiguous by construction.
-        self.array.as_slice().unwrap_or(&[])
+        match &self.numbers {
+            // Contiguous by construction.
+            Numbers::Borrowed(a) => a.as_slice().unwrap_or(&[]),
+            Numbers::Copied(v) => v,
+        }
     }
 }
 
@@ -54,8 +70,11 @@ pub fn rows<'py>(
     };
     let single = array.ndim() == 1;
     let n = if single { 1 } else { array.shape()[0] };
-    let array = array.readonly();
-    let rows = Rows { array, n, single };
+    let numbers = match single.then(|| array.to_vec()) {
+        Some(Ok(row)) => Numbers::Copied(row),
+        _ => Numbers::Borrowed(array.readonly()),
+    };
+    let rows = Rows { numbers, n, single };
     check_finite(rows.values(), what, size)?;
     Ok(rows)
 }
@@ -105,7 +124,14 @@ pub fn threads(threads: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
 }
 
 /// A frame given by name or index.
-pub fn frame(model: &Model, frame: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+pub fn frame(model: &PyModel, frame: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+    if frame.is_instance_of::<PyString>() {
+        // By the string's cached hash: no conversion to Rust's UTF-8.
+        if let Some(id) = model.frame_ids(frame.py()).get_item(frame)? {
+            return id.extract();
+        }
+    }
+    let model = &*model.inner;
     let count = model.frames().len();
     if frame.is_instance_of::<PyString>() {
         let name: String = frame.extract()?;
@@ -146,7 +172,7 @@ pub fn frame(model: &Model, frame: &Bound<'_, PyAny>, what: &str) -> PyResult<us
 
 /// An optional frame argument (`None` or missing: no frame), by name or index.
 pub fn optional_frame(
-    model: &Model,
+    model: &PyModel,
     frame: Option<Bound<'_, PyAny>>,
     what: &str,
 ) -> PyResult<Option<usize>> {
@@ -157,7 +183,7 @@ pub fn optional_frame(
 }
 
 /// One frame or a list of them, and whether a list was given.
-pub fn frames(model: &Model, given: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, bool)> {
+pub fn frames(model: &PyModel, given: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, bool)> {
     if given.is_instance_of::<PyList>() || given.is_instance_of::<PyTuple>() {
         let list = given
             .try_iter()?
@@ -168,20 +194,65 @@ pub fn frames(model: &Model, given: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, 
     Ok((vec![frame(model, given, "frame")?], false))
 }
 
-/// The answer: `values` shaped `tail` (one row) or `(N, *tail)`, handed to
-/// numpy without a copy or a reshape call.
-pub fn shaped<'py>(
+thread_local! {
+    /// A buffer for one row's answer, kept between calls: the heap's
+    /// allocation and release cost a tenth of a single call. (Taken out while
+    /// in use, so that a call made meanwhile on this thread gets its own.)
+    static ROW: Cell<Vec<f64>> = const { Cell::new(Vec::new()) };
+}
+
+/// Runs `compute` into the answer's numbers, `tail` per row, and hands them
+/// to numpy shaped `tail` (one row; a float where `tail` is empty) or
+/// `(N, *tail)`. One row runs with the GIL (releasing it costs more than the
+/// work) and is copied into an array that numpy owns (one Python object); a
+/// stack runs without the GIL and its Vec is handed over as it is (no copy).
+pub fn computed<'py, E>(
     py: Python<'py>,
-    values: Vec<f64>,
     rows: &Rows<'_>,
     tail: &[usize],
-) -> PyResult<Bound<'py, PyAny>> {
-    let mut shape = Vec::with_capacity(tail.len() + 1);
-    if !rows.single {
-        shape.push(rows.n);
+    compute: impl FnOnce(&mut [f64]) -> Result<(), E> + Send,
+    failed: impl FnOnce(E) -> PyErr,
+) -> PyResult<Bound<'py, PyAny>>
+where
+    E: Send,
+{
+    let per_row: usize = tail.iter().product();
+    let wrong = |e: ShapeError| error(Kind::Computation, format!("answer of the wrong size: {e}"));
+    if rows.single {
+        let mut row = ROW.take();
+        row.clear();
+        row.resize(per_row, 0.0);
+        let answer = compute(&mut row).map_err(failed).and_then(|()| {
+            let v = &row[..];
+            // Fixed dimensions: a dynamic shape's checks cost a tenth of a call.
+            Ok(match *tail {
+                [] => pyo3::types::PyFloat::new(py, v[0]).into_any(),
+                [a] => ArrayView1::from_shape(a, v)
+                    .map_err(wrong)?
+                    .to_pyarray(py)
+                    .into_any(),
+                [a, b] => ArrayView2::from_shape((a, b), v)
+                    .map_err(wrong)?
+                    .to_pyarray(py)
+                    .into_any(),
+                [a, b, c] => ArrayView3::from_shape((a, b, c), v)
+                    .map_err(wrong)?
+                    .to_pyarray(py)
+                    .into_any(),
+                _ => ArrayViewD::from_shape(IxDyn(tail), v)
+                    .map_err(wrong)?
+                    .to_pyarray(py)
+                    .into_any(),
+            })
+        });
+        ROW.set(row);
+        return answer;
     }
+    let mut values = vec![0.0; rows.n * per_row];
+    py.detach(|| compute(&mut values)).map_err(failed)?;
+    let mut shape = Vec::with_capacity(tail.len() + 1);
+    shape.push(rows.n);
     shape.extend_from_slice(tail);
-    let array = ArrayD::from_shape_vec(IxDyn(&shape), values)
-        .map_err(|e| error(Kind::Computation, format!("answer of the wrong size: {e}")))?;
+    let array = ArrayD::from_shape_vec(IxDyn(&shape), values).map_err(wrong)?;
     Ok(array.into_pyarray(py).into_any())
 }

@@ -32,8 +32,8 @@ pub fn ik_all_solutions<'py>(
     free_samples: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &model.inner;
-    let frame = call::frame(m, &frame, "frame")?;
-    let base = call::optional_frame(m, base, "base")?;
+    let frame = call::frame(model, &frame, "frame")?;
+    let base = call::optional_frame(model, base, "base")?;
     let values = slice(&target, "target", 16)?;
     let pose = crate::ik::target(values);
     let seed = seed
@@ -102,8 +102,8 @@ pub fn chain_structure<'py>(
     angle_tolerance: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &model.inner;
-    let tip = call::frame(m, &tip, "tip")?;
-    let base = call::optional_frame(m, base, "base")?;
+    let tip = call::frame(model, &tip, "tip")?;
+    let base = call::optional_frame(model, base, "base")?;
     let usable = |x: f64| x.is_finite() && x >= 0.0;
     if !usable(length_tolerance) || !usable(angle_tolerance) {
         return Err(error(

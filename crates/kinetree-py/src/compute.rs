@@ -11,47 +11,45 @@ use kinetree::Model;
 use pyo3::prelude::*;
 
 use crate::arrays::{batch_error, batch_options};
-use crate::call::{frame, frames, rows, same_batch, shaped, threads, Rows};
+use crate::call::{computed, frame, frames, rows, same_batch, threads, Rows};
 use crate::errors::{error, Kind};
 use crate::model::PyModel;
 
 type Answer<'py> = PyResult<Bound<'py, PyAny>>;
 type Arg<'py> = Bound<'py, PyAny>;
 
-/// Poses as row-major 4×4 matrices.
-fn matrices(poses: &[Pose]) -> Vec<f64> {
-    poses
-        .iter()
-        .flat_map(|p| affine(&p.rotation, p.translation))
-        .flatten()
-        .collect()
-}
-
-/// Runs `f` without the GIL for a stack, with it for one row (releasing
-/// costs more than a single configuration's work).
-fn run<T: Send>(py: Python<'_>, single: bool, f: impl FnOnce() -> T + Send) -> T {
-    if single {
-        f()
-    } else {
-        py.detach(f)
+/// Poses as row-major 4×4 matrices into `out` (16 numbers each).
+fn put_matrices(poses: &[Pose], out: &mut [f64]) {
+    for (p, m) in poses.iter().zip(out.chunks_exact_mut(16)) {
+        for (row, r) in affine(&p.rotation, p.translation)
+            .iter()
+            .zip(m.chunks_exact_mut(4))
+        {
+            r.copy_from_slice(row);
+        }
     }
 }
 
-/// A function of the configurations alone: `compute(qs, n, options)` on
-/// the rows of `q`, its numbers shaped `tail` per configuration.
+/// A function of the configurations alone: `compute(qs, n, options, out)`
+/// on the rows of `q`, its numbers shaped `tail` per configuration.
 fn of_q<'py>(
     py: Python<'py>,
     model: &Model,
     q: &Arg<'py>,
     threads: Option<Arg<'py>>,
     tail: &[usize],
-    compute: impl FnOnce(&[f64], usize, &BatchOptions) -> Result<Vec<f64>, BatchError> + Send,
+    compute: impl FnOnce(&[f64], usize, &BatchOptions, &mut [f64]) -> Result<(), BatchError> + Send,
 ) -> Answer<'py> {
     let options = batch_options(self::threads(threads.as_ref())?);
     let q = q_rows(model, q)?;
     let (qs, n) = (q.values(), q.n);
-    let out = run(py, q.single, || compute(qs, n, &options));
-    shaped(py, out.map_err(batch_error)?, &q, tail)
+    computed(
+        py,
+        &q,
+        tail,
+        |out| compute(qs, n, &options, out),
+        batch_error,
+    )
 }
 
 fn q_rows<'py>(model: &Model, q: &Arg<'py>) -> PyResult<Rows<'py>> {
@@ -79,27 +77,35 @@ pub fn frame_placement<'py>(
             format!("q has shape ({}, {}); frame_placement takes one configuration (use frame_placements for (N, nq))", q.n, m.nq()),
         ));
     }
-    placements(py, m, &q, &frame, 1)
+    placements(py, model, &q, &frame, 1)
 }
 
 /// The poses of one frame or a list of frames in each row of `q`.
 fn placements<'py>(
     py: Python<'py>,
-    m: &Model,
+    model: &PyModel,
     q: &Rows<'_>,
     frame: &Arg<'py>,
     threads: usize,
 ) -> Answer<'py> {
-    let (frames, many) = frames(m, frame)?;
+    let m = &model.inner;
+    let (frames, many) = frames(model, frame)?;
     let options = batch_options(threads);
     let qs = q.values();
     let n = q.n;
-    let out = run(py, q.single, || {
-        let mut poses = vec![Pose::IDENTITY; n * frames.len()];
-        batch::frame_placements(m, qs, &frames, &mut poses, &options).map(|()| matrices(&poses))
-    });
     let tail: &[usize] = if many { &[frames.len(), 4, 4] } else { &[4, 4] };
-    shaped(py, out.map_err(batch_error)?, q, tail)
+    computed(
+        py,
+        q,
+        tail,
+        |out| {
+            let mut poses = vec![Pose::IDENTITY; n * frames.len()];
+            batch::frame_placements(m, qs, &frames, &mut poses, &options)?;
+            put_matrices(&poses, out);
+            Ok(())
+        },
+        batch_error,
+    )
 }
 
 /// World poses of `frame` for each row of `Q` (N, nq): (N, 4, 4). With a
@@ -116,7 +122,7 @@ pub fn frame_placements<'py>(
     let m = &model.inner;
     let threads = self::threads(threads.as_ref())?;
     let q = q_rows(m, &q)?;
-    placements(py, m, &q, &frame, threads)
+    placements(py, model, &q, &frame, threads)
 }
 
 /// Every frame's world pose at `q`: (nframes, 4, 4) in `model.frame_names`
@@ -131,9 +137,11 @@ pub fn forward_kinematics<'py>(
 ) -> Answer<'py> {
     let m = &model.inner;
     let nf = m.frames().len();
-    of_q(py, m, &q, threads, &[nf, 4, 4], |qs, n, options| {
+    of_q(py, m, &q, threads, &[nf, 4, 4], |qs, n, options, out| {
         let mut poses = vec![Pose::IDENTITY; n * nf];
-        batch::frames_forward_kinematics(m, qs, &mut poses, options).map(|()| matrices(&poses))
+        batch::frames_forward_kinematics(m, qs, &mut poses, options)?;
+        put_matrices(&poses, out);
+        Ok(())
     })
 }
 
@@ -152,7 +160,7 @@ pub fn frame_jacobian<'py>(
     threads: Option<Arg<'py>>,
 ) -> Answer<'py> {
     let m = &model.inner;
-    let f = self::frame(m, &frame, "frame")?;
+    let f = self::frame(model, &frame, "frame")?;
     let reference = match reference {
         "world" => Reference::World,
         "local" => Reference::Local,
@@ -167,9 +175,8 @@ pub fn frame_jacobian<'py>(
         }
     };
     let nv = m.nv();
-    of_q(py, m, &q, threads, &[6, nv], |qs, n, options| {
-        let mut j = vec![0.0; n * 6 * nv];
-        batch::frame_jacobians(m, qs, f, reference, &mut j, options).map(|()| j)
+    of_q(py, m, &q, threads, &[6, nv], |qs, _, options, out| {
+        batch::frame_jacobians(m, qs, f, reference, out, options)
     })
 }
 
@@ -183,10 +190,13 @@ pub fn center_of_mass<'py>(
     threads: Option<Arg<'py>>,
 ) -> Answer<'py> {
     let m = &model.inner;
-    of_q(py, m, &q, threads, &[3], |qs, n, options| {
+    of_q(py, m, &q, threads, &[3], |qs, n, options, out| {
         let mut c = vec![kinetree::math::Vec3::ZERO; n];
-        batch::centers_of_mass(m, qs, &mut c, options)
-            .map(|()| c.iter().flat_map(|p| p.0).collect::<Vec<f64>>())
+        batch::centers_of_mass(m, qs, &mut c, options)?;
+        for (p, o) in c.iter().zip(out.chunks_exact_mut(3)) {
+            o.copy_from_slice(&p.0);
+        }
+        Ok(())
     })
 }
 
@@ -227,18 +237,12 @@ fn torques<'py>(
         v.as_ref().map_or(&[][..], |v| v.values()),
         a.as_ref().map_or(&[][..], |a| a.values()),
     );
-    let nv = m.nv();
-    let n = q.n;
-    let out = run(py, q.single, || {
-        let mut tau = vec![0.0; n * nv];
-        match terms {
-            Terms::Full => batch::rnea(m, qs, vs, accs, &mut tau, &options),
-            Terms::Gravity => batch::gravity_torques(m, qs, &mut tau, &options),
-            Terms::Nonlinear => batch::nonlinear_effects(m, qs, vs, &mut tau, &options),
-        }
-        .map(|()| tau)
-    });
-    shaped(py, out.map_err(batch_error)?, &q, &[nv])
+    let compute = |tau: &mut [f64]| match terms {
+        Terms::Full => batch::rnea(m, qs, vs, accs, tau, &options),
+        Terms::Gravity => batch::gravity_torques(m, qs, tau, &options),
+        Terms::Nonlinear => batch::nonlinear_effects(m, qs, vs, tau, &options),
+    };
+    computed(py, &q, &[m.nv()], compute, batch_error)
 }
 
 /// Inverse dynamics τ = M(q)·a + C(q, v)·v + g(q), gravity and rotor
@@ -306,13 +310,8 @@ pub fn aba<'py>(
     let (v, tau) = (v_rows(m, &v, "v")?, v_rows(m, &tau, "tau")?);
     same_batch(&q, &[("v", &v), ("tau", &tau)])?;
     let (qs, vs, taus) = (q.values(), v.values(), tau.values());
-    let nv = m.nv();
-    let n = q.n;
-    let out = run(py, q.single, || {
-        let mut acc = vec![0.0; n * nv];
-        batch::aba(m, qs, vs, taus, &mut acc, &options).map(|()| acc)
-    });
-    shaped(py, out.map_err(batch_error)?, &q, &[nv])
+    let compute = |acc: &mut [f64]| batch::aba(m, qs, vs, taus, acc, &options);
+    computed(py, &q, &[m.nv()], compute, batch_error)
 }
 
 /// The joint-space mass matrix M(q), both triangles: (nv, nv) or (N, nv, nv).
@@ -326,9 +325,8 @@ pub fn crba<'py>(
 ) -> Answer<'py> {
     let m = &model.inner;
     let nv = m.nv();
-    of_q(py, m, &q, threads, &[nv, nv], |qs, n, options| {
-        let mut mass = vec![0.0; n * nv * nv];
-        batch::crba(m, qs, &mut mass, options).map(|()| mass)
+    of_q(py, m, &q, threads, &[nv, nv], |qs, _, options, mass| {
+        batch::crba(m, qs, mass, options)
     })
 }
 
@@ -346,23 +344,23 @@ pub fn kinetic_energy<'py>(
     same_batch(&q, &[("v", &v)])?;
     let (qs, vs) = (q.values(), v.values());
     let (nq, nv) = (m.nq(), m.nv());
-    let n = q.n;
-    let out = run(py, q.single, || {
+    let compute = |out: &mut [f64]| {
         let mut data = kinetree::Data::new(m);
-        (0..n)
-            .map(|k| {
-                kinetree::dynamics::kinetic_energy(
-                    m,
-                    &mut data,
-                    &qs[k * nq..(k + 1) * nq],
-                    &vs[k * nv..(k + 1) * nv],
-                )
-            })
-            .collect::<Result<Vec<f64>, _>>()
-    })
-    .map_err(|e| error(Kind::Input, e.to_string()))?;
-    if q.single {
-        return Ok(pyo3::types::PyFloat::new(py, out[0]).into_any());
-    }
-    shaped(py, out, &q, &[])
+        for (k, e) in out.iter_mut().enumerate() {
+            *e = kinetree::dynamics::kinetic_energy(
+                m,
+                &mut data,
+                &qs[k * nq..(k + 1) * nq],
+                &vs[k * nv..(k + 1) * nv],
+            )?;
+        }
+        Ok(())
+    };
+    computed(
+        py,
+        &q,
+        &[],
+        compute,
+        |e: kinetree::dynamics::DynamicsError| error(Kind::Input, e.to_string()),
+    )
 }

@@ -87,8 +87,8 @@ pub fn solve_ik<'py>(
     threads: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Reports<Bound<'py, PyAny>>> {
     let m = &model.inner;
-    let frame = call::frame(m, &frame, "frame")?;
-    let base = call::optional_frame(m, base, "base")?;
+    let frame = call::frame(model, &frame, "frame")?;
+    let base = call::optional_frame(model, base, "base")?;
     let threads = call::threads(threads.as_ref())?;
     let solver = Solver::from_name(solver).ok_or_else(|| {
         error(

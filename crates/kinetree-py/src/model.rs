@@ -12,7 +12,8 @@ use kinetree_formats::mjcf::parse_mjcf;
 use kinetree_formats::{parse_urdf, UrdfOptions};
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::IntoPyDict;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{IntoPyDict, PyDict};
 
 use crate::errors::{error, Kind};
 
@@ -26,6 +27,9 @@ pub struct PyModel {
     warnings: Vec<String>,
     /// Collision shapes and obstacles the file states (URDF, MJCF), for `simulate`.
     pub scene: Scene,
+    /// Frame name → index as a Python dict, made on first use: a name is
+    /// found by its cached hash, without converting it to Rust's UTF-8.
+    frame_ids: PyOnceLock<Py<PyDict>>,
 }
 
 /// What a file states besides the tree: shapes on its links, static
@@ -49,7 +53,25 @@ impl PyModel {
                 y_up: true,
                 ..Scene::default()
             },
+            frame_ids: PyOnceLock::new(),
         }
+    }
+
+    /// The frames' indices by name: for a name that several frames share,
+    /// the one `kinetree::Model::frame_id` finds.
+    pub fn frame_ids<'py>(&self, py: Python<'py>) -> &Bound<'py, PyDict> {
+        self.frame_ids
+            .get_or_init(py, || {
+                let ids = PyDict::new(py);
+                for f in self.inner.frames() {
+                    if let Some(k) = self.inner.frame_id(&f.name) {
+                        // A dict of str to int: setting an item cannot fail.
+                        let _ = ids.set_item(f.name.as_str(), k);
+                    }
+                }
+                ids.unbind()
+            })
+            .bind(py)
     }
 }
 
@@ -226,6 +248,7 @@ pub fn load_model(path: &str, floating_base: bool) -> PyResult<PyModel> {
         floating_base,
         warnings,
         scene,
+        frame_ids: PyOnceLock::new(),
     })
 }
 

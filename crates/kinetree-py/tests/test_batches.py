@@ -128,3 +128,29 @@ def test_ik_reaches_poses_and_positions_single_and_batched():
     assert pos.converged and pos.position_error < 1e-5
     far = kinetree.ik(model, "tool0", np.array([50.0, 0.0, 0.0]))
     assert not far.converged and far.status == "unreachable"
+
+
+def test_a_frame_name_that_a_joint_and_a_link_share_finds_the_link(tmp_path):
+    # The revolute joint "elbow" moves link "forearm"; link "elbow" hangs
+    # elsewhere, off the base. The name means the link (as Model.frame_id
+    # says), by name as by index, on every call, first or later.
+    urdf = tmp_path / "shared_name.urdf"
+    urdf.write_text("""<robot name="shared">
+  <link name="base"/>
+  <link name="elbow"/>
+  <link name="forearm"><inertial><mass value="1"/>
+    <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="mount" type="fixed"><parent link="base"/><child link="elbow"/>
+    <origin xyz="0.2 0 0"/></joint>
+  <joint name="elbow" type="revolute"><parent link="base"/><child link="forearm"/>
+    <origin xyz="0 0 0.5"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>""")
+    model = kinetree.load(str(urdf))
+    assert model.frame_names.count("elbow") == 2
+    q = np.array([0.7])
+    for _ in range(2):
+        np.testing.assert_allclose(kinetree.frame_placement(model, q, "elbow")[:3, 3], [0.2, 0, 0], atol=1e-15)
+    for name in set(model.frame_names):
+        k = model.frame_id(name)
+        assert np.array_equal(kinetree.frame_placement(model, q, name), kinetree.frame_placement(model, q, k))
+        assert np.array_equal(kinetree.frame_jacobian(model, q, name), kinetree.frame_jacobian(model, q, k))

@@ -65,15 +65,23 @@ fn axis_rotation<L: Lane>(axis: crate::math::Vec3, s: L, c: L) -> M3<L> {
 /// by a rotation about the third axis only mixes the other two columns.
 #[inline(always)]
 fn mix_columns<L: Lane>(a: &mut M3<L>, axis: usize, s: L, c: L) {
-    let (u, v) = match axis {
-        0 => (1, 2),
-        1 => (2, 0),
-        _ => (0, 1),
-    };
+    match axis {
+        0 => mix::<L, 1, 2>(a, s, c),
+        1 => mix::<L, 2, 0>(a, s, c),
+        _ => mix::<L, 0, 1>(a, s, c),
+    }
+}
+
+/// [`mix_columns`] with the columns fixed at compile time: indices chosen at
+/// run time keep the matrix in memory, and reading it back whole after
+/// element-wise writes stalls the loads (the single-lane path ran 1.4× the
+/// scalar one).
+#[inline(always)]
+fn mix<L: Lane, const U: usize, const V: usize>(a: &mut M3<L>, s: L, c: L) {
     for row in a.0.iter_mut() {
-        let (x, y) = (row[u], row[v]);
-        row[u] = fma(x, c, y * s);
-        row[v] = fma(y, c, -(x * s));
+        let (x, y) = (row[U], row[V]);
+        row[U] = fma(x, c, y * s);
+        row[V] = fma(y, c, -(x * s));
     }
 }
 
