@@ -308,14 +308,18 @@ fn cmu_onto_humanoid_robots() {
     // Robot, largest slip (m), mean limb direction error (deg), share of
     // phases held within 5 mm (%): Talos's legs reach less of the capture.
     // No foot goes below the ground on any (the root is raised where the
-    // legs cannot reach: before, H1 sank 13 mm and Talos 50 mm).
+    // legs cannot reach: before, H1 sank 13 mm and Talos 50 mm). The root
+    // is placed by the point between the hips (Talos's pelvis link stands
+    // 0.27 m above its hip joints: placed as the source's pelvis, its legs
+    // crouched, 24°, 55 % of phases held), and no foot stands farther from
+    // its hip than 97 % of the leg (human.urdf: largest slip 111 mm before).
     for (robot, slip, segment, share) in [
-        ("mjcf-menagerie/unitree_h1/h1.xml", 0.005, 10.0, 100),
+        ("mjcf-menagerie/unitree_h1/h1.xml", 0.005, 6.0, 100),
         // T1's hand link hangs from its elbow joint: mapped as the elbow
-        // (by the joint's name), 7.0°; as the hand, it was 23°.
-        ("mjcf-menagerie/booster_t1/t1.xml", 0.005, 10.0, 100),
-        ("urdf/talos_reduced.urdf", 0.1, 30.0, 55),
-        ("urdf/human.urdf", 0.15, 10.0, 80),
+        // (by the joint's name), 6.8°; as the hand, it was 23°.
+        ("mjcf-menagerie/booster_t1/t1.xml", 0.005, 8.0, 100),
+        ("urdf/talos_reduced.urdf", 0.1, 16.0, 90),
+        ("urdf/human.urdf", 0.05, 6.0, 85),
     ] {
         let target = c.join(robot);
         let out = dir.join("o.jsonl");

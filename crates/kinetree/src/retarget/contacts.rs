@@ -208,3 +208,56 @@ pub(crate) fn hold(
         }
     }
 }
+
+/// The share of a leg's length that a foot may stand from its hip: a
+/// straight knee is a singular pose, which the IK reaches slowly and holds
+/// badly (H1's feet slid 8 mm where the turn in CMU 01_01 stretches them).
+const LEG_REACH: Real = 0.97;
+
+/// Robots: lowers the body (every key but the contact bodies) in frames
+/// where a foot would stand farther from its hip than [`LEG_REACH`] of its
+/// leg; the lowering is the least that brings every foot within reach.
+pub(crate) fn keep_within_reach(plan: &Plan, keys: &mut Keys) {
+    use super::parts::{Part, Side};
+    let find = |part: Part| plan.pairs.iter().position(|p| p.part == Some(part));
+    let legs: Vec<(usize, usize, Real)> = [Side::Left, Side::Right]
+        .into_iter()
+        .filter_map(|s| {
+            let (h, k, f) = (
+                find(Part::Hip(s))?,
+                find(Part::Knee(s))?,
+                find(Part::Foot(s))?,
+            );
+            let (knee, foot) = (&plan.pairs[k], &plan.pairs[f]);
+            let chained = knee.key_parent == Some(h) && foot.key_parent == Some(k);
+            let length = knee.rest_segment.norm() + foot.rest_segment.norm();
+            (chained && foot.pair.contact).then_some((h, f, LEG_REACH * length))
+        })
+        .collect();
+    if legs.is_empty() {
+        return;
+    }
+    let up = plan.up_t;
+    for frame in 0..keys.frames {
+        let mut lower: Real = 0.0;
+        for &(h, f, reach) in &legs {
+            let v = keys.position[keys.at(frame, h)] - keys.position[keys.at(frame, f)];
+            let along = v.dot(up);
+            let across2 = (v.norm_squared() - along * along).max(0.0);
+            if v.norm_squared() > reach * reach {
+                // The hip comes down until |v - δ·up| = reach (or level with
+                // the foot, where even that is too far across).
+                let drop = along - (reach * reach - across2).max(0.0).sqrt();
+                lower = lower.max(drop.max(0.0));
+            }
+        }
+        if lower > 0.0 {
+            for (k, p) in plan.pairs.iter().enumerate() {
+                if !p.pair.contact {
+                    let i = keys.at(frame, k);
+                    keys.position[i] -= up * lower;
+                }
+            }
+        }
+    }
+}

@@ -34,8 +34,11 @@ use crate::model::{FrameId, Model};
 
 /// Position weight of the pelvis, hips, knees, shoulders, elbows and hands.
 pub const BODY_POSITION_WEIGHT: Real = 1.0;
-/// Position weight of feet (they carry the contacts).
-pub const FOOT_POSITION_WEIGHT: Real = 10.0;
+/// Position weight of feet (they carry the contacts): 1 mm weighs as 0.03 rad
+/// of the pelvis's turn, where a leg's limits make them trade (H1's hip yaw
+/// of ±0.43 rad in the crouch of CMU 01_01, frames 2000–2200: at 10, the
+/// feet slid 8 mm there).
+pub const FOOT_POSITION_WEIGHT: Real = 30.0;
 /// A held contact weighs this many times its body's weights.
 pub const HOLD_WEIGHT_GAIN: Real = 3.0;
 /// Orientation weight of the pelvis, torso, head and feet (m per rad: an
@@ -124,7 +127,9 @@ pub struct RetargetOptions {
     /// robot, the source's floor scaled for a character (so a motion
     /// retargeted onto its own skeleton comes back unchanged).
     pub ground: Option<Real>,
-    /// Gauss–Newton iterations per frame after the first (robot mode). Default 4.
+    /// Gauss–Newton iterations per frame after the first (robot mode).
+    /// Default 8 (at 4, H1 was unsettled in 97 frames of CMU 01_01 and its
+    /// feet slid 6 mm).
     pub iterations: usize,
     /// Iterations of the first frame, which starts from the rest pose. Default 60.
     pub first_iterations: usize,
@@ -145,7 +150,7 @@ impl Default for RetargetOptions {
             contact_speed: 0.6,
             blend_time: 0.1,
             ground: None,
-            iterations: 4,
+            iterations: 8,
             first_iterations: 60,
             rest_weight: 0.05,
             max_joint_speed: 40.0,
@@ -293,6 +298,9 @@ pub fn retarget(
         contacts::settle(&plan, &mut keys, &mut phases);
     }
     contacts::hold(&plan, &mut keys, &phases, frame_time, options);
+    if plan.mode == Mode::Robot {
+        contacts::keep_within_reach(&plan, &mut keys);
+    }
     let outcome = match plan.mode {
         Mode::Character => character::run(&plan, target, &keys, &mut out),
         _ => solve::run(&plan, target, &keys, frame_time, options, &mut out),

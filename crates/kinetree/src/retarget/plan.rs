@@ -182,6 +182,9 @@ pub(crate) struct Plan {
     pub source_leg: Real,
     pub target_size: Real,
     pub ground: Option<Real>,
+    /// Robots: the root's hip pairs (both sides, held rigidly by the root),
+    /// by which the root is placed (see [`Plan::key_targets`]).
+    pub hips: Option<[usize; 2]>,
 }
 
 /// Each frame's key-body targets, and the source's own poses of them.
@@ -610,6 +613,15 @@ impl Plan {
         if mode == Mode::Character {
             bind_corrections(&mut pairs, &rs, &rt, &align);
         }
+        let hip = |side| {
+            pairs
+                .iter()
+                .position(|p| p.part == Some(Part::Hip(side)) && p.key_parent == Some(0) && p.rigid)
+        };
+        let hips = match (mode, hip(Side::Left), hip(Side::Right)) {
+            (Mode::Robot, Some(l), Some(r)) => Some([l, r]),
+            _ => None,
+        };
         Ok(Plan {
             mode,
             pairs,
@@ -620,6 +632,7 @@ impl Plan {
             source_leg: rs.leg_length,
             target_size: rt.size,
             ground: options.ground,
+            hips,
         })
     }
 
@@ -667,17 +680,34 @@ impl Plan {
             for (k, p) in self.pairs.iter().enumerate() {
                 let i = f * np + k;
                 let rot = self.align.mul_mat(&sr[i]).mul_mat(&p.offset);
-                let pos = match p.key_parent {
-                    None => {
-                        let from_floor = sp[i] - self.up_s * floor;
-                        self.align.mul_vec(from_floor) * self.root_scale + self.up_t * ground
+                let scaled = |at: Vec3| {
+                    self.align.mul_vec(at - self.up_s * floor) * self.root_scale
+                        + self.up_t * ground
+                };
+                let pos = match (p.key_parent, self.hips) {
+                    // Robots: the point between the hips goes where the
+                    // source's does, scaled by the legs, and the root sits
+                    // above it as on the robot. (A pelvis link can stand far
+                    // above its hip joints, Talos's 0.27 m: placed as the
+                    // source's pelvis, the legs would crouch by as much.)
+                    (None, Some([l, r])) => {
+                        let j = f * np;
+                        let between = scaled((sp[j + l] + sp[j + r]) * 0.5);
+                        let turn = self
+                            .align
+                            .mul_mat(&sr[i])
+                            .mul_mat(&p.source_rest_rotation.transpose())
+                            .mul_mat(&self.align.transpose());
+                        let rest = (self.pairs[l].rest_segment + self.pairs[r].rest_segment) * 0.5;
+                        between - turn.mul_vec(rest)
                     }
+                    (None, None) => scaled(sp[i]),
                     // Characters: the source scaled as one about its root.
-                    Some(_) if self.mode == Mode::Character => {
+                    (Some(_), _) if self.mode == Mode::Character => {
                         let j = f * np;
                         position[j] + self.align.mul_vec(sp[i] - sp[j]) * self.root_scale
                     }
-                    Some(kp) if p.rigid => {
+                    (Some(kp), _) if p.rigid => {
                         let j = f * np + kp;
                         let parent = &self.pairs[kp];
                         // The key parent's turn since rest, in the target's world.
@@ -688,7 +718,7 @@ impl Plan {
                             .mul_mat(&self.align.transpose());
                         position[j] + turn.mul_vec(p.rest_segment)
                     }
-                    Some(kp) => {
+                    (Some(kp), _) => {
                         let j = f * np + kp;
                         position[j] + self.align.mul_vec(sp[i] - sp[j]) * p.scale
                     }
