@@ -1,5 +1,6 @@
 //! Retargeting: a motion onto its own skeleton comes back, onto a scaled
-//! copy comes back scaled, onto a robot stays within limits and speeds;
+//! copy comes back scaled, onto a robot stays within limits and speeds and
+//! stands on its hips, not on its pelvis link;
 //! contacts found on a standing foot are held; bad inputs are refused.
 
 #![allow(clippy::unwrap_used)]
@@ -7,7 +8,7 @@
 use kinetree::kinematics::forward_kinematics;
 use kinetree::math::{Quat, Real, Vec3};
 use kinetree::model::configuration::{neutral, within_limits};
-use kinetree::model::{builtin, JointKind, Model, ModelBuilder};
+use kinetree::model::{builtin, JointKind, JointSpec, Model, ModelBuilder};
 use kinetree::random::Rng;
 use kinetree::retarget::{
     auto_mapping, find_parts, retarget, Body, Mode, Part, RetargetError, RetargetOptions, Side,
@@ -504,6 +505,110 @@ fn a_robot_keeps_its_limits_and_joint_speeds() {
             b.name,
             b.mean_position_error
         );
+    }
+}
+
+/// A z-up biped whose pelvis link stands `above` (m) over its hip joints,
+/// legs of 0.4 + 0.4 m, as robots name theirs; a floating base.
+fn tall_pelvis_biped(above: Real) -> Model {
+    let mut b = ModelBuilder::new("biped").link("pelvis");
+    for (side, y) in [("left", 0.1), ("right", -0.1)] {
+        let l = |part: &str| format!("{side}_{part}_link");
+        let j = |part: &str| format!("{side}_{part}");
+        let limb = [
+            (
+                "hip_roll",
+                "pelvis".to_string(),
+                l("hip_roll"),
+                Vec3::new(0.0, y, -above),
+                Vec3::X,
+            ),
+            ("hip_pitch", l("hip_roll"), l("hip"), Vec3::ZERO, Vec3::Y),
+            (
+                "knee",
+                l("hip"),
+                l("knee"),
+                Vec3::new(0.0, 0.0, -0.4),
+                Vec3::Y,
+            ),
+            (
+                "ankle",
+                l("knee"),
+                l("ankle"),
+                Vec3::new(0.0, 0.0, -0.4),
+                Vec3::Y,
+            ),
+        ];
+        for (joint, parent, child, at, axis) in limb {
+            let (lo, hi) = if joint == "knee" {
+                (0.0, 2.5)
+            } else {
+                (-1.5, 1.5)
+            };
+            b = b.link(&child).joint_spec(
+                JointSpec::new(
+                    &j(joint),
+                    JointKind::Revolute,
+                    &parent,
+                    &child,
+                    Pose::from_translation(at),
+                    axis,
+                )
+                .with_limits(lo, hi),
+            );
+        }
+    }
+    b.floating_base().build().unwrap()
+}
+
+#[test]
+fn a_robot_whose_pelvis_stands_above_its_hips_does_not_crouch() {
+    // The source stands still on straight legs. The robot's root is placed
+    // by the point between its hips, so the pelvis stands its 0.3 m above
+    // hips that stand on straight legs: about 1.1 m. (Placed as the
+    // source's pelvis, it stood at about 0.9 m, its knees bent 1.4 rad.)
+    let m = skeleton(0.01);
+    let rest = neutral(&m);
+    let frames: Vec<Real> = (0..30).flat_map(|_| rest.iter().copied()).collect();
+    let robot = tall_pelvis_biped(0.3);
+    let robot_rest = neutral(&robot);
+    let (s, t) = (body(&m, &rest, Vec3::Y), body(&robot, &robot_rest, Vec3::Z));
+    let map = auto_mapping(&s, &t, Mode::Robot).unwrap();
+    let out = retarget(
+        &s,
+        &t,
+        &map,
+        &frames,
+        1.0 / 30.0,
+        &RetargetOptions::default(),
+    )
+    .unwrap();
+    let nq = robot.nq();
+    let root = robot.joints()[robot.joint_id("root_joint").unwrap()].idx_q;
+    for (f, q) in out.frames.chunks_exact(nq).enumerate() {
+        assert!(
+            q[root + 2] > 1.05 && q[root + 2] < 1.1 + 1e-9,
+            "frame {f}: pelvis at {} m",
+            q[root + 2]
+        );
+    }
+    // The key targets keep each held foot within 97 % of its leg (0.8 m)
+    // of its hip: a straight knee is singular for the solve.
+    let pairs = &out.pairs;
+    let at = |name: &str| pairs.iter().position(|p| p.name == name).unwrap();
+    for side in ["left", "right"] {
+        let (h, f) = (at(&format!("{side}_hip")), at(&format!("{side}_foot")));
+        for k in 0..30 {
+            let (ph, pf) = (
+                out.target_positions[k * pairs.len() + h],
+                out.target_positions[k * pairs.len() + f],
+            );
+            let reach = (ph - pf).norm();
+            assert!(
+                (reach - 0.97 * 0.8).abs() < 1e-9,
+                "{side}, frame {k}: {reach} m"
+            );
+        }
     }
 }
 
