@@ -22,6 +22,7 @@ use kinetree::math::{Quat, Real, Vec3};
 use kinetree::model::{FrameId, FrameKind, Model};
 use kinetree::retarget::{
     auto_mapping, Body, BodyPair, Mapping, Mode, RetargetReport, Scale, BODY_POSITION_WEIGHT,
+    FOOT_POSITION_WEIGHT, TRUNK_ORIENTATION_WEIGHT,
 };
 use serde_json::{json, Value};
 
@@ -113,7 +114,7 @@ pub struct BodyInput {
     pub source: String,
     /// The target's link or bone.
     pub target: String,
-    /// Default 1 (10 for a contact body).
+    /// Default 1 (30 for a contact body, as the automatic mapping's feet).
     pub position_weight: Option<f64>,
     /// Default 0 (1 for a contact body).
     pub orientation_weight: Option<f64>,
@@ -222,14 +223,17 @@ impl MapFile {
             let path = |f: &str| format!("bodies[{i}].{f}");
             let s = frame_named(source, &b.source, &path("source"), "source")?;
             let t = frame_named(target, &b.target, &path("target"), "target")?;
+            // A contact body weighs as the automatic mapping's feet.
             let pw = b.position_weight.unwrap_or(if b.contact {
-                10.0
+                FOOT_POSITION_WEIGHT
             } else {
                 BODY_POSITION_WEIGHT
             });
-            let ow = b
-                .orientation_weight
-                .unwrap_or(if b.contact { 1.0 } else { 0.0 });
+            let ow = b.orientation_weight.unwrap_or(if b.contact {
+                TRUNK_ORIENTATION_WEIGHT
+            } else {
+                0.0
+            });
             for (name, w) in [("position_weight", pw), ("orientation_weight", ow)] {
                 if !(w.is_finite() && w >= 0.0) {
                     return Err(InputError::Field {
@@ -350,4 +354,31 @@ pub fn report_json(r: &RetargetReport, source: &Model, target: &Model, mapping: 
         "max_joint_jump": {"value": r.max_joint_jump, "joint": r.max_jump_joint, "frame": r.max_jump_frame},
         "max_penetration": r.max_penetration,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_contact_body_without_weights_weighs_as_the_automatic_feet() {
+        let h = kinetree::model::builtin::humanoid();
+        let map: MapFile = crate::input::from_str(
+            r#"{"bodies": [{"source": "left_knee", "target": "left_knee"},
+                           {"source": "left_ankle", "target": "left_ankle", "contact": true}]}"#,
+        )
+        .unwrap();
+        let m = map
+            .resolve(&h, &h, &Mapping { bodies: Vec::new() })
+            .unwrap();
+        let weights = |name: &str| {
+            let b = m.bodies.iter().find(|b| b.name == name).unwrap();
+            (b.position_weight, b.orientation_weight, b.contact)
+        };
+        assert_eq!(weights("left_knee"), (BODY_POSITION_WEIGHT, 0.0, false));
+        assert_eq!(
+            weights("left_ankle"),
+            (FOOT_POSITION_WEIGHT, TRUNK_ORIENTATION_WEIGHT, true)
+        );
+    }
 }
