@@ -1042,25 +1042,18 @@ fn a_source_motion_plays_beside_its_retargeted_result() {
     }
     drop(v);
     // Beside a model with no motion, or a file with none: refused.
-    let o = common::kinetree(
+    common::fails_with(
         &["view", "builtin:humanoid", "--beside", &walk, "--port", "0"],
         None,
-    );
-    assert!(!o.status.success());
-    assert!(
-        common::stderr(&o).contains("no motion to play it beside"),
-        "{}",
-        common::stderr(&o)
+        &["no motion to play it beside"],
     );
     let urdf = format!(
         "{}/urdf/branching_arm.urdf",
         kinetree_testkit::repository_data().display()
     );
-    let o = common::kinetree(&["view", &walk, "--beside", &urdf, "--port", "0"], None);
-    assert!(!o.status.success());
-    assert!(
-        common::stderr(&o).contains("no motion to play"),
-        "{}",
-        common::stderr(&o)
+    common::fails_with(
+        &["view", &walk, "--beside", &urdf, "--port", "0"],
+        None,
+        &["no motion to play"],
     );
 }

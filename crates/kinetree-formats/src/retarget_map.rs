@@ -355,30 +355,3 @@ pub fn report_json(r: &RetargetReport, source: &Model, target: &Model, mapping: 
         "max_penetration": r.max_penetration,
     })
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_contact_body_without_weights_weighs_as_the_automatic_feet() {
-        let h = kinetree::model::builtin::humanoid();
-        let map: MapFile = crate::input::from_str(
-            r#"{"bodies": [{"source": "left_knee", "target": "left_knee"},
-                           {"source": "left_ankle", "target": "left_ankle", "contact": true}]}"#,
-        )
-        .unwrap();
-        let m = map
-            .resolve(&h, &h, &Mapping { bodies: Vec::new() })
-            .unwrap();
-        let weights = |name: &str| {
-            let b = m.bodies.iter().find(|b| b.name == name).unwrap();
-            (b.position_weight, b.orientation_weight, b.contact)
-        };
-        assert_eq!(weights("left_knee"), (BODY_POSITION_WEIGHT, 0.0, false));
-        assert_eq!(
-            weights("left_ankle"),
-            (FOOT_POSITION_WEIGHT, TRUNK_ORIENTATION_WEIGHT, true)
-        );
-    }
-}

@@ -125,17 +125,17 @@ pub fn threads(threads: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
 
 /// A frame given by name or index.
 pub fn frame(model: &PyModel, frame: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
-    if frame.is_instance_of::<PyString>() {
-        // By the string's cached hash: no conversion to Rust's UTF-8.
-        if let Some(id) = model.frame_ids(frame.py()).get_item(frame)? {
-            return id.extract();
-        }
-    }
+    let ids = model.frame_ids(frame.py());
     let model = &*model.inner;
     let count = model.frames().len();
     if frame.is_instance_of::<PyString>() {
+        // By the string's cached hash: no conversion to Rust's UTF-8.
+        if let Some(id) = ids.get_item(frame)? {
+            return id.extract();
+        }
         let name: String = frame.extract()?;
         let name = name.as_str();
+        // A str subclass may hash as it likes: its text decides.
         if let Some(f) = model.frame_id(name) {
             return Ok(f);
         }

@@ -3,6 +3,7 @@
 //! and blends into and out of the hold; outside phases no foot goes below
 //! the ground.
 
+use super::parts::{Part, Side};
 use super::plan::{lowest, swing, Keys, Plan};
 use super::RetargetOptions;
 use crate::math::{Mat3, Quat, Real, Vec3};
@@ -218,7 +219,6 @@ const LEG_REACH: Real = 0.97;
 /// where a foot would stand farther from its hip than [`LEG_REACH`] of its
 /// leg; the lowering is the least that brings every foot within reach.
 pub(crate) fn keep_within_reach(plan: &Plan, keys: &mut Keys) {
-    use super::parts::{Part, Side};
     let find = |part: Part| plan.pairs.iter().position(|p| p.part == Some(part));
     let legs: Vec<(usize, usize, Real)> = [Side::Left, Side::Right]
         .into_iter()

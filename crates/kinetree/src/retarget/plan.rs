@@ -636,6 +636,15 @@ impl Plan {
         })
     }
 
+    /// A key body's turn since rest, in the target's world, from the
+    /// source's rotation of it now.
+    fn turn_since_rest(&self, now: &Mat3, p: &PairPlan) -> Mat3 {
+        self.align
+            .mul_mat(now)
+            .mul_mat(&p.source_rest_rotation.transpose())
+            .mul_mat(&self.align.transpose())
+    }
+
     /// Every frame's key-body targets (before contacts are held).
     pub fn key_targets(&self, source: &Body, frames: &[Real]) -> Keys {
         let model = source.model;
@@ -693,11 +702,7 @@ impl Plan {
                     (None, Some([l, r])) => {
                         let j = f * np;
                         let between = scaled((sp[j + l] + sp[j + r]) * 0.5);
-                        let turn = self
-                            .align
-                            .mul_mat(&sr[i])
-                            .mul_mat(&p.source_rest_rotation.transpose())
-                            .mul_mat(&self.align.transpose());
+                        let turn = self.turn_since_rest(&sr[i], p);
                         let rest = (self.pairs[l].rest_segment + self.pairs[r].rest_segment) * 0.5;
                         between - turn.mul_vec(rest)
                     }
@@ -711,11 +716,7 @@ impl Plan {
                         let j = f * np + kp;
                         let parent = &self.pairs[kp];
                         // The key parent's turn since rest, in the target's world.
-                        let turn = self
-                            .align
-                            .mul_mat(&sr[j])
-                            .mul_mat(&parent.source_rest_rotation.transpose())
-                            .mul_mat(&self.align.transpose());
+                        let turn = self.turn_since_rest(&sr[j], parent);
                         position[j] + turn.mul_vec(p.rest_segment)
                     }
                     (Some(kp), _) => {
