@@ -84,7 +84,7 @@ fn check_model(label: &str, model: &Model, seed: u64, options: &BatchOptions) {
 
     let mut joints = vec![Pose::IDENTITY; N * nj];
     let mut frames = vec![Pose::IDENTITY; N * nf];
-    let selected = [ee, 0];
+    let selected = [ee, 0, ee];
     let mut chosen = vec![Pose::IDENTITY; N * selected.len()];
     batch::forward_kinematics(model, &qs, &mut joints, options).unwrap();
     batch::frames_forward_kinematics(model, &qs, &mut frames, options).unwrap();

@@ -8,7 +8,7 @@
 // AVX2 context (see driver.rs), and closures are where inlining stops.
 #![allow(clippy::needless_range_loop)]
 
-use super::lanes::{fma, Lane};
+use super::lanes::{fma, Lane, Shuffles};
 use crate::math::{Mat3, Vec3};
 use crate::spatial::{Pose, SpatialInertia};
 
@@ -322,23 +322,25 @@ impl<L: Lane> LPose<L> {
     /// lanes of four consecutive entries are transposed, which the compiler
     /// turns into a few shuffles and whole-register stores.
     #[inline(always)]
-    pub fn store(&self, out: &mut [Pose], stride: usize) {
+    pub fn store(&self, shuffles: Shuffles, out: &mut [Pose], stride: usize) {
         let r = &self.rotation.0;
         let t = &self.translation.0;
-        let nums = [
-            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2], t[0],
-            t[1], t[2],
+        let groups = [
+            [&r[0][0], &r[0][1], &r[0][2], &r[1][0]],
+            [&r[1][1], &r[1][2], &r[2][0], &r[2][1]],
+            [&r[2][2], &t[0], &t[1], &t[2]],
+        ];
+        let [a, b, c] = [
+            L::transpose4(shuffles, groups[0]),
+            L::transpose4(shuffles, groups[1]),
+            L::transpose4(shuffles, groups[2]),
         ];
         for l in 0..L::WIDTH {
-            let mut flat = [0.0; 12];
-            for k in 0..12 {
-                flat[k] = nums[k].lane(l);
-            }
-            let p = &mut out[l * stride];
-            p.rotation.0[0].copy_from_slice(&flat[0..3]);
-            p.rotation.0[1].copy_from_slice(&flat[3..6]);
-            p.rotation.0[2].copy_from_slice(&flat[6..9]);
-            p.translation.0.copy_from_slice(&flat[9..12]);
+            let (a, b, c) = (a[l], b[l], c[l]);
+            out[l * stride] = Pose {
+                rotation: Mat3([[a[0], a[1], a[2]], [a[3], b[0], b[1]], [b[2], b[3], c[0]]]),
+                translation: Vec3([c[1], c[2], c[3]]),
+            };
         }
     }
 }

@@ -91,6 +91,11 @@ impl Lane for Counted {
         let (s, c) = crate::math::sin_cos(self.0);
         (Counted(s), Counted(c))
     }
+    fn transpose4(_: super::lanes::Shuffles, xs: [&Self; 4]) -> [[Real; 4]; 4] {
+        let mut rows = [[0.0; 4]; 4];
+        rows[0] = [xs[0].0, xs[1].0, xs[2].0, xs[3].0];
+        rows
+    }
 }
 
 /// Operations per configuration of each batch algorithm on one model.

@@ -9,7 +9,7 @@
 use super::algebra::{LPose, V3};
 use super::driver::{load_rows, Kernel, Stopped};
 use super::joints::{world_column, world_pose};
-use super::lanes::Lane;
+use super::lanes::{shuffles, Lane};
 use crate::kinematics::Reference;
 use crate::math::{Real, Vec3};
 use crate::model::{FrameId, JointId, Model};
@@ -24,16 +24,17 @@ fn place<L: Lane>(model: &Model, joints: &[JointId], q: &[L], world: &mut [LPose
     }
 }
 
-/// The lanes' `q` and the joints' world placements.
+/// The lanes' `q` and the joints' world placements (then, for the
+/// placement kernel, the frames' that are off their joints).
 pub(crate) struct PlacementScratch<L> {
     q: Vec<L>,
     world: Vec<LPose<L>>,
 }
 
-fn placement_scratch<L: Lane>(model: &Model) -> PlacementScratch<L> {
+fn placement_scratch<L: Lane>(model: &Model, extra: usize) -> PlacementScratch<L> {
     PlacementScratch {
         q: vec![L::splat(0.0); model.nq],
-        world: vec![LPose::identity(); model.njoints()],
+        world: vec![LPose::identity(); model.njoints() + extra],
     }
 }
 
@@ -47,18 +48,43 @@ pub(crate) enum Placed<'a> {
     Selected(&'a [FrameId]),
 }
 
+/// Where one written pose comes from.
+#[derive(Clone, Copy)]
+enum Slot {
+    /// A pose of the workspace: a joint's, or (past the joints) a frame's
+    /// off its joint, computed before any is written.
+    Placed(usize),
+    /// The same pose as an earlier slot: a row copy, not a second transpose.
+    Copy(usize),
+}
+
 /// World placements of joints or frames.
 pub(crate) struct Placements<'a> {
     pub model: &'a Model,
     pub qs: &'a [Real],
-    pub placed: Placed<'a>,
     /// The joints to place: all, or the supports of the selected frames.
     pub joints: Vec<JointId>,
+    /// Frames off their joints: the joint and the frame's placement on it.
+    offsets: Vec<(JointId, Pose)>,
+    /// Each written pose, in output order.
+    slots: Vec<Slot>,
 }
 
 impl<'a> Placements<'a> {
-    pub(crate) fn new(model: &'a Model, qs: &'a [Real], placed: Placed<'a>) -> Placements<'a> {
-        let joints = match placed {
+    pub(crate) fn new(model: &'a Model, qs: &'a [Real], placed: Placed<'_>) -> Placements<'a> {
+        let (joints, sources): (Vec<JointId>, Vec<(JointId, Pose)>) = match placed {
+            Placed::Joints => (
+                (1..model.njoints()).collect(),
+                (0..model.njoints()).map(|i| (i, Pose::IDENTITY)).collect(),
+            ),
+            Placed::Frames => (
+                (1..model.njoints()).collect(),
+                model
+                    .frames
+                    .iter()
+                    .map(|f| (f.parent_joint, f.placement))
+                    .collect(),
+            ),
             Placed::Selected(frames) => {
                 let mut needed = vec![false; model.njoints()];
                 for &f in frames {
@@ -66,15 +92,36 @@ impl<'a> Placements<'a> {
                         needed[i] = true;
                     }
                 }
-                (1..model.njoints()).filter(|&i| needed[i]).collect()
+                let sources = frames
+                    .iter()
+                    .map(|&f| (model.frames[f].parent_joint, model.frames[f].placement))
+                    .collect();
+                (
+                    (1..model.njoints()).filter(|&i| needed[i]).collect(),
+                    sources,
+                )
             }
-            _ => (1..model.njoints()).collect(),
         };
+        // Joint and body frames mostly sit on their joint, and a fixed joint's
+        // frame on its child link's: each distinct pose is transposed once.
+        let mut offsets = Vec::new();
+        let mut slots = Vec::with_capacity(sources.len());
+        for (slot, &source) in sources.iter().enumerate() {
+            slots.push(match sources[..slot].iter().position(|&s| s == source) {
+                Some(earlier) => Slot::Copy(earlier),
+                None if source.1.is_identity() => Slot::Placed(source.0),
+                None => {
+                    offsets.push(source);
+                    Slot::Placed(model.njoints() + offsets.len() - 1)
+                }
+            });
+        }
         Placements {
             model,
             qs,
-            placed,
             joints,
+            offsets,
+            slots,
         }
     }
 }
@@ -83,17 +130,18 @@ impl Kernel for Placements<'_> {
     type Out = Pose;
     type Scratch<L: Lane> = PlacementScratch<L>;
     fn stride(&self) -> usize {
-        match self.placed {
-            Placed::Joints => self.model.njoints(),
-            Placed::Frames => self.model.frames.len(),
-            Placed::Selected(f) => f.len(),
-        }
+        self.slots.len()
     }
     fn scratch<L: Lane>(&self) -> PlacementScratch<L> {
-        placement_scratch(self.model)
+        placement_scratch(self.model, self.offsets.len())
     }
     fn scratch_sizes(&self) -> [usize; 4] {
-        [self.model.nq, self.model.njoints(), 0, 0]
+        [
+            self.model.nq,
+            self.model.njoints() + self.offsets.len(),
+            0,
+            0,
+        ]
     }
     #[inline(always)]
     fn block<L: Lane>(
@@ -105,23 +153,23 @@ impl Kernel for Placements<'_> {
         let model = self.model;
         load_rows(self.qs, model.nq, first, &mut s.q);
         place(model, &self.joints, &s.q, &mut s.world);
-        let stride = self.stride();
-        let frame = |f: FrameId| {
-            let fr = &model.frames[f];
-            // Joint and body frames often sit on their joint's frame.
-            if fr.placement.is_identity() {
-                s.world[fr.parent_joint]
-            } else {
-                s.world[fr.parent_joint].compose_const(&fr.placement)
+        let nj = model.njoints();
+        for (m, (j, placement)) in self.offsets.iter().enumerate() {
+            s.world[nj + m] = s.world[*j].compose_const(placement);
+        }
+        // Stores from the workspace in a loop of their own: fed straight from
+        // the arithmetic, the transposes made the compiler split the lanes.
+        let stride = self.slots.len();
+        let shuffles = shuffles();
+        for (k, slot) in self.slots.iter().enumerate() {
+            match *slot {
+                Slot::Placed(i) => s.world[i].store(shuffles, &mut out[k..], stride),
+                Slot::Copy(earlier) => {
+                    for l in 0..L::WIDTH {
+                        out[l * stride + k] = out[l * stride + earlier];
+                    }
+                }
             }
-        };
-        for (slot, k) in (0..stride).enumerate() {
-            let pose = match self.placed {
-                Placed::Joints => s.world[k],
-                Placed::Frames => frame(k),
-                Placed::Selected(frames) => frame(frames[k]),
-            };
-            pose.store(&mut out[slot..], stride);
         }
         Ok(())
     }
@@ -142,7 +190,7 @@ impl Kernel for FrameJacobians<'_> {
         6 * self.model.nv
     }
     fn scratch<L: Lane>(&self) -> PlacementScratch<L> {
-        placement_scratch(self.model)
+        placement_scratch(self.model, 0)
     }
     fn scratch_sizes(&self) -> [usize; 4] {
         [self.model.nq, self.model.njoints(), 0, 0]
@@ -205,7 +253,7 @@ impl Kernel for CentersOfMass<'_> {
         1
     }
     fn scratch<L: Lane>(&self) -> PlacementScratch<L> {
-        placement_scratch(self.model)
+        placement_scratch(self.model, 0)
     }
     fn scratch_sizes(&self) -> [usize; 4] {
         [self.model.nq, self.model.njoints(), 0, 0]

@@ -43,6 +43,15 @@ pub(crate) trait Lane:
     fn sqrt(self) -> Self;
     /// Sine and cosine of each lane, equal to [`crate::math::sin_cos`] bit for bit.
     fn sin_cos(self) -> (Self, Self);
+    /// Four numbers' lanes as rows: `rows[l][k] = xs[k].lane(l)` for each
+    /// lane `l` (the rows past `WIDTH` are zero). Writing lanes back to rows
+    /// is most of the work of the kernels whose answer is large (FK of every
+    /// frame): on AVX2 this is loads of lane pairs and a few shuffles feeding
+    /// whole-register stores, instead of sixteen single-number stores. The
+    /// numbers are given by reference: read from the workspace, the compiler
+    /// loads them in pairs; given as values just computed, it split the
+    /// arithmetic that made them into scalar pieces to feed the shuffles.
+    fn transpose4(shuffles: Shuffles, xs: [&Self; 4]) -> [[Real; 4]; 4];
 }
 
 /// `N` numbers; `FUSED` says whether `mul_add` rounds once.
@@ -166,6 +175,66 @@ impl<const N: usize, const F: bool> Lane for Lanes<N, F> {
         }
         (Lanes(sin), Lanes(cos))
     }
+    #[inline(always)]
+    fn transpose4(shuffles: Shuffles, xs: [&Self; 4]) -> [[Real; 4]; 4] {
+        #[cfg(target_arch = "x86_64")]
+        if N == 4 {
+            if let Some(avx) = shuffles {
+                let [a, b, c, d] = [&xs[0].0, &xs[1].0, &xs[2].0, &xs[3].0];
+                return transpose4_avx(
+                    avx,
+                    [
+                        [a[0], a[1], c[0], c[1]],
+                        [b[0], b[1], d[0], d[1]],
+                        [a[2], a[3], c[2], c[3]],
+                        [b[2], b[3], d[2], d[3]],
+                    ],
+                );
+            }
+        }
+        let _ = shuffles;
+        let mut rows = [[0.0; 4]; 4];
+        for l in 0..N {
+            for k in 0..4 {
+                rows[l][k] = xs[k].0[l];
+            }
+        }
+        rows
+    }
+}
+
+/// The CPU's shuffle instructions, where [`Lane::transpose4`] uses them.
+#[cfg(target_arch = "x86_64")]
+pub(crate) type Shuffles = Option<pulp::core_arch::x86::Avx>;
+/// The CPU's shuffle instructions, where [`Lane::transpose4`] uses them.
+#[cfg(not(target_arch = "x86_64"))]
+pub(crate) type Shuffles = ();
+
+/// Looks the shuffles up, once per block: a check inside the lanes' loops
+/// keeps a call on its cold path, and the registers spill around it.
+#[inline(always)]
+pub(crate) fn shuffles() -> Shuffles {
+    #[cfg(target_arch = "x86_64")]
+    return pulp::core_arch::x86::Avx::try_new();
+    #[cfg(not(target_arch = "x86_64"))]
+    ()
+}
+
+/// A 4 × 4 transpose, given the halves side by side (`t[0]` holds lanes 0
+/// and 1 of numbers 0 and 2, `t[1]` of 1 and 3, `t[2]`, `t[3]` lanes 2 and 3):
+/// read from memory, each is a load and an insert; one unpack per row out.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn transpose4_avx(avx: pulp::core_arch::x86::Avx, t: [[Real; 4]; 4]) -> [[Real; 4]; 4] {
+    use pulp::cast;
+    use std::arch::x86_64::__m256d;
+    let [t0, t1, t2, t3]: [__m256d; 4] = [cast(t[0]), cast(t[1]), cast(t[2]), cast(t[3])];
+    [
+        cast(avx._mm256_unpacklo_pd(t0, t1)),
+        cast(avx._mm256_unpackhi_pd(t0, t1)),
+        cast(avx._mm256_unpacklo_pd(t2, t3)),
+        cast(avx._mm256_unpackhi_pd(t2, t3)),
+    ]
 }
 
 impl<const N: usize, const F: bool> Lanes<N, F> {
