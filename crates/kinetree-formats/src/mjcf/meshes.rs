@@ -215,10 +215,16 @@ impl Meshes {
         let scale = numbers(el, "scale", 3)
             .map_err(text_err)?
             .map_or(Vec3::new(1.0, 1.0, 1.0), |s| vec3(&s));
-        let mesh = mesh
-            .transformed(&Mat3::IDENTITY, -refpos)
-            .transformed(&rotation.transpose(), Vec3::ZERO)
-            .scaled(scale);
+        // Most meshes have none of the three: their vertices are left as read.
+        if refpos != Vec3::ZERO {
+            mesh = mesh.transformed(&Mat3::IDENTITY, -refpos);
+        }
+        if rotation != Mat3::IDENTITY {
+            mesh = mesh.transformed(&rotation.transpose(), Vec3::ZERO);
+        }
+        if scale != Vec3::new(1.0, 1.0, 1.0) {
+            mesh = mesh.scaled(scale);
+        }
         let rule = match el.get("inertia") {
             None => InertiaRule::Legacy,
             Some(r) => InertiaRule::from_name(r).ok_or_else(|| {

@@ -55,11 +55,7 @@ impl ConvexHull {
             })
             .collect();
         let radius = vertices.iter().map(|v| v.norm()).fold(0.0, Real::max);
-        let (lo, hi) = TriangleMesh {
-            vertices: vertices.clone(),
-            triangles: Vec::new(),
-        }
-        .bounds()?;
+        let (lo, hi) = crate::mesh::bounds_of(vertices.iter().copied())?;
         let mut neighbours = vec![Vec::new(); vertices.len()];
         for t in &triangles {
             for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {

@@ -19,12 +19,19 @@ struct EdgeHasher(u64);
 
 impl Hasher for EdgeHasher {
     fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u32(u32::from(b));
+        // Eight bytes a round: a point's coordinates come as one 24-byte write.
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
         }
     }
     fn write_u32(&mut self, x: u32) {
         self.write_u64(u64::from(x));
+    }
+    // Arrays hash their length first: one round, not one per byte.
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
     }
     fn write_u64(&mut self, x: u64) {
         self.0 = (self.0.rotate_left(26) ^ x).wrapping_mul(0x9E37_79B9_7F4A_7C15);
@@ -89,17 +96,18 @@ pub fn hull_triangles(points: &[Vec3]) -> Option<Vec<[u32; 3]>> {
     if points.len() < 4 || points.iter().any(|p| !p.is_finite()) {
         return None;
     }
-    let (lo, hi) = TriangleMesh {
-        vertices: points.to_vec(),
-        triangles: Vec::new(),
-    }
-    .bounds()?;
+    let (lo, hi) = super::bounds_of(points.iter().copied())?;
     let eps = HULL_RELATIVE_EPSILON * (hi - lo).norm().max(Real::MIN_POSITIVE);
     // A first tetrahedron of extreme points.
     let by = |f: &dyn Fn(Vec3) -> Real| -> u32 {
-        (0..points.len())
-            .max_by(|&i, &j| f(points[i]).total_cmp(&f(points[j])))
-            .unwrap_or(0) as u32
+        let (mut best, mut at) = (Real::NEG_INFINITY, 0);
+        for (i, &p) in points.iter().enumerate() {
+            let x = f(p);
+            if x > best {
+                (best, at) = (x, i);
+            }
+        }
+        at as u32
     };
     let axis = (0..3)
         .max_by(|&i, &j| (hi[i] - lo[i]).total_cmp(&(hi[j] - lo[j])))
@@ -108,7 +116,7 @@ pub fn hull_triangles(points: &[Vec3]) -> Option<Vec<[u32; 3]>> {
     let i1 = by(&|p| p[axis]);
     let (p0, p1) = (points[i0 as usize], points[i1 as usize]);
     let line = (p1 - p0).normalized()?;
-    let i2 = by(&|p| (p - p0).cross(line).norm());
+    let i2 = by(&|p| (p - p0).cross(line).norm_squared());
     let p2 = points[i2 as usize];
     let plane = line.cross(p2 - p0).normalized()?;
     if (p2 - p0).cross(line).norm() <= eps {
@@ -153,6 +161,10 @@ pub fn hull_triangles(points: &[Vec3]) -> Option<Vec<[u32; 3]>> {
         }
     }
     let mut pending: Vec<usize> = (0..faces.len()).collect();
+    // Work lists kept across steps, and the point lists of dead faces given
+    // to new ones: allocating them afresh was a fifth of the hull's time.
+    let (mut visible, mut horizon, mut orphans) = (Vec::new(), Vec::new(), Vec::new());
+    let mut spare: Vec<Vec<u32>> = Vec::new();
     // Each step puts one point on the hull for good; the cap only guards
     // against rounding that would make a point reappear.
     let mut steps_left = 2 * order.len() + 16;
@@ -177,7 +189,8 @@ pub fn hull_triangles(points: &[Vec3]) -> Option<Vec<[u32; 3]>> {
         // The faces the apex sees, grown from face k across edges, so that
         // they form one patch whose border is the horizon.
         let step = steps_left;
-        let mut visible = vec![k];
+        visible.clear();
+        visible.push(k);
         faces[k].seen_at = step;
         let mut at = 0;
         while at < visible.len() {
@@ -193,8 +206,8 @@ pub fn hull_triangles(points: &[Vec3]) -> Option<Vec<[u32; 3]>> {
                 }
             }
         }
-        let mut horizon = Vec::new();
-        let mut orphans = Vec::new();
+        horizon.clear();
+        orphans.clear();
         for &f in &visible {
             let [a, b, c] = faces[f].v;
             for (x, y) in [(a, b), (b, c), (c, a)] {
@@ -206,6 +219,7 @@ pub fn hull_triangles(points: &[Vec3]) -> Option<Vec<[u32; 3]>> {
         for &f in &visible {
             faces[f].alive = false;
             orphans.append(&mut faces[f].outside);
+            spare.push(std::mem::take(&mut faces[f].outside));
             let [a, b, c] = faces[f].v;
             for e in [(a, b), (b, c), (c, a)] {
                 if edges.get(&e) == Some(&f) {
@@ -214,10 +228,12 @@ pub fn hull_triangles(points: &[Vec3]) -> Option<Vec<[u32; 3]>> {
             }
         }
         let start = faces.len();
-        for (x, y) in horizon {
-            add(&mut faces, &mut edges, face(points, [x, y, apex]));
+        for &(x, y) in &horizon {
+            let mut f = face(points, [x, y, apex]);
+            f.outside = spare.pop().unwrap_or_default();
+            add(&mut faces, &mut edges, f);
         }
-        for i in orphans {
+        for &i in &orphans {
             if i == apex {
                 continue;
             }

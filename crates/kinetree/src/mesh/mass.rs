@@ -232,17 +232,9 @@ pub fn mass_properties(mesh: &TriangleMesh, rule: InertiaRule) -> Result<MeshMas
     // A moment sum that rounds below zero gives a flat box, not NaN.
     let half = |x: Real| 0.5 * (6.0 * x.max(0.0) / measure).sqrt();
     let box_half = Vec3::new(half(b + c - a), half(a + c - b), half(a + b - c));
-    let local: Vec<Vec3> = mesh
-        .vertices
-        .iter()
-        .map(|v| axes.tr_mul_vec(*v - center))
-        .collect();
-    let principal_bounds = TriangleMesh {
-        vertices: local,
-        triangles: Vec::new(),
-    }
-    .bounds()
-    .unwrap_or((Vec3::ZERO, Vec3::ZERO));
+    let principal_bounds =
+        super::bounds_of(mesh.vertices.iter().map(|v| axes.tr_mul_vec(*v - center)))
+            .unwrap_or((Vec3::ZERO, Vec3::ZERO));
     Ok(MeshMass {
         measure,
         center,

@@ -79,13 +79,7 @@ impl TriangleMesh {
     /// Smallest and largest coordinates of the vertices (all of them, used by
     /// a triangle or not), or `None` without vertices.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
-        let first = *self.vertices.first()?;
-        Some(self.vertices.iter().fold((first, first), |(lo, hi), p| {
-            (
-                Vec3::new(lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])),
-                Vec3::new(hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])),
-            )
-        }))
+        bounds_of(self.vertices.iter().copied())
     }
 
     /// Each vertex scaled per axis; a mirroring scale (negative product)
@@ -109,6 +103,18 @@ impl TriangleMesh {
         }
         self
     }
+}
+
+/// The smallest and largest coordinates of `points`, or `None` when there are none.
+pub fn bounds_of(points: impl IntoIterator<Item = Vec3>) -> Option<(Vec3, Vec3)> {
+    let mut points = points.into_iter();
+    let first = points.next()?;
+    Some(points.fold((first, first), |(lo, hi), p| {
+        (
+            Vec3::new(lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])),
+            Vec3::new(hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])),
+        )
+    }))
 }
 
 #[cfg(test)]
