@@ -104,16 +104,29 @@ impl<'a> Placements<'a> {
         };
         // Joint and body frames mostly sit on their joint, and a fixed joint's
         // frame on its child link's: each distinct pose is transposed once.
+        // Equal sources share a joint, so each is looked for among its
+        // joint's only (a Python call of one configuration builds this too).
+        let mut by_joint: Vec<usize> = (0..sources.len()).collect();
+        by_joint.sort_by_key(|&k| sources[k].0);
+        let mut first_of: Vec<usize> = (0..sources.len()).collect();
+        for group in by_joint.chunk_by(|&a, &b| sources[a].0 == sources[b].0) {
+            for (g, &k) in group.iter().enumerate() {
+                // The group keeps output order, so the first equal one is earliest.
+                if let Some(&e) = group[..g].iter().find(|&&e| sources[e] == sources[k]) {
+                    first_of[k] = first_of[e];
+                }
+            }
+        }
         let mut offsets = Vec::new();
         let mut slots = Vec::with_capacity(sources.len());
         for (slot, &source) in sources.iter().enumerate() {
-            slots.push(match sources[..slot].iter().position(|&s| s == source) {
-                Some(earlier) => Slot::Copy(earlier),
-                None if source.1.is_identity() => Slot::Placed(source.0),
-                None => {
-                    offsets.push(source);
-                    Slot::Placed(model.njoints() + offsets.len() - 1)
-                }
+            slots.push(if first_of[slot] != slot {
+                Slot::Copy(first_of[slot])
+            } else if source.1.is_identity() {
+                Slot::Placed(source.0)
+            } else {
+                offsets.push(source);
+                Slot::Placed(model.njoints() + offsets.len() - 1)
             });
         }
         Placements {

@@ -29,10 +29,6 @@ impl Hasher for EdgeHasher {
     fn write_u32(&mut self, x: u32) {
         self.write_u64(u64::from(x));
     }
-    // Arrays hash their length first: one round, not one per byte.
-    fn write_usize(&mut self, x: usize) {
-        self.write_u64(x as u64);
-    }
     fn write_u64(&mut self, x: u64) {
         self.0 = (self.0.rotate_left(26) ^ x).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     }
