@@ -12,6 +12,7 @@ use super::check::Checker;
 use super::free_joint::family_of;
 use super::limits::{distance, same_angles};
 use super::structure::{Family, Prepared, SolverKind, StructureTolerance};
+use super::subproblems::Turn;
 use super::{planar, spherical_wrist, three_parallel};
 use crate::math::tolerance::ROUNDING_SLACK;
 use crate::math::Real;
@@ -244,7 +245,8 @@ impl ArmChain {
         let chain_seed = self.chain_seed(seed);
         match (&self.prepared, &self.family) {
             (Some(prepared), _) => {
-                let mut b = branches(prepared, self.axes.n, target, &chain_seed);
+                let mut b = Branches::new();
+                branches(prepared, self.axes.n, target, &chain_seed, &mut b);
                 self.collect(&mut b, target, seed.map(|_| &chain_seed), options, out);
             }
             (None, Family::OneFreeJoint { joint, .. }) => {
@@ -348,43 +350,51 @@ impl ArmChain {
     }
 }
 
-/// The branches of a prepared chain in the chain's own angles.
+/// The branches of a prepared chain in the chain's own angles, into `b`
+/// (cleared first).
 pub(super) fn branches(
     prepared: &Prepared,
     n: usize,
     target: &Pose,
     seed: &[Real; MAX_JOINTS],
-) -> Branches {
-    let mut fallback = [0.0; MAX_JOINTS];
-    for k in 0..n {
-        fallback[k] = if prepared.reversed {
-            -prepared.sign[k] * seed[n - 1 - k]
+    b: &mut Branches,
+) {
+    // θ ↦ sign·θ, and on the reversed chain θᵢ = −θ′ₙ₋₁₋ᵢ: chain joint `i`
+    // is the solver's joint `source[i]`, its sine times `flip[i]`.
+    let mut source = [0usize; MAX_JOINTS];
+    let mut flip = [1.0; MAX_JOINTS];
+    for i in 0..n {
+        (source[i], flip[i]) = if prepared.reversed {
+            (n - 1 - i, -prepared.sign[n - 1 - i])
         } else {
-            prepared.sign[k] * seed[k]
+            (i, prepared.sign[i])
         };
+    }
+    let mut fallback = [0.0; MAX_JOINTS];
+    for i in 0..n {
+        fallback[source[i]] = flip[i] * seed[i];
     }
     let goal = if prepared.reversed {
         target.inverse()
     } else {
         *target
     };
-    let mut b = Branches::new();
+    b.clear();
     match prepared.kind {
-        SolverKind::Wrist(p) => spherical_wrist::solve(prepared, p, &goal, &fallback, &mut b),
-        SolverKind::Parallel => three_parallel::solve(prepared, &goal, &fallback, &mut b),
-        SolverKind::Planar => planar::solve(prepared, &goal, &fallback, &mut b),
+        SolverKind::Wrist(p) => spherical_wrist::solve(prepared, p, &goal, &fallback, b),
+        SolverKind::Parallel => three_parallel::solve(prepared, &goal, &fallback, b),
+        SolverKind::Planar => planar::solve(prepared, &goal, &fallback, b),
     }
-    for k in 0..b.count {
-        let solver = b.turns[k];
-        for i in 0..n {
-            // θ ↦ sign·θ, and on the reversed chain θᵢ = −θ′ₙ₋₁₋ᵢ.
-            let (sign, turn) = if prepared.reversed {
-                (-prepared.sign[n - 1 - i], solver[n - 1 - i])
-            } else {
-                (prepared.sign[i], solver[i])
-            };
-            b.turns[k][i] = if sign < 0.0 { turn.neg() } else { turn };
+    if prepared.reversed || flip[..n].iter().any(|&f| f < 0.0) {
+        for k in 0..b.count {
+            let solver = b.turns[k];
+            for i in 0..n {
+                let t = solver[source[i]];
+                b.turns[k][i] = Turn {
+                    sin: flip[i] * t.sin,
+                    cos: t.cos,
+                };
+            }
         }
     }
-    b
 }

@@ -73,6 +73,11 @@ impl Branches {
             singular: Singularities::default(),
         }
     }
+    /// No branches, no singularities (the arrays are left as they are).
+    pub fn clear(&mut self) {
+        self.count = 0;
+        self.singular = Singularities::default();
+    }
     pub fn push(&mut self, turns: [Turn; MAX_JOINTS]) {
         if self.count < MAX_BRANCHES {
             self.turns[self.count] = turns;

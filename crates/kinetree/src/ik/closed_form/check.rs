@@ -1,6 +1,7 @@
 //! The angles of a family's branches and their FK check, several branches at
-//! once in SIMD lanes (the batch module's `Lanes`: 4 per AVX2 register where
-//! the CPU has it). Each joint's angle is taken from the sine and cosine the
+//! once in SIMD lanes (the batch module's `Lanes` for the arctangents and
+//! sines; the chain's product in pulp's 256-bit vectors where the CPU has
+//! AVX2, 2 lanes of SSE2 otherwise). Each joint's angle is taken from the sine and cosine the
 //! solver found (one arctangent); the check then starts again from that
 //! angle: one sine and cosine and a few multiply-adds from constants made
 //! once per chain, `R = I + s K + (1 − c) K²`, `t = −(s K p + (1 − c) K² p)`
@@ -11,6 +12,7 @@ use super::branches::{Branches, MAX_BRANCHES};
 use crate::batch::lanes::{fma, Lane, Lanes};
 use crate::math::Real;
 use crate::spatial::Pose;
+use std::ops::{Add, AddAssign, Mul, Sub};
 
 /// Below this half-chord the rotation angle is its series `2x (1 + x²/6)`
 /// (exact to rounding), saving the arcsine.
@@ -75,13 +77,13 @@ impl Checker {
             out: &mut squares,
         };
         #[cfg(target_arch = "x86_64")]
-        if let Some(avx2) = pulp::x86::V3::try_new() {
-            avx2.vectorize(job);
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            simd.vectorize(AvxJob(job, simd));
         } else {
-            job.run::<2, false>();
+            job.run::<2, false, _>(Lanes::<2, false>::splat(0.0));
         }
         #[cfg(not(target_arch = "x86_64"))]
-        job.run::<2, false>();
+        job.run::<2, false, _>(Lanes::<2, false>::splat(0.0));
         let mut out = [(0.0, 0.0); MAX_BRANCHES];
         for (o, &(p2, c2)) in out.iter_mut().zip(&squares).take(b.count) {
             let half = (c2.sqrt() / 8f64.sqrt()).min(1.0);
@@ -106,45 +108,153 @@ struct Job<'a> {
 }
 
 impl Job<'_> {
+    /// Every block, the chain's arithmetic done in `V` (`proto` carries its
+    /// path).
     #[inline(always)]
-    fn run<const N: usize, const F: bool>(self) {
+    fn run<const N: usize, const F: bool, V: Vector<N>>(self, proto: V) {
         let mut first = 0;
         while first < self.b.count {
-            block::<N, F>(self.checker, self.target, self.b, first, self.out);
+            block::<N, F, V>(proto, self.checker, self.target, self.b, first, self.out);
             first += N;
         }
     }
 }
 
+/// The job on AVX2 with FMA.
 #[cfg(target_arch = "x86_64")]
-impl pulp::NullaryFnOnce for Job<'_> {
+struct AvxJob<'a>(Job<'a>, pulp::x86::V3);
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for AvxJob<'_> {
     type Output = ();
     #[inline(always)]
     fn call(self) {
-        self.run::<4, true>();
+        let simd = self.1;
+        self.0.run::<4, true, _>(Avx4 {
+            simd,
+            v: simd.splat_f64x4(0.0),
+        });
+    }
+}
+
+/// The arithmetic of the chain's product: written with the lanes' loops,
+/// LLVM split the 3 × 3 products into scalar pieces (a third of the
+/// instructions were lane extracts), so AVX2 uses pulp's 256-bit vectors
+/// themselves.
+trait Vector<const N: usize>:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + AddAssign
+{
+    /// `x` in every lane, on `self`'s path.
+    fn like(self, x: Real) -> Self;
+    /// `self · a + b`, fused where the path fuses.
+    fn fused(self, a: Self, b: Self) -> Self;
+    /// The numbers `x`, on `self`'s path.
+    fn with_lanes(self, x: [Real; N]) -> Self;
+    /// The lanes as numbers.
+    fn to_lanes(self) -> [Real; N];
+}
+
+impl<const N: usize, const F: bool> Vector<N> for Lanes<N, F> {
+    #[inline(always)]
+    fn like(self, x: Real) -> Self {
+        Lanes::splat(x)
+    }
+    #[inline(always)]
+    fn fused(self, a: Self, b: Self) -> Self {
+        fma(self, a, b)
+    }
+    #[inline(always)]
+    fn with_lanes(self, x: [Real; N]) -> Self {
+        Lanes(x)
+    }
+    #[inline(always)]
+    fn to_lanes(self) -> [Real; N] {
+        self.0
+    }
+}
+
+/// Four numbers in one AVX register, with the token that proves the CPU has it.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx4 {
+    simd: pulp::x86::V3,
+    v: pulp::f64x4,
+}
+
+#[cfg(target_arch = "x86_64")]
+macro_rules! avx_op {
+    ($op:ident, $f:ident, $simd:ident) => {
+        impl $op for Avx4 {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                Avx4 {
+                    simd: self.simd,
+                    v: self.simd.$simd(self.v, o.v),
+                }
+            }
+        }
+    };
+}
+#[cfg(target_arch = "x86_64")]
+avx_op!(Add, add, add_f64x4);
+#[cfg(target_arch = "x86_64")]
+avx_op!(Sub, sub, sub_f64x4);
+#[cfg(target_arch = "x86_64")]
+avx_op!(Mul, mul, mul_f64x4);
+
+#[cfg(target_arch = "x86_64")]
+impl AddAssign for Avx4 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Vector<4> for Avx4 {
+    #[inline(always)]
+    fn like(self, x: Real) -> Self {
+        Avx4 {
+            simd: self.simd,
+            v: self.simd.splat_f64x4(x),
+        }
+    }
+    #[inline(always)]
+    fn fused(self, a: Self, b: Self) -> Self {
+        Avx4 {
+            simd: self.simd,
+            v: self.simd.mul_add_f64x4(self.v, a.v, b.v),
+        }
+    }
+    #[inline(always)]
+    fn with_lanes(self, x: [Real; 4]) -> Self {
+        Avx4 {
+            simd: self.simd,
+            v: pulp::f64x4(x[0], x[1], x[2], x[3]),
+        }
+    }
+    #[inline(always)]
+    fn to_lanes(self) -> [Real; 4] {
+        [self.v.0, self.v.1, self.v.2, self.v.3]
     }
 }
 
 /// Branches `first..first + N` (lanes past the count repeat the first).
 #[inline(always)]
-fn block<const N: usize, const F: bool>(
+fn block<const N: usize, const F: bool, V: Vector<N>>(
+    proto: V,
     c: &Checker,
     target: &Pose,
     b: &mut Branches,
     first: usize,
     out: &mut [(Real, Real); MAX_BRANCHES],
 ) {
-    type L<const N: usize, const F: bool> = Lanes<N, F>;
     let count = b.count;
-    let one = L::<N, F>::splat(1.0);
-    let zero = L::<N, F>::splat(0.0);
-    let mut r = [zero; 9];
-    r[0] = one;
-    r[4] = one;
-    r[8] = one;
-    let mut t = [zero; 3];
+    let zero = Lanes::<N, F>::splat(0.0);
     // Every joint's angle first: the arctangents do not wait on each other.
-    let mut angles = [zero; MAX_JOINTS];
+    // The check starts again from the angle returned.
+    let mut turns = [(proto, proto); MAX_JOINTS];
     for i in 0..c.n {
         let (mut sin, mut cos) = (zero, zero);
         for l in 0..N {
@@ -152,50 +262,62 @@ fn block<const N: usize, const F: bool>(
             sin.set(l, b.turns[k][i].sin);
             cos.set(l, b.turns[k][i].cos);
         }
-        angles[i] = sin.atan2(cos);
+        let angle = sin.atan2(cos);
         for l in 0..N {
             if first + l < count {
-                b.theta[first + l][i] = angles[i].lane(l);
+                b.theta[first + l][i] = angle.lane(l);
             }
         }
-    }
-    for (i, &angle) in angles.iter().enumerate().take(c.n) {
-        // The check starts again from the angle returned.
         let (s, co) = angle.sin_cos();
+        turns[i] = (proto.with_lanes(s.0), proto.with_lanes(co.0));
+    }
+    let (ep2, chord2) = chain_errors(proto, c, target, &turns);
+    let (ep2, chord2) = (ep2.to_lanes(), chord2.to_lanes());
+    for l in 0..N {
+        if first + l < count {
+            out[first + l] = (ep2[l], chord2[l]);
+        }
+    }
+}
+
+/// The squared position error and squared chord of the chain at the joint
+/// turns `(sin, cos)`, in `V`'s lanes.
+#[inline(always)]
+fn chain_errors<const N: usize, V: Vector<N>>(
+    proto: V,
+    c: &Checker,
+    target: &Pose,
+    turns: &[(V, V); MAX_JOINTS],
+) -> (V, V) {
+    let one = proto.like(1.0);
+    let zero = proto.like(0.0);
+    let mut r = [zero; 9];
+    r[0] = one;
+    r[4] = one;
+    r[8] = one;
+    let mut t = [zero; 3];
+    for (i, &(s, co)) in turns.iter().enumerate().take(c.n) {
         let v = one - co;
         let mut ri = [zero; 9];
         for (e, x) in ri.iter_mut().enumerate() {
-            *x = fma(
-                s,
-                L::<N, F>::splat(c.k[i][e]),
-                v * L::<N, F>::splat(c.k2[i][e]),
-            );
+            *x = s.fused(proto.like(c.k[i][e]), v * proto.like(c.k2[i][e]));
         }
         ri[0] += one;
         ri[4] += one;
         ri[8] += one;
         let mut u = [zero; 3];
         for (d, x) in u.iter_mut().enumerate() {
-            *x = -fma(
-                s,
-                L::<N, F>::splat(c.kp[i][d]),
-                v * L::<N, F>::splat(c.k2p[i][d]),
-            );
+            *x = s.fused(proto.like(-c.kp[i][d]), v * proto.like(-c.k2p[i][d]));
         }
         for row in 0..3 {
-            t[row] += fma(
-                r[3 * row],
-                u[0],
-                fma(r[3 * row + 1], u[1], r[3 * row + 2] * u[2]),
-            );
+            t[row] += r[3 * row].fused(u[0], r[3 * row + 1].fused(u[1], r[3 * row + 2] * u[2]));
         }
         let mut next = [zero; 9];
         for row in 0..3 {
             for col in 0..3 {
-                next[3 * row + col] = fma(
-                    r[3 * row],
+                next[3 * row + col] = r[3 * row].fused(
                     ri[col],
-                    fma(r[3 * row + 1], ri[3 + col], r[3 * row + 2] * ri[6 + col]),
+                    r[3 * row + 1].fused(ri[3 + col], r[3 * row + 2] * ri[6 + col]),
                 );
             }
         }
@@ -205,39 +327,30 @@ fn block<const N: usize, const F: bool>(
     let mut ep2 = zero;
     let mut chord2 = zero;
     for row in 0..3 {
-        let p = fma(
-            r[3 * row],
-            L::<N, F>::splat(tip.translation[0]),
-            fma(
-                r[3 * row + 1],
-                L::<N, F>::splat(tip.translation[1]),
-                fma(r[3 * row + 2], L::<N, F>::splat(tip.translation[2]), t[row]),
+        let p = r[3 * row].fused(
+            proto.like(tip.translation[0]),
+            r[3 * row + 1].fused(
+                proto.like(tip.translation[1]),
+                r[3 * row + 2].fused(proto.like(tip.translation[2]), t[row]),
             ),
         );
-        let d = p - L::<N, F>::splat(target.translation[row]);
-        ep2 = fma(d, d, ep2);
+        let d = p - proto.like(target.translation[row]);
+        ep2 = d.fused(d, ep2);
         for col in 0..3 {
-            let e = fma(
-                r[3 * row],
-                L::<N, F>::splat(tip.rotation.0[0][col]),
-                fma(
-                    r[3 * row + 1],
-                    L::<N, F>::splat(tip.rotation.0[1][col]),
-                    fma(
-                        r[3 * row + 2],
-                        L::<N, F>::splat(tip.rotation.0[2][col]),
-                        L::<N, F>::splat(-target.rotation.0[row][col]),
+            let e = r[3 * row].fused(
+                proto.like(tip.rotation.0[0][col]),
+                r[3 * row + 1].fused(
+                    proto.like(tip.rotation.0[1][col]),
+                    r[3 * row + 2].fused(
+                        proto.like(tip.rotation.0[2][col]),
+                        proto.like(-target.rotation.0[row][col]),
                     ),
                 ),
             );
-            chord2 = fma(e, e, chord2);
+            chord2 = e.fused(e, chord2);
         }
     }
-    for l in 0..N {
-        if first + l < count {
-            out[first + l] = (ep2.lane(l), chord2.lane(l));
-        }
-    }
+    (ep2, chord2)
 }
 
 #[cfg(test)]
@@ -279,7 +392,28 @@ mod tests {
             thetas.push(theta);
             b.push(turns);
         }
+        let mut baseline = b;
         let got = checker.angles_and_errors(&target, &mut b);
+        // The SSE2 path (the AVX2 one above on CPUs that have it) agrees.
+        let mut squares = [(0.0, 0.0); MAX_BRANCHES];
+        let job = Job {
+            checker: &checker,
+            target: &target,
+            b: &mut baseline,
+            out: &mut squares,
+        };
+        job.run::<2, false, _>(Lanes::<2, false>::splat(0.0));
+        for k in 0..7 {
+            assert_eq!(baseline.theta[k], b.theta[k]);
+            let (p2, c2) = squares[k];
+            assert!(
+                (p2.sqrt() - got[k].0).abs() < 1e-12,
+                "{k}: {p2} {:?}",
+                got[k]
+            );
+            let half = (c2.sqrt() / 8f64.sqrt()).min(1.0);
+            assert!((2.0 * half.asin() - got[k].1).abs() < 1e-9, "{k}: {c2}");
+        }
         assert!(got[0].0 < 1e-14 && got[0].1 < 1e-14, "{:?}", got[0]);
         for k in 1..7 {
             for i in 0..6 {

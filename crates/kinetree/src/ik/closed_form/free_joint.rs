@@ -158,7 +158,8 @@ impl ArmChain {
         for i in 0..6 {
             seed6[i] = chain_seed[if i < j { i } else { i + 1 }];
         }
-        let six = branches(&prepared, 6, target, &seed6);
+        let mut six = Branches::new();
+        branches(&prepared, 6, target, &seed6, &mut six);
         let mut b = Branches::new();
         b.singular = six.singular;
         let held_turn = Turn::of(t);
