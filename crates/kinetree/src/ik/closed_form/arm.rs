@@ -7,7 +7,7 @@
 //! sorts by distance to the seed.
 
 use super::axes::{chain_axes, chain_joints, Axes, MAX_JOINTS};
-use super::branches::{Branches, Singularities};
+use super::branches::{Branches, Singularities, MAX_BRANCHES};
 use super::check::Checker;
 use super::free_joint::family_of;
 use super::limits::{distance, same_angles};
@@ -18,6 +18,7 @@ use crate::math::tolerance::ROUNDING_SLACK;
 use crate::math::Real;
 use crate::model::{FrameId, JointId, Model};
 use crate::spatial::Pose;
+use std::f64::consts::PI;
 
 /// A branch whose FK errors exceed this (m, rad) is polished...
 const POLISH_ABOVE: Real = 1e-12;
@@ -119,6 +120,9 @@ pub struct ArmChain {
     /// The limits widened by the rounding slack an exact answer can miss by.
     pub(super) lower_slack: [Real; MAX_JOINTS],
     pub(super) upper_slack: [Real; MAX_JOINTS],
+    /// Every joint's limits hold the whole turn [−π, π]: an angle wrapped
+    /// there is within them as it is.
+    pub(super) whole_turn_within_limits: bool,
     pub(super) axes: Axes,
     pub(super) checker: Checker,
     pub(super) family: Family,
@@ -173,6 +177,7 @@ impl ArmChain {
             lower,
             upper,
             lower_slack,
+            whole_turn_within_limits: (0..axes.n).all(|i| lower[i] <= -PI && upper[i] >= PI),
             upper_slack,
             checker: Checker::new(&axes),
             axes,
@@ -298,28 +303,29 @@ impl ArmChain {
         options: &ArmOptions,
         out: &mut ArmSolutions,
     ) {
-        let n = self.axes.n;
+        // (Bounded, so that the arrays' indices need no checks.)
+        let n = self.axes.n.min(MAX_JOINTS);
         out.singular.union(&b.singular);
-        let mut kept: [[Real; MAX_JOINTS]; super::branches::MAX_BRANCHES] =
-            [[0.0; MAX_JOINTS]; super::branches::MAX_BRANCHES];
+        // The branches kept so far, by index.
+        let mut kept = [0usize; MAX_BRANCHES];
         let mut nkept = 0;
         let errors = self.checker.angles_and_errors(target, b);
-        for k in 0..b.count {
-            let mut theta = b.theta[k];
+        for k in 0..b.count.min(MAX_BRANCHES) {
             let (mut ep, mut er) = errors[k];
+            let theta = &mut b.theta[k];
             // A branch that nearly reaches is polished; one that misses by
             // more is another pose's answer (out of reach), not polished
             // into some neighbouring solution.
             if (ep > POLISH_ABOVE || er > POLISH_ABOVE) && ep.max(er) <= POLISH_WITHIN {
                 (ep, er) = self.axes.polish(target, &mut theta[..n]);
             }
-            let candidate = ArmSolution {
-                angles: theta,
-                n,
-                position_error: ep,
-                rotation_error: er,
-            };
             if !(ep <= options.tolerance && er <= options.tolerance) {
+                let candidate = ArmSolution {
+                    angles: *theta,
+                    n,
+                    position_error: ep,
+                    rotation_error: er,
+                };
                 let closer = out
                     .closest
                     .is_none_or(|c| ep + er < c.position_error + c.rotation_error);
@@ -335,15 +341,16 @@ impl ArmChain {
             for a in theta[..n].iter_mut() {
                 *a = crate::model::wrap_angle(*a);
             }
+            let theta = &b.theta[k];
             if kept[..nkept]
                 .iter()
-                .any(|k| same_angles(&k[..n], &theta[..n]))
+                .any(|&j| same_angles(&b.theta[j][..n], &theta[..n]))
             {
                 continue;
             }
-            kept[nkept] = theta;
+            kept[nkept] = k;
             nkept += 1;
-            if !self.place_within_limits(&theta, seed, ep, er, options.all_turns, out) {
+            if !self.place_within_limits(theta, seed, ep, er, options.all_turns, out) {
                 out.outside_limits += 1;
             }
         }

@@ -1,7 +1,7 @@
 //! The angles of a family's branches and their FK check, several branches at
 //! once in SIMD lanes (the batch module's `Lanes` for the arctangents and
 //! sines; the chain's product in pulp's 256-bit vectors where the CPU has
-//! AVX2, 2 lanes of SSE2 otherwise). Each joint's angle is taken from the sine and cosine the
+//! AVX2, 4 or 8 lanes at once; 2 lanes of SSE2 otherwise). Each joint's angle is taken from the sine and cosine the
 //! solver found (one arctangent); the check then starts again from that
 //! angle: one sine and cosine and a few multiply-adds from constants made
 //! once per chain, `R = I + s K + (1 − c) K²`, `t = −(s K p + (1 − c) K² p)`
@@ -130,10 +130,14 @@ impl pulp::NullaryFnOnce for AvxJob<'_> {
     #[inline(always)]
     fn call(self) {
         let simd = self.1;
-        self.0.run::<4, true, _>(Avx4 {
-            simd,
-            v: simd.splat_f64x4(0.0),
-        });
+        // Eight lanes in one pass where there are more than four branches:
+        // two independent chains keep both FMA units busy (ur5: 2.27 →
+        // 2.05–2.18 µs a solve against two passes of four).
+        if self.0.b.count <= 4 {
+            self.0.run::<4, true, _>(Avx::<1>::zero(simd));
+        } else {
+            self.0.run::<8, true, _>(Avx::<2>::zero(simd));
+        }
     }
 }
 
@@ -173,25 +177,53 @@ impl<const N: usize, const F: bool> Vector<N> for Lanes<N, F> {
     }
 }
 
-/// Four numbers in one AVX register, with the token that proves the CPU has it.
+/// `4 M` numbers in `M` AVX registers, with the token that proves the CPU
+/// has them.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
-struct Avx4 {
+struct Avx<const M: usize> {
     simd: pulp::x86::V3,
-    v: pulp::f64x4,
+    v: [pulp::f64x4; M],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<const M: usize> Avx<M> {
+    #[inline(always)]
+    fn zero(simd: pulp::x86::V3) -> Self {
+        Avx {
+            simd,
+            v: [simd.splat_f64x4(0.0); M],
+        }
+    }
+    #[inline(always)]
+    fn splat(self, x: Real) -> Self {
+        Avx {
+            simd: self.simd,
+            v: [self.simd.splat_f64x4(x); M],
+        }
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        let mut v = self.v;
+        for m in 0..M {
+            v[m] = self.simd.mul_add_f64x4(self.v[m], a.v[m], b.v[m]);
+        }
+        Avx { simd: self.simd, v }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 macro_rules! avx_op {
     ($op:ident, $f:ident, $simd:ident) => {
-        impl $op for Avx4 {
+        impl<const M: usize> $op for Avx<M> {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
-                Avx4 {
-                    simd: self.simd,
-                    v: self.simd.$simd(self.v, o.v),
+                let mut v = self.v;
+                for m in 0..M {
+                    v[m] = self.simd.$simd(self.v[m], o.v[m]);
                 }
+                Avx { simd: self.simd, v }
             }
         }
     };
@@ -204,41 +236,51 @@ avx_op!(Sub, sub, sub_f64x4);
 avx_op!(Mul, mul, mul_f64x4);
 
 #[cfg(target_arch = "x86_64")]
-impl AddAssign for Avx4 {
+impl<const M: usize> AddAssign for Avx<M> {
     #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         *self = *self + o;
     }
 }
 
+/// `Avx<M>` as a `Vector` of `4 M` lanes (one impl per width: stable Rust
+/// cannot write `Vector<{ 4 * M }>`).
 #[cfg(target_arch = "x86_64")]
-impl Vector<4> for Avx4 {
-    #[inline(always)]
-    fn like(self, x: Real) -> Self {
-        Avx4 {
-            simd: self.simd,
-            v: self.simd.splat_f64x4(x),
+macro_rules! avx_vector {
+    ($m:literal, $n:literal) => {
+        impl Vector<$n> for Avx<$m> {
+            #[inline(always)]
+            fn like(self, x: Real) -> Self {
+                self.splat(x)
+            }
+            #[inline(always)]
+            fn fused(self, a: Self, b: Self) -> Self {
+                self.mul_add(a, b)
+            }
+            #[inline(always)]
+            fn with_lanes(self, x: [Real; $n]) -> Self {
+                let mut v = self.v;
+                for m in 0..$m {
+                    v[m] = pulp::f64x4(x[4 * m], x[4 * m + 1], x[4 * m + 2], x[4 * m + 3]);
+                }
+                Avx { simd: self.simd, v }
+            }
+            #[inline(always)]
+            fn to_lanes(self) -> [Real; $n] {
+                let mut x = [0.0; $n];
+                for m in 0..$m {
+                    let r = self.v[m];
+                    x[4 * m..4 * m + 4].copy_from_slice(&[r.0, r.1, r.2, r.3]);
+                }
+                x
+            }
         }
-    }
-    #[inline(always)]
-    fn fused(self, a: Self, b: Self) -> Self {
-        Avx4 {
-            simd: self.simd,
-            v: self.simd.mul_add_f64x4(self.v, a.v, b.v),
-        }
-    }
-    #[inline(always)]
-    fn with_lanes(self, x: [Real; 4]) -> Self {
-        Avx4 {
-            simd: self.simd,
-            v: pulp::f64x4(x[0], x[1], x[2], x[3]),
-        }
-    }
-    #[inline(always)]
-    fn to_lanes(self) -> [Real; 4] {
-        [self.v.0, self.v.1, self.v.2, self.v.3]
-    }
+    };
 }
+#[cfg(target_arch = "x86_64")]
+avx_vector!(1, 4);
+#[cfg(target_arch = "x86_64")]
+avx_vector!(2, 8);
 
 /// Branches `first..first + N` (lanes past the count repeat the first).
 #[inline(always)]
@@ -289,30 +331,15 @@ fn chain_errors<const N: usize, V: Vector<N>>(
     target: &Pose,
     turns: &[(V, V); MAX_JOINTS],
 ) -> (V, V) {
-    let one = proto.like(1.0);
-    let zero = proto.like(0.0);
-    let mut r = [zero; 9];
-    r[0] = one;
-    r[4] = one;
-    r[8] = one;
-    let mut t = [zero; 3];
-    for (i, &(s, co)) in turns.iter().enumerate().take(c.n) {
-        let v = one - co;
-        let mut ri = [zero; 9];
-        for (e, x) in ri.iter_mut().enumerate() {
-            *x = s.fused(proto.like(c.k[i][e]), v * proto.like(c.k2[i][e]));
-        }
-        ri[0] += one;
-        ri[4] += one;
-        ri[8] += one;
-        let mut u = [zero; 3];
-        for (d, x) in u.iter_mut().enumerate() {
-            *x = s.fused(proto.like(-c.kp[i][d]), v * proto.like(-c.k2p[i][d]));
-        }
+    // The product starts as the first joint's motion (no product with the
+    // identity).
+    let (mut r, mut t) = joint_motion(proto, c, 0, turns[0]);
+    for (i, &turn) in turns.iter().enumerate().take(c.n).skip(1) {
+        let (ri, u) = joint_motion(proto, c, i, turn);
         for row in 0..3 {
             t[row] += r[3 * row].fused(u[0], r[3 * row + 1].fused(u[1], r[3 * row + 2] * u[2]));
         }
-        let mut next = [zero; 9];
+        let mut next = r;
         for row in 0..3 {
             for col in 0..3 {
                 next[3 * row + col] = r[3 * row].fused(
@@ -323,34 +350,53 @@ fn chain_errors<const N: usize, V: Vector<N>>(
         }
         r = next;
     }
-    let tip = &c.tip;
-    let mut ep2 = zero;
-    let mut chord2 = zero;
+    // `|R·Rtip − R*|_F = |R − R*·Rtipᵀ|_F` (Rtip is a rotation): the tip's
+    // rotation is moved onto the target once per call, not once per lane.
+    let aim = target.rotation.mul_mat(&c.tip.rotation.transpose());
+    let tip = &c.tip.translation;
+    let mut ep2 = proto.like(0.0);
+    let mut chord2 = ep2;
     for row in 0..3 {
         let p = r[3 * row].fused(
-            proto.like(tip.translation[0]),
+            proto.like(tip[0]),
             r[3 * row + 1].fused(
-                proto.like(tip.translation[1]),
-                r[3 * row + 2].fused(proto.like(tip.translation[2]), t[row]),
+                proto.like(tip[1]),
+                r[3 * row + 2].fused(proto.like(tip[2]), t[row]),
             ),
         );
         let d = p - proto.like(target.translation[row]);
         ep2 = d.fused(d, ep2);
         for col in 0..3 {
-            let e = r[3 * row].fused(
-                proto.like(tip.rotation.0[0][col]),
-                r[3 * row + 1].fused(
-                    proto.like(tip.rotation.0[1][col]),
-                    r[3 * row + 2].fused(
-                        proto.like(tip.rotation.0[2][col]),
-                        proto.like(-target.rotation.0[row][col]),
-                    ),
-                ),
-            );
+            let e = r[3 * row + col] - proto.like(aim.0[row][col]);
             chord2 = e.fused(e, chord2);
         }
     }
     (ep2, chord2)
+}
+
+/// Joint `i`'s motion at `(sin, cos)` in the base frame: its rotation
+/// `I + s K + (1 − c) K²` (rows) and translation `−(s K p + (1 − c) K² p)`.
+#[inline(always)]
+fn joint_motion<const N: usize, V: Vector<N>>(
+    proto: V,
+    c: &Checker,
+    i: usize,
+    (s, co): (V, V),
+) -> ([V; 9], [V; 3]) {
+    let one = proto.like(1.0);
+    let v = one - co;
+    let mut ri = [proto; 9];
+    for (e, x) in ri.iter_mut().enumerate() {
+        *x = s.fused(proto.like(c.k[i][e]), v * proto.like(c.k2[i][e]));
+    }
+    ri[0] += one;
+    ri[4] += one;
+    ri[8] += one;
+    let mut u = [proto; 3];
+    for (d, x) in u.iter_mut().enumerate() {
+        *x = s.fused(proto.like(-c.kp[i][d]), v * proto.like(-c.k2p[i][d]));
+    }
+    (ri, u)
 }
 
 #[cfg(test)]
@@ -393,7 +439,15 @@ mod tests {
             b.push(turns);
         }
         let mut baseline = b;
+        let mut few = b;
+        few.count = 3;
         let got = checker.angles_and_errors(&target, &mut b);
+        // Four lanes (three branches) and eight (seven) agree.
+        let got_few = checker.angles_and_errors(&target, &mut few);
+        for k in 0..3 {
+            assert!((got_few[k].0 - got[k].0).abs() < 1e-12, "{k}");
+            assert!((got_few[k].1 - got[k].1).abs() < 1e-12, "{k}");
+        }
         // The SSE2 path (the AVX2 one above on CPUs that have it) agrees.
         let mut squares = [(0.0, 0.0); MAX_BRANCHES];
         let job = Job {

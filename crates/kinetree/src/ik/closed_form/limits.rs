@@ -23,7 +23,17 @@ impl ArmChain {
         all_turns: bool,
         out: &mut ArmSolutions,
     ) -> bool {
-        let n = self.axes.n;
+        // (Bounded, so that the arrays' indices need no checks.)
+        let n = self.axes.n.min(MAX_JOINTS);
+        if !all_turns && seed.is_none() && self.whole_turn_within_limits {
+            out.solutions.push(ArmSolution {
+                angles: *theta,
+                n,
+                position_error: ep,
+                rotation_error: er,
+            });
+            return true;
+        }
         if !all_turns {
             // Per joint, the copy nearest the seed (or zero), moved a turn
             // back within the limits where it lies past one.
