@@ -387,11 +387,22 @@ pub(super) fn branches(
         *target
     };
     b.clear();
-    match prepared.kind {
-        SolverKind::Wrist(p) => spherical_wrist::solve(prepared, p, &goal, &fallback, b),
-        SolverKind::Parallel => three_parallel::solve(prepared, &goal, &fallback, b),
-        SolverKind::Planar => planar::solve(prepared, &goal, &fallback, b),
+    let job = FamilyJob {
+        prepared,
+        goal: &goal,
+        fallback: &fallback,
+        b,
+    };
+    // The family's scalar arithmetic with AVX2's three-operand forms (same
+    // numbers: Rust fuses no multiply-add it is not told to).
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        simd.vectorize(job);
+    } else {
+        job.run();
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    job.run();
     if prepared.reversed || flip[..n].iter().any(|&f| f < 0.0) {
         for k in 0..b.count {
             let solver = b.turns[k];
@@ -403,5 +414,34 @@ pub(super) fn branches(
                 };
             }
         }
+    }
+}
+
+/// One call of a family's solver.
+struct FamilyJob<'a> {
+    prepared: &'a Prepared,
+    goal: &'a Pose,
+    fallback: &'a [Real; MAX_JOINTS],
+    b: &'a mut Branches,
+}
+
+impl FamilyJob<'_> {
+    #[inline(always)]
+    fn run(self) {
+        let (prepared, goal, fallback, b) = (self.prepared, self.goal, self.fallback, self.b);
+        match prepared.kind {
+            SolverKind::Wrist(p) => spherical_wrist::solve(prepared, p, goal, fallback, b),
+            SolverKind::Parallel => three_parallel::solve(prepared, goal, fallback, b),
+            SolverKind::Planar => planar::solve(prepared, goal, fallback, b),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for FamilyJob<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        self.run();
     }
 }

@@ -11,6 +11,7 @@ use crate::math::Real;
 use crate::spatial::Pose;
 
 /// Writes the branches of `target` (`base_from_tip`) into `out`.
+#[inline(always)]
 pub(super) fn solve(
     arm: &Prepared,
     target: &Pose,

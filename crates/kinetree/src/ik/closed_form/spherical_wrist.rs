@@ -12,6 +12,7 @@ use crate::spatial::Pose;
 
 /// Writes the branches of `target` (`base_from_tip`) into `out`; `fallback`
 /// gives the angles of joints that turn out free.
+#[inline(always)]
 pub(super) fn solve(
     arm: &Prepared,
     positioning: Positioning,

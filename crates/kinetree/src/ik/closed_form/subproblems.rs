@@ -134,6 +134,7 @@ impl Roots {
 /// over the larger length (1 for any above [`LEVERAGE_KNOWN`]). At a
 /// leverage below [`CONTINUUM`] every angle answers (a vector lies on the
 /// axis) and the angle is `fallback`.
+#[inline(always)]
 pub(super) fn align(k: Vec3, p: Vec3, q: Vec3, fallback: Real) -> (Turn, Real) {
     let pp = p - k * k.dot(p);
     let qp = q - k * k.dot(q);
@@ -149,6 +150,7 @@ pub(super) fn align(k: Vec3, p: Vec3, q: Vec3, fallback: Real) -> (Turn, Real) {
 }
 
 /// Subproblem 4: the angles θ with `hᵀ rot(k, θ) p = d`.
+#[inline(always)]
 pub(super) fn project(h: Vec3, k: Vec3, p: Vec3, d: Real, fallback: Real) -> Roots {
     // hᵀ rot(k, θ) p = A cos θ + B sin θ + (hᵀk)(kᵀp).
     let kp = k.dot(p);
@@ -205,6 +207,7 @@ pub(super) fn project(h: Vec3, k: Vec3, p: Vec3, d: Real, fallback: Real) -> Roo
 
 /// Subproblem 3: the angles θ with `|rot(k, θ) p − q| = d`, i.e.
 /// `qᵀ rot(k, θ) p = (|p|² + |q|² − d²) / 2`.
+#[inline(always)]
 pub(super) fn distance(k: Vec3, p: Vec3, q: Vec3, d: Real, fallback: Real) -> Roots {
     let target = 0.5 * (p.norm_squared() + q.norm_squared() - d * d);
     project(q, k, p, target, fallback)
@@ -214,6 +217,7 @@ pub(super) fn distance(k: Vec3, p: Vec3, q: Vec3, d: Real, fallback: Real) -> Ro
 /// (`p1`, `p2` of one length). `a` comes from `k2ᵀ rot(k1, a) p1 = k2ᵀ p2`,
 /// then `b` by subproblem 1. Returns the pairs, their count, the roots of
 /// `a` (for their gap and exactness) and the smallest leverage of `b`.
+#[inline(always)]
 pub(super) fn meet(
     k1: Vec3,
     p1: Vec3,
