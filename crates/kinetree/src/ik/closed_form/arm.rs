@@ -250,9 +250,26 @@ impl ArmChain {
         let chain_seed = self.chain_seed(seed);
         match (&self.prepared, &self.family) {
             (Some(prepared), _) => {
-                let mut b = Branches::new();
-                branches(prepared, self.axes.n, target, &chain_seed, &mut b);
-                self.collect(&mut b, target, seed.map(|_| &chain_seed), options, out);
+                let job = SolveJob {
+                    chain: self,
+                    prepared,
+                    target,
+                    chain_seed: &chain_seed,
+                    seeded: seed.is_some(),
+                    options,
+                    out,
+                };
+                // The solver's scalar arithmetic with AVX2's three-operand
+                // forms (same numbers: Rust fuses no multiply-add it is not
+                // told to).
+                #[cfg(target_arch = "x86_64")]
+                if let Some(simd) = pulp::x86::V3::try_new() {
+                    simd.vectorize(job);
+                } else {
+                    job.run();
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                job.run();
             }
             (None, Family::OneFreeJoint { joint, .. }) => {
                 let samples = options.free_samples.max(1);
@@ -295,6 +312,7 @@ impl ArmChain {
     }
 
     /// Checks the branches by FK, drops duplicates, keeps them within limits.
+    #[inline(always)]
     pub(super) fn collect(
         &self,
         b: &mut Branches,
@@ -358,8 +376,35 @@ impl ArmChain {
 }
 
 /// The branches of a prepared chain in the chain's own angles, into `b`
-/// (cleared first).
+/// (cleared first), in AVX2's context where the CPU has it (see
+/// [`SolveJob`]).
 pub(super) fn branches(
+    prepared: &Prepared,
+    n: usize,
+    target: &Pose,
+    seed: &[Real; MAX_JOINTS],
+    b: &mut Branches,
+) {
+    let job = FamilyJob {
+        prepared,
+        n,
+        target,
+        seed,
+        b,
+    };
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        simd.vectorize(job);
+    } else {
+        job.run();
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    job.run();
+}
+
+/// [`branches`] in the caller's context.
+#[inline(always)]
+fn branches_here(
     prepared: &Prepared,
     n: usize,
     target: &Pose,
@@ -387,22 +432,11 @@ pub(super) fn branches(
         *target
     };
     b.clear();
-    let job = FamilyJob {
-        prepared,
-        goal: &goal,
-        fallback: &fallback,
-        b,
-    };
-    // The family's scalar arithmetic with AVX2's three-operand forms (same
-    // numbers: Rust fuses no multiply-add it is not told to).
-    #[cfg(target_arch = "x86_64")]
-    if let Some(simd) = pulp::x86::V3::try_new() {
-        simd.vectorize(job);
-    } else {
-        job.run();
+    match prepared.kind {
+        SolverKind::Wrist(p) => spherical_wrist::solve(prepared, p, &goal, &fallback, b),
+        SolverKind::Parallel => three_parallel::solve(prepared, &goal, &fallback, b),
+        SolverKind::Planar => planar::solve(prepared, &goal, &fallback, b),
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    job.run();
     if prepared.reversed || flip[..n].iter().any(|&f| f < 0.0) {
         for k in 0..b.count {
             let solver = b.turns[k];
@@ -420,25 +454,53 @@ pub(super) fn branches(
 /// One call of a family's solver.
 struct FamilyJob<'a> {
     prepared: &'a Prepared,
-    goal: &'a Pose,
-    fallback: &'a [Real; MAX_JOINTS],
+    n: usize,
+    target: &'a Pose,
+    seed: &'a [Real; MAX_JOINTS],
     b: &'a mut Branches,
 }
 
 impl FamilyJob<'_> {
     #[inline(always)]
     fn run(self) {
-        let (prepared, goal, fallback, b) = (self.prepared, self.goal, self.fallback, self.b);
-        match prepared.kind {
-            SolverKind::Wrist(p) => spherical_wrist::solve(prepared, p, goal, fallback, b),
-            SolverKind::Parallel => three_parallel::solve(prepared, goal, fallback, b),
-            SolverKind::Planar => planar::solve(prepared, goal, fallback, b),
-        }
+        branches_here(self.prepared, self.n, self.target, self.seed, self.b);
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 impl pulp::NullaryFnOnce for FamilyJob<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        self.run();
+    }
+}
+
+/// One solve of a prepared chain: its branches, then their check.
+struct SolveJob<'a> {
+    chain: &'a ArmChain,
+    prepared: &'a Prepared,
+    target: &'a Pose,
+    chain_seed: &'a [Real; MAX_JOINTS],
+    seeded: bool,
+    options: &'a ArmOptions,
+    out: &'a mut ArmSolutions,
+}
+
+impl SolveJob<'_> {
+    #[inline(always)]
+    fn run(self) {
+        let n = self.chain.axes.n;
+        let mut b = Branches::new();
+        branches_here(self.prepared, n, self.target, self.chain_seed, &mut b);
+        let seed = self.seeded.then_some(self.chain_seed);
+        self.chain
+            .collect(&mut b, self.target, seed, self.options, self.out);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for SolveJob<'_> {
     type Output = ();
     #[inline(always)]
     fn call(self) {

@@ -14,6 +14,7 @@ impl ArmChain {
     /// Pushes the copies of `theta` (wrapped) that lie within limits: the
     /// one nearest the seed per joint (or the principal one), or all of
     /// them. False when some joint has no copy within its limits.
+    #[inline(always)]
     pub(super) fn place_within_limits(
         &self,
         theta: &[Real; MAX_JOINTS],
