@@ -259,17 +259,7 @@ impl ArmChain {
                     options,
                     out,
                 };
-                // The solver's scalar arithmetic with AVX2's three-operand
-                // forms (same numbers: Rust fuses no multiply-add it is not
-                // told to).
-                #[cfg(target_arch = "x86_64")]
-                if let Some(simd) = pulp::x86::V3::try_new() {
-                    simd.vectorize(job);
-                } else {
-                    job.run();
-                }
-                #[cfg(not(target_arch = "x86_64"))]
-                job.run();
+                run_on_avx2(job);
             }
             (None, Family::OneFreeJoint { joint, .. }) => {
                 let samples = options.free_samples.max(1);
@@ -392,14 +382,7 @@ pub(super) fn branches(
         seed,
         b,
     };
-    #[cfg(target_arch = "x86_64")]
-    if let Some(simd) = pulp::x86::V3::try_new() {
-        simd.vectorize(job);
-    } else {
-        job.run();
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    job.run();
+    run_on_avx2(job);
 }
 
 /// [`branches`] in the caller's context.
@@ -451,6 +434,37 @@ fn branches_here(
     }
 }
 
+/// Work that runs alike in AVX2's context or out of it.
+trait Work: Sized {
+    fn run(self);
+}
+
+/// Runs `work` in AVX2's context where the CPU has it: the solvers' scalar
+/// arithmetic then takes the three-operand forms, with the same numbers
+/// (Rust fuses no multiply-add it is not told to).
+#[inline(always)]
+fn run_on_avx2<W: Work>(work: W) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        simd.vectorize(InContext(work));
+        return;
+    }
+    work.run();
+}
+
+/// `W` as pulp's feature-enabled call.
+#[cfg(target_arch = "x86_64")]
+struct InContext<W>(W);
+
+#[cfg(target_arch = "x86_64")]
+impl<W: Work> pulp::NullaryFnOnce for InContext<W> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        self.0.run();
+    }
+}
+
 /// One call of a family's solver.
 struct FamilyJob<'a> {
     prepared: &'a Prepared,
@@ -460,19 +474,10 @@ struct FamilyJob<'a> {
     b: &'a mut Branches,
 }
 
-impl FamilyJob<'_> {
+impl Work for FamilyJob<'_> {
     #[inline(always)]
     fn run(self) {
         branches_here(self.prepared, self.n, self.target, self.seed, self.b);
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl pulp::NullaryFnOnce for FamilyJob<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn call(self) {
-        self.run();
     }
 }
 
@@ -487,7 +492,7 @@ struct SolveJob<'a> {
     out: &'a mut ArmSolutions,
 }
 
-impl SolveJob<'_> {
+impl Work for SolveJob<'_> {
     #[inline(always)]
     fn run(self) {
         let n = self.chain.axes.n;
@@ -496,14 +501,5 @@ impl SolveJob<'_> {
         let seed = self.seeded.then_some(self.chain_seed);
         self.chain
             .collect(&mut b, self.target, seed, self.options, self.out);
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl pulp::NullaryFnOnce for SolveJob<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn call(self) {
-        self.run();
     }
 }
