@@ -326,6 +326,10 @@ impl ArmChain {
             // into some neighbouring solution.
             if (ep > POLISH_ABOVE || er > POLISH_ABOVE) && ep.max(er) <= POLISH_WITHIN {
                 (ep, er) = self.axes.polish(target, &mut theta[..n]);
+                // (The check's arctangents are within [−π, π] already.)
+                for a in theta[..n].iter_mut() {
+                    *a = crate::model::wrap_angle(*a);
+                }
             }
             if !(ep <= options.tolerance && er <= options.tolerance) {
                 let candidate = ArmSolution {
@@ -346,9 +350,6 @@ impl ArmChain {
             }
             out.reachable = true;
             out.closest = None;
-            for a in theta[..n].iter_mut() {
-                *a = crate::model::wrap_angle(*a);
-            }
             let theta = &b.theta[k];
             if kept[..nkept]
                 .iter()
