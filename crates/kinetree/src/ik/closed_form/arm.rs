@@ -177,8 +177,8 @@ impl ArmChain {
             lower,
             upper,
             lower_slack,
-            whole_turn_within_limits: (0..axes.n).all(|i| lower[i] <= -PI && upper[i] >= PI),
             upper_slack,
+            whole_turn_within_limits: (0..axes.n).all(|i| lower[i] <= -PI && upper[i] >= PI),
             checker: Checker::new(&axes),
             axes,
             family,
@@ -326,7 +326,7 @@ impl ArmChain {
             // into some neighbouring solution.
             if (ep > POLISH_ABOVE || er > POLISH_ABOVE) && ep.max(er) <= POLISH_WITHIN {
                 (ep, er) = self.axes.polish(target, &mut theta[..n]);
-                // (The check's arctangents are within [−π, π] already.)
+                // A polish may leave [−π, π]; the check's arctangents are within it.
                 for a in theta[..n].iter_mut() {
                     *a = crate::model::wrap_angle(*a);
                 }
