@@ -367,28 +367,9 @@ impl ArmChain {
 }
 
 /// The branches of a prepared chain in the chain's own angles, into `b`
-/// (cleared first), in AVX2's context where the CPU has it (see
-/// [`SolveJob`]).
-pub(super) fn branches(
-    prepared: &Prepared,
-    n: usize,
-    target: &Pose,
-    seed: &[Real; MAX_JOINTS],
-    b: &mut Branches,
-) {
-    let job = FamilyJob {
-        prepared,
-        n,
-        target,
-        seed,
-        b,
-    };
-    run_on_avx2(job);
-}
-
-/// [`branches`] in the caller's context.
+/// (cleared first). Inlined into its caller: run it through [`run_on_avx2`].
 #[inline(always)]
-fn branches_here(
+pub(super) fn branches(
     prepared: &Prepared,
     n: usize,
     target: &Pose,
@@ -436,7 +417,7 @@ fn branches_here(
 }
 
 /// Work that runs alike in AVX2's context or out of it.
-trait Work: Sized {
+pub(super) trait Work: Sized {
     fn run(self);
 }
 
@@ -444,7 +425,7 @@ trait Work: Sized {
 /// arithmetic then takes the three-operand forms, with the same numbers
 /// (Rust fuses no multiply-add it is not told to).
 #[inline(always)]
-fn run_on_avx2<W: Work>(work: W) {
+pub(super) fn run_on_avx2<W: Work>(work: W) {
     #[cfg(target_arch = "x86_64")]
     if let Some(simd) = pulp::x86::V3::try_new() {
         simd.vectorize(InContext(work));
@@ -466,22 +447,6 @@ impl<W: Work> pulp::NullaryFnOnce for InContext<W> {
     }
 }
 
-/// One call of a family's solver.
-struct FamilyJob<'a> {
-    prepared: &'a Prepared,
-    n: usize,
-    target: &'a Pose,
-    seed: &'a [Real; MAX_JOINTS],
-    b: &'a mut Branches,
-}
-
-impl Work for FamilyJob<'_> {
-    #[inline(always)]
-    fn run(self) {
-        branches_here(self.prepared, self.n, self.target, self.seed, self.b);
-    }
-}
-
 /// One solve of a prepared chain: its branches, then their check.
 struct SolveJob<'a> {
     chain: &'a ArmChain,
@@ -498,7 +463,7 @@ impl Work for SolveJob<'_> {
     fn run(self) {
         let n = self.chain.axes.n;
         let mut b = Branches::new();
-        branches_here(self.prepared, n, self.target, self.chain_seed, &mut b);
+        branches(self.prepared, n, self.target, self.chain_seed, &mut b);
         let seed = self.seeded.then_some(self.chain_seed);
         self.chain
             .collect(&mut b, self.target, seed, self.options, self.out);

@@ -3,7 +3,7 @@
 //! sweep of its range for solutions spread over the self-motion; and the
 //! nearest solution by stepping out from the seed's value.
 
-use super::arm::{branches, ArmChain, ArmOptions, ArmSolution, ArmSolutions};
+use super::arm::{branches, run_on_avx2, ArmChain, ArmOptions, ArmSolution, ArmSolutions, Work};
 use super::axes::{Axes, MAX_JOINTS};
 use super::branches::Branches;
 use super::limits::distance;
@@ -158,11 +158,43 @@ impl ArmChain {
         for i in 0..6 {
             seed6[i] = chain_seed[if i < j { i } else { i + 1 }];
         }
+        run_on_avx2(HeldJob {
+            chain: self,
+            prepared: &prepared,
+            j,
+            t,
+            target,
+            seed6: &seed6,
+            chain_seed: seeded.then_some(chain_seed),
+            options,
+            out,
+        });
+    }
+}
+
+/// One solve with the free joint held: the 6-axis branches, the held
+/// joint put back among them, then their check.
+struct HeldJob<'a> {
+    chain: &'a ArmChain,
+    prepared: &'a Prepared,
+    j: usize,
+    t: Real,
+    target: &'a Pose,
+    seed6: &'a [Real; MAX_JOINTS],
+    chain_seed: Option<&'a [Real; MAX_JOINTS]>,
+    options: &'a ArmOptions,
+    out: &'a mut ArmSolutions,
+}
+
+impl Work for HeldJob<'_> {
+    #[inline(always)]
+    fn run(self) {
+        let j = self.j;
         let mut six = Branches::new();
-        branches(&prepared, 6, target, &seed6, &mut six);
+        branches(self.prepared, 6, self.target, self.seed6, &mut six);
         let mut b = Branches::new();
         b.singular = six.singular;
-        let held_turn = Turn::of(t);
+        let held_turn = Turn::of(self.t);
         for k in 0..six.count {
             let mut turns = [Turn::ZERO; MAX_JOINTS];
             for (i, turn) in turns.iter_mut().enumerate() {
@@ -174,6 +206,7 @@ impl ArmChain {
             }
             b.push(turns);
         }
-        self.collect(&mut b, target, seeded.then_some(chain_seed), options, out);
+        self.chain
+            .collect(&mut b, self.target, self.chain_seed, self.options, self.out);
     }
 }
