@@ -79,30 +79,15 @@ pub fn corners(triangles: &[Triangle]) -> impl Iterator<Item = &Vec3> {
 type Shaded = ([Corner; 3], [f32; 3]);
 
 /// Draws `triangles` through `cam` into RGB pixels the camera's size, over
-/// a floor grid under them when `grid`: shaded once, sorted into strips of
-/// `STRIP_ROWS` rows, then each strip rasterized in a buffer small enough
-/// to stay in cache, the strips shared out among the cores (every pixel
-/// sees its triangles in the same order, so the picture does not depend on
-/// the number of cores).
+/// a floor grid under them when `grid`: shaded once and sorted into strips
+/// of `STRIP_ROWS` rows (in runs, one per core), then each strip rasterized
+/// in a buffer small enough to stay in cache, the strips shared out among
+/// the cores (every pixel sees its triangles in the input's order, so the
+/// picture does not depend on the number of cores).
 pub fn render_rgb(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<u8> {
-    let shaded = shade(cam, triangles, grid);
     let (w, h) = cam.size;
     let strips = h.div_ceil(STRIP_ROWS).max(1) as usize;
-    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); strips];
-    for (k, (corners, _)) in shaded.iter().enumerate() {
-        let lo = corners.iter().map(|c| c[1]).fold(f32::INFINITY, f32::min);
-        let hi = corners
-            .iter()
-            .map(|c| c[1])
-            .fold(f32::NEG_INFINITY, f32::max);
-        if !(lo.is_finite() && hi.is_finite()) || hi < 0.0 || lo >= h as f32 {
-            continue;
-        }
-        let strip = |y: f32| ((y.max(0.0) as u32 / STRIP_ROWS) as usize).min(strips - 1);
-        for bin in &mut bins[strip(lo.floor())..=strip(hi.ceil())] {
-            bin.push(k as u32);
-        }
-    }
+    let runs = shade(cam, triangles, grid, strips);
     let mut out = vec![0u8; (w * h * 3) as usize];
     let strip_bytes = (STRIP_ROWS * w * 3) as usize;
     let threads = cores().clamp(1, strips);
@@ -113,15 +98,17 @@ pub fn render_rgb(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<u8> {
     }
     std::thread::scope(|scope| {
         for share in shares {
-            let (shaded, bins) = (&shaded, &bins);
+            let runs = &runs;
             scope.spawn(move || {
                 let mut raster = Raster::band(w, 0, 0, BACKGROUND);
                 for (k, rows) in share {
                     let y0 = k as u32 * STRIP_ROWS;
                     raster.reset(y0, (y0 + STRIP_ROWS).min(h));
-                    for &t in &bins[k] {
-                        let (corners, color) = shaded[t as usize];
-                        raster.triangle(corners, color);
+                    for run in runs {
+                        for &t in &run.bins[k] {
+                            let (corners, color) = run.shaded[t as usize];
+                            raster.triangle(corners, color);
+                        }
                     }
                     raster.rgb_into(rows);
                 }
@@ -135,15 +122,52 @@ pub fn render_rgb(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<u8> {
 #[cfg(test)]
 pub fn render(cam: &Camera, triangles: &[Triangle], grid: bool) -> Raster {
     let mut raster = Raster::new(cam.size.0, cam.size.1, BACKGROUND);
-    for (corners, color) in shade(cam, triangles, grid) {
-        raster.triangle(corners, color);
+    for run in shade(cam, triangles, grid, 1) {
+        for (corners, color) in run.shaded {
+            raster.triangle(corners, color);
+        }
     }
     raster
 }
 
-/// The grid quads and the triangles on screen, each in its lit colour.
-fn shade(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<Shaded> {
-    let mut out = Vec::with_capacity(triangles.len() + 64);
+/// Consecutive triangles on screen, and for each strip of the picture the
+/// indices of those that reach into it.
+struct Run {
+    shaded: Vec<Shaded>,
+    bins: Vec<Vec<u32>>,
+}
+
+impl Run {
+    fn new(capacity: usize, strips: usize) -> Run {
+        Run {
+            shaded: Vec::with_capacity(capacity),
+            bins: vec![Vec::new(); strips],
+        }
+    }
+
+    /// Adds a triangle, to the bins of the strips its rows reach (none
+    /// when it is off the picture of `height` rows).
+    fn push(&mut self, t: Shaded, height: u32) {
+        let ys = t.0.map(|c| c[1]);
+        let lo = ys[0].min(ys[1]).min(ys[2]);
+        let hi = ys[0].max(ys[1]).max(ys[2]);
+        if !(lo.is_finite() && hi.is_finite()) || hi < 0.0 || lo >= height as f32 {
+            return;
+        }
+        let last = self.bins.len() - 1;
+        let strip = |y: f32| ((y.max(0.0) as u32 / STRIP_ROWS) as usize).min(last);
+        let k = self.shaded.len() as u32;
+        for bin in &mut self.bins[strip(lo.floor())..=strip(hi.ceil())] {
+            bin.push(k);
+        }
+        self.shaded.push(t);
+    }
+}
+
+/// The grid quads and the triangles on screen, each in its lit colour, in
+/// runs that keep the input's order (the triangles shaded on every core).
+fn shade(cam: &Camera, triangles: &[Triangle], grid: bool, strips: usize) -> Vec<Run> {
+    let height = cam.size.1;
     let toward = cam.right.cross(cam.up);
     let key = (toward + cam.up.scale(0.9) - cam.right.scale(0.5))
         .normalized()
@@ -157,8 +181,13 @@ fn shade(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<Shaded> {
             cam.nearness(p) as f32,
         ]
     };
+    let mut floor = Vec::new();
     if grid && !triangles.is_empty() {
-        floor_grid(&mut out, cam, triangles, &screen);
+        floor_grid(&mut floor, cam, triangles, &screen);
+    }
+    let mut runs = vec![Run::new(floor.len(), strips)];
+    for t in floor {
+        runs[0].push(t, height);
     }
     let shade_one = |(c, color): &Triangle| -> Option<Shaded> {
         let mut n = (c[1] - c[0]).cross(c[2] - c[0]).normalized()?;
@@ -174,19 +203,28 @@ fn shade(cam: &Camera, triangles: &[Triangle], grid: bool) -> Vec<Shaded> {
         let shaded = [0, 1, 2].map(|k| (color[k] * (ambient + diffuse) + spec).min(1.0));
         Some((c.map(screen), shaded))
     };
-    // In chunks on every core, put together in order.
     let chunk = triangles.len().div_ceil(cores()).max(1);
     std::thread::scope(|scope| {
         let workers: Vec<_> = triangles
             .chunks(chunk)
-            .map(|part| scope.spawn(move || part.iter().filter_map(shade_one).collect::<Vec<_>>()))
+            .map(|part| {
+                scope.spawn(move || {
+                    let mut run = Run::new(part.len(), strips);
+                    for t in part.iter().filter_map(shade_one) {
+                        run.push(t, height);
+                    }
+                    run
+                })
+            })
             .collect();
         for w in workers {
-            // A chunk that panicked would be a bug here: left out, not a crash.
-            out.extend(w.join().unwrap_or_default());
+            // A run that panicked would be a bug here: left out, not a crash.
+            if let Ok(run) = w.join() {
+                runs.push(run);
+            }
         }
     });
-    out
+    runs
 }
 
 fn cores() -> usize {

@@ -10,6 +10,13 @@ struct Bits {
 }
 
 impl Bits {
+    fn with_capacity(bytes: usize) -> Bits {
+        Bits {
+            out: Vec::with_capacity(bytes),
+            acc: 0,
+            n: 0,
+        }
+    }
     fn put(&mut self, value: u32, count: u32) {
         self.acc |= u64::from(value) << self.n;
         self.n += count;
@@ -19,13 +26,12 @@ impl Bits {
             self.n -= 8;
         }
     }
-    /// A Huffman code: its bits go most significant first.
-    fn code(&mut self, code: u32, len: u32) {
-        let mut r = 0;
-        for i in 0..len {
-            r |= ((code >> i) & 1) << (len - 1 - i);
+    /// The bits of `other` after these.
+    fn append(&mut self, other: &Bits) {
+        for &byte in &other.out {
+            self.put(u32::from(byte), 8);
         }
-        self.put(r, len);
+        self.put(other.acc as u32, other.n);
     }
     fn finish(mut self) -> Vec<u8> {
         if self.n > 0 {
@@ -33,6 +39,12 @@ impl Bits {
         }
         self.out
     }
+}
+
+/// A Huffman code with its bits reversed, as `Bits::put` writes them
+/// (deflate sends Huffman codes most significant bit first).
+fn reversed(code: u32, len: u32) -> (u32, u32) {
+    (code.reverse_bits() >> (32 - len), len)
 }
 
 const LENGTH_BASE: [u32; 29] = [
@@ -50,60 +62,150 @@ const DIST_EXTRA: [u32; 30] = [
     0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13,
     13,
 ];
+/// Deflate's window: the farthest a back-reference reaches.
+const WINDOW: usize = 32768;
+/// The longest back-reference.
+const MAX_MATCH: usize = 258;
+/// Input bytes deflated as one piece: the pieces go to every core and
+/// their bits are joined in order, so the file does not depend on the
+/// number of cores (a piece still refers back into the one before).
+const PIECE: usize = 256 << 10;
 
-/// Literal/length symbol in the fixed code.
-fn symbol(b: &mut Bits, s: u32) {
-    match s {
-        0..=143 => b.code(0x30 + s, 8),
-        144..=255 => b.code(0x190 + s - 144, 9),
-        256..=279 => b.code(s - 256, 7),
-        _ => b.code(0xC0 + s - 280, 8),
+/// The fixed code's bits for every literal/length symbol, and for every
+/// length the (reversed) bits of its symbol and extra bits together.
+struct Codes {
+    symbol: [(u32, u32); 288],
+    length: [(u32, u32); MAX_MATCH + 1],
+}
+
+impl Codes {
+    fn new() -> Codes {
+        let symbol = std::array::from_fn(|s| {
+            let s = s as u32;
+            match s {
+                0..=143 => reversed(0x30 + s, 8),
+                144..=255 => reversed(0x190 + s - 144, 9),
+                256..=279 => reversed(s - 256, 7),
+                _ => reversed(0xC0 + s - 280, 8),
+            }
+        });
+        let length = std::array::from_fn(|l| {
+            let l = l.max(3) as u32;
+            let li = LENGTH_BASE.iter().rposition(|&x| x <= l).unwrap_or(0);
+            let (code, len) = symbol[257 + li];
+            (code | (l - LENGTH_BASE[li]) << len, len + LENGTH_EXTRA[li])
+        });
+        Codes { symbol, length }
     }
 }
 
-fn back_reference(b: &mut Bits, length: u32, distance: u32) {
-    let li = LENGTH_BASE.iter().rposition(|&x| x <= length).unwrap_or(0);
-    symbol(b, 257 + li as u32);
-    b.put(length - LENGTH_BASE[li], LENGTH_EXTRA[li]);
+/// A back-reference distance's (reversed) code and extra bits together.
+fn distance_code(distance: u32) -> (u32, u32) {
     let di = DIST_BASE.iter().rposition(|&x| x <= distance).unwrap_or(0);
-    b.code(di as u32, 5);
-    b.put(distance - DIST_BASE[di], DIST_EXTRA[di]);
+    let (code, len) = reversed(di as u32, 5);
+    (
+        code | (distance - DIST_BASE[di]) << len,
+        len + DIST_EXTRA[di],
+    )
 }
 
-/// Deflate `data` (one fixed-Huffman block) trying back-references at the given distances.
-fn deflate(data: &[u8], distances: &[usize]) -> Vec<u8> {
-    let mut b = Bits {
-        out: Vec::with_capacity(data.len() / 8),
-        acc: 0,
-        n: 0,
-    };
-    b.put(1, 1); // final block
-    b.put(1, 2); // fixed Huffman
-    let mut i = 0;
-    while i < data.len() {
-        let mut best = (0usize, 0usize);
-        for &d in distances {
-            if d == 0 || d > i || d > 32768 {
+/// The symbols of `data[range]` in the fixed code (no block header),
+/// trying back-references at the given distances, which may reach before
+/// the range.
+fn deflate_piece(
+    data: &[u8],
+    range: std::ops::Range<usize>,
+    distances: &[(usize, (u32, u32))],
+    codes: &Codes,
+) -> Bits {
+    let mut b = Bits::with_capacity(range.len() / 8);
+    let end = range.end;
+    let mut i = range.start;
+    while i < end {
+        let max = (end - i).min(MAX_MATCH);
+        let mut best = (0usize, (0, 0));
+        for &(d, code) in distances {
+            if d == 0 || d > i || d > WINDOW {
                 continue;
             }
-            let max = (data.len() - i).min(258);
-            let mut l = 0;
-            while l < max && data[i + l] == data[i + l - d] {
-                l += 1;
-            }
+            let l = data[i..i + max]
+                .iter()
+                .zip(&data[i - d..i - d + max])
+                .take_while(|(x, y)| x == y)
+                .count();
             if l > best.0 {
-                best = (l, d);
+                best = (l, code);
+                if l == max {
+                    break;
+                }
             }
         }
         if best.0 >= 3 {
-            back_reference(&mut b, best.0 as u32, best.1 as u32);
+            let (code, len) = codes.length[best.0];
+            b.put(code, len);
+            b.put(best.1 .0, best.1 .1);
             i += best.0;
         } else {
-            symbol(&mut b, u32::from(data[i]));
+            let (code, len) = codes.symbol[usize::from(data[i])];
+            b.put(code, len);
             i += 1;
         }
     }
-    symbol(&mut b, 256);
+    b
+}
+
+/// Deflate `data` (one fixed-Huffman block) trying back-references at the
+/// given distances, its pieces on every core.
+fn deflate(data: &[u8], distances: &[usize]) -> Vec<u8> {
+    let codes = Codes::new();
+    let distances: Vec<(usize, (u32, u32))> = distances
+        .iter()
+        .map(|&d| (d, distance_code(d.clamp(1, WINDOW) as u32)))
+        .collect();
+    let pieces = data.len().div_ceil(PIECE);
+    let mut done: Vec<Option<Bits>> = (0..pieces).map(|_| None).collect();
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, pieces.max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let finished = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                let (next, codes, distances) = (&next, &codes, &distances);
+                scope.spawn(move || {
+                    let mut mine = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if k >= pieces {
+                            return mine;
+                        }
+                        let range = k * PIECE..((k + 1) * PIECE).min(data.len());
+                        mine.push((k, deflate_piece(data, range, distances, codes)));
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap_or_default())
+            .collect::<Vec<_>>()
+    });
+    for (k, bits) in finished {
+        done[k] = Some(bits);
+    }
+    let mut b = Bits::with_capacity(data.len() / 8);
+    b.put(1, 1); // final block
+    b.put(1, 2); // fixed Huffman
+    for (k, piece) in done.into_iter().enumerate() {
+        // A piece whose worker panicked (a bug) is deflated here instead.
+        let piece = piece.unwrap_or_else(|| {
+            let range = k * PIECE..((k + 1) * PIECE).min(data.len());
+            deflate_piece(data, range, &distances, &codes)
+        });
+        b.append(&piece);
+    }
+    let (code, len) = codes.symbol[256];
+    b.put(code, len);
     b.finish()
 }
 
@@ -267,6 +369,19 @@ pub mod tests {
         let (w2, h2, back) = decode(&png);
         assert_eq!((w2, h2), (w, h));
         assert_eq!(back, rgb);
+        // Larger than one piece: the pieces' bits join into one stream.
+        let (w, h) = (400u32, 300u32);
+        let rgb: Vec<u8> = (0..w * h * 3)
+            .map(|i| {
+                if (i / 1200) % 3 == 0 {
+                    (i * 7 % 253) as u8
+                } else {
+                    200
+                }
+            })
+            .collect();
+        assert!(rgb.len() > super::PIECE);
+        assert_eq!(decode(&super::encode_rgb(w, h, &rgb)), (w, h, rgb));
         // A flat picture compresses to a small fraction of its pixels.
         let flat = vec![240u8; 300 * 200 * 3];
         assert!(super::encode_rgb(300, 200, &flat).len() < flat.len() / 50);

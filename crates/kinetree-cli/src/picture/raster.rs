@@ -20,6 +20,12 @@ pub struct Raster {
     background: u32,
 }
 
+/// Samples added on each side of a row's span found from the edges, so
+/// that rounding in finding it never drops a sample the edge test keeps.
+const SPAN_SLACK: i32 = 1;
+/// Boxes narrower than this many samples are scanned whole, row by row.
+const SCAN_WHOLE_WIDTH: i32 = 12;
+
 /// A triangle's corner on screen: pixel x, y (of the picture, not the
 /// samples) and depth (larger is nearer).
 pub type Corner = [f32; 3];
@@ -70,15 +76,11 @@ impl Raster {
             std::mem::swap(&mut b, &mut c);
             area = -area;
         }
-        let lo_x = a[0].min(b[0]).min(c[0]).floor().max(0.0);
-        let hi_x = a[0].max(b[0]).max(c[0]).ceil().min(self.width as f32 - 1.0);
+        let lo_x = floor(a[0].min(b[0]).min(c[0])).max(0.0);
+        let hi_x = ceil(a[0].max(b[0]).max(c[0])).min(self.width as f32 - 1.0);
         // Only the rows of this band.
-        let lo_y = a[1].min(b[1]).min(c[1]).floor().max(self.row0 as f32);
-        let hi_y = a[1]
-            .max(b[1])
-            .max(c[1])
-            .ceil()
-            .min((self.row0 + self.height) as f32 - 1.0);
+        let lo_y = floor(a[1].min(b[1]).min(c[1])).max(self.row0 as f32);
+        let hi_y = ceil(a[1].max(b[1]).max(c[1])).min((self.row0 + self.height) as f32 - 1.0);
         if lo_x > hi_x || lo_y > hi_y {
             return;
         }
@@ -90,20 +92,51 @@ impl Raster {
             (ea, eb, -(ea * p[0] + eb * p[1]))
         };
         let e = [edge(&b, &c), edge(&c, &a), edge(&a, &b)];
+        // Each edge's crossing of a row is at -(B y + C) / A.
+        let step = e.map(|(ea, _, _)| 1.0 / ea);
         let (za, zb, zc) = (a[2] * inv, b[2] * inv, c[2] * inv);
-        let x0 = lo_x as usize;
-        let px0 = x0 as f32 + 0.5;
-        for y in lo_y as usize..=hi_y as usize {
+        let (x_first, x_last) = (lo_x as i32, hi_x as i32);
+        // A row's span is found from the edges only where the box is wide
+        // (a sliver's box is mostly outside it); a small box is scanned whole.
+        let find_span = x_last - x_first >= SCAN_WHOLE_WIDTH;
+        for y in lo_y as i32..=hi_y as i32 {
             let py = y as f32 + 0.5;
-            let row = (y - self.row0) * self.width;
+            let (mut from, mut to) = (x_first, x_last);
+            if find_span {
+                for (&(ea, eb, ec), &per) in e.iter().zip(&step) {
+                    let rest = eb * py + ec;
+                    if ea == 0.0 {
+                        if rest < 0.0 {
+                            to = -1;
+                        }
+                        continue;
+                    }
+                    // w = ea (x + 0.5) + rest crosses zero here; the
+                    // slack keeps what rounding might put on either side.
+                    let cross = -rest * per - 0.5;
+                    if ea > 0.0 {
+                        from = from.max(floor(cross) as i32 - SPAN_SLACK);
+                    } else {
+                        to = to.min(ceil(cross) as i32 + SPAN_SLACK);
+                    }
+                }
+            }
+            if from > to {
+                continue;
+            }
+            let px0 = from as f32 + 0.5;
+            let row = (y as usize - self.row0) * self.width;
             let mut w = e.map(|(ea, eb, ec)| ea * px0 + eb * py + ec);
-            for x in x0..=hi_x as usize {
+            let (depth, colors) = (
+                &mut self.depth[row + from as usize..=row + to as usize],
+                &mut self.color[row + from as usize..=row + to as usize],
+            );
+            for (d, c) in depth.iter_mut().zip(colors) {
                 if w[0] >= 0.0 && w[1] >= 0.0 && w[2] >= 0.0 {
                     let z = w[0] * za + w[1] * zb + w[2] * zc;
-                    let i = row + x;
-                    if z > self.depth[i] {
-                        self.depth[i] = z;
-                        self.color[i] = color;
+                    if z > *d {
+                        *d = z;
+                        *c = color;
                     }
                 }
                 for k in 0..3 {
@@ -139,33 +172,70 @@ impl Raster {
     /// The picture's rows into `out` (as many as both hold), 8-bit sRGB.
     pub fn rgb_into(&self, out: &mut [u8]) {
         let (w, h) = (self.width / SUPERSAMPLE, self.height / SUPERSAMPLE);
-        let n = (SUPERSAMPLE * SUPERSAMPLE) as u32;
+        // A sample's three bytes spread 16 bits apart, so that the sums of
+        // a pixel's samples do not carry into each other.
+        let spread = |c: u32| {
+            let c = u64::from(c);
+            (c & 0xFF) | (c & 0xFF00) << 8 | (c & 0xFF_0000) << 16
+        };
+        let n = (SUPERSAMPLE * SUPERSAMPLE) as u64;
+        let half = (n / 2) * 0x0001_0001_0001;
         let mut pixels = out.chunks_exact_mut(3);
         for y in 0..h {
+            let rows: [&[u32]; SUPERSAMPLE] = std::array::from_fn(|dy| {
+                let start = (y * SUPERSAMPLE + dy) * self.width;
+                &self.color[start..start + w * SUPERSAMPLE]
+            });
             for x in 0..w {
-                let mut sum = [0u32; 3];
-                for dy in 0..SUPERSAMPLE {
-                    let row = (y * SUPERSAMPLE + dy) * self.width + x * SUPERSAMPLE;
-                    for &c in &self.color[row..row + SUPERSAMPLE] {
-                        for (k, s) in sum.iter_mut().enumerate() {
-                            *s += (c >> (8 * k)) & 0xFF;
-                        }
-                    }
-                }
                 let Some(pixel) = pixels.next() else {
                     return;
                 };
-                for (p, s) in pixel.iter_mut().zip(sum) {
-                    *p = ((s + n / 2) / n) as u8;
+                let first = rows[0][x * SUPERSAMPLE];
+                let samples = || {
+                    rows.iter()
+                        .flat_map(move |row| &row[x * SUPERSAMPLE..(x + 1) * SUPERSAMPLE])
+                };
+                // Most pixels (background, inside a face) have one colour.
+                if samples().all(|&c| c == first) {
+                    pixel.copy_from_slice(&first.to_le_bytes()[..3]);
+                    continue;
+                }
+                let sum = samples().fold(half, |sum, &c| sum + spread(c));
+                for (k, p) in pixel.iter_mut().enumerate() {
+                    *p = (((sum >> (16 * k)) & 0xFFFF) / n) as u8;
                 }
             }
         }
     }
 }
 
+/// `x.floor()` without the library call (x86-64's baseline has no
+/// rounding instruction); exact within ±2³¹, saturating beyond, where the
+/// callers clamp to the picture anyway.
+fn floor(x: f32) -> f32 {
+    let t = x as i32 as f32;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// `x.ceil()`, as `floor`.
+fn ceil(x: f32) -> f32 {
+    let t = x as i32 as f32;
+    if t < x {
+        t + 1.0
+    } else {
+        t
+    }
+}
+
 /// A 0..1 colour as 8-bit RGB in a `u32`, red in the lowest byte.
 fn pack(c: [f32; 3]) -> u32 {
-    let byte = |x: f32| (x * 255.0).round().clamp(0.0, 255.0) as u32;
+    // Adding a half and truncating rounds as `round` does on 0..255
+    // (without its library call); NaN comes out 0.
+    let byte = |x: f32| ((x * 255.0).clamp(0.0, 255.0) + 0.5) as u32;
     byte(c[0]) | byte(c[1]) << 8 | byte(c[2]) << 16
 }
 

@@ -8,29 +8,31 @@
 
 use std::collections::HashMap;
 
+use super::xml_tree::{Node, Tree};
 use kinetree::math::{affine, linear_part, mul4, transform_point4, Mat3, Mat4, Vec3, IDENTITY4};
 use kinetree::mesh::TriangleMesh;
 use kinetree::visual::Rgba;
-use roxmltree::{Document, Node};
 
 use super::{MeshError, MeshPart};
 
+/// Digits of the largest index (`u32::MAX` has ten).
+const MAX_INDEX_DIGITS: usize = 10;
 /// Nested `instance_node`s deeper than this are a cycle.
 const MAX_NODE_DEPTH: usize = 64;
 
 /// The parts of a COLLADA document and the notes on what was not drawn.
 pub(super) fn read(bytes: &[u8]) -> Result<(Vec<MeshPart>, Vec<String>), MeshError> {
     let text = std::str::from_utf8(bytes).map_err(|_| dae("the file is not UTF-8 text"))?;
-    let doc = Document::parse(text).map_err(|e| dae(format!("not XML: {e}")))?;
-    let root = doc.root_element();
+    let doc = Tree::parse(text).map_err(|e| dae(format!("not XML: {e}")))?;
+    let root = doc.root();
     if !root.has_tag_name("COLLADA") {
         return Err(dae(format!(
             "the root element is <{}>, not <COLLADA>",
-            root.tag_name().name()
+            root.name()
         )));
     }
     let mut by_id = HashMap::new();
-    for n in root.descendants().filter(Node::is_element) {
+    for n in root.descendants() {
         if let Some(id) = n.attribute("id") {
             by_id.insert(id, n);
         }
@@ -115,6 +117,23 @@ fn numbers<T: std::str::FromStr>(text: &str, what: &str) -> Result<Vec<T>, MeshE
         .collect()
 }
 
+/// The numbers of a `<float_array>`, by the short way for plain decimals.
+fn reals(text: &str, what: &str) -> Result<Vec<f64>, MeshError> {
+    let mut out = Vec::with_capacity(text.len() / 8);
+    for s in text.split_ascii_whitespace() {
+        match super::parse_real(s) {
+            Some(x) => out.push(x),
+            None => {
+                return Err(dae(format!(
+                    "{what}: `{}` is not a number",
+                    crate::mesh::short(s)
+                )))
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// The indices of a `<p>` or `<vcount>`: decimal digits separated by
 /// white space, read without the general number parser (they are half of a
 /// mesh file's text).
@@ -128,27 +147,29 @@ fn indices(text: &str, what: &str) -> Result<Vec<u32>, MeshError> {
             continue;
         }
         let start = i;
-        let mut value: u32 = 0;
-        while i < bytes.len() && !bytes[i].is_ascii_whitespace() {
-            let digit = bytes[i].wrapping_sub(b'0');
-            value = match (digit < 10)
-                .then(|| value.checked_mul(10)?.checked_add(u32::from(digit)))
-                .flatten()
-            {
-                Some(v) => v,
-                None => {
-                    let end = text[start..]
-                        .find(|c: char| c.is_ascii_whitespace())
-                        .map_or(text.len(), |e| start + e);
-                    return Err(dae(format!(
-                        "{what}: `{}` is not an index",
-                        crate::mesh::short(&text[start..end])
-                    )));
-                }
-            };
+        // Wrapping is harmless: more than `MAX_INDEX_DIGITS` is refused below.
+        let mut value: u64 = 0;
+        while let Some(digit) = bytes
+            .get(i)
+            .map(|b| b.wrapping_sub(b'0'))
+            .filter(|&d| d < 10)
+        {
+            value = value.wrapping_mul(10).wrapping_add(u64::from(digit));
             i += 1;
         }
-        out.push(value);
+        let ends_well = bytes.get(i).is_none_or(u8::is_ascii_whitespace);
+        match u32::try_from(value) {
+            Ok(v) if ends_well && i > start && i - start <= MAX_INDEX_DIGITS => out.push(v),
+            _ => {
+                let end = text[start..]
+                    .find(|c: char| c.is_ascii_whitespace())
+                    .map_or(text.len(), |e| start + e);
+                return Err(dae(format!(
+                    "{what}: `{}` is not an index",
+                    crate::mesh::short(&text[start..end])
+                )));
+            }
+        }
     }
     Ok(out)
 }
@@ -187,8 +208,8 @@ impl<'a, 'i> Reader<'a, 'i> {
             )));
         }
         let mut world = *parent;
-        for t in node.children().filter(Node::is_element) {
-            let name = t.tag_name().name();
+        for t in node.children() {
+            let name = t.name();
             let local = match name {
                 "matrix" => {
                     let v: Vec<f64> = numbers(t.text().unwrap_or(""), "<matrix>")?;
@@ -227,8 +248,8 @@ impl<'a, 'i> Reader<'a, 'i> {
         if world.iter().flatten().any(|x| !x.is_finite()) {
             return Err(dae("a node's transform is not finite"));
         }
-        for c in node.children().filter(Node::is_element) {
-            match c.tag_name().name() {
+        for c in node.children() {
+            match c.name() {
                 "instance_geometry" => {
                     let g = self.target(c, "url", "<instance_geometry>")?;
                     let mut bound = HashMap::new();
@@ -250,9 +271,9 @@ impl<'a, 'i> Reader<'a, 'i> {
                     self.node(n, &world, depth + 1, parts)?;
                 }
                 "node" => self.node(c, &world, depth + 1, parts)?,
-                "instance_controller" | "instance_camera" | "instance_light" => self
-                    .notes
-                    .push(format!("<{}> is not drawn", c.tag_name().name())),
+                "instance_controller" | "instance_camera" | "instance_light" => {
+                    self.notes.push(format!("<{}> is not drawn", c.name()))
+                }
                 _ => {}
             }
         }
@@ -290,8 +311,8 @@ impl<'a, 'i> Reader<'a, 'i> {
             ));
             return Ok(());
         };
-        for p in mesh.children().filter(Node::is_element) {
-            let kind = p.tag_name().name();
+        for p in mesh.children() {
+            let kind = p.name();
             let what = format!("<{kind}> in geometry `{gname}`");
             match kind {
                 "triangles" | "polylist" | "polygons" | "trifans" | "tristrips" => {}
@@ -431,7 +452,7 @@ impl<'a, 'i> Reader<'a, 'i> {
         let sid = source.attribute("id").unwrap_or("?");
         let array = child(source, "float_array")
             .ok_or_else(|| dae(format!("{what}: source `{sid}` has no <float_array>")))?;
-        let values: Vec<f64> = numbers(array.text().unwrap_or(""), &format!("source `{sid}`"))?;
+        let values = reals(array.text().unwrap_or(""), &format!("source `{sid}`"))?;
         let accessor = source.descendants().find(|n| n.has_tag_name("accessor"));
         let attr = |name: &str, default: usize| -> Result<usize, MeshError> {
             accessor
@@ -532,6 +553,31 @@ mod tests {
         assert!(notes.iter().any(|n| n.contains("lines")), "{notes:?}");
     }
 
+    /// Character references, predefined entities, CDATA and comments in
+    /// text read as the text they stand for.
+    #[test]
+    fn references_cdata_and_comments_in_text() {
+        let written = SQUARE
+            .replace(
+                "<up_axis>Y_UP</up_axis>",
+                "<up_axis><![CDATA[Z_UP]]></up_axis>",
+            )
+            .replace(
+                ">0 0 0 10 0 0 10 10 0 0 10 0<",
+                ">0 0 0 1&#x30; 0 0 <!-- corner -->10 10 0 0 1&#48; 0<",
+            )
+            .replace("id=\"n\"", "id=\"n&amp;m\"");
+        let parts = read(written.as_bytes()).map(|(p, _)| p);
+        // (10, 10, 0) cm, z up as written, moved 100 cm along x.
+        let moved = Vec3::new(1.1, 0.1, 0.0);
+        assert!(
+            parts
+                .as_ref()
+                .is_ok_and(|p| p.len() == 2 && (p[0].mesh.vertices[2] - moved).norm() < 1e-12),
+            "{parts:?}"
+        );
+    }
+
     #[test]
     fn broken_files_name_what_is_wrong() {
         for (from, to, needle) in [
@@ -566,7 +612,19 @@ mod tests {
                 "0 1x 0</float_array>",
                 "`1x` is not a number",
             ),
-            ("</COLLADA>", "", "not XML"),
+            ("</COLLADA>", "", "not XML: <COLLADA> is not closed"),
+            ("</mesh></geometry>", "</geometry></mesh>", "not XML"),
+            (
+                "</COLLADA>",
+                "</COLLADA><COLLADA/>",
+                "a second root element",
+            ),
+            (
+                "0 10 0</float_array>",
+                "0 10 &bogus;</float_array>",
+                "&bogus;",
+            ),
+            ("<asset>", "<asset attr=\"x>", "not XML"),
         ] {
             let broken = SQUARE.replace(from, to);
             let e = read(broken.as_bytes()).unwrap_err().to_string();

@@ -7,6 +7,7 @@ mod dae;
 mod msh;
 mod obj;
 mod stl;
+mod xml_tree;
 
 use std::fmt;
 
@@ -221,12 +222,56 @@ fn three<'a>(mut it: impl Iterator<Item = &'a str>, line: usize) -> Result<Vec3,
     for k in 0..3 {
         v.0[k] = it
             .next()
-            .and_then(|s| s.parse::<f64>().ok())
+            .and_then(parse_real)
             .map(single)
             .filter(|x| x.is_finite())
             .ok_or(MeshError::BadVertex { line })?;
     }
     Ok(v)
+}
+
+/// Powers of ten that `f64` holds exactly.
+const EXACT_POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+/// Digits whose integer is below 2⁵³, so that `f64` holds it exactly.
+const EXACT_DIGITS: usize = 15;
+
+/// A number as `str::parse::<f64>` reads it. Plain decimals (`-0.0125`)
+/// of at most 15 digits take the short way: the digits and the power of
+/// ten are both exact in `f64`, so one division rounds correctly (Clinger's
+/// fast path); anything else (exponents, more digits) goes to the standard
+/// parser. Mesh files are mostly such numbers.
+pub(crate) fn parse_real(s: &str) -> Option<f64> {
+    let bytes = s.as_bytes();
+    let (negative, body) = match bytes.first() {
+        Some(b'-') => (true, &bytes[1..]),
+        Some(b'+') => (false, &bytes[1..]),
+        _ => (false, bytes),
+    };
+    let mut mantissa: u64 = 0;
+    let (mut digits, mut decimals, mut point) = (0usize, 0usize, false);
+    for &b in body {
+        let d = b.wrapping_sub(b'0');
+        if d < 10 {
+            mantissa = mantissa * 10 + u64::from(d);
+            digits += 1;
+            decimals += usize::from(point);
+            if digits > EXACT_DIGITS {
+                return s.parse().ok();
+            }
+        } else if b == b'.' && !point {
+            point = true;
+        } else {
+            return s.parse().ok();
+        }
+    }
+    if digits == 0 {
+        return s.parse().ok();
+    }
+    let magnitude = mantissa as f64 / EXACT_POWERS_OF_TEN[decimals];
+    Some(if negative { -magnitude } else { magnitude })
 }
 
 /// A coordinate rounded to the nearest `f32`, as mesh files store it.
@@ -237,6 +282,50 @@ pub fn single(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Seeded decimals of every length around the short way's limit read
+    /// as the standard parser reads them, bit for bit, and so do the
+    /// forms it leaves to that parser.
+    #[test]
+    fn reals_read_as_the_standard_parser_reads_them() {
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = |n: u64| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 33) % n
+        };
+        for _ in 0..20_000 {
+            let digits = 1 + next(19) as usize;
+            let mut s = String::new();
+            if next(2) == 0 {
+                s.push('-');
+            }
+            let point = next(digits as u64 + 1) as usize;
+            for k in 0..digits {
+                if k == point {
+                    s.push('.');
+                }
+                s.push(char::from(b'0' + next(10) as u8));
+            }
+            let std: Option<f64> = s.parse().ok();
+            assert_eq!(
+                parse_real(&s).map(f64::to_bits),
+                std.map(f64::to_bits),
+                "{s}"
+            );
+        }
+        for s in [
+            "1e-3", "+2.5", "5.", ".5", "-", ".", "1.2.3", "inf", "NaN", "0x1", "", "-0",
+        ] {
+            let std: Option<f64> = s.parse().ok();
+            assert_eq!(
+                parse_real(s).map(f64::to_bits),
+                std.map(f64::to_bits),
+                "{s}"
+            );
+        }
+    }
 
     #[test]
     fn stl_binary_and_ascii_and_obj_bounds() {
