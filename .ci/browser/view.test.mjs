@@ -119,6 +119,32 @@ async function seek(page, t) {
   await settle(page);
 }
 
+// The viewer's camera: the arguments of `render --view-camera` and the canvas size.
+const viewCamera = (page) =>
+  page.evaluate(() => {
+    const { camera } = window.kinetree.state;
+    const c = document.getElementById("gl");
+    return { view: [camera.azimuth, camera.elevation, camera.distance, ...camera.center], w: c.width, h: c.height };
+  });
+
+// How much of the shapes a viewer shot and a rendered PNG of the same
+// camera share: pixels off the background in both, over those in either.
+function maskOverlap(shot, png, cam) {
+  let both = 0;
+  let either = 0;
+  const off = (p, i) => Math.abs(p[i] - 245) + Math.abs(p[i + 1] - 247) + Math.abs(p[i + 2] - 250) > 6;
+  for (let y = 0; y < cam.h; y++) {
+    for (let x = 0; x < cam.w; x++) {
+      // GL rows run bottom-up.
+      const inViewer = off(shot.pixels, ((cam.h - 1 - y) * cam.w + x) * 4);
+      const inRender = off(png.rgb, (y * cam.w + x) * 3);
+      if (inViewer && inRender) both++;
+      if (inViewer || inRender) either++;
+    }
+  }
+  return { share: both / Math.max(either, 1), either };
+}
+
 // 1. The built-in humanoid: drawn, sliders move bones, the target is solved.
 {
   const { child, url } = await serve([]);
@@ -299,11 +325,7 @@ if (corpus) {
   // masks of the two (shapes against the background) overlap.
   await page.uncheck("#show-grid");
   await page.uncheck("#show-shadows");
-  const cam = await page.evaluate(() => {
-    const { camera } = window.kinetree.state;
-    const c = document.getElementById("gl");
-    return { view: [camera.azimuth, camera.elevation, camera.distance, ...camera.center], w: c.width, h: c.height };
-  });
+  const cam = await viewCamera(page);
   const q = await page.evaluate(() => {
     const { state } = window.kinetree;
     return Object.fromEntries(state.model.joints.filter((j) => j.nq === 1).map((j) => [j.name, state.q[j.idx_q]]));
@@ -311,23 +333,9 @@ if (corpus) {
   const shot = await glStats(page);
   execFileSync(bin, ["render", `${corpus}/urdf/panda.urdf`, "--q", JSON.stringify(q), `--view-camera=${cam.view.join(",")}`,
     "--size", `${cam.w}x${cam.h}`, "--no-grid", "-o", `${outDir}/panda-render.png`], { stdio: ["ignore", "ignore", "ignore"] });
-  const png = readPng(`${outDir}/panda-render.png`);
-  let both = 0;
-  let either = 0;
-  for (let y = 0; y < cam.h; y++) {
-    for (let x = 0; x < cam.w; x++) {
-      // GL rows run bottom-up.
-      const g = ((cam.h - 1 - y) * cam.w + x) * 4;
-      const inViewer = Math.abs(shot.pixels[g] - 245) + Math.abs(shot.pixels[g + 1] - 247) + Math.abs(shot.pixels[g + 2] - 250) > 6;
-      const r = (y * cam.w + x) * 3;
-      const inRender = Math.abs(png.rgb[r] - 245) + Math.abs(png.rgb[r + 1] - 247) + Math.abs(png.rgb[r + 2] - 250) > 6;
-      if (inViewer && inRender) both++;
-      if (inViewer || inRender) either++;
-    }
-  }
-  const overlap = both / Math.max(either, 1);
-  console.log(`measure: panda render/viewer mask overlap ${(100 * overlap).toFixed(1)}% of ${either} pixels`);
-  check(overlap >= 0.9, `render and the viewer draw the same panda (${(100 * overlap).toFixed(1)}% of the masks overlap)`);
+  const overlap = maskOverlap(shot, readPng(`${outDir}/panda-render.png`), cam);
+  console.log(`measure: panda render/viewer mask overlap ${(100 * overlap.share).toFixed(1)}% of ${overlap.either} pixels`);
+  check(overlap.share >= 0.9, `render and the viewer draw the same panda (${(100 * overlap.share).toFixed(1)}% of the masks overlap)`);
   await page.check("#show-grid");
   const fps = await page.evaluate(() => window.kinetree.fps(2000));
   console.log(`measure: panda meshes ${fps.toFixed(1)} frames per second`);
@@ -363,6 +371,19 @@ if (corpus) {
   let changed = 0;
   for (let i = 0; i < a.pixels.length; i += 4) if (a.pixels[i] !== b.pixels[i]) changed++;
   check(changed > 1000, `the skinned mesh moves between 0.5 s and 1.5 s (${changed} pixels changed)`);
+  // `kinetree render` of the Fox at the same time and camera.
+  await page.uncheck("#show-grid");
+  await page.uncheck("#show-shadows");
+  const still = await at(0.5);
+  const cam = await viewCamera(page);
+  execFileSync(bin, ["render", `${corpus}/gltf/Fox.gltf`, "--time", "0.5", `--view-camera=${cam.view.join(",")}`,
+    "--size", `${cam.w}x${cam.h}`, "--no-grid", "-o", `${outDir}/fox-render.png`], { stdio: ["ignore", "ignore", "ignore"] });
+  const overlap = maskOverlap(still, readPng(`${outDir}/fox-render.png`), cam);
+  console.log(`measure: Fox render/viewer mask overlap ${(100 * overlap.share).toFixed(1)}% of ${overlap.either} pixels`);
+  check(overlap.share >= 0.9 && overlap.either > 5000,
+    `render and the viewer draw the same Fox at 0.5 s (${(100 * overlap.share).toFixed(1)}% of the masks overlap)`);
+  await page.check("#show-grid");
+  await page.check("#show-shadows");
   const fps = await page.evaluate(() => window.kinetree.fps(2000));
   console.log(`measure: Fox skinned ${fps.toFixed(1)} frames per second`);
   await page.screenshot({ path: `${outDir}/fox.png` });
