@@ -121,7 +121,7 @@ fn numbers<T: std::str::FromStr>(text: &str, what: &str) -> Result<Vec<T>, MeshE
 fn reals(text: &str, what: &str) -> Result<Vec<f64>, MeshError> {
     let mut out = Vec::with_capacity(text.len() / 8);
     for s in text.split_ascii_whitespace() {
-        match super::parse_real(s) {
+        match super::parse_real(s.as_bytes()) {
             Some(x) => out.push(x),
             None => {
                 return Err(dae(format!(

@@ -217,7 +217,7 @@ pub fn mesh_bounds(bytes: &[u8], name: &str) -> Result<(Vec3, Vec3), MeshError> 
 
 /// Three finite coordinates from `it` (a vertex line's rest), kept to
 /// single precision as every mesh format here (and MuJoCo) stores them.
-fn three<'a>(mut it: impl Iterator<Item = &'a str>, line: usize) -> Result<Vec3, MeshError> {
+fn three<'a>(mut it: impl Iterator<Item = &'a [u8]>, line: usize) -> Result<Vec3, MeshError> {
     let mut v = Vec3::ZERO;
     for k in 0..3 {
         v.0[k] = it
@@ -243,8 +243,8 @@ const EXACT_DIGITS: usize = 15;
 /// ten are both exact in `f64`, so one division rounds correctly (Clinger's
 /// fast path); anything else (exponents, more digits) goes to the standard
 /// parser. Mesh files are mostly such numbers.
-pub(crate) fn parse_real(s: &str) -> Option<f64> {
-    let bytes = s.as_bytes();
+pub(crate) fn parse_real(bytes: &[u8]) -> Option<f64> {
+    let standard = || std::str::from_utf8(bytes).ok()?.parse().ok();
     let (negative, body) = match bytes.first() {
         Some(b'-') => (true, &bytes[1..]),
         Some(b'+') => (false, &bytes[1..]),
@@ -259,19 +259,32 @@ pub(crate) fn parse_real(s: &str) -> Option<f64> {
             digits += 1;
             decimals += usize::from(point);
             if digits > EXACT_DIGITS {
-                return s.parse().ok();
+                return standard();
             }
         } else if b == b'.' && !point {
             point = true;
         } else {
-            return s.parse().ok();
+            return standard();
         }
     }
     if digits == 0 {
-        return s.parse().ok();
+        return standard();
     }
     let magnitude = mantissa as f64 / EXACT_POWERS_OF_TEN[decimals];
     Some(if negative { -magnitude } else { magnitude })
+}
+
+/// The lines of a text file's bytes, and the words of a line (split on
+/// ASCII bytes, which in UTF-8 text leaves each piece UTF-8 too): faster
+/// than `str`'s splitters on the short lines mesh files are made of.
+fn lines(text: &[u8]) -> impl Iterator<Item = &[u8]> {
+    text.split(|&b| b == b'\n')
+}
+
+/// The words of a line, as `lines` says.
+fn words(line: &[u8]) -> impl Iterator<Item = &[u8]> {
+    line.split(u8::is_ascii_whitespace)
+        .filter(|w| !w.is_empty())
 }
 
 /// A coordinate rounded to the nearest `f32`, as mesh files store it.
@@ -310,7 +323,7 @@ mod tests {
             }
             let std: Option<f64> = s.parse().ok();
             assert_eq!(
-                parse_real(&s).map(f64::to_bits),
+                parse_real(s.as_bytes()).map(f64::to_bits),
                 std.map(f64::to_bits),
                 "{s}"
             );
@@ -320,7 +333,7 @@ mod tests {
         ] {
             let std: Option<f64> = s.parse().ok();
             assert_eq!(
-                parse_real(s).map(f64::to_bits),
+                parse_real(s.as_bytes()).map(f64::to_bits),
                 std.map(f64::to_bits),
                 "{s}"
             );

@@ -7,28 +7,39 @@ use std::collections::HashMap;
 use kinetree::mesh::TriangleMesh;
 use kinetree::visual::Rgba;
 
-use super::{three, MeshError, MeshFile, MeshPart};
+use super::{lines, three, words, MeshError, MeshFile, MeshPart};
+
+/// Digits of a vertex index read at most (more could not index a real file
+/// and would overflow).
+const MAX_INDEX_DIGITS: usize = 12;
 
 pub(super) fn read(bytes: &[u8]) -> Result<MeshFile, MeshError> {
-    let text = std::str::from_utf8(bytes).map_err(|_| MeshError::ObjNotText)?;
+    std::str::from_utf8(bytes).map_err(|_| MeshError::ObjNotText)?;
     let mut mesh = TriangleMesh::default();
     let mut first_object = None;
     let mut materials = Vec::new();
     let mut material_libraries = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let mut it = line.split_whitespace();
+    // One face's corners, its buffer kept from face to face.
+    let mut corners = Vec::with_capacity(4);
+    for (n, line) in lines(bytes).enumerate() {
+        let mut it = words(line);
         match it.next() {
-            Some("v") => mesh.vertices.push(three(it, n + 1)?),
-            Some("usemtl") => {
-                materials.push((mesh.triangles.len(), it.collect::<Vec<_>>().join(" ")))
+            Some(b"v") => mesh.vertices.push(three(it, n + 1)?),
+            Some(b"usemtl") => materials.push((
+                mesh.triangles.len(),
+                it.map(String::from_utf8_lossy)
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            )),
+            Some(b"mtllib") => {
+                material_libraries.extend(it.map(|w| String::from_utf8_lossy(w).into_owned()))
             }
-            Some("mtllib") => material_libraries.extend(it.map(str::to_string)),
             // A new object once faces were read ends the first one.
-            Some("o") | Some("g") if !mesh.triangles.is_empty() && first_object.is_none() => {
+            Some(b"o") | Some(b"g") if !mesh.triangles.is_empty() && first_object.is_none() => {
                 first_object = Some(mesh.triangles.len());
             }
-            Some("f") => {
-                let mut corners = Vec::with_capacity(4);
+            Some(b"f") => {
+                corners.clear();
                 for token in it {
                     corners.push(index(token, mesh.vertices.len(), n + 1)?);
                 }
@@ -147,12 +158,34 @@ fn mtl_colours(text: &str) -> HashMap<String, Rgba> {
 }
 
 /// The vertex index of a face corner (`7`, `7/2`, `7/2/3`, `7//3`, `-1`).
-fn index(token: &str, vertices: usize, line: usize) -> Result<u32, MeshError> {
-    let first = token.split('/').next().unwrap_or("");
+fn index(token: &[u8], vertices: usize, line: usize) -> Result<u32, MeshError> {
     let bad = |why: String| MeshError::BadFace { line, reason: why };
-    let i: i64 = first
-        .parse()
-        .map_err(|_| bad(format!("`{token}` is not a vertex index")))?;
+    // The vertex is the part before the first `/`, read digit by digit
+    // (faces are most of an OBJ file's text).
+    let bytes = token;
+    let (negative, digits) = match bytes.first() {
+        Some(b'-') => (true, &bytes[1..]),
+        Some(b'+') => (false, &bytes[1..]),
+        _ => (false, bytes),
+    };
+    let end = digits
+        .iter()
+        .position(|&b| b == b'/')
+        .unwrap_or(digits.len());
+    let digits = &digits[..end];
+    if digits.is_empty()
+        || digits.len() > MAX_INDEX_DIGITS
+        || !digits.iter().all(u8::is_ascii_digit)
+    {
+        return Err(bad(format!(
+            "`{}` is not a vertex index",
+            String::from_utf8_lossy(token)
+        )));
+    }
+    let magnitude = digits
+        .iter()
+        .fold(0i64, |v, &d| v * 10 + i64::from(d - b'0'));
+    let i = if negative { -magnitude } else { magnitude };
     let resolved = if i > 0 { i - 1 } else { vertices as i64 + i };
     if i == 0 || resolved < 0 || resolved >= vertices as i64 {
         return Err(bad(format!(

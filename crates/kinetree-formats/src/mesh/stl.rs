@@ -4,7 +4,7 @@
 use kinetree::math::Vec3;
 use kinetree::mesh::TriangleMesh;
 
-use super::{three, MeshError};
+use super::{lines, three, words, MeshError};
 
 pub(super) fn read(bytes: &[u8]) -> Result<TriangleMesh, MeshError> {
     // An ASCII file starts with "solid" but so do some binary headers: the size decides.
@@ -16,9 +16,9 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriangleMesh, MeshError> {
     }
     let text = std::str::from_utf8(bytes).map_err(|_| MeshError::NotStl)?;
     let mut mesh = TriangleMesh::default();
-    for (n, line) in text.lines().enumerate() {
-        let mut it = line.split_whitespace();
-        if it.next() == Some("vertex") {
+    for (n, line) in lines(bytes).enumerate() {
+        let mut it = words(line);
+        if it.next() == Some(b"vertex") {
             mesh.vertices.push(three(it, n + 1)?);
         }
     }
