@@ -16,6 +16,7 @@ pub mod json;
 pub mod keys;
 pub mod mesh;
 pub mod mjcf;
+pub mod parallel;
 pub mod retarget_map;
 pub mod urdf;
 

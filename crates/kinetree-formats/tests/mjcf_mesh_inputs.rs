@@ -8,6 +8,7 @@
 
 use std::collections::HashMap;
 
+use kinetree::collision::Shape;
 use kinetree_formats::mjcf::parse_mjcf;
 use kinetree_formats::Loaded;
 
@@ -166,4 +167,47 @@ fn a_second_top_level_default_keeps_the_included_files_classes() {
     // was made does not reach it (MuJoCo copies a class when it is read).
     let mass = loaded.model.total_mass();
     assert!((mass - 8.0).abs() < 1e-9, "{mass}");
+}
+
+/// The hulls of colliding mesh geoms are computed together (on every
+/// core), once per mesh: two geoms of one mesh share one hull, in geom
+/// order among the other colliders; a flat mesh's geoms are dropped with
+/// one warning and the other geoms stay.
+#[test]
+fn colliding_meshes_share_their_hull_and_flat_ones_are_dropped() {
+    let text = r#"<mujoco>
+  <asset>
+    <mesh name="cube" file="cube.obj"/>
+    <mesh name="flat" inertia="shell" vertex="0 0 0 1 0 0 0 1 0 1 1 0" face="0 1 2 1 3 2"/>
+  </asset>
+  <worldbody>
+    <body name="a"><joint axis="0 0 1"/>
+      <geom name="first" type="mesh" mesh="cube"/>
+      <geom name="thin" type="mesh" mesh="flat"/>
+      <geom name="ball" type="sphere" size="0.1"/>
+      <geom name="second" type="mesh" mesh="cube" pos="2 0 0"/>
+      <geom name="thin2" type="mesh" mesh="flat" pos="0 2 0"/>
+    </body>
+  </worldbody>
+</mujoco>"#;
+    let loaded = load(text, &[("cube.obj", cube_obj(None, None))]).unwrap();
+    let colliders = &loaded.geometry.colliders;
+    let names: Vec<&str> = colliders.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["first", "ball", "second"]);
+    match (&colliders[0].shape, &colliders[2].shape) {
+        (Shape::Hull(a), Shape::Hull(b)) => {
+            assert!(std::sync::Arc::ptr_eq(a, b), "one hull for both geoms");
+            assert_eq!(a.vertices.len(), 8, "the cube's hull has its 8 corners");
+        }
+        other => panic!("expected two hulls, got {other:?}"),
+    }
+    assert!(matches!(colliders[1].shape, Shape::Sphere { radius } if radius == 0.1));
+    let flat: Vec<&str> = loaded
+        .warnings
+        .iter()
+        .map(|w| w.message.as_str())
+        .filter(|m| m.contains("flat (no convex hull)"))
+        .collect();
+    assert_eq!(flat.len(), 1, "{:?}", loaded.warnings);
+    assert!(flat[0].contains("geom `thin`"), "{flat:?}");
 }

@@ -162,46 +162,18 @@ fn deflate(data: &[u8], distances: &[usize]) -> Vec<u8> {
         .iter()
         .map(|&d| (d, distance_code(d.clamp(1, WINDOW) as u32)))
         .collect();
-    let pieces = data.len().div_ceil(PIECE);
-    let mut done: Vec<Option<Bits>> = (0..pieces).map(|_| None).collect();
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .clamp(1, pieces.max(1));
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let finished = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads)
-            .map(|_| {
-                let (next, codes, distances) = (&next, &codes, &distances);
-                scope.spawn(move || {
-                    let mut mine = Vec::new();
-                    loop {
-                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        if k >= pieces {
-                            return mine;
-                        }
-                        let range = k * PIECE..((k + 1) * PIECE).min(data.len());
-                        mine.push((k, deflate_piece(data, range, distances, codes)));
-                    }
-                })
-            })
-            .collect();
-        workers
-            .into_iter()
-            .flat_map(|w| w.join().unwrap_or_default())
-            .collect::<Vec<_>>()
+    let pieces: Vec<std::ops::Range<usize>> = (0..data.len().div_ceil(PIECE))
+        .map(|k| k * PIECE..((k + 1) * PIECE).min(data.len()))
+        .collect();
+    let done = kinetree_formats::parallel::map_on_every_core(&pieces, |range| {
+        deflate_piece(data, range.clone(), &distances, &codes)
     });
-    for (k, bits) in finished {
-        done[k] = Some(bits);
-    }
     let mut b = Bits::with_capacity(data.len() / 8);
     b.put(1, 1); // final block
     b.put(1, 2); // fixed Huffman
-    for (k, piece) in done.into_iter().enumerate() {
+    for (range, piece) in pieces.into_iter().zip(done) {
         // A piece whose worker panicked (a bug) is deflated here instead.
-        let piece = piece.unwrap_or_else(|| {
-            let range = k * PIECE..((k + 1) * PIECE).min(data.len());
-            deflate_piece(data, range, &distances, &codes)
-        });
+        let piece = piece.unwrap_or_else(|| deflate_piece(data, range, &distances, &codes));
         b.append(&piece);
     }
     let (code, len) = codes.symbol[256];

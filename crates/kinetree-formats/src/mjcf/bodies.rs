@@ -2,13 +2,17 @@
 //! anchor), geoms, sites and contact exclusions into the builder, then the
 //! model and its geometry.
 
-use kinetree::collision::{Collider, Geometry, Obstacle, Shape};
+use std::rc::Rc;
+use std::sync::Arc;
+
+use kinetree::collision::{Collider, ConvexHull, Geometry, Obstacle, Shape};
 use kinetree::math::{Mat3, Quat, Real, Vec3};
 use kinetree::model::{JointKind, JointSpec, Model};
 use kinetree::spatial::{Inertia, Pose};
 
 use super::compiler::{numbers, vec3};
 use super::geoms::{geom_collider, inertial};
+use super::meshes::ProcessedMesh;
 use super::xml::El;
 use super::Reader;
 use crate::diagnostics::{ParseError, Warning};
@@ -181,12 +185,10 @@ impl Reader<'_> {
         }
         let collider = if kind == "mesh" {
             let processed = self.mesh_of(&g, g.get("mesh").unwrap_or_default())?;
-            match processed.collision_hull() {
-                Some(hull) => Ok((Shape::Hull(hull), frame, None)),
-                None => {
-                    Err("its mesh is flat (no convex hull), so it does not collide".to_string())
-                }
-            }
+            // A placeholder until `resolve_hulls` puts the hull in.
+            self.pending_hulls
+                .push((self.geoms.len(), processed, name.clone(), g.pos()));
+            Ok((Shape::Sphere { radius: 0.0 }, frame, None))
         } else {
             geom_collider(kind, &size, frame, &g)?
         };
@@ -204,23 +206,68 @@ impl Reader<'_> {
                 c.frictionless = numbers(&g, "condim", 1)?.is_some_and(|d| d[0] == 1.0);
                 self.geoms.push((c, parent.to_string()));
             }
-            Err(reason) if kind == "mesh" => {
-                self.mesh_colliders_dropped += 1;
-                if self.mesh_colliders_dropped == 1 {
-                    self.warnings.push(Warning {
-                        position: g.pos(),
-                        message: format!(
-                            "geom `{name}` (and every other colliding mesh geom): {reason}"
-                        ),
-                    });
-                }
-            }
             Err(reason) => self.warnings.push(Warning {
                 position: g.pos(),
                 message: format!("geom `{name}`: {reason}"),
             }),
         }
         Ok(())
+    }
+
+    /// The convex hulls of the colliding mesh geoms, each distinct mesh's
+    /// computed once and all of them on every core (they are most of the
+    /// time a model with colliding meshes takes to load), put in their
+    /// geoms' placeholders. A flat mesh has none: its geoms are dropped,
+    /// with one warning for all.
+    fn resolve_hulls(&mut self) {
+        let pending = std::mem::take(&mut self.pending_hulls);
+        let mut distinct: Vec<Rc<ProcessedMesh>> = Vec::new();
+        let which: Vec<usize> = pending
+            .iter()
+            .map(|(_, mesh, _, _)| {
+                distinct
+                    .iter()
+                    .position(|d| Rc::ptr_eq(d, mesh))
+                    .unwrap_or_else(|| {
+                        distinct.push(mesh.clone());
+                        distinct.len() - 1
+                    })
+            })
+            .collect();
+        // The largest first, so that no core is left with one at the end.
+        let mut order: Vec<usize> = (0..distinct.len()).collect();
+        order.sort_by_key(|&k| std::cmp::Reverse(distinct[k].vertex_count()));
+        let points: Vec<Vec<Vec3>> = order.iter().map(|&k| distinct[k].hull_points()).collect();
+        let computed =
+            crate::parallel::map_on_every_core(&points, |p| ConvexHull::new(p).map(Arc::new));
+        for ((&k, points), hull) in order.iter().zip(&points).zip(computed) {
+            let mesh = &distinct[k];
+            // A hull whose worker panicked (a bug) is computed here instead.
+            mesh.keep_hull(hull.unwrap_or_else(|| ConvexHull::new(points).map(Arc::new)));
+        }
+        let mut dropped = vec![false; self.geoms.len()];
+        for ((geom, _, name, position), k) in pending.into_iter().zip(which) {
+            match distinct[k].collision_hull() {
+                Some(hull) => self.geoms[geom].0.shape = Shape::Hull(hull),
+                None => {
+                    dropped[geom] = true;
+                    self.mesh_colliders_dropped += 1;
+                    if self.mesh_colliders_dropped == 1 {
+                        self.warnings.push(Warning {
+                            position,
+                            message: format!(
+                                "geom `{name}` (and every other colliding mesh geom): its mesh is flat (no convex hull), so it does not collide"
+                            ),
+                        });
+                    }
+                }
+            }
+        }
+        let mut k = 0;
+        self.geoms.retain(|_| {
+            k += 1;
+            !dropped[k - 1]
+        });
     }
 
     /// `<contact>`: excluded body pairs; explicit pairs are not read.
@@ -490,6 +537,7 @@ impl Reader<'_> {
                 shapes.push(v);
             }
         }
+        self.resolve_hulls();
         let mut geometry = Geometry::default();
         for (mut c, body) in self.geoms {
             if let Some(f) = model.frame_id(&body) {

@@ -49,16 +49,30 @@ impl ProcessedMesh {
     /// principal frame), or `None` for a flat mesh.
     pub(super) fn collision_hull(&self) -> Option<Arc<ConvexHull>> {
         self.hull
-            .get_or_init(|| {
-                let (axes, center) = self.mass.frame();
-                let local: Vec<Vec3> = self
-                    .vertices
-                    .iter()
-                    .map(|v| axes.tr_mul_vec(*v - center))
-                    .collect();
-                ConvexHull::new(&local).map(Arc::new)
-            })
+            .get_or_init(|| ConvexHull::new(&self.hull_points()).map(Arc::new))
             .clone()
+    }
+
+    /// What the collision hull is the hull of: the vertices in the geom's
+    /// frame (the principal frame).
+    pub(super) fn hull_points(&self) -> Vec<Vec3> {
+        let (axes, center) = self.mass.frame();
+        self.vertices
+            .iter()
+            .map(|v| axes.tr_mul_vec(*v - center))
+            .collect()
+    }
+
+    /// How many vertices the mesh has (what its hull costs grows with).
+    pub(super) fn vertex_count(&self) -> usize {
+        self.vertices.len()
+    }
+
+    /// Keeps a hull computed elsewhere (on another core) as this mesh's,
+    /// unless it has one already.
+    pub(super) fn keep_hull(&self, hull: Option<Arc<ConvexHull>>) {
+        // An existing hull is the same one: nothing to replace.
+        let _ = self.hull.set(hull);
     }
 
     /// The mesh as drawn, in the geom's frame (the principal frame).

@@ -69,6 +69,15 @@ struct Reader<'a> {
     obstacles: Vec<Obstacle>,
     /// Mesh geoms that would collide but do not (warned about once).
     mesh_colliders_dropped: usize,
+    /// Colliding mesh geoms whose hull is still to be computed: the index
+    /// of their placeholder in `geoms`, the mesh, and the geom's name and
+    /// position (the hulls are computed together, on every core).
+    pending_hulls: Vec<(
+        usize,
+        std::rc::Rc<meshes::ProcessedMesh>,
+        String,
+        Option<Position>,
+    )>,
     /// Whether the unread joint stiffness was warned about (once a file).
     warned_stiffness: bool,
     /// Free joints and the world pose their body is stated at (MJCF's qpos0).
@@ -221,6 +230,7 @@ fn parse(text: &str, read: FileReader, visuals: bool) -> Result<Loaded, ParseErr
         geoms: Vec::new(),
         obstacles: Vec::new(),
         mesh_colliders_dropped: 0,
+        pending_hulls: Vec::new(),
         warned_stiffness: false,
         free_poses: Vec::new(),
         excludes: Vec::new(),

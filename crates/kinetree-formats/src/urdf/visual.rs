@@ -99,39 +99,10 @@ pub fn read_visuals(
             }
         }
     }
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(keys.len())
-        .max(1);
-    let mut results: Vec<Option<ReadMesh>> = (0..keys.len()).map(|_| None).collect();
-    // Each thread takes the next file not yet taken: files differ in size
-    // by a hundred times, so fixed shares would leave a core idle.
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let read_files = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads)
-            .map(|_| {
-                let (keys, next) = (&keys, &next);
-                scope.spawn(move || {
-                    let mut done = Vec::new();
-                    loop {
-                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some((filename, scale)) = keys.get(k) else {
-                            return done;
-                        };
-                        done.push((k, read_one(filename, *scale, read)));
-                    }
-                })
-            })
-            .collect();
-        // A worker that panicked leaves its files "not read" below.
-        workers
-            .into_iter()
-            .flat_map(|w| w.join().unwrap_or_default())
-            .collect::<Vec<_>>()
+    // Files differ in size by a hundred times: each core takes the next.
+    let results = crate::parallel::map_on_every_core(&keys, |(filename, scale)| {
+        read_one(filename, *scale, read)
     });
-    for (k, result) in read_files {
-        results[k] = Some(result);
-    }
     let mut meshes: MeshParts = HashMap::new();
     for ((filename, scale), result) in keys.into_iter().zip(results) {
         meshes.insert(
