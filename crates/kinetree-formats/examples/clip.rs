@@ -7,9 +7,14 @@ use kinetree::prelude::*;
 use kinetree_formats::bvh::parse_bvh;
 
 pub fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path = std::env::args().nth(1).unwrap_or_else(|| {
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/bvh/walk.bvh").into()
-    });
+    // A flag is no path: run by tests/examples.rs, the arguments are the
+    // test harness's (`--quiet`, a filter's flags).
+    let path = std::env::args()
+        .nth(1)
+        .filter(|a| !a.starts_with('-'))
+        .unwrap_or_else(|| {
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/bvh/walk.bvh").into()
+        });
     let bvh = parse_bvh(&std::fs::read_to_string(&path)?)?.bvh;
     let skeleton = bvh.skeleton(1.0)?;
     let clip = bvh.clip(&skeleton)?;

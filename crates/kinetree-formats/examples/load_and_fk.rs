@@ -6,13 +6,18 @@ use kinetree::prelude::*;
 use kinetree_formats::{parse_urdf, UrdfOptions};
 
 pub fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path = std::env::args().nth(1).unwrap_or_else(|| {
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../tests/data/urdf/branching_arm.urdf"
-        )
-        .into()
-    });
+    // A flag is no path: run by tests/examples.rs, the arguments are the
+    // test harness's (`--quiet`, a filter's flags).
+    let path = std::env::args()
+        .nth(1)
+        .filter(|a| !a.starts_with('-'))
+        .unwrap_or_else(|| {
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../tests/data/urdf/branching_arm.urdf"
+            )
+            .into()
+        });
     let loaded = parse_urdf(&std::fs::read_to_string(&path)?, &UrdfOptions::default())?;
     for w in &loaded.warnings {
         eprintln!("warning: {path}: {w}");
