@@ -120,13 +120,13 @@ fn numbers<T: std::str::FromStr>(text: &str, what: &str) -> Result<Vec<T>, MeshE
 /// The numbers of a `<float_array>`, by the short way for plain decimals.
 fn reals(text: &str, what: &str) -> Result<Vec<f64>, MeshError> {
     let mut out = Vec::with_capacity(text.len() / 8);
-    for s in text.split_ascii_whitespace() {
-        match super::parse_real(s.as_bytes()) {
+    for word in super::words(text.as_bytes()) {
+        match super::parse_real(word) {
             Some(x) => out.push(x),
             None => {
                 return Err(dae(format!(
                     "{what}: `{}` is not a number",
-                    crate::mesh::short(s)
+                    crate::mesh::short(&String::from_utf8_lossy(word))
                 )))
             }
         }

@@ -274,6 +274,20 @@ pub(crate) fn parse_real(bytes: &[u8]) -> Option<f64> {
     Some(if negative { -magnitude } else { magnitude })
 }
 
+/// The value of a word of 1 to `max_digits` (at most 19) ASCII digits,
+/// else `None`, without the general number parser (an OBJ's face
+/// indices; COLLADA's `<p>` lists have a one-pass loop of their own, as
+/// they are half of a file's text).
+fn unsigned(word: &[u8], max_digits: usize) -> Option<u64> {
+    if word.is_empty() || word.len() > max_digits.min(19) {
+        return None;
+    }
+    word.iter().try_fold(0u64, |v, &b| {
+        let d = b.wrapping_sub(b'0');
+        (d < 10).then(|| v * 10 + u64::from(d))
+    })
+}
+
 /// The lines of a text file's bytes, and the words of a line (split on
 /// ASCII bytes, which in UTF-8 text leaves each piece UTF-8 too): faster
 /// than `str`'s splitters on the short lines mesh files are made of.

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use kinetree::mesh::TriangleMesh;
 use kinetree::visual::Rgba;
 
-use super::{lines, three, words, MeshError, MeshFile, MeshPart};
+use super::{lines, three, unsigned, words, MeshError, MeshFile, MeshPart};
 
 /// Digits of a vertex index read at most (more could not index a real file
 /// and would overflow).
@@ -162,29 +162,22 @@ fn index(token: &[u8], vertices: usize, line: usize) -> Result<u32, MeshError> {
     let bad = |why: String| MeshError::BadFace { line, reason: why };
     // The vertex is the part before the first `/`, read digit by digit
     // (faces are most of an OBJ file's text).
-    let bytes = token;
-    let (negative, digits) = match bytes.first() {
-        Some(b'-') => (true, &bytes[1..]),
-        Some(b'+') => (false, &bytes[1..]),
-        _ => (false, bytes),
+    let (negative, digits) = match token.first() {
+        Some(b'-') => (true, &token[1..]),
+        Some(b'+') => (false, &token[1..]),
+        _ => (false, token),
     };
     let end = digits
         .iter()
         .position(|&b| b == b'/')
         .unwrap_or(digits.len());
-    let digits = &digits[..end];
-    if digits.is_empty()
-        || digits.len() > MAX_INDEX_DIGITS
-        || !digits.iter().all(u8::is_ascii_digit)
-    {
+    let Some(magnitude) = unsigned(&digits[..end], MAX_INDEX_DIGITS) else {
         return Err(bad(format!(
             "`{}` is not a vertex index",
             String::from_utf8_lossy(token)
         )));
-    }
-    let magnitude = digits
-        .iter()
-        .fold(0i64, |v, &d| v * 10 + i64::from(d - b'0'));
+    };
+    let magnitude = magnitude as i64;
     let i = if negative { -magnitude } else { magnitude };
     let resolved = if i > 0 { i - 1 } else { vertices as i64 + i };
     if i == 0 || resolved < 0 || resolved >= vertices as i64 {

@@ -237,18 +237,21 @@ impl Reader<'_> {
         // The largest first, so that no core is left with one at the end.
         let mut order: Vec<usize> = (0..distinct.len()).collect();
         order.sort_by_key(|&k| std::cmp::Reverse(distinct[k].vertex_count()));
-        let points: Vec<Vec<Vec3>> = order.iter().map(|&k| distinct[k].hull_points()).collect();
+        let points: Vec<Vec<Vec3>> = order
+            .iter()
+            .map(|&k| distinct[k].local_vertices())
+            .collect();
         let computed =
             crate::parallel::map_on_every_core(&points, |p| ConvexHull::new(p).map(Arc::new));
+        let mut hulls: Vec<Option<Arc<ConvexHull>>> = vec![None; distinct.len()];
         for ((&k, points), hull) in order.iter().zip(&points).zip(computed) {
-            let mesh = &distinct[k];
             // A hull whose worker panicked (a bug) is computed here instead.
-            mesh.keep_hull(hull.unwrap_or_else(|| ConvexHull::new(points).map(Arc::new)));
+            hulls[k] = hull.unwrap_or_else(|| ConvexHull::new(points).map(Arc::new));
         }
         let mut dropped = vec![false; self.geoms.len()];
         for ((geom, _, name, position), k) in pending.into_iter().zip(which) {
-            match distinct[k].collision_hull() {
-                Some(hull) => self.geoms[geom].0.shape = Shape::Hull(hull),
+            match &hulls[k] {
+                Some(hull) => self.geoms[geom].0.shape = Shape::Hull(hull.clone()),
                 None => {
                     dropped[geom] = true;
                     self.mesh_colliders_dropped += 1;

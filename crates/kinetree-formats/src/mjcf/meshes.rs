@@ -8,7 +8,6 @@ use std::collections::HashMap;
 use std::rc::Rc;
 use std::sync::Arc;
 
-use kinetree::collision::ConvexHull;
 use kinetree::math::{Mat3, Quat, Real, Vec3};
 use kinetree::mesh::{hull_triangles, mass_properties, InertiaRule, MeshMass, TriangleMesh};
 use kinetree::spatial::Pose;
@@ -26,7 +25,8 @@ struct MeshAsset {
 }
 
 /// A mesh ready for geoms: its mass properties and principal frame, and
-/// its vertices for the convex hull it collides as.
+/// its vertices for the convex hull it collides as (computed with the
+/// other colliding meshes' once the bodies are read).
 pub(super) struct ProcessedMesh {
     pub(super) mass: MeshMass,
     /// Vertices in the mesh's (asset) frame.
@@ -34,9 +34,6 @@ pub(super) struct ProcessedMesh {
     triangles: Vec<[u32; 3]>,
     /// All its triangles in the principal frame, for drawing.
     drawn: OnceCell<Arc<TriangleMesh>>,
-    /// The hull in the principal frame, built the first time a colliding
-    /// geom uses the mesh (most meshes are only seen).
-    hull: OnceCell<Option<Arc<ConvexHull>>>,
 }
 
 impl ProcessedMesh {
@@ -45,17 +42,9 @@ impl ProcessedMesh {
         Pose::new(self.mass.axes, self.mass.center)
     }
 
-    /// The convex hull a mesh geom collides as, in the geom's frame (the
-    /// principal frame), or `None` for a flat mesh.
-    pub(super) fn collision_hull(&self) -> Option<Arc<ConvexHull>> {
-        self.hull
-            .get_or_init(|| ConvexHull::new(&self.hull_points()).map(Arc::new))
-            .clone()
-    }
-
-    /// What the collision hull is the hull of: the vertices in the geom's
-    /// frame (the principal frame).
-    pub(super) fn hull_points(&self) -> Vec<Vec3> {
+    /// The vertices in the geom's frame (the principal frame): what the
+    /// mesh is drawn with and what its collision hull is the hull of.
+    pub(super) fn local_vertices(&self) -> Vec<Vec3> {
         let (axes, center) = self.mass.frame();
         self.vertices
             .iter()
@@ -68,24 +57,12 @@ impl ProcessedMesh {
         self.vertices.len()
     }
 
-    /// Keeps a hull computed elsewhere (on another core) as this mesh's,
-    /// unless it has one already.
-    pub(super) fn keep_hull(&self, hull: Option<Arc<ConvexHull>>) {
-        // An existing hull is the same one: nothing to replace.
-        let _ = self.hull.set(hull);
-    }
-
     /// The mesh as drawn, in the geom's frame (the principal frame).
     pub(super) fn visual_mesh(&self) -> Arc<TriangleMesh> {
         self.drawn
             .get_or_init(|| {
-                let (axes, center) = self.mass.frame();
                 Arc::new(TriangleMesh {
-                    vertices: self
-                        .vertices
-                        .iter()
-                        .map(|v| axes.tr_mul_vec(*v - center))
-                        .collect(),
+                    vertices: self.local_vertices(),
                     triangles: self.triangles.clone(),
                 })
             })
@@ -251,7 +228,6 @@ impl Meshes {
             vertices: mesh.vertices,
             triangles: mesh.triangles,
             drawn: OnceCell::new(),
-            hull: OnceCell::new(),
         })
     }
 }
